@@ -1,0 +1,8 @@
+# Benchmarks (Google Benchmark). Figures go to BENCHMARKS.md; never timed assertions in tests.
+find_package(benchmark 1.7 REQUIRED)
+file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(_b ${_benches})
+  get_filename_component(_name ${_b} NAME_WE)
+  add_executable(${_name} ${_b})
+  target_link_libraries(${_name} PRIVATE magcal_fit magcal_emu magcal_io magcal_heading benchmark::benchmark_main)
+endforeach()

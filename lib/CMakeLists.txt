@@ -1,0 +1,11 @@
+# lib/: the heart of magcald. No D-Bus, no systemd, no files it was not handed.
+# Layering (each arrow one way): common <- model <- fit, geo <- heading; common <- io <- emu (uses model too);
+# report uses model + fit. io never includes fit; fit never includes io.
+add_subdirectory(common)
+add_subdirectory(model)
+add_subdirectory(fit)
+add_subdirectory(geo)
+add_subdirectory(heading)
+add_subdirectory(io)
+add_subdirectory(emu)
+add_subdirectory(report)

@@ -1,0 +1,1 @@
+magcal_module(magcal_common DEPS Eigen3::Eigen)

@@ -1,0 +1,60 @@
+#pragma once
+// The emulation file (TOML, selected by MAGCALD_EMULATION=PATH), as plain structs. Keys are documented
+// in config/emulation.md. parse_emulation() takes the file's text (lib/ reads no files it is not handed).
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/result.hpp"
+#include "common/types.hpp"
+#include "emu/trajectory.hpp"
+
+namespace magcal::emu {
+
+struct SensorFaults {
+    double nack_probability = 0.0;   // each transaction to the chip NACKs with this probability
+    double disconnect_after_s = 0;   // 0 = never; from then on the chip does not acknowledge ...
+    double reconnect_after_s = 0;    // ... until this time (0 = never comes back)
+    double stuck_after_s = 0;        // 0 = never; from then on the data registers stop changing
+    double overflow_after_s = 0;     // 0 = never; from then on every axis reads −4096
+};
+
+struct EmulatedSensor {
+    std::string name;
+    std::string chip = "hmc5843";               // hmc5843 | hmc5883l
+    std::optional<std::uint8_t> mux;            // mux address; empty = directly on the bus
+    int channel = 0;
+    std::uint8_t address = 0x1e;
+    Mat3 mounting = Mat3::Identity();           // sensor -> platform rotation
+    Mat3 A = Mat3::Identity();
+    Vec3 b_uT = Vec3::Zero();
+    double noise_uT = 0.0;
+    SensorFaults faults;
+};
+
+struct EmulatedBus {
+    int number = 1;                             // answers /dev/i2c-N and /dev/i2c/N
+    std::vector<std::uint8_t> muxes;            // TCA9548A addresses on this bus
+    std::vector<EmulatedSensor> sensors;
+};
+
+struct EmulationLocation {
+    double lat_deg = 0, lon_deg = 0, alt_m = 0;
+    std::string date;                           // YYYY-MM-DD
+};
+
+struct EmulationConfig {
+    std::string source;                         // file name, for messages
+    std::vector<Phase> phases;                  // one phase for a plain trajectory
+    std::uint64_t seed = 7;
+    Vec3 field_ned_uT{16.5, 4.0, 52.9};
+    std::optional<EmulationLocation> location;  // when given, the field comes from the WMM (resolved by the caller)
+    std::string truth_log;                      // empty = none
+    std::vector<EmulatedBus> buses;
+};
+
+// Errors name the file, line and key: "paper.toml:12: bus.sensor.noise_uT: expected a number >= 0".
+Result<EmulationConfig> parse_emulation(const std::string& toml_text, const std::string& source_name);
+
+}  // namespace magcal::emu

@@ -1,0 +1,1 @@
+magcal_module(magcal_geo DEPS magcal_model GeographicLib::GeographicLib)

@@ -1,0 +1,1 @@
+magcal_module(magcal_heading DEPS magcal_model magcal_geo)

@@ -1,0 +1,45 @@
+#pragma once
+// The small bus interface every driver is written against. Implementations: LinuxI2cBus (/dev/i2c-N via
+// libi2c / I2C_RDWR), the TCA9548A channel layer, and the emulated buses in lib/emu. Addresses are 7-bit.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+
+namespace magcal::io {
+
+enum class I2cErrorKind {
+    none,
+    no_ack,         // ENXIO or EREMOTEIO: nobody acknowledged the address or a byte
+    timeout,        // ETIMEDOUT
+    arbitration,    // EAGAIN: arbitration lost
+    busy,           // EBUSY
+    io,             // EIO and anything else the adapter reports
+    no_device,      // ENOENT/ENODEV: the bus device node is missing
+    permission,     // EACCES/EPERM
+    invalid,        // EINVAL, EOPNOTSUPP: the request itself is wrong or unsupported
+};
+
+const char* to_string(I2cErrorKind kind);
+
+struct I2cError {
+    I2cErrorKind kind = I2cErrorKind::none;
+    int os_errno = 0;
+    explicit operator bool() const { return kind != I2cErrorKind::none; }  // true when there IS an error
+};
+
+class I2cBus {
+public:
+    virtual ~I2cBus() = default;
+    // One write transaction (START, addr+W, bytes, STOP).
+    virtual I2cError write(std::uint8_t addr, std::span<const std::uint8_t> bytes) = 0;
+    // One read transaction (START, addr+R, bytes, STOP).
+    virtual I2cError read(std::uint8_t addr, std::span<std::uint8_t> out) = 0;
+    // Write then read with a repeated START and no STOP between (one I2C_RDWR with two messages).
+    virtual I2cError write_read(std::uint8_t addr, std::span<const std::uint8_t> out_bytes,
+                                std::span<std::uint8_t> in) = 0;
+    // A name for logs and error messages, e.g. "/dev/i2c-1" or "/dev/i2c-1 mux 0x70 ch 3".
+    virtual std::string describe() const = 0;
+};
+
+}  // namespace magcal::io

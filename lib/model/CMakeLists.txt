@@ -1,0 +1,1 @@
+magcal_module(magcal_model DEPS magcal_common)

@@ -1,0 +1,1 @@
+magcal_module(magcal_report DEPS magcal_model magcal_fit)

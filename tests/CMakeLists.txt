@@ -1,0 +1,36 @@
+# tests/ mirrors lib/ (one GoogleTest program per module) plus integration tests of the binaries.
+find_package(GTest 1.12 REQUIRED)
+include(GoogleTest)
+
+set(MAGCAL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+
+# magcal_test(MODULE DEPS...): builds tests/MODULE/*.cpp into test_MODULE and registers each TEST.
+function(magcal_test module)
+  cmake_parse_arguments(T "" "" "DEPS" ${ARGN})
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(NOT _src)
+    return()
+  endif()
+  add_executable(test_${module} ${_src})
+  target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${module} PRIVATE ${T_DEPS} GTest::gtest_main GTest::gmock magcal_warnings)
+  target_compile_definitions(test_${module} PRIVATE
+    MAGCAL_TEST_DATA_DIR="${MAGCAL_TEST_DATA_DIR}"
+    MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MAGCAL_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${module}.")
+endfunction()
+
+magcal_test(model   DEPS magcal_model)
+magcal_test(fit     DEPS magcal_fit magcal_emu)
+magcal_test(geo     DEPS magcal_geo)
+magcal_test(heading DEPS magcal_heading magcal_fit magcal_emu)
+magcal_test(io      DEPS magcal_io magcal_emu)
+magcal_test(emu     DEPS magcal_emu magcal_io)
+magcal_test(report  DEPS magcal_report magcal_emu)
+magcal_test(daemon  DEPS magcald_core)
+
+# Integration tests (shell or C++ driving the real binaries) register themselves here.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
+  add_subdirectory(integration)
+endif()
