@@ -49,6 +49,7 @@ struct EmulationConfig {
     std::vector<Phase> phases;                  // one phase for a plain trajectory
     std::uint64_t seed = 7;
     Vec3 field_ned_uT{16.5, 4.0, 52.9};
+    bool field_ned_given = false;               // platform.field_ned_uT was in the file (else the default above)
     std::optional<EmulationLocation> location;  // when given, the field comes from the WMM (resolved by the caller)
     std::string truth_log;                      // empty = none
     std::vector<EmulatedBus> buses;

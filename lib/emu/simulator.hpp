@@ -57,4 +57,17 @@ SensorTruth paper_void();   // configuration 1, Table 2
 SensorTruth paper_screw();  // configuration 2, Table 3
 SensorTruth paper_nut();    // configuration 3, Table 4
 
+// HMC5843 conversion used by simulate() (1 G = 100 µT): counts = round(µT·cpg/100); valid counts are
+// −2048..2047, anything else reads as the overflow code.
+inline constexpr int kOverflowCode = -4096;
+inline constexpr int kMinCount = -2048;
+inline constexpr int kMaxCount = 2047;
+int to_counts(double uT, double counts_per_gauss);   // the unclamped rounded count
+
+// Deterministic random numbers shared by the simulator, the trajectories and the platform. They are
+// counter-based (a hash of the key), so every process computes the same value from the same key.
+std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b);
+double uniform_from_key(std::uint64_t seed, std::uint64_t stream, std::uint64_t index);  // [0, 1)
+double normal_from_key(std::uint64_t seed, std::uint64_t stream, std::uint64_t index);   // N(0, 1)
+
 }  // namespace magcal::emu

@@ -20,6 +20,10 @@ public:
 // A smooth random rotation path that covers the sphere of directions (a hand-waved platform),
 // turning at about rate_dps.
 std::unique_ptr<Trajectory> make_sweep(double rate_dps, std::uint64_t seed);
+// The same, laid out for a known field (world frame): the field direction seen by the platform then
+// covers the sphere evenly (as a person waving the platform while watching the coverage would).
+// The overload without a field assumes a field along NED down.
+std::unique_ptr<Trajectory> make_sweep(double rate_dps, std::uint64_t seed, const Vec3& field_ned);
 // Level turns about the down axis at rate_dps, starting at yaw0_deg.
 std::unique_ptr<Trajectory> make_yaw(double rate_dps, double yaw0_deg = 0.0);
 // A fixed attitude (roll, pitch, yaw in degrees, aerospace ZYX order).
@@ -35,8 +39,12 @@ struct Phase {
 // Phases run one after the other; the last one continues forever. Attitude is continuous between
 // sweep/yaw phases where possible.
 std::unique_ptr<Trajectory> make_phases(std::vector<Phase> phases, std::uint64_t seed);
+// With the sweep phases laid out for a known field (see make_sweep).
+std::unique_ptr<Trajectory> make_phases(std::vector<Phase> phases, std::uint64_t seed, const Vec3& field_ned);
 
 // Roll, pitch, yaw (degrees, ZYX) -> rotation platform -> NED.
 Quat rpy_deg_to_quat(const Vec3& rpy_deg);
+// The inverse: roll, yaw in (−180, 180], pitch in [−90, 90] (degrees).
+Vec3 quat_to_rpy_deg(const Quat& q);
 
 }  // namespace magcal::emu
