@@ -1,0 +1,380 @@
+#include "fit/calibrator.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "fit/uncertainty.hpp"
+
+namespace magcal {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string fmt(const char* f, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+}
+
+void add_reason(CalibrationReport& r, std::string code, std::string sentence, Severity s) {
+    for (auto& existing : r.reasons)
+        if (existing.code == code) {  // one entry per code: keep the most severe
+            if (s > existing.severity) existing = Reason{std::move(code), std::move(sentence), s};
+            return;
+        }
+    r.reasons.push_back(Reason{std::move(code), std::move(sentence), s});
+}
+
+void set_verdict(CalibrationReport& r) {
+    Severity worst = Severity::info;
+    for (const auto& x : r.reasons) worst = std::max(worst, x.severity);
+    r.verdict = worst == Severity::fatal ? Verdict::rejected : worst == Severity::warning ? Verdict::poor : Verdict::good;
+}
+
+double median_in_place(std::vector<double>& v) {
+    if (v.empty()) return kNaN;
+    const auto mid = v.begin() + v.size() / 2;
+    std::nth_element(v.begin(), mid, v.end());
+    return *mid;
+}
+
+// |‖h‖ − Hm| for every retained sample under a fit.
+std::vector<double> radial_residuals(std::span<const Vec3> x, const EllipsoidFit& f) {
+    std::vector<double> r(x.size());
+    for (size_t i = 0; i < x.size(); ++i) r[i] = (f.correction * (x[i] - f.bias_uT)).norm() - f.field_norm_uT;
+    return r;
+}
+
+double rms_of(const std::vector<double>& r, const std::vector<char>& keep) {
+    double s = 0;
+    std::int64_t n = 0;
+    for (size_t i = 0; i < r.size(); ++i)
+        if (keep[i]) {
+            s += r[i] * r[i];
+            ++n;
+        }
+    return n ? std::sqrt(s / double(n)) : kNaN;
+}
+
+void coverage_sentence_and_fill(CalibrationReport& rep, const CoverageGrid& grid) {
+    rep.coverage = grid.fraction();
+    rep.missing_regions = grid.missing_regions();
+}
+
+std::string missing_phrase(const std::vector<MissingRegion>& regions) {
+    std::string s;
+    for (size_t i = 0; i < regions.size() && i < 3; ++i) {
+        if (i) s += "; ";
+        s += regions[i].phrase;
+    }
+    return s;
+}
+
+// Fills the numbers of the report from a successful fit.
+void fill_fit(CalibrationReport& rep, const EllipsoidFit& f, const CalibratorOptions& o) {
+    rep.fitted = true;
+    rep.field_norm_uT = f.field_norm_uT;
+    rep.field_norm_source = f.field_norm_estimated ? "estimated" : o.field_norm_source;
+    rep.bias_uT = f.bias_uT;
+    rep.correction = f.correction;
+    rep.distortion = f.distortion;
+    Eigen::SelfAdjointEigenSolver<Mat3> e(f.distortion, Eigen::EigenvaluesOnly);
+    rep.distortion_eigenvalues = e.eigenvalues();
+    rep.sigma_uT = f.sigma_uT;
+    rep.sigma_dof_corrected_uT = f.sigma_dof_corrected_uT;
+    rep.conditioning = f.conditioning;
+    rep.s_hat = f.s_hat;
+    rep.lambda_min_psi0 = f.lambda_min_psi0;
+    rep.used_samples = f.samples;
+}
+
+void judge(CalibrationReport& rep, const EllipsoidFit& f, const CalibratorOptions& o, bool have_samples) {
+    const std::int64_t n = rep.used_samples;
+    if (n < o.min_samples)
+        add_reason(rep, "too_few_samples",
+                   std::to_string(n) + " samples are too few for a trustworthy fit (at least " +
+                       std::to_string(o.min_samples) + ")", Severity::fatal);
+    else if (n < o.recommended_samples)
+        add_reason(rep, "too_few_samples",
+                   std::to_string(n) + " samples: the fit works, but " + std::to_string(o.recommended_samples) +
+                       " or more are recommended", Severity::warning);
+
+    const char* cond_what = f.method == FitMethod::sphere ? "the sphere fit's normal matrix" : "Ψ(ŝ)";
+    if (f.conditioning < o.conditioning_reject)
+        add_reason(rep, "ill_conditioned",
+                   "the samples do not pin down the ellipsoid (conditioning " + fmt("%.2g", f.conditioning) + " of " +
+                       cond_what + "): turn the sensor through many more orientations, not only about one axis",
+                   Severity::fatal);
+    else if (f.conditioning < o.conditioning_warn)
+        add_reason(rep, "ill_conditioned",
+                   "the ellipsoid is only weakly determined (conditioning " + fmt("%.2g", f.conditioning) +
+                       "): more varied orientations would help", Severity::warning);
+
+    if (have_samples) {
+        const std::string where = rep.missing_regions.empty() ? std::string()
+                                                              : " Missing: " + missing_phrase(rep.missing_regions) + ".";
+        if (rep.coverage < o.coverage_min)
+            add_reason(rep, "poor_coverage",
+                       "only " + fmt("%.0f", 100 * rep.coverage) + "% of the directions were seen." + where,
+                       Severity::fatal);
+        else if (rep.coverage < o.coverage_good)
+            add_reason(rep, "poor_coverage",
+                       fmt("%.0f", 100 * rep.coverage) + "% of the directions were seen; the fit is less certain." + where,
+                       Severity::warning);
+    }
+
+    const Vec3& ev = rep.distortion_eigenvalues;
+    if (ev.minCoeff() < o.scale_min || ev.maxCoeff() > o.scale_max)
+        add_reason(rep, "implausible_scale",
+                   "the fitted scale factors (" + fmt("%.3g", ev.minCoeff()) + " to " + fmt("%.3g", ev.maxCoeff()) +
+                       ") are outside [" + fmt("%.2g", o.scale_min) + ", " + fmt("%.2g", o.scale_max) +
+                       "]: check the units of the samples and the field norm", Severity::fatal);
+
+    const double range = o.sensor_range_uT ? *o.sensor_range_uT : 10.0 * rep.field_norm_uT;
+    if (rep.bias_uT.norm() > range)
+        add_reason(rep, "implausible_bias",
+                   "the fitted bias (" + fmt("%.1f", rep.bias_uT.norm()) + " µT) exceeds the sensor range (" +
+                       fmt("%.1f", range) + " µT)", Severity::fatal);
+
+    const double rel = rep.sigma_uT / rep.field_norm_uT;
+    if (rel > o.relative_noise_reject)
+        add_reason(rep, "noise_too_high",
+                   "the scatter about the ellipsoid (" + fmt("%.3g", rep.sigma_uT) + " µT) is too large for a calibration: "
+                   "the field changed during the sweep, or iron moved near the sensor", Severity::fatal);
+    else if (rel > o.relative_noise_warn)
+        add_reason(rep, "noise_too_high",
+                   "the scatter about the ellipsoid (" + fmt("%.3g", rep.sigma_uT) + " µT) is high for a magnetometer",
+                   Severity::warning);
+    else if (o.expected_noise_uT && rep.sigma_uT > 3.0 * *o.expected_noise_uT)
+        add_reason(rep, "noise_too_high",
+                   "the estimated noise (" + fmt("%.3g", rep.sigma_uT) + " µT) is more than 3× the expected " +
+                       fmt("%.3g", *o.expected_noise_uT) + " µT: a disturbance or a model mismatch", Severity::warning);
+
+    if (f.root_fallback)
+        add_reason(rep, "root_not_bracketed",
+                   "the ALS noise root was not bracketed; the ordinary least-squares solution is reported", Severity::warning);
+}
+
+CalibrationReport calibrate_core(const MomentAccumulator& acc0, std::span<const Vec3> kept_samples,
+                                 const CalibratorOptions& o, CalibrationReport rep) {
+    rep.method = o.method;
+    const bool have_samples = !kept_samples.empty();
+    MomentAccumulator acc = acc0;
+    rep.used_samples = acc.count();
+
+    auto fit = fit_ellipsoid(acc, o.method, o.field_norm_uT);
+    // Outlier rounds (als.md §7 row 2).
+    std::vector<char> keep(kept_samples.size(), 1);
+    if (fit.ok() && have_samples && o.outlier_sigmas > 0) {
+        for (int round = 0; round < o.outlier_rounds; ++round) {
+            const auto r = radial_residuals(kept_samples, *fit);
+            std::vector<double> a;
+            a.reserve(r.size());
+            for (size_t i = 0; i < r.size(); ++i)
+                if (keep[i]) a.push_back(std::abs(r[i]));
+            const double mad_sigma = 1.4826 * median_in_place(a);
+            const double fit_sigma = o.method == FitMethod::als ? fit->sigma_uT : rms_of(r, keep);
+            const double gate = o.outlier_sigmas *
+                                std::max(std::min(fit_sigma, mad_sigma), 1e-6 * fit->field_norm_uT);
+            std::vector<char> next(keep.size());
+            std::int64_t n_out = 0;
+            for (size_t i = 0; i < r.size(); ++i) {
+                next[i] = std::abs(r[i]) <= gate;
+                n_out += !next[i];
+            }
+            if (next == keep || 2 * n_out > std::int64_t(r.size())) break;
+            MomentAccumulator trial = acc;
+            for (size_t i = 0; i < r.size(); ++i)
+                if (keep[i] && !next[i]) trial.remove(kept_samples[i]);
+                else if (!keep[i] && next[i]) trial.add(kept_samples[i]);
+            auto refit = fit_ellipsoid(trial, o.method, o.field_norm_uT);
+            if (!refit.ok()) break;  // keep the last good fit rather than a failed refit
+            acc = trial;
+            keep = std::move(next);
+            fit = std::move(refit);
+        }
+    }
+    rep.used_samples = acc.count();
+    rep.outliers_removed = std::count(keep.begin(), keep.end(), 0);
+
+    CoverageGrid grid(o.coverage);
+    if (!fit.ok()) {
+        add_reason(rep, fit.error().code, fit.error().message, Severity::fatal);
+        if (have_samples) {  // where the samples are, relative to their mean: explains most failures
+            const Vec3 m = acc.mean_uT();
+            for (const auto& x : kept_samples) grid.add(x - m);
+            coverage_sentence_and_fill(rep, grid);
+            if (rep.coverage < o.coverage_min)
+                add_reason(rep, "poor_coverage",
+                           "only " + fmt("%.0f", 100 * rep.coverage) + "% of the directions were seen. Missing: " +
+                               missing_phrase(rep.missing_regions) + ".", Severity::fatal);
+        }
+        if (rep.used_samples < o.min_samples && fit.error().code != "too_few_samples")
+            add_reason(rep, "too_few_samples",
+                       std::to_string(rep.used_samples) + " samples are too few (at least " +
+                           std::to_string(o.min_samples) + ")", Severity::fatal);
+        set_verdict(rep);
+        return rep;
+    }
+    fill_fit(rep, *fit, o);
+
+    if (have_samples) {
+        const Calibration cal = fit->calibration();
+        double raw_sum = 0, raw_sq = 0, cal_sum = 0, cal_sq = 0, res_sq = 0, raw_res_sq = 0;
+        std::vector<Vec3> used;
+        used.reserve(kept_samples.size());
+        for (size_t i = 0; i < kept_samples.size(); ++i) {
+            if (!keep[i]) continue;
+            const Vec3& x = kept_samples[i];
+            const Vec3 h = cal.apply(x);
+            const double rn = x.norm(), hn = h.norm();
+            raw_sum += rn, raw_sq += rn * rn, cal_sum += hn, cal_sq += hn * hn;
+            res_sq += (hn - rep.field_norm_uT) * (hn - rep.field_norm_uT);
+            raw_res_sq += (rn - rep.field_norm_uT) * (rn - rep.field_norm_uT);
+            grid.add(h);
+            used.push_back(x);
+        }
+        // A wrong calibration can spread the directions of poor data (a flat circle) over the sphere;
+        // the directions about the data's mean cannot. Report the smaller coverage of the two.
+        CoverageGrid about_mean(o.coverage);
+        const Vec3 m = acc.mean_uT();
+        for (const auto& x : used) about_mean.add(x - m);
+        const double n = double(used.size());
+        auto rel_spread = [n](double sum, double sq) {
+            const double mean = sum / n;
+            return std::sqrt(std::max(0.0, sq / n - mean * mean)) / mean;
+        };
+        rep.residual_rms_uT = std::sqrt(res_sq / n);
+        rep.raw_residual_rms_uT = std::sqrt(raw_res_sq / n);
+        rep.raw_norm_rel_spread = rel_spread(raw_sum, raw_sq);
+        rep.calibrated_norm_rel_spread = rel_spread(cal_sum, cal_sq);
+        coverage_sentence_and_fill(rep, about_mean.fraction() < grid.fraction() ? about_mean : grid);
+        if (o.method != FitMethod::als) rep.sigma_uT = rep.sigma_dof_corrected_uT = rep.residual_rms_uT;
+        if (o.compute_uncertainty) {
+            const auto crb = cramer_rao_bound(used, rep.correction, rep.bias_uT, rep.field_norm_uT, rep.sigma_uT);
+            rep.bias_rms_bound_uT = crb.bias_rms_uT;
+            rep.correction_rel_rms_bound = crb.correction_rel_rms;
+        }
+    } else {
+        add_reason(rep, "no_retained_samples",
+                   "no samples were retained: residuals, coverage and outlier removal are not available", Severity::info);
+    }
+
+    judge(rep, *fit, o, have_samples);
+    if (rep.outliers_removed > 0) {
+        const double frac = double(rep.outliers_removed) / double(kept_samples.size());
+        add_reason(rep, "outliers_removed",
+                   std::to_string(rep.outliers_removed) + " samples (" + fmt("%.1f", 100 * frac) +
+                       "%) far from the ellipsoid were left out", frac > 0.1 ? Severity::warning : Severity::info);
+    }
+    set_verdict(rep);
+    return rep;
+}
+
+}  // namespace
+
+std::string_view to_string(Verdict v) {
+    switch (v) {
+        case Verdict::good: return "good";
+        case Verdict::poor: return "poor";
+        case Verdict::rejected: return "rejected";
+    }
+    return "?";
+}
+
+std::string_view to_string(Severity s) {
+    switch (s) {
+        case Severity::info: return "info";
+        case Severity::warning: return "warning";
+        case Severity::fatal: return "fatal";
+    }
+    return "?";
+}
+
+CalibrationReport::CalibrationReport()
+    : field_norm_uT(kNaN),
+      bias_uT(Vec3::Constant(kNaN)),
+      correction(Mat3::Constant(kNaN)),
+      distortion(Mat3::Constant(kNaN)),
+      distortion_eigenvalues(Vec3::Constant(kNaN)),
+      sigma_uT(kNaN),
+      sigma_dof_corrected_uT(kNaN),
+      residual_rms_uT(kNaN),
+      raw_residual_rms_uT(kNaN),
+      raw_norm_rel_spread(kNaN),
+      calibrated_norm_rel_spread(kNaN),
+      coverage(kNaN),
+      conditioning(kNaN),
+      s_hat(kNaN),
+      lambda_min_psi0(kNaN),
+      bias_rms_bound_uT(kNaN),
+      correction_rel_rms_bound(kNaN) {}
+
+std::vector<std::string> CalibrationReport::reason_codes() const {
+    std::vector<std::string> c;
+    for (const auto& r : reasons) c.push_back(r.code);
+    return c;
+}
+
+bool CalibrationReport::has_reason(std::string_view code) const {
+    return std::any_of(reasons.begin(), reasons.end(), [&](const Reason& r) { return r.code == code; });
+}
+
+Calibration CalibrationReport::calibration() const {
+    Calibration c;
+    c.correction = correction;
+    c.bias_uT = bias_uT;
+    c.field_norm_uT = field_norm_uT;
+    c.sigma_uT = sigma_uT;
+    return c;
+}
+
+CalibrationReport calibrate(std::span<const Vec3> raw_uT, const CalibratorOptions& options) {
+    CalibrationReport rep;
+    rep.method = options.method;
+    rep.samples = std::int64_t(raw_uT.size());
+    rep.field_norm_source = options.field_norm_uT ? options.field_norm_source : "estimated";
+    std::vector<Vec3> valid;
+    valid.reserve(raw_uT.size());
+    for (const auto& x : raw_uT)
+        if (x.allFinite()) valid.push_back(x);
+    rep.invalid_samples = rep.samples - std::int64_t(valid.size());
+    if (rep.invalid_samples > 0)
+        add_reason(rep, "invalid_samples",
+                   std::to_string(rep.invalid_samples) + " rows with NaN or infinite values were ignored", Severity::info);
+    // Provisional centre and scale: the data's own mean and RMS radius (als.md §2).
+    Vec3 mean = Vec3::Zero();
+    for (const auto& x : valid) mean += x;
+    if (!valid.empty()) mean /= double(valid.size());
+    double ms = 0;
+    for (const auto& x : valid) ms += (x - mean).squaredNorm();
+    const double rms = valid.empty() ? 0.0 : std::sqrt(ms / double(valid.size()));
+    if (!mean.allFinite() || !std::isfinite(rms)) {  // finite values so large that their sums overflow
+        add_reason(rep, "invalid_samples", "the sample values are too large to fit (overflow)", Severity::fatal);
+        set_verdict(rep);
+        return rep;
+    }
+    const double scale = std::max(rms, 1e-3 * (1.0 + mean.norm()));
+    MomentAccumulator acc(mean, scale);
+    for (const auto& x : valid) acc.add(x);
+    return calibrate_core(acc, valid, options, std::move(rep));
+}
+
+CalibrationReport calibrate(const MomentAccumulator& acc, std::span<const Vec3> retained_uT,
+                            const CalibratorOptions& options) {
+    CalibrationReport rep;
+    rep.method = options.method;
+    rep.samples = acc.count();
+    rep.field_norm_source = options.field_norm_uT ? options.field_norm_source : "estimated";
+    std::vector<Vec3> valid;
+    valid.reserve(retained_uT.size());
+    for (const auto& x : retained_uT)
+        if (x.allFinite()) valid.push_back(x);
+    return calibrate_core(acc, valid, options, std::move(rep));
+}
+
+}  // namespace magcal
