@@ -1,0 +1,50 @@
+// The per-sample path allocates nothing once warmed up (BRIEF: no allocation per sample). Known answer:
+// zero calls of the global operator new during 1000 estimates, counted by replacing it in this binary.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "array_sim.hpp"
+
+// GCC 12 inlines the replaced operators into std::allocator and then warns that malloc'd memory is freed
+// by free() "from a mismatched allocation function": a known false positive for replacement operators.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+void* operator new(std::size_t n) {
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
+    if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+    throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace magcal;
+using namespace magcal::test;
+
+TEST(NoAllocation, ArrayEstimateAfterTheFirstCall) {
+    std::vector<FittedSensor> fits;
+    const auto truths = screw_array();
+    for (std::size_t i = 0; i < truths.size(); ++i) fits.push_back(fit_sensor(truths[i], 700 + i));
+    auto sensors = array_sensors(fits, paper_mountings());
+    ArrayHeadingEstimator est(sensors, FieldReference::from_ned(kFieldNed));
+    const auto turn = level_turn(truths, 1000, 36.0, 5);
+    std::vector<std::vector<SensorReading>> r;
+    for (const auto& f : turn) r.push_back(readings(sensors, f));
+    const Vec3 g(0.1, -0.2, 9.8);
+    ArrayHeading out;
+    est.estimate(r[0], &g, out);   // sizes out.sensors once
+    const long before = g_allocations.load();
+    double sum = 0;
+    for (const auto& x : r) {
+        est.estimate(x, &g, out);
+        sum += out.magnetic_deg;
+    }
+    EXPECT_EQ(g_allocations.load() - before, 0);
+    EXPECT_TRUE(std::isfinite(sum));
+}
