@@ -1,0 +1,172 @@
+#include "calibration_json.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+namespace magcald {
+namespace {
+
+using nlohmann::json;
+using magcal::Error;
+using magcal::Result;
+
+constexpr std::string_view kConvention =
+    "h = correction * (raw - bias_uT); column vectors; uT; correction = A^-1, row-major";
+
+Error json_error(std::string_view source, const std::string& what) {
+    return Error{"bad_json", std::string(source) + ": " + what};
+}
+
+bool read_vec3(const json& j, magcal::Vec3& v) {
+    if (!j.is_array() || j.size() != 3) return false;
+    for (std::size_t i = 0; i < 3; ++i) {
+        if (!j[i].is_number()) return false;
+        v[Eigen::Index(i)] = j[i].get<double>();
+    }
+    return true;
+}
+
+bool read_mat3(const json& j, magcal::Mat3& m) {
+    if (!j.is_array()) return false;
+    if (j.size() == 9) {  // flat row-major, as the D-Bus Correction property (ad, 9)
+        for (std::size_t i = 0; i < 9; ++i) {
+            if (!j[i].is_number()) return false;
+            m(Eigen::Index(i / 3), Eigen::Index(i % 3)) = j[i].get<double>();
+        }
+        return true;
+    }
+    if (j.size() != 3) return false;
+    for (std::size_t r = 0; r < 3; ++r) {
+        magcal::Vec3 row;
+        if (!read_vec3(j[r], row)) return false;
+        m.row(Eigen::Index(r)) = row.transpose();
+    }
+    return true;
+}
+
+Result<magcal::SensorCalibration> one_from_json(const json& j, std::string_view source, std::size_t index) {
+    const std::string where = "calibration " + std::to_string(index + 1);
+    if (!j.is_object()) return json_error(source, where + " is not an object");
+    magcal::SensorCalibration out;
+    for (const char* key : {"sensor", "name"})
+        if (j.contains(key) && j[key].is_string()) {
+            out.sensor = j[key].get<std::string>();
+            break;
+        }
+    if (!j.contains("bias_uT") || !read_vec3(j["bias_uT"], out.calibration.bias_uT))
+        return json_error(source, where + ": \"bias_uT\" must be an array of 3 numbers");
+    if (!j.contains("correction") || !read_mat3(j["correction"], out.calibration.correction))
+        return json_error(source, where + ": \"correction\" must be a 3x3 array of numbers (row-major)");
+    for (auto [key, dst] : {std::pair{"field_norm_uT", &out.calibration.field_norm_uT},
+                            std::pair{"sigma_uT", &out.calibration.sigma_uT}}) {
+        if (!j.contains(key)) continue;
+        if (!j[key].is_number()) return json_error(source, where + ": \"" + key + "\" must be a number");
+        *dst = j[key].get<double>();
+    }
+    return out;
+}
+
+}  // namespace
+
+std::string calibrations_to_json(const std::vector<magcal::SensorCalibration>& calibrations) {
+    nlohmann::ordered_json doc;
+    doc["format"] = "magcald-calibration";
+    doc["version"] = 1;
+    doc["convention"] = kConvention;
+    doc["calibrations"] = nlohmann::ordered_json::array();
+    for (const auto& s : calibrations) {
+        nlohmann::ordered_json c;
+        c["sensor"] = s.sensor;
+        const auto& b = s.calibration.bias_uT;
+        c["bias_uT"] = {b.x(), b.y(), b.z()};
+        c["correction"] = nlohmann::ordered_json::array();
+        for (int r = 0; r < 3; ++r)
+            c["correction"].push_back({s.calibration.correction(r, 0), s.calibration.correction(r, 1), s.calibration.correction(r, 2)});
+        c["field_norm_uT"] = s.calibration.field_norm_uT;
+        c["sigma_uT"] = s.calibration.sigma_uT;
+        doc["calibrations"].push_back(std::move(c));
+    }
+    return doc.dump(2);
+}
+
+Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::string_view text, std::string_view source) {
+    json doc;
+    try {
+        doc = json::parse(text.begin(), text.end());
+    } catch (const json::parse_error& e) {
+        // "FILE:LINE: what", the line found from nlohmann's byte offset of the error.
+        const std::size_t upto = std::min<std::size_t>(e.byte, text.size());
+        const long line = 1 + std::count(text.begin(), text.begin() + long(upto > 0 ? upto - 1 : 0), '\n');
+        return Error{"bad_json", std::string(source) + ":" + std::to_string(line) + ": not valid JSON"};
+    }
+    const json* list = &doc;
+    if (doc.is_object() && doc.contains("calibrations")) list = &doc["calibrations"];
+    std::vector<magcal::SensorCalibration> out;
+    if (list->is_array()) {
+        for (std::size_t i = 0; i < list->size(); ++i) {
+            auto c = one_from_json((*list)[i], source, i);
+            if (!c) return c.error();
+            out.push_back(std::move(c.value()));
+        }
+    } else {
+        auto c = one_from_json(*list, source, 0);
+        if (!c) return c.error();
+        out.push_back(std::move(c.value()));
+    }
+    if (out.empty()) return json_error(source, "no calibration in the file");
+    return out;
+}
+
+Result<std::vector<magcal::SensorCalibration>> read_calibrations(std::string_view text, std::string_view source) {
+    const std::size_t first = text.find_first_not_of(" \t\r\n");
+    if (first != std::string_view::npos && (text[first] == '{' || text[first] == '['))
+        return calibrations_from_json(text, source);
+    auto imported = magcal::import_text(text, source);
+    if (!imported) return imported.error();
+    return std::move(imported->calibrations);
+}
+
+magcal::Status validate_calibration(const magcal::SensorCalibration& s) {
+    const auto& c = s.calibration;
+    const std::string who = s.sensor.empty() ? "calibration" : "calibration of '" + s.sensor + "'";
+    if (!c.correction.allFinite() || !c.bias_uT.allFinite() || !std::isfinite(c.field_norm_uT) || !std::isfinite(c.sigma_uT))
+        return magcal::Status::fail("not_finite", who + " holds a NaN or infinite number");
+    if ((c.correction - c.correction.transpose()).norm() > 1e-6 * std::max(1.0, c.correction.norm()))
+        return magcal::Status::fail("not_symmetric", who + ": the correction matrix must be symmetric");
+    Eigen::SelfAdjointEigenSolver<magcal::Mat3> es(0.5 * (c.correction + c.correction.transpose()));
+    if (es.eigenvalues().minCoeff() <= 0)
+        return magcal::Status::fail("not_positive_definite", who + ": the correction matrix must be positive definite");
+    if (c.field_norm_uT < 0 || c.sigma_uT < 0)
+        return magcal::Status::fail("negative", who + ": field_norm_uT and sigma_uT must not be negative");
+    return {};
+}
+
+Result<std::string> read_text_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return Error{"unreadable", path + ": " + std::strerror(errno)};
+    std::string text;
+    // One read into a string of the file's size (a 100 000-row CSV is a few MB); streams of unknown
+    // size (pipes, /dev/stdin) fall back to reading in chunks.
+    in.seekg(0, std::ios::end);
+    const std::streamoff size = in.tellg();
+    if (size > 0) {
+        text.resize(std::size_t(size));
+        in.seekg(0, std::ios::beg);
+        in.read(text.data(), size);
+        text.resize(std::size_t(in.gcount()));
+    } else {
+        in.clear();  // tellg failed on a pipe: nothing was consumed, read it from where it is
+        char chunk[65536];
+        while (in.read(chunk, sizeof chunk) || in.gcount() > 0) text.append(chunk, std::size_t(in.gcount()));
+    }
+    if (in.bad()) return Error{"unreadable", path + ": read error"};
+    return text;
+}
+
+}  // namespace magcald

@@ -1,0 +1,34 @@
+#pragma once
+// magcald's JSON form of calibrations (export --format json, import, report --calibration):
+//   {"format": "magcald-calibration", "version": 1,
+//    "convention": "h = correction * (raw - bias_uT); column vectors; uT; correction = A^-1, row-major",
+//    "calibrations": [{"sensor": "s00", "bias_uT": [3], "correction": [[3],[3],[3]],
+//                      "field_norm_uT": x, "sigma_uT": x}, ...]}
+// Reading also accepts one calibration object on its own (e.g. `magcalctl fit --json` output, whose
+// keys are the same) or a plain array of them. No CLI11 here: a small TU.
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/result.hpp"
+#include "model/export_formats.hpp"
+
+namespace magcald {
+
+std::string calibrations_to_json(const std::vector<magcal::SensorCalibration>& calibrations);
+
+// Error code "bad_json", message "SOURCE: what" (nlohmann's byte position kept in the message).
+magcal::Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::string_view text,
+                                                                              std::string_view source);
+
+// Any supported file: JSON (first non-blank character '{' or '['), else MATLAB/ArduPilot/PX4 text.
+magcal::Result<std::vector<magcal::SensorCalibration>> read_calibrations(std::string_view text,
+                                                                         std::string_view source);
+
+// Checks a calibration can be used: finite, correction symmetric positive definite, Hm ≥ 0.
+magcal::Status validate_calibration(const magcal::SensorCalibration& c);
+
+// Whole file into a string; error code "unreadable" with "FILE: reason".
+magcal::Result<std::string> read_text_file(const std::string& path);
+
+}  // namespace magcald

@@ -1,0 +1,114 @@
+// `magcalctl status [--json]`: the daemon, its location and reference field, the array heading, and
+// each sensor's state, verdict, σ̂ and the age of its calibration.
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "cmd_online_client.hpp"
+#include "cmd_online_commands.hpp"
+
+namespace magcald::ctl {
+namespace {
+
+std::string age_text(double s) {
+    if (!std::isfinite(s)) return "-";
+    char buf[32];
+    if (s < 3600)
+        std::snprintf(buf, sizeof buf, "%dm", static_cast<int>(s / 60));
+    else if (s < 86400 * 2)
+        std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
+    else
+        std::snprintf(buf, sizeof buf, "%dd", static_cast<int>(s / 86400));
+    return buf;
+}
+
+nlohmann::ordered_json jnum(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); }
+
+int run_status(bool json) {
+    Client client(bus_option());
+    Props m = client.manager_props();
+    auto names = client.sensor_names();
+    std::vector<Props> sensors;
+    for (const auto& n : names) sensors.push_back(client.sensor_props(n));
+    auto loc = get_triple(m, "Location");
+
+    if (json) {
+        nlohmann::ordered_json j;
+        j["version"] = get_string(m, "Version");
+        j["bus"] = bus_option();
+        j["location"] = std::isfinite(loc[0]) ? nlohmann::ordered_json{{"lat_deg", loc[0]}, {"lon_deg", loc[1]}, {"alt_m", loc[2]}}
+                                              : nlohmann::ordered_json();
+        j["field_norm_uT"] = jnum(get_double(m, "FieldNorm"));
+        j["field_norm_source"] = get_string(m, "FieldNormSource");
+        j["declination_deg"] = jnum(get_double(m, "Declination"));
+        j["inclination_deg"] = jnum(get_double(m, "Inclination"));
+        j["field_warning"] = get_string(m, "FieldWarning");
+        j["calibration_state"] = get_string(m, "CalibrationState");
+        j["calibration_progress"] = jnum(get_double(m, "CalibrationProgress"));
+        j["heading_deg"] = jnum(get_double(m, "Heading"));
+        j["true_heading_deg"] = jnum(get_double(m, "TrueHeading"));
+        j["heading_accuracy_deg"] = jnum(get_double(m, "HeadingAccuracy"));
+        j["disturbance"] = get_string(m, "Disturbance");
+        j["stream_clients"] = get_u64(m, "StreamClients");
+        j["sensors"] = nlohmann::ordered_json::array();
+        for (std::size_t i = 0; i < names.size(); ++i) {
+            const Props& s = sensors[i];
+            nlohmann::ordered_json e;
+            e["name"] = names[i];
+            e["state"] = get_string(s, "State");
+            e["verdict"] = get_string(s, "Verdict");
+            e["reasons"] = get_strings(s, "Reasons");
+            e["sigma_uT"] = jnum(get_double(s, "Sigma"));
+            e["calibration_age_s"] = jnum(get_double(s, "CalibrationAge"));
+            e["coverage"] = jnum(get_double(s, "Coverage"));
+            e["fault"] = get_string(s, "FaultReason");
+            e["device"] = get_string(s, "Device");
+            e["rate_hz"] = jnum(get_double(s, "RateHz"));
+            e["samples"] = get_u64(s, "SampleCount");
+            e["missed_deadlines"] = get_u64(s, "MissedDeadlines");
+            e["bias_uT"] = get_doubles(s, "Bias");
+            e["correction"] = get_doubles(s, "Correction");
+            j["sensors"].push_back(e);
+        }
+        std::cout << j.dump(2) << "\n";
+        return 0;
+    }
+
+    std::printf("magcald %s on the %s bus: %zu sensors, calibration %s\n", get_string(m, "Version").c_str(),
+                bus_option().c_str(), names.size(), get_string(m, "CalibrationState").c_str());
+    if (std::isfinite(loc[0]))
+        std::printf("location: %.5f°, %.5f°, %.0f m\n", loc[0], loc[1], loc[2]);
+    else
+        std::printf("location: not configured (field norm from config)\n");
+    std::printf("field:    %s µT (%s), declination %s°, inclination %s°\n", num(get_double(m, "FieldNorm")).c_str(),
+                get_string(m, "FieldNormSource").c_str(), num(get_double(m, "Declination")).c_str(),
+                num(get_double(m, "Inclination")).c_str());
+    if (auto w = get_string(m, "FieldWarning"); !w.empty()) std::printf("warning:  %s\n", w.c_str());
+    std::printf("heading:  %s° magnetic, %s° true, ±%s° (1σ), disturbance %s\n", num(get_double(m, "Heading"), 1).c_str(),
+                num(get_double(m, "TrueHeading"), 1).c_str(), num(get_double(m, "HeadingAccuracy"), 2).c_str(),
+                get_string(m, "Disturbance").c_str());
+    std::printf("\n%-8s %-13s %-9s %9s %8s  %s\n", "sensor", "state", "verdict", "sigma_uT", "age", "device / problem");
+    for (std::size_t i = 0; i < names.size(); ++i) {
+        const Props& s = sensors[i];
+        std::string detail = get_string(s, "FaultReason");
+        if (detail.empty()) detail = get_string(s, "Device");
+        std::printf("%-8s %-13s %-9s %9s %8s  %s\n", names[i].c_str(), get_string(s, "State").c_str(),
+                    get_string(s, "Verdict").empty() ? "-" : get_string(s, "Verdict").c_str(),
+                    num(get_double(s, "Sigma"), 3).c_str(), age_text(get_double(s, "CalibrationAge")).c_str(),
+                    detail.c_str());
+    }
+    return 0;
+}
+
+}  // namespace
+
+void register_online_status(CLI::App& app) {
+    auto* cmd = app.add_subcommand("status", "show the daemon, the field, the heading and every sensor's state");
+    auto json = std::make_shared<bool>(false);
+    cmd->add_flag("--json", *json, "print one JSON object");
+    cmd->callback([json] { exit_with(run_online("status", [&] { return run_status(*json); })); });
+}
+
+}  // namespace magcald::ctl

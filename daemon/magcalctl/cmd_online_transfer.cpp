@@ -1,0 +1,56 @@
+// The daemon side of `magcalctl export` (cmd_export_format.cpp): without --from, the calibrations in force
+// are read from magcald over D-Bus (Sensor1 Bias, Correction, Sigma; Manager1 FieldNorm).
+#include <cmath>
+
+#include "cmd_export_format.hpp"
+#include "cmd_online_client.hpp"
+#include "cmd_online_commands.hpp"
+
+namespace magcald::ctl {
+namespace {
+
+magcal::Result<std::vector<magcal::SensorCalibration>> calibrations_from_daemon(const std::vector<std::string>& wanted) {
+    try {
+        Client client(bus_option());
+        client.check_sensors(wanted);
+        std::vector<std::string> names = wanted.empty() ? client.sensor_names() : wanted;
+        double field_norm = get_double(client.manager_props(), "FieldNorm", 0.0);
+        std::vector<magcal::SensorCalibration> out;
+        std::string uncalibrated;
+        for (const auto& n : names) {
+            Props p = client.sensor_props(n);
+            auto bias = get_doubles(p, "Bias");
+            auto corr = get_doubles(p, "Correction");
+            bool calibrated = std::isfinite(get_double(p, "CalibrationAge"));
+            if (!calibrated || bias.size() != 3 || corr.size() != 9) {
+                uncalibrated += (uncalibrated.empty() ? "" : ", ") + n;
+                continue;
+            }
+            magcal::SensorCalibration c;
+            c.sensor = n;
+            c.calibration.bias_uT = magcal::Vec3(bias[0], bias[1], bias[2]);
+            for (int i = 0; i < 9; ++i) c.calibration.correction(i / 3, i % 3) = corr[static_cast<std::size_t>(i)];
+            c.calibration.field_norm_uT = std::isfinite(field_norm) ? field_norm : 0.0;
+            double sigma = get_double(p, "Sigma", 0.0);
+            c.calibration.sigma_uT = std::isfinite(sigma) ? sigma : 0.0;
+            out.push_back(c);
+        }
+        if (!wanted.empty() && !uncalibrated.empty())
+            return magcal::Result<std::vector<magcal::SensorCalibration>>::fail(
+                "uncalibrated", uncalibrated + " has no calibration in force (run `magcalctl calibrate` first)");
+        if (out.empty())
+            return magcal::Result<std::vector<magcal::SensorCalibration>>::fail(
+                "uncalibrated", "no sensor has a calibration in force (run `magcalctl calibrate` first)");
+        return out;
+    } catch (const CommandError& e) {
+        return magcal::Result<std::vector<magcal::SensorCalibration>>::fail("daemon", e.message);
+    } catch (const sdbus::Error& e) {
+        return magcal::Result<std::vector<magcal::SensorCalibration>>::fail("daemon", e.getMessage() + " [" + e.getName() + "]");
+    }
+}
+
+}  // namespace
+
+void register_online_transfer(CLI::App&) { set_export_daemon_source(calibrations_from_daemon); }
+
+}  // namespace magcald::ctl
