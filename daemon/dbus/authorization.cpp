@@ -1,0 +1,85 @@
+#include "authorization.hpp"
+
+#include <grp.h>
+#include <pwd.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <optional>
+
+#include <sdbus-c++/Error.h>
+#include <sdbus-c++/Message.h>
+#include <spdlog/spdlog.h>
+
+#include "names.hpp"
+
+namespace magcald::dbus {
+namespace {
+
+std::optional<gid_t> group_id(const std::string& name) {
+    if (name.empty()) return std::nullopt;
+    std::vector<char> buf(16384);
+    group gr{};
+    group* out = nullptr;
+    if (getgrnam_r(name.c_str(), &gr, buf.data(), buf.size(), &out) != 0 || out == nullptr) return std::nullopt;
+    return out->gr_gid;
+}
+
+// Fallback when the bus does not report supplementary groups: the groups the user database gives the uid.
+std::vector<std::uint32_t> database_groups(uid_t uid) {
+    std::vector<char> buf(16384);
+    passwd pw{};
+    passwd* out = nullptr;
+    if (getpwuid_r(uid, &pw, buf.data(), buf.size(), &out) != 0 || out == nullptr) return {};
+    int n = 64;
+    std::vector<gid_t> gids(static_cast<std::size_t>(n));
+    if (getgrouplist(out->pw_name, out->pw_gid, gids.data(), &n) < 0) {
+        gids.resize(static_cast<std::size_t>(n));
+        if (getgrouplist(out->pw_name, out->pw_gid, gids.data(), &n) < 0) return {};
+    }
+    gids.resize(static_cast<std::size_t>(n));
+    return {gids.begin(), gids.end()};
+}
+
+CallerCredentials credentials_of(const sdbus::Message& call) {
+    CallerCredentials c;
+    c.uid = call.getCredsUid();
+    c.gid = call.getCredsGid();
+    try {
+        auto gids = call.getCredsSupplementaryGids();
+        c.groups.assign(gids.begin(), gids.end());
+        c.groups_known = true;
+    } catch (const sdbus::Error&) {
+        c.groups = database_groups(c.uid);
+    }
+    return c;
+}
+
+}  // namespace
+
+bool may_control(const CallerCredentials& caller, const std::string& control_group) {
+    if (caller.uid == 0) return true;
+    auto gid = group_id(control_group);
+    if (!gid) return false;
+    if (caller.gid == *gid) return true;
+    return std::find(caller.groups.begin(), caller.groups.end(), *gid) != caller.groups.end();
+}
+
+void require_control(const sdbus::Message& call, const std::string& control_group, const char* action) {
+    CallerCredentials caller;
+    try {
+        caller = credentials_of(call);
+    } catch (const sdbus::Error& e) {
+        spdlog::warn("{}: denied to {}: credentials unavailable ({})", action, call.getSender(), e.getMessage());
+        throw sdbus::Error(error::kAccessDenied,
+                           std::string(action) + " needs the caller's credentials, which the bus did not report");
+    }
+    if (may_control(caller, control_group)) return;
+    spdlog::info("{}: denied to {} (uid {}): not root and not in group '{}'", action, call.getSender(), caller.uid,
+                 control_group);
+    throw sdbus::Error(error::kAccessDenied,
+                       std::string(action) + " is allowed only for root and members of the group '" + control_group +
+                           "' (uid " + std::to_string(caller.uid) + " is neither); add the user to that group");
+}
+
+}  // namespace magcald::dbus

@@ -1,0 +1,77 @@
+#pragma once
+// The D-Bus face of a magcald::Service: the manager object, one object per configured sensor, stream
+// claims tied to the callers' connections (released when a client leaves the bus: NameOwnerChanged),
+// the Samples signal and low-rate PropertiesChanged. Everything runs on the loop thread: the loop calls
+// begin_iteration(), publish() after Service::process(), and emit_property_changes() on its slow timer.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <sdbus-c++/sdbus-c++.h>
+
+#include "context.hpp"
+
+namespace magcald::dbus {
+
+class ManagerObject;
+class SensorObject;
+
+class Frontend final : public Context {
+public:
+    Frontend(sdbus::IConnection& connection, Service& service, std::string version);
+    ~Frontend() override;
+    Frontend(const Frontend&) = delete;
+    Frontend& operator=(const Frontend&) = delete;
+
+    // Creates/removes sensor objects to match the Service's configuration (startup and after a reload);
+    // announces them with InterfacesAdded/InterfacesRemoved.
+    void sync_sensor_objects();
+    // Forget the cached views: call once per loop iteration before dispatching.
+    void begin_iteration();
+    // Emits the Samples signal, one per acquisition cycle (only while some client holds a claim). Batches
+    // of one cycle (same deadline) that arrive in pieces or from several buses are merged: a cycle is sent
+    // when a newer one begins, or by flush_samples() once it is older than max_age_ns.
+    void publish(const ProcessResult& result);
+    void flush_samples(std::int64_t now_ns, std::int64_t max_age_ns);
+    // PropertiesChanged for every property whose value changed since the last call.
+    void emit_property_changes();
+    std::uint64_t signal_failures() const { return signal_failures_; }
+
+    // Context
+    Service& service() override { return service_; }
+    const SensorView* sensor_view(const std::string& name) override;
+    const ManagerView& manager_view() override;
+    const SweepReport* sweep_report(const std::string& name) override;
+    void state_changed() override;
+    void require_control(const sdbus::Message& call, const char* action) override;
+    void claim_stream(const sdbus::Message& call) override;
+    void release_stream(const sdbus::Message& call) override;
+    unsigned stream_clients() const override { return static_cast<unsigned>(claims_.size()); }
+    const std::string& version() const override { return version_; }
+
+private:
+    void on_name_owner_changed(sdbus::Message& msg);
+
+    sdbus::IConnection& connection_;
+    Service& service_;
+    std::string version_;
+    std::unique_ptr<ManagerObject> manager_;
+    std::map<std::string, std::unique_ptr<SensorObject>> sensors_;
+    void emit_cycle(const SampleBatch& batch);
+
+    std::set<std::string> claims_;   // unique bus names holding a stream claim
+    std::map<std::int64_t, SampleBatch> pending_;   // cycles not sent yet, by deadline
+    sdbus::Slot name_owner_match_;
+
+    // Per-iteration caches.
+    std::optional<ManagerView> manager_cache_;
+    std::map<std::string, std::optional<SensorView>> sensor_cache_;
+    std::optional<std::vector<SweepReport>> report_cache_;
+    std::uint64_t signal_failures_ = 0;
+};
+
+}  // namespace magcald::dbus

@@ -1,0 +1,223 @@
+#include "manager_object.hpp"
+
+#include <cmath>
+#include <limits>
+#include <set>
+
+#include "handler_guard.hpp"
+#include "names.hpp"
+
+namespace magcald::dbus {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double wrap360(double deg) {
+    if (std::isnan(deg)) return deg;
+    double r = std::fmod(deg, 360.0);
+    return r < 0 ? r + 360.0 : r;
+}
+
+}  // namespace
+
+void check_sensor_list(const std::vector<std::string>& names, const char* method) {
+    std::set<std::string> seen;
+    for (const auto& n : names) {
+        if (n.empty()) throw sdbus::Error(error::kInvalidArgument, std::string(method) + ": an empty sensor name");
+        if (!seen.insert(n).second)
+            throw sdbus::Error(error::kInvalidArgument, std::string(method) + ": sensor '" + n + "' named twice");
+    }
+}
+
+ManagerObject::ManagerObject(sdbus::IConnection& connection, Context& context)
+    : AdaptorInterfaces(connection, kManagerPath), ctx_(context) {
+    registerAdaptor();
+    tracker_.changed(snapshot());
+}
+
+ManagerObject::~ManagerObject() { unregisterAdaptor(); }
+
+std::string ManagerObject::disturbance() {
+    int calibrated = 0, disturbed = 0;
+    for (const auto& name : ctx_.service().sensor_names()) {
+        const SensorView* v = ctx_.sensor_view(name);
+        if (!v || v->state == SensorState::disabled || v->state == SensorState::faulted) continue;
+        ++calibrated;
+        if (v->disturbed) ++disturbed;
+    }
+    if (disturbed == 0) return "none";
+    return disturbed == calibrated ? "external" : "local";
+}
+
+ChangeTracker::Snapshot ManagerObject::snapshot() {
+    const ManagerView& m = ctx_.manager_view();
+    return {{"Sensors", fp(m.sensors)},
+            {"CalibrationState", m.calibration_state},
+            {"CalibrationProgress", fp(m.calibration_progress)},
+            {"CalibrationSensors", fp(m.calibration_sensors)},
+            {"CalibrationMessage", m.calibration_failure},
+            {"FieldNorm", fp(m.field_norm_uT)},
+            {"Location", [&] {
+                 auto l = Location();
+                 return fp(magcal::Vec3(std::get<0>(l), std::get<1>(l), std::get<2>(l)));
+             }()},
+            {"FieldNormSource", FieldNormSource()},
+            {"Declination", fp(m.declination_deg)},
+            {"FieldWarning", m.field_warning},
+            {"Inclination", fp(m.inclination_deg)},
+            {"Heading", fp(m.heading_deg)},
+            {"TrueHeading", fp(m.true_heading_deg)},
+            {"HeadingAccuracy", fp(m.heading_accuracy_deg)},
+            {"Disturbance", disturbance()},
+            {"StreamClients", fp(ctx_.stream_clients())},
+            {"DroppedEvents", fp(static_cast<unsigned long long>(m.dropped_events))}};
+}
+
+void ManagerObject::emit_changes() {
+    auto names = tracker_.changed(snapshot());
+    if (!names.empty()) getObject().emitPropertiesChangedSignal(kManagerInterface, names);
+}
+
+void ManagerObject::emit_batch(const SampleBatch& batch) {
+    batch_.clear();
+    for (const auto& e : batch.entries) {
+        uint32_t flags = e.calibrated ? 0u : kFlagUncalibrated;
+        if (std::isnan(e.field_platform_uT.x())) flags |= kFlagOverflow;
+        if (const SensorView* v = ctx_.sensor_view(e.sensor); v && v->disturbed) flags |= kFlagDisturbed;
+        batch_.emplace_back(e.sensor, static_cast<uint64_t>(batch.t_ns / 1000),
+                            sdbus::Struct<double, double, double>{e.field_platform_uT.x(), e.field_platform_uT.y(),
+                                                                  e.field_platform_uT.z()},
+                            sdbus::Struct<double, double, double>{e.raw_sensor_uT.x(), e.raw_sensor_uT.y(),
+                                                                  e.raw_sensor_uT.z()},
+                            e.heading_deg, flags);
+    }
+    const ManagerView& m = ctx_.manager_view();
+    double heading = batch.array_heading_deg;
+    double true_heading = std::isnan(m.declination_deg) ? kNaN : wrap360(heading + m.declination_deg);
+    double accuracy = std::isnan(heading) ? kNaN : m.heading_accuracy_deg;
+    emitSamples(static_cast<uint64_t>(batch.t_ns / 1000), batch_, heading, true_heading, accuracy);
+}
+
+// ---- methods ----
+
+void ManagerObject::StartCalibration(const std::vector<std::string>& sensors) {
+    guarded("StartCalibration", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "StartCalibration");
+        check_sensor_list(sensors, "StartCalibration");
+        throw_if_failed(ctx_.service().start_calibration(sensors));
+        ctx_.state_changed();
+    });
+}
+
+void ManagerObject::CancelCalibration() {
+    guarded("CancelCalibration", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "CancelCalibration");
+        throw_if_failed(ctx_.service().cancel_calibration());
+        ctx_.state_changed();
+    });
+}
+
+void ManagerObject::AcceptCalibration(const std::vector<std::string>& sensors) {
+    guarded("AcceptCalibration", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "AcceptCalibration");
+        check_sensor_list(sensors, "AcceptCalibration");
+        throw_if_failed(ctx_.service().accept_calibration(sensors, false));
+        ctx_.state_changed();
+    });
+}
+
+void ManagerObject::ForceAcceptCalibration(const std::vector<std::string>& sensors) {
+    guarded("ForceAcceptCalibration", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "ForceAcceptCalibration");
+        check_sensor_list(sensors, "ForceAcceptCalibration");
+        throw_if_failed(ctx_.service().accept_calibration(sensors, true));
+        ctx_.state_changed();
+    });
+}
+
+void ManagerObject::SetAttitude(const double& x, const double& y, const double& z) {
+    guarded("SetAttitude", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "SetAttitude");
+        if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+            throw sdbus::Error(error::kInvalidArgument,
+                               "SetAttitude: the gravity vector must be finite (NaN/inf given); (0,0,0) clears it");
+        throw_if_failed(ctx_.service().set_attitude(magcal::Vec3(x, y, z)));
+        ctx_.state_changed();
+    });
+}
+
+void ManagerObject::ClaimStream() {
+    guarded("ClaimStream", [&] { ctx_.claim_stream(*getObject().getCurrentlyProcessedMessage()); });
+}
+
+void ManagerObject::ReleaseStream() {
+    guarded("ReleaseStream", [&] { ctx_.release_stream(*getObject().getCurrentlyProcessedMessage()); });
+}
+
+// ---- properties ----
+
+std::string ManagerObject::Version() { return ctx_.version(); }
+std::vector<sdbus::ObjectPath> ManagerObject::Sensors() {
+    return guarded("Sensors", [&] {
+        std::vector<sdbus::ObjectPath> out;
+        for (const auto& n : ctx_.manager_view().sensors) out.emplace_back(sensor_path(n));
+        return out;
+    });
+}
+std::string ManagerObject::CalibrationState() {
+    return guarded("CalibrationState", [&] { return ctx_.manager_view().calibration_state; });
+}
+double ManagerObject::CalibrationProgress() {
+    return guarded("CalibrationProgress", [&] { return ctx_.manager_view().calibration_progress; });
+}
+std::vector<std::string> ManagerObject::CalibrationSensors() {
+    return guarded("CalibrationSensors", [&] { return ctx_.manager_view().calibration_sensors; });
+}
+std::string ManagerObject::CalibrationMessage() {
+    return guarded("CalibrationMessage", [&] { return ctx_.manager_view().calibration_failure; });
+}
+sdbus::Struct<double, double, double> ManagerObject::Location() {
+    return guarded("Location", [&] {
+        const auto& loc = ctx_.service().config().location;
+        if (!loc) return sdbus::Struct<double, double, double>{kNaN, kNaN, kNaN};
+        return sdbus::Struct<double, double, double>{loc->lat_deg, loc->lon_deg, loc->alt_m};
+    });
+}
+double ManagerObject::FieldNorm() {
+    return guarded("FieldNorm", [&] { return ctx_.manager_view().field_norm_uT; });
+}
+std::string ManagerObject::FieldNormSource() {
+    return guarded("FieldNormSource", [&] {
+        const Config& c = ctx_.service().config();
+        if (c.field_norm_uT) return std::string("config");
+        if (c.location) return std::string("model");
+        return std::string("estimated");
+    });
+}
+double ManagerObject::Declination() {
+    return guarded("Declination", [&] { return ctx_.manager_view().declination_deg; });
+}
+std::string ManagerObject::FieldWarning() {
+    return guarded("FieldWarning", [&] { return ctx_.manager_view().field_warning; });
+}
+double ManagerObject::Inclination() {
+    return guarded("Inclination", [&] { return ctx_.manager_view().inclination_deg; });
+}
+double ManagerObject::Heading() {
+    return guarded("Heading", [&] { return ctx_.manager_view().heading_deg; });
+}
+double ManagerObject::TrueHeading() {
+    return guarded("TrueHeading", [&] { return ctx_.manager_view().true_heading_deg; });
+}
+double ManagerObject::HeadingAccuracy() {
+    return guarded("HeadingAccuracy", [&] { return ctx_.manager_view().heading_accuracy_deg; });
+}
+std::string ManagerObject::Disturbance() {
+    return guarded("Disturbance", [&] { return disturbance(); });
+}
+uint32_t ManagerObject::StreamClients() { return ctx_.stream_clients(); }
+uint64_t ManagerObject::DroppedEvents() {
+    return guarded("DroppedEvents", [&] { return static_cast<uint64_t>(ctx_.manager_view().dropped_events); });
+}
+
+}  // namespace magcald::dbus

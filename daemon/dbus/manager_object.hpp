@@ -1,0 +1,69 @@
+#pragma once
+// /org/magcald/Magcald1: org.magcald.Manager1 (dbus/org.magcald.Manager1.xml) and
+// org.freedesktop.DBus.ObjectManager for the sensor objects below it.
+#include <string>
+#include <vector>
+
+#include <sdbus-c++/sdbus-c++.h>
+
+#include "context.hpp"
+#include "fingerprint.hpp"
+#include "manager1-adaptor.h"
+
+namespace magcald::dbus {
+
+class ManagerObject final
+    : public sdbus::AdaptorInterfaces<org::magcald::Manager1_adaptor, sdbus::ObjectManager_adaptor> {
+public:
+    ManagerObject(sdbus::IConnection& connection, Context& context);
+    ~ManagerObject();
+    ManagerObject(const ManagerObject&) = delete;
+    ManagerObject& operator=(const ManagerObject&) = delete;
+
+    // One Samples signal per batch. Loop thread only (toolchain.md §2.6).
+    void emit_batch(const SampleBatch& batch);
+    // PropertiesChanged for what changed since the last call. Loop thread.
+    void emit_changes();
+
+private:
+    ChangeTracker::Snapshot snapshot();
+    std::string disturbance();
+
+    // org.magcald.Manager1
+    void StartCalibration(const std::vector<std::string>& sensors) override;
+    void CancelCalibration() override;
+    void AcceptCalibration(const std::vector<std::string>& sensors) override;
+    void ForceAcceptCalibration(const std::vector<std::string>& sensors) override;
+    void SetAttitude(const double& x, const double& y, const double& z) override;
+    void ClaimStream() override;
+    void ReleaseStream() override;
+    std::string Version() override;
+    std::vector<sdbus::ObjectPath> Sensors() override;
+    std::string CalibrationState() override;
+    double CalibrationProgress() override;
+    std::vector<std::string> CalibrationSensors() override;
+    std::string CalibrationMessage() override;
+    sdbus::Struct<double, double, double> Location() override;
+    double FieldNorm() override;
+    std::string FieldNormSource() override;
+    double Declination() override;
+    std::string FieldWarning() override;
+    double Inclination() override;
+    double Heading() override;
+    double TrueHeading() override;
+    double HeadingAccuracy() override;
+    std::string Disturbance() override;
+    uint32_t StreamClients() override;
+    uint64_t DroppedEvents() override;
+
+    Context& ctx_;
+    ChangeTracker tracker_;
+    std::vector<sdbus::Struct<std::string, uint64_t, sdbus::Struct<double, double, double>,
+                              sdbus::Struct<double, double, double>, double, uint32_t>>
+        batch_;   // reused between signals
+};
+
+// Checks a list of sensor names from a caller: no empty names, no duplicates (InvalidArgument).
+void check_sensor_list(const std::vector<std::string>& names, const char* method);
+
+}  // namespace magcald::dbus

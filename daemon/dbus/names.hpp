@@ -1,0 +1,44 @@
+#pragma once
+// The D-Bus contract's names (dbus/org.magcald.*.xml), shared by the daemon and magcalctl.
+#include <string>
+#include <string_view>
+
+namespace magcald::dbus {
+
+inline constexpr const char* kBusName = "org.magcald.Magcald1";
+inline constexpr const char* kManagerPath = "/org/magcald/Magcald1";
+inline constexpr const char* kSensorPathPrefix = "/org/magcald/Magcald1/sensors/";
+inline constexpr const char* kManagerInterface = "org.magcald.Manager1";
+inline constexpr const char* kSensorInterface = "org.magcald.Sensor1";
+
+namespace error {
+inline constexpr const char* kUnknownSensor = "org.magcald.Error.UnknownSensor";
+inline constexpr const char* kAlreadyRunning = "org.magcald.Error.AlreadyRunning";
+inline constexpr const char* kNotRunning = "org.magcald.Error.NotRunning";
+inline constexpr const char* kInvalidArgument = "org.magcald.Error.InvalidArgument";
+inline constexpr const char* kNotAllowed = "org.magcald.Error.NotAllowed";
+inline constexpr const char* kStorageFailed = "org.magcald.Error.StorageFailed";
+inline constexpr const char* kFailed = "org.magcald.Error.Failed";
+inline constexpr const char* kAccessDenied = "org.freedesktop.DBus.Error.AccessDenied";
+}  // namespace error
+
+// Samples signal entry flags (Manager1.xml).
+inline constexpr unsigned kFlagOverflow = 1u << 0;
+inline constexpr unsigned kFlagDisturbed = 1u << 1;
+inline constexpr unsigned kFlagUncalibrated = 1u << 2;
+inline constexpr unsigned kFlagStale = 1u << 3;
+
+inline std::string sensor_path(std::string_view name) { return std::string(kSensorPathPrefix) + std::string(name); }
+
+// Maps magcald::errc codes (daemon/core/service.hpp) to the D-Bus error names; unknown codes -> kFailed.
+inline const char* error_name_for(std::string_view code) {
+    if (code == "unknown_sensor") return error::kUnknownSensor;
+    if (code == "already_running") return error::kAlreadyRunning;
+    if (code == "not_running") return error::kNotRunning;
+    if (code == "invalid_argument") return error::kInvalidArgument;
+    if (code == "not_allowed") return error::kNotAllowed;
+    if (code == "storage_failed") return error::kStorageFailed;
+    return error::kFailed;
+}
+
+}  // namespace magcald::dbus

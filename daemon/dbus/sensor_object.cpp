@@ -1,0 +1,202 @@
+#include "sensor_object.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "handler_guard.hpp"
+#include "names.hpp"
+
+namespace magcald::dbus {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+sdbus::Struct<double, double, double> triple(const magcal::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+std::vector<double> flat(const magcal::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+std::vector<double> flat(const magcal::Mat3& m) {
+    std::vector<double> out;
+    out.reserve(9);
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) out.push_back(m(r, c));   // row-major
+    return out;
+}
+double nan_unless_calibrated(const SensorView& v, double x) { return v.calibrated ? x : kNaN; }
+
+}  // namespace
+
+SensorObject::SensorObject(sdbus::IConnection& connection, std::string name, Context& context)
+    : AdaptorInterfaces(connection, sensor_path(name)), name_(std::move(name)), ctx_(context) {
+    gone_.name = name_;
+    gone_.state = SensorState::disabled;
+    gone_.field_platform_uT = gone_.raw_sensor_uT = magcal::Vec3::Constant(kNaN);
+    registerAdaptor();   // sdbus-c++ 1.x: last in the constructor
+    tracker_.changed(snapshot());
+}
+
+SensorObject::~SensorObject() { unregisterAdaptor(); }   // 1.x: first in the destructor
+
+const SensorView& SensorObject::view() {
+    const SensorView* v = ctx_.sensor_view(name_);
+    return v ? *v : gone_;
+}
+
+ChangeTracker::Snapshot SensorObject::snapshot() {
+    const SensorView& v = view();
+    const SweepReport* r = ctx_.sweep_report(name_);
+    std::string pending = r ? (r->verdict + fp(r->bias_uT) + fp(r->accepted) + fp(r->sigma_uT)) : "";
+    return {{"State", to_string(v.state)},
+            {"FaultReason", v.fault},
+            {"Device", v.location},
+            {"Field", fp(v.field_platform_uT)},
+            {"RawField", fp(v.raw_sensor_uT)},
+            {"Heading", fp(v.heading_deg)},
+            {"Disturbed", fp(v.disturbed)},
+            {"Bias", fp(v.bias_uT)},
+            {"Correction", fp(v.correction)},
+            {"Sigma", fp(nan_unless_calibrated(v, v.sigma_uT))},
+            {"Coverage", fp(v.coverage)},
+            {"MissingDirections", fp(v.missing_regions)},
+            {"Verdict", v.verdict},
+            {"Reasons", fp(v.reasons)},
+            {"CalibrationAge", fp(v.calibrated ? std::floor(v.calibration_age_s / 60.0) : kNaN)},   // minute steps
+            {"AlignmentAngle", fp(v.alignment_deg)},
+            {"PendingResult", pending},
+            {"RateHz", fp(v.rate_hz)},
+            {"SampleCount", fp(static_cast<unsigned long long>(v.counters.samples))},
+            {"MissedDeadlines", fp(static_cast<unsigned long long>(v.counters.missed_deadlines))},
+            {"ErrorCounts", fp(static_cast<unsigned long long>(v.counters.errors + v.counters.overflows +
+                                                                 v.counters.not_ready + v.counters.stuck +
+                                                                 v.counters.faults + v.counters.recoveries))}};
+}
+
+void SensorObject::emit_changes() {
+    auto names = tracker_.changed(snapshot());
+    if (!names.empty()) getObject().emitPropertiesChangedSignal(kSensorInterface, names);
+}
+
+// ---- methods ----
+
+void SensorObject::ResetCalibration() {
+    guarded("ResetCalibration", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "ResetCalibration");
+        throw_if_failed(ctx_.service().reset_calibration(name_));
+        ctx_.state_changed();
+    });
+}
+
+std::string SensorObject::History() {
+    return guarded("History", [&] {
+        auto json = ctx_.service().calibration_file_json(name_);
+        if (!json.ok()) throw sdbus::Error(error_name_for(json.error().code), json.error().message);
+        return json.value();
+    });
+}
+
+void SensorObject::Rollback(const uint32_t& n) {
+    guarded("Rollback", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "Rollback");
+        if (n == 0 || n > 1000)
+            throw sdbus::Error(error::kInvalidArgument,
+                               "Rollback: n must be 1 (the previous calibration) or more, as numbered by History");
+        throw_if_failed(ctx_.service().rollback_calibration(name_, static_cast<int>(n)));
+        ctx_.state_changed();
+    });
+}
+
+// ---- properties ----
+
+std::string SensorObject::Name() { return name_; }
+std::string SensorObject::State() {
+    return guarded("State", [&] { return std::string(to_string(view().state)); });
+}
+std::string SensorObject::FaultReason() {
+    return guarded("FaultReason", [&] { return view().fault; });
+}
+std::string SensorObject::Device() {
+    return guarded("Device", [&] { return view().location; });
+}
+sdbus::Struct<double, double, double> SensorObject::Field() {
+    return guarded("Field", [&] { return triple(view().field_platform_uT); });
+}
+sdbus::Struct<double, double, double> SensorObject::RawField() {
+    return guarded("RawField", [&] { return triple(view().raw_sensor_uT); });
+}
+double SensorObject::Heading() {
+    return guarded("Heading", [&] { return view().heading_deg; });
+}
+bool SensorObject::Disturbed() {
+    return guarded("Disturbed", [&] { return view().disturbed; });
+}
+std::vector<double> SensorObject::Bias() {
+    return guarded("Bias", [&] { return flat(view().bias_uT); });
+}
+std::vector<double> SensorObject::Correction() {
+    return guarded("Correction", [&] { return flat(view().correction); });
+}
+double SensorObject::Sigma() {
+    return guarded("Sigma", [&] { return nan_unless_calibrated(view(), view().sigma_uT); });
+}
+double SensorObject::Coverage() {
+    return guarded("Coverage", [&] { return view().coverage; });
+}
+std::vector<std::string> SensorObject::MissingDirections() {
+    return guarded("MissingDirections", [&] { return view().missing_regions; });
+}
+std::string SensorObject::Verdict() {
+    return guarded("Verdict", [&] { return view().verdict; });
+}
+std::vector<std::string> SensorObject::Reasons() {
+    return guarded("Reasons", [&] { return view().reasons; });
+}
+double SensorObject::CalibrationAge() {
+    return guarded("CalibrationAge", [&] { return nan_unless_calibrated(view(), view().calibration_age_s); });
+}
+double SensorObject::AlignmentAngle() {
+    return guarded("AlignmentAngle", [&] { return view().alignment_deg; });
+}
+std::map<std::string, sdbus::Variant> SensorObject::PendingResult() {
+    return guarded("PendingResult", [&] {
+        std::map<std::string, sdbus::Variant> out;
+        const SweepReport* r = ctx_.sweep_report(name_);
+        if (!r) return out;
+        out["verdict"] = sdbus::Variant(r->verdict);
+        out["reasons"] = sdbus::Variant(r->reasons);
+        out["explanations"] = sdbus::Variant(r->explanations);
+        out["bias_uT"] = sdbus::Variant(flat(r->bias_uT));
+        out["correction"] = sdbus::Variant(flat(r->correction));
+        out["sigma_uT"] = sdbus::Variant(r->sigma_uT);
+        out["residual_rms_uT"] = sdbus::Variant(r->residual_rms_uT);
+        out["coverage"] = sdbus::Variant(r->coverage);
+        out["samples"] = sdbus::Variant(static_cast<int32_t>(r->samples));
+        out["used_samples"] = sdbus::Variant(static_cast<int32_t>(r->used_samples));
+        out["alignment_deg"] = sdbus::Variant(r->alignment_deg);
+        out["accepted"] = sdbus::Variant(r->accepted);
+        return out;
+    });
+}
+double SensorObject::RateHz() {
+    return guarded("RateHz", [&] { return view().rate_hz; });
+}
+uint64_t SensorObject::SampleCount() {
+    return guarded("SampleCount", [&] { return static_cast<uint64_t>(view().counters.samples); });
+}
+uint64_t SensorObject::MissedDeadlines() {
+    return guarded("MissedDeadlines", [&] { return static_cast<uint64_t>(view().counters.missed_deadlines); });
+}
+std::map<std::string, uint64_t> SensorObject::ErrorCounts() {
+    return guarded("ErrorCounts", [&] {
+        const auto& c = view().counters;
+        return std::map<std::string, uint64_t>{{"errors", c.errors},
+                                               {"no_ack", c.no_ack},
+                                               {"timeouts", c.timeouts},
+                                               {"other_errors", c.other_errors},
+                                               {"overflows", c.overflows},
+                                               {"not_ready", c.not_ready},
+                                               {"stuck", c.stuck},
+                                               {"missed_deadlines", c.missed_deadlines},
+                                               {"faults", c.faults},
+                                               {"recoveries", c.recoveries}};
+    });
+}
+
+}  // namespace magcald::dbus

@@ -1,0 +1,62 @@
+#pragma once
+// /org/magcald/Magcald1/sensors/<name>, interface org.magcald.Sensor1 (dbus/org.magcald.Sensor1.xml).
+#include <string>
+
+#include <sdbus-c++/sdbus-c++.h>
+
+#include "context.hpp"
+#include "fingerprint.hpp"
+#include "sensor1-adaptor.h"
+
+namespace magcald::dbus {
+
+class SensorObject final
+    : public sdbus::AdaptorInterfaces<org::magcald::Sensor1_adaptor, sdbus::ManagedObject_adaptor> {
+public:
+    SensorObject(sdbus::IConnection& connection, std::string name, Context& context);
+    ~SensorObject();
+    SensorObject(const SensorObject&) = delete;
+    SensorObject& operator=(const SensorObject&) = delete;
+
+    const std::string& name() const { return name_; }
+    // Emits PropertiesChanged for the properties whose value changed since the last call. Loop thread.
+    void emit_changes();
+
+private:
+    const SensorView& view();
+    ChangeTracker::Snapshot snapshot();
+
+    // org.magcald.Sensor1
+    void ResetCalibration() override;
+    std::string History() override;
+    void Rollback(const uint32_t& n) override;
+    std::string Name() override;
+    std::string State() override;
+    std::string FaultReason() override;
+    std::string Device() override;
+    sdbus::Struct<double, double, double> Field() override;
+    sdbus::Struct<double, double, double> RawField() override;
+    double Heading() override;
+    bool Disturbed() override;
+    std::vector<double> Bias() override;
+    std::vector<double> Correction() override;
+    double Sigma() override;
+    double Coverage() override;
+    std::vector<std::string> MissingDirections() override;
+    std::string Verdict() override;
+    std::vector<std::string> Reasons() override;
+    double CalibrationAge() override;
+    double AlignmentAngle() override;
+    std::map<std::string, sdbus::Variant> PendingResult() override;
+    double RateHz() override;
+    uint64_t SampleCount() override;
+    uint64_t MissedDeadlines() override;
+    std::map<std::string, uint64_t> ErrorCounts() override;
+
+    std::string name_;
+    Context& ctx_;
+    ChangeTracker tracker_;
+    SensorView gone_;   // returned once the sensor left the configuration (until the object is removed)
+};
+
+}  // namespace magcald::dbus

@@ -1,0 +1,279 @@
+#include "event_loop.hpp"
+
+#include <poll.h>
+#include <signal.h>
+#include <sys/signalfd.h>
+#include <sys/timerfd.h>
+#include <systemd/sd-daemon.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <ctime>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include <sdbus-c++/sdbus-c++.h>
+#include <spdlog/spdlog.h>
+
+#include "frontend.hpp"
+#include "names.hpp"
+#include "service.hpp"
+
+namespace magcald {
+namespace {
+
+// A file descriptor closed on scope exit.
+struct Fd {
+    int fd = -1;
+    explicit Fd(int f) : fd(f) {}
+    ~Fd() {
+        if (fd >= 0) ::close(fd);
+    }
+    Fd(const Fd&) = delete;
+    Fd& operator=(const Fd&) = delete;
+};
+
+std::unique_ptr<sdbus::IConnection> open_bus(const std::string& bus) {
+    if (bus == "system") return sdbus::createSystemBusConnection();
+    if (bus == "session") return sdbus::createSessionBusConnection();
+    return sdbus::createSessionBusConnectionWithAddress(bus);
+}
+
+void apply_log_level(const std::string& level) {
+    auto l = spdlog::level::from_str(level);
+    spdlog::set_level(l);
+}
+
+class Loop {
+public:
+    Loop(Config config, const LoopOptions& options) : options_(options), config_(std::move(config)) {}
+    int run();
+
+private:
+    bool handle_signals();   // false: stop
+    void reload();
+    void on_timer();
+    void process_service();
+    void notify_status();
+    void settle_probes();
+
+    LoopOptions options_;
+    Config config_;
+    std::unique_ptr<sdbus::IConnection> bus_;
+    std::unique_ptr<Service> service_;
+    std::unique_ptr<dbus::Frontend> frontend_;
+    int signal_fd_ = -1;
+    int timer_fd_ = -1;
+    bool watchdog_ = false;
+    std::string last_status_;
+};
+
+void Loop::process_service() {
+    ProcessResult r = service_->process();
+    frontend_->begin_iteration();
+    frontend_->publish(r);
+}
+
+// The acquisition workers probe every chip as they start; a probe that fails arrives as an event. READY=1
+// waits until events have been quiet for a moment (at most 2 s), so the first STATUS tells the truth.
+void Loop::settle_probes() {
+    using namespace std::chrono;
+    const auto start = steady_clock::now();
+    auto last_event = start;
+    while (true) {
+        auto now = steady_clock::now();
+        if (now - start > 2s || (now - start > 500ms && now - last_event > 300ms)) break;
+        pollfd fd{service_->wake_fd(), POLLIN, 0};
+        if (::poll(&fd, 1, 100) > 0 && (fd.revents & POLLIN)) {
+            process_service();
+            last_event = steady_clock::now();
+        }
+    }
+}
+
+void Loop::notify_status() {
+    std::string status = service_->status_summary();
+    if (status == last_status_) return;
+    last_status_ = status;
+    sd_notifyf(0, "STATUS=%s", status.c_str());
+}
+
+void Loop::on_timer() {
+    uint64_t expirations = 0;
+    if (::read(timer_fd_, &expirations, sizeof expirations) < 0 && errno != EAGAIN)
+        spdlog::warn("timerfd read: {}", std::strerror(errno));
+    process_service();   // also checks sweep timeouts when no sample arrives
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    frontend_->flush_samples(static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec, 200'000'000);
+    frontend_->emit_property_changes();
+    notify_status();
+    if (watchdog_) sd_notify(0, "WATCHDOG=1");   // only a loop that turns pings
+}
+
+void Loop::reload() {
+    spdlog::info("SIGHUP: reloading {}", options_.config_dir.string());
+    ConfigLoad load = load_config(options_.config_dir);
+    if (!load.ok()) {
+        for (const auto& m : load.errors) spdlog::error("reload refused: {}", m.to_string());
+        spdlog::error("reload refused: the running configuration stays in force");
+        return;
+    }
+    std::string old_bus = service_->config().dbus.bus;
+    std::string level = load.config.daemon.log_level;
+    magcal::Status st = service_->reload(std::move(load.config));
+    if (!st.ok()) {
+        spdlog::error("reload refused: {} (the running configuration stays in force)", st.error().message);
+        return;
+    }
+    if (service_->config().dbus.bus != old_bus)
+        spdlog::warn("reload: [dbus] bus changed; that takes effect at the next restart");
+    apply_log_level(level);
+    frontend_->sync_sensor_objects();
+    spdlog::info("reload: configuration applied ({} sensors)", service_->sensor_names().size());
+}
+
+bool Loop::handle_signals() {
+    signalfd_siginfo si{};
+    while (::read(signal_fd_, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
+        if (si.ssi_signo == SIGHUP) {
+            sd_notify(0, "RELOADING=1");
+            reload();
+            sd_notify(0, "READY=1");
+        } else {
+            spdlog::info("{}: shutting down", si.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT");
+            return false;
+        }
+    }
+    return true;
+}
+
+int Loop::run() {
+    apply_log_level(config_.daemon.log_level);
+    Fd sigfd(-1), timerfd(-1);
+    {
+        sigset_t set;
+        sigemptyset(&set);
+        sigaddset(&set, SIGTERM);
+        sigaddset(&set, SIGINT);
+        sigaddset(&set, SIGHUP);
+        sigfd.fd = signalfd(-1, &set, SFD_NONBLOCK | SFD_CLOEXEC);
+        timerfd.fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+        if (sigfd.fd < 0 || timerfd.fd < 0) {
+            spdlog::critical("signalfd/timerfd: {}", std::strerror(errno));
+            return 1;
+        }
+        signal_fd_ = sigfd.fd;
+        timer_fd_ = timerfd.fd;
+    }
+
+    try {
+        bus_ = open_bus(config_.dbus.bus);
+    } catch (const sdbus::Error& e) {
+        spdlog::critical("cannot connect to the D-Bus {} bus: {}", config_.dbus.bus, e.getMessage());
+        return 1;
+    }
+
+    ServiceOptions sopts;
+    sopts.software_version = MAGCALD_VERSION;
+    service_ = std::make_unique<Service>(config_, sopts);
+    frontend_ = std::make_unique<dbus::Frontend>(*bus_, *service_, MAGCALD_VERSION);
+    frontend_->sync_sensor_objects();
+    for (const auto& problem : service_->start()) spdlog::warn("{}", problem);
+    settle_probes();
+
+    try {
+        bus_->requestName(dbus::kBusName);   // objects exist before anyone can call us
+    } catch (const sdbus::Error& e) {
+        spdlog::critical("cannot own {} on the {} bus: {} (another magcald running? bus policy installed?)",
+                         dbus::kBusName, config_.dbus.bus, e.getMessage());
+        service_->stop();
+        return 1;
+    }
+
+    uint64_t wd_usec = 0;
+    watchdog_ = sd_watchdog_enabled(0, &wd_usec) > 0;
+    double period_s = 1.0 / std::clamp(options_.property_rate_hz, 0.2, 10.0);
+    if (watchdog_) period_s = std::min(period_s, static_cast<double>(wd_usec) / 1e6 / 3.0);
+    itimerspec its{};
+    its.it_interval.tv_sec = static_cast<time_t>(period_s);
+    its.it_interval.tv_nsec = static_cast<long>(std::fmod(period_s, 1.0) * 1e9);
+    its.it_value = its.it_interval;
+    timerfd_settime(timer_fd_, 0, &its, nullptr);
+
+    last_status_ = service_->status_summary();
+    sd_notifyf(0, "READY=1\nSTATUS=%s", last_status_.c_str());
+    spdlog::info("magcald {} ready on the {} bus as {}: {}", MAGCALD_VERSION, config_.dbus.bus, dbus::kBusName,
+                 last_status_);
+
+    int exit_code = 0;
+    for (bool running = true; running;) {
+        // At most a burst of D-Bus messages per turn, so a flood of callers cannot starve the samples;
+        // when the burst was cut short, poll without blocking (sd-bus may hold read messages already).
+        bool more = false;
+        try {
+            frontend_->begin_iteration();
+            for (int i = 0; i < 64 && (more = bus_->processPendingRequest()); ++i) frontend_->begin_iteration();
+        } catch (const sdbus::Error& e) {
+            spdlog::critical("D-Bus connection failed: {}", e.getMessage());
+            exit_code = 1;
+            break;
+        }
+        auto pd = bus_->getEventLoopPollData();   // recomputed every iteration (POLLOUT, timeouts)
+        pollfd fds[4] = {{pd.fd, static_cast<short>(pd.events), 0},
+                         {service_->wake_fd(), POLLIN, 0},
+                         {timer_fd_, POLLIN, 0},
+                         {signal_fd_, POLLIN, 0}};
+        int n = ::poll(fds, 4, more ? 0 : pd.getPollTimeout());
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            spdlog::critical("poll: {}", std::strerror(errno));
+            exit_code = 1;
+            break;
+        }
+        try {
+            if (fds[1].revents & POLLIN) process_service();
+            if (fds[2].revents & POLLIN) on_timer();
+            if (fds[3].revents & POLLIN) running = handle_signals();
+        } catch (const sdbus::Error& e) {
+            spdlog::error("D-Bus emission failed: {}", e.getMessage());
+        } catch (const std::exception& e) {
+            spdlog::error("main loop: {}", e.what());
+        }
+    }
+
+    sd_notify(0, "STOPPING=1");
+    service_->stop();   // workers stop; stores are synchronous, so every accepted calibration is on disk
+    try {
+        bus_->releaseName(dbus::kBusName);
+    } catch (const sdbus::Error&) {
+    }
+    frontend_.reset();
+    service_.reset();
+    spdlog::info("magcald stopped");
+    return exit_code;
+}
+
+}  // namespace
+
+void block_loop_signals() {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGHUP);
+    pthread_sigmask(SIG_BLOCK, &set, nullptr);
+    ::signal(SIGPIPE, SIG_IGN);
+}
+
+int run_daemon(Config config, const LoopOptions& options) {
+    Loop loop(std::move(config), options);
+    return loop.run();
+}
+
+}  // namespace magcald

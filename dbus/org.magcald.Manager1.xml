@@ -1,0 +1,210 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!DOCTYPE node PUBLIC "-//freedesktop//DTD D-BUS Object Introspection 1.0//EN"
+ "http://www.freedesktop.org/standards/dbus/1.0/introspect.dtd">
+<!--
+  org.magcald.Manager1 — the magcald daemon's manager object.
+
+  Bus name:  org.magcald.Magcald1 (system bus by default)
+  Object:    /org/magcald/Magcald1, which also implements org.freedesktop.DBus.ObjectManager
+             (GetManagedObjects lists every sensor object with its org.magcald.Sensor1 properties).
+  Sensors:   /org/magcald/Magcald1/sensors/<name>, interface org.magcald.Sensor1 (see org.magcald.Sensor1.xml).
+
+  Frames and conventions
+    Platform frame: x forward, y right, z down. Headings are degrees in [0, 360), clockwise from north
+    seen from above (0 = north, 90 = east). Magnetic heading is relative to magnetic north; true heading
+    adds the declination (east positive).
+    Sentinels: a heading or accuracy that is not known is NaN (never 0). A vector that is not known is
+    (NaN, NaN, NaN). An unknown or not-configured double is NaN unless stated otherwise.
+
+  Authorization
+    Reading properties, ClaimStream/ReleaseStream and the Samples signal are open to every client.
+    Methods that change state (StartCalibration, CancelCalibration, AcceptCalibration,
+    ForceAcceptCalibration, SetAttitude, and Sensor1.ResetCalibration/Rollback) are
+    allowed for uid 0 and for members of the configured control group ([daemon] control_group,
+    default "magcal"), checked from the caller's credentials by the daemon (and by the system bus
+    policy); everyone else gets org.freedesktop.DBus.Error.AccessDenied.
+
+  Errors (each with a message a person can act on)
+    org.magcald.Error.UnknownSensor    a sensor name that is not configured
+    org.magcald.Error.AlreadyRunning   a calibration sweep is already running
+    org.magcald.Error.NotRunning       no calibration sweep is running, no result is waiting, or no stream claim
+    org.magcald.Error.InvalidArgument  NaN/inf, wrong-length arrays, empty or duplicate names, out of range
+    org.magcald.Error.NotAllowed       the request is valid but the state forbids it (e.g. accepting a
+                                       rejected result, calibrating a disabled sensor)
+    org.magcald.Error.StorageFailed    the calibration could not be written to the state directory
+    org.magcald.Error.Failed           anything else (an internal error; the message says what)
+    org.freedesktop.DBus.Error.AccessDenied  caller is neither root nor in the control group
+-->
+<node name="/org/magcald/Magcald1">
+  <interface name="org.magcald.Manager1">
+
+    <!-- Start a calibration sweep. sensors: names of the sensors to calibrate; empty = every enabled sensor.
+         Samples then stream into each sensor's moment accumulator; watch CalibrationProgress and each sensor's
+         Coverage / MissingDirections. The sweep ends by itself when every selected sensor has the coverage and
+         samples it needs, or fails after [calibration] timeout_s.
+         Errors: AlreadyRunning, UnknownSensor, InvalidArgument (duplicate or empty names),
+         NotAllowed (a selected sensor is disabled), AccessDenied. -->
+    <method name="StartCalibration">
+      <arg type="as" name="sensors" direction="in"/>
+    </method>
+
+    <!-- Cancel the running sweep; every sensor keeps the calibration in force before it.
+         Errors: NotRunning, AccessDenied. -->
+    <method name="CancelCalibration"/>
+
+    <!-- Apply and store the sweep results of these sensors (empty = every sensor whose result is good).
+         Only a "good" result is accepted here; use ForceAcceptCalibration for a "poor" one. A rejected result is
+         never applied. The previous calibration stays in force (and in the history) until this call succeeds.
+         Either every named result is acceptable and all are stored, or nothing changes.
+         Errors: UnknownSensor, InvalidArgument (a sensor that was not in the sweep; duplicate or empty names),
+         NotRunning (no finished sweep, or it is still collecting), NotAllowed (poor or rejected), StorageFailed,
+         AccessDenied. -->
+    <method name="AcceptCalibration">
+      <arg type="as" name="sensors" direction="in"/>
+    </method>
+
+    <!-- Like AcceptCalibration but also applies "poor" results (never "rejected" ones). -->
+    <method name="ForceAcceptCalibration">
+      <arg type="as" name="sensors" direction="in"/>
+    </method>
+
+    <!-- Optional tilt input: the gravity vector measured by an accelerometer, platform frame (x forward, y right,
+         z down; any unit, only the direction is used; a level platform at rest gives (0, 0, +g)).
+         Headings are tilt-compensated with it until the next call. (0, 0, 0) clears it (headings assume a
+         level platform again). Errors: InvalidArgument (NaN/inf), AccessDenied. -->
+    <method name="SetAttitude">
+      <arg type="d" name="gravity_platform_x" direction="in"/>
+      <arg type="d" name="gravity_platform_y" direction="in"/>
+      <arg type="d" name="gravity_platform_z" direction="in"/>
+    </method>
+
+    <!-- Ask for the Samples signal. The daemon sends Samples only while at least one client holds a claim.
+         A client's claims are released by ReleaseStream or automatically when it leaves the bus.
+         Calling it twice from one connection counts once. Open to everyone. -->
+    <method name="ClaimStream"/>
+
+    <!-- Drop this connection's stream claim. Errors: NotRunning (this connection holds no claim). -->
+    <method name="ReleaseStream"/>
+
+    <!-- One batch per acquisition cycle, only while some client holds a stream claim.
+         time_us: cycle timestamp, µs of CLOCK_MONOTONIC.
+         samples: one entry per sensor read in this cycle:
+           name      sensor name
+           time_us   the sample's timestamp, µs of CLOCK_MONOTONIC (lockstep across sensors of one cycle)
+           field     calibrated field, µT, platform frame (NaN when the sample is unusable)
+           raw       raw field, µT, sensor frame
+           heading   this sensor's magnetic heading, degrees [0, 360) (NaN unknown)
+           flags     bit 0: no usable field (overflow or invalid sample; field is NaN), bit 1: the sensor is
+                     disturbed (see Sensor1.Disturbed), bit 2: uncalibrated (identity calibration applied),
+                     bit 3: reserved (0)
+         heading:          array magnetic heading, degrees (NaN unknown)
+         true_heading:     heading + declination, degrees (NaN unknown)
+         heading_accuracy: 1-σ uncertainty of heading, degrees (NaN unknown) -->
+    <signal name="Samples">
+      <arg type="t" name="time_us"/>
+      <arg type="a(st(ddd)(ddd)du)" name="samples"/>
+      <arg type="d" name="heading"/>
+      <arg type="d" name="true_heading"/>
+      <arg type="d" name="heading_accuracy"/>
+    </signal>
+
+    <!-- Software version of the daemon, e.g. "0.1.0". -->
+    <property name="Version" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="const"/>
+    </property>
+
+    <!-- Object paths of every configured sensor, in config order (enabled or not). -->
+    <property name="Sensors" type="ao" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Sweep state: "idle" (none since start), "collecting" (a sweep runs), "fitted" (results wait for
+         AcceptCalibration, see each sensor's PendingResult), "accepted", "cancelled", "failed" (see
+         CalibrationMessage). -->
+    <property name="CalibrationState" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Progress of the running (or last) sweep, 0..1 (the slowest selected sensor's progress). 0 when idle. -->
+    <property name="CalibrationProgress" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Names of the sensors in the running (or last) sweep; empty when none. -->
+    <property name="CalibrationSensors" type="as" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Why the last sweep failed (a sentence a person can act on); empty otherwise. -->
+    <property name="CalibrationMessage" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Configured location: latitude (degrees, north positive), longitude (degrees, east positive), altitude
+         (metres above the WGS-84 ellipsoid); (NaN, NaN, NaN) when [field] norm_uT is used instead. -->
+    <property name="Location" type="(ddd)" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Reference field magnitude Hm the fits are scaled to, µT (from the magnetic model at the configured
+         location, or [field] norm_uT). -->
+    <property name="FieldNorm" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Where FieldNorm comes from: "model" (magnetic model at [location]) or "config" ([field] norm_uT). -->
+    <property name="FieldNormSource" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Magnetic declination at the configured location, degrees, east positive; NaN when no location is
+         configured (TrueHeading is then NaN too). -->
+    <property name="Declination" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- A warning about the reference field, e.g. the date is outside the magnetic model's validity, or the
+         location is too close to a magnetic pole for a heading; empty when there is none. -->
+    <property name="FieldWarning" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Magnetic inclination (dip), degrees, down positive; NaN when no location is configured. -->
+    <property name="Inclination" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Array magnetic heading of the platform, degrees [0, 360); NaN when unknown (no calibrated healthy sensor,
+         or the field is too steep for a heading). Updated at most a few times per second here; every sample is in
+         the Samples signal. -->
+    <property name="Heading" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Heading + Declination, degrees [0, 360); NaN when either is unknown. -->
+    <property name="TrueHeading" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- 1-σ uncertainty of Heading, degrees; NaN when Heading is unknown. -->
+    <property name="HeadingAccuracy" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Magnetic disturbance: "none", "external" (all sensors see it) or "local" (some sensors see it: see
+         each sensor's Disturbed property). -->
+    <property name="Disturbance" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Number of client connections holding a stream claim. -->
+    <property name="StreamClients" type="u" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Acquisition events lost since start because the main loop fell behind (bounded queue). -->
+    <property name="DroppedEvents" type="t" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+  </interface>
+</node>

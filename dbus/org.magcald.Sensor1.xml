@@ -1,0 +1,160 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!DOCTYPE node PUBLIC "-//freedesktop//DTD D-BUS Object Introspection 1.0//EN"
+ "http://www.freedesktop.org/standards/dbus/1.0/introspect.dtd">
+<!--
+  org.magcald.Sensor1 — one magnetometer, at /org/magcald/Magcald1/sensors/<name> on org.magcald.Magcald1.
+
+  Frames: "sensor frame" is the chip's own axes; "platform frame" is x forward, y right, z down, reached
+  through the sensor's configured mounting rotation. Units: µT for fields, degrees for angles.
+  Sentinels: NaN for a double that is not known, (NaN, NaN, NaN) for an unknown vector, "" for an unknown
+  string. Headings are degrees [0, 360) clockwise from magnetic north.
+
+  The calibration properties (Bias, Correction, Sigma, CalibrationAge) describe the calibration IN FORCE. A sweep's result that waits for AcceptCalibration is in PendingResult.
+  Errors and authorization: see org.magcald.Manager1.xml.
+-->
+<node>
+  <interface name="org.magcald.Sensor1">
+
+    <!-- Forget the calibration in force: the sensor goes back to the identity calibration ("uncalibrated").
+         The stored file is kept in the history (Rollback 1 restores it). Errors: StorageFailed, AccessDenied. -->
+    <method name="ResetCalibration"/>
+
+    <!-- The sensor's calibration file as stored in the state directory (magcald's JSON document): the
+         calibration in force ("current", absent after a reset) and the earlier ones ("history", newest first),
+         each with its provenance (time, location, model, Hm, samples, verdict, quality, software version,
+         sensor identity). This is also what `magcalctl export` writes. Errors: StorageFailed. -->
+    <method name="History">
+      <arg type="s" name="json" direction="out"/>
+    </method>
+
+    <!-- Put history entry n (1 = the newest entry of History's "history", the previous calibration) back in
+         force; the calibration in force takes its place in the history. Errors: InvalidArgument (n = 0 or no such
+         entry), StorageFailed, AccessDenied. -->
+    <method name="Rollback">
+      <arg type="u" name="n" direction="in"/>
+    </method>
+
+    <!-- Configured name (the last element of the object path). -->
+    <property name="Name" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="const"/>
+    </property>
+
+    <!-- "ok" (reading, calibrated), "uncalibrated" (reading, identity calibration), "calibrating" (in a running
+         sweep), "faulted" (reads fail; retried with backoff, see FaultReason), "disabled" (enabled = false). -->
+    <property name="State" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Why the sensor is faulted (the last error, a short sentence, e.g. "no acknowledge from 0x1e"), or a
+         storage problem with its calibration file; "" otherwise. -->
+    <property name="FaultReason" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Where the chip is, from config: "/dev/i2c-1 mux 0x70 ch 0 addr 0x1e". -->
+    <property name="Device" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Latest calibrated field, µT, platform frame (calibration and mounting applied); NaN vector when there
+         is no valid sample yet. Updated at most a few times per second. -->
+    <property name="Field" type="(ddd)" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Latest raw field, µT, sensor frame (counts / gain, nothing else applied); NaN vector when none. -->
+    <property name="RawField" type="(ddd)" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- This sensor's magnetic heading, degrees [0, 360); NaN when unknown. -->
+    <property name="Heading" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- True when this sensor's latest sample departs from the reference field more than its noise explains. -->
+    <property name="Disturbed" type="b" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Hard-iron bias b of the calibration in force, µT, sensor frame: 3 values (x, y, z); zeros when
+         uncalibrated. h = Correction · (raw − Bias). -->
+    <property name="Bias" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Correction matrix A⁻¹ of the calibration in force, 9 values, row-major; identity when uncalibrated. -->
+    <property name="Correction" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Estimated per-axis noise σ̂ of the calibration in force, µT; NaN when uncalibrated. -->
+    <property name="Sigma" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Sphere coverage, 0..1 (fraction of the geodesic cells holding a sample): during a sweep the running
+         coverage of this sensor, otherwise the coverage of the calibration in force (0 when uncalibrated). -->
+    <property name="Coverage" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Directions still lacking samples in the running sweep, as hints for a person, e.g. "up", "down",
+         "north-east level", "upside down"; empty when none or no sweep runs. -->
+    <property name="MissingDirections" type="as" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Verdict of the last sweep result of this sensor, else of the calibration in force: "good", "poor",
+         "rejected" (a rejected result is never in force), or "" when there is none. -->
+    <property name="Verdict" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Machine-readable reasons behind Verdict, e.g. "poor_coverage", "noise_too_high"; empty when none. -->
+    <property name="Reasons" type="as" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Age of the calibration in force, seconds since it was accepted; NaN when uncalibrated. -->
+    <property name="CalibrationAge" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Rotation of this sensor relative to the array found by the last multi-sensor sweep (inter-sensor
+         alignment, on top of the configured mounting), degrees; NaN when not estimated. -->
+    <property name="AlignmentAngle" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- This sensor's result of the last finished sweep (empty dict before any sweep ended or when the sensor
+         was not in it). Keys: "verdict" (s), "reasons" (as), "explanations" (as, one sentence per reason),
+         "bias_uT" (ad, 3), "correction" (ad, 9, row-major A⁻¹), "sigma_uT" (d), "residual_rms_uT" (d),
+         "coverage" (d, 0..1), "samples" (i), "used_samples" (i), "alignment_deg" (d, NaN when not estimated),
+         "accepted" (b, whether it is now in force). -->
+    <property name="PendingResult" type="a{sv}" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Configured output rate, Hz. -->
+    <property name="RateHz" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Valid samples read since the daemon started. -->
+    <property name="SampleCount" type="t" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Acquisition deadlines missed since start (the read came later than one period after its deadline). -->
+    <property name="MissedDeadlines" type="t" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Counters since start: "errors" (all failed reads), "no_ack", "timeouts", "other_errors", "overflows",
+         "not_ready", "stuck", "missed_deadlines", "faults" (times it became faulted), "recoveries". -->
+    <property name="ErrorCounts" type="a{st}" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+  </interface>
+</node>

@@ -1,0 +1,40 @@
+# systemd/: the unit, the sysusers.d user, the udev rule. Installed where Debian 12 looks for them
+# (paths from systemd.pc / udev.pc; override the cache variables for other layouts).
+pkg_get_variable(_unitdir systemd systemdsystemunitdir)
+pkg_get_variable(_sysusersdir systemd sysusersdir)
+pkg_get_variable(_udevdir udev udevdir)
+if(NOT _unitdir)
+  set(_unitdir /lib/systemd/system)
+endif()
+if(NOT _sysusersdir)
+  set(_sysusersdir /usr/lib/sysusers.d)
+endif()
+if(NOT _udevdir)
+  set(_udevdir /lib/udev)
+endif()
+set(MAGCALD_SYSTEMD_UNIT_DIR "${_unitdir}" CACHE PATH "systemd system unit directory")
+set(MAGCALD_SYSUSERS_DIR "${_sysusersdir}" CACHE PATH "sysusers.d directory")
+set(MAGCALD_UDEV_RULES_DIR "${_udevdir}/rules.d" CACHE PATH "udev rules directory")
+
+# The installed unit runs the installed binary: ExecStart is filled in at install time, so
+# `cmake --install BUILD --prefix /usr` gives ExecStart=/usr/sbin/magcald whatever the configure-time prefix.
+install(CODE "
+  set(MAGCALD_EXEC_PATH \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_SBINDIR}/magcald\")
+  configure_file(\"${CMAKE_CURRENT_SOURCE_DIR}/magcald.service.in\" \"${CMAKE_CURRENT_BINARY_DIR}/install/magcald.service\" @ONLY)
+")
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/install/magcald.service DESTINATION ${MAGCALD_SYSTEMD_UNIT_DIR})
+install(FILES magcald.sysusers.conf DESTINATION ${MAGCALD_SYSUSERS_DIR} RENAME magcald.conf)
+install(FILES 60-magcald-i2c.rules DESTINATION ${MAGCALD_UDEV_RULES_DIR})
+
+# systemd-analyze verify needs an ExecStart that exists: a copy of the unit running the build tree's binary,
+# checked by the systemd.verify_unit test (tests/integration/daemon_tests.cmake; tests are registered there
+# because this directory is added before include(CTest)).
+if(TARGET magcald)
+  set(MAGCALD_EXEC_PATH "$<TARGET_FILE:magcald>")
+else()
+  set(MAGCALD_EXEC_PATH "/bin/true")
+endif()
+configure_file(magcald.service.in ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service.in @ONLY)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service
+     INPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service.in)
+set(MAGCALD_VERIFY_UNIT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service CACHE INTERNAL "unit copy for systemd-analyze verify")

@@ -1,0 +1,64 @@
+#!/bin/bash
+# Authorization from the caller's credentials (the private bus itself allows everything):
+#   - uid 65534 (nobody) without groups gets org.freedesktop.DBus.Error.AccessDenied for every state-changing
+#     method (StartCalibration, CancelCalibration, AcceptCalibration, ForceAcceptCalibration, SetAttitude,
+#     Sensor1.ResetCalibration, Sensor1.Rollback), and can still read properties and History
+#   - the same uid with the control group ("users", gid 100, as configured) as a supplementary group passes
+#     the check (it gets the state's answer, e.g. NotRunning, or success)
+#   - root may do everything
+[ "$(id -u)" = 0 ] || { echo "SKIP: running a client as another uid (setpriv) needs root"; exit 77; }
+source "$(dirname "$0")/daemon_harness.sh"
+
+CONTROL_GROUP=users
+gid=$(getent group "$CONTROL_GROUP" | cut -d: -f3)
+[ -n "$gid" ] || fail "group $CONTROL_GROUP does not exist on this machine"
+start_bus
+write_config
+start_magcald
+
+as_nobody() { setpriv --reuid=65534 --regid=65534 --clear-groups "$@"; }
+as_member() { setpriv --reuid=65534 --regid=65534 --groups="$gid" "$@"; }
+send() { dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME "$@" 2>&1; }
+
+denied=0
+for call in "$MPATH $MIFACE.StartCalibration array:string:" \
+            "$MPATH $MIFACE.CancelCalibration" \
+            "$MPATH $MIFACE.AcceptCalibration array:string:" \
+            "$MPATH $MIFACE.ForceAcceptCalibration array:string:" \
+            "$MPATH $MIFACE.SetAttitude double:0 double:0 double:9.81" \
+            "$MPATH/sensors/s00 $SIFACE.ResetCalibration" \
+            "$MPATH/sensors/s00 $SIFACE.Rollback uint32:1"; do
+    # shellcheck disable=SC2086
+    out=$(as_nobody dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $call 2>&1) &&
+        fail "nobody was allowed: $call"
+    grep -q "org.freedesktop.DBus.Error.AccessDenied" <<<"$out" || fail "nobody: $call gave: $out"
+    denied=$((denied + 1))
+done
+log "uid 65534 without the control group: $denied/7 state-changing methods denied"
+[ "$(mprop CalibrationState)" = 's "idle"' ] || fail "a denied StartCalibration changed the state"
+
+# Reading stays open.
+as_nobody busctl --address="$BUS_ADDR" get-property $NAME $MPATH $MIFACE FieldNorm >/dev/null || fail "nobody cannot read FieldNorm"
+as_nobody busctl --address="$BUS_ADDR" get-property $NAME $MPATH/sensors/s05 $SIFACE State >/dev/null || fail "nobody cannot read State"
+as_nobody busctl --address="$BUS_ADDR" call $NAME $MPATH/sensors/s05 $SIFACE History >/dev/null || fail "nobody cannot call History"
+as_nobody busctl --address="$BUS_ADDR" call $NAME $MPATH $MIFACE ClaimStream >/dev/null || fail "nobody cannot claim the stream"
+log "uid 65534 can read properties, History and claim the stream"
+
+# A member of the control group passes the check.
+out=$(as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.CancelCalibration 2>&1) || true
+grep -q org.magcald.Error.NotRunning <<<"$out" || fail "group member CancelCalibration: expected NotRunning, got: $out"
+as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.StartCalibration array:string:s00 >/dev/null ||
+    fail "group member could not start a calibration"
+[ "$(mprop CalibrationState)" = 's "collecting"' ] || fail "after the member's StartCalibration the state is $(mprop CalibrationState)"
+out=$(as_nobody dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.CancelCalibration 2>&1) || true
+grep -q AccessDenied <<<"$out" || fail "nobody could cancel a running sweep: $out"
+as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.CancelCalibration >/dev/null ||
+    fail "group member could not cancel"
+log "uid 65534 in group $CONTROL_GROUP (gid $gid): CancelCalibration -> NotRunning, Start + Cancel allowed"
+
+# Root may.
+mcall SetAttitude ddd 0 0 9.81 || fail "root SetAttitude failed"
+mcall SetAttitude ddd 0 0 0 || fail "root could not clear the attitude"
+grep -q "denied to" "$LOG" || fail "denials are not logged"
+stop_magcald
+log "PASS"
