@@ -22,11 +22,25 @@ enum class I2cErrorKind {
 
 const char* to_string(I2cErrorKind kind);
 
+// Number of kinds (for per-kind counter arrays indexed by static_cast<size_t>(kind)).
+inline constexpr std::size_t kI2cErrorKindCount = static_cast<std::size_t>(I2cErrorKind::invalid) + 1;
+
+// errno -> kind, as hardware.md §3.5 reads the kernel's fault codes (ENXIO and EREMOTEIO: no_ack).
+I2cErrorKind error_kind_from_errno(int os_errno);
+
 struct I2cError {
     I2cErrorKind kind = I2cErrorKind::none;
     int os_errno = 0;
+    // Non-zero: the transfer that failed was the TCA9548A select/deselect write to this mux address,
+    // not the transfer to the device itself.
+    std::uint8_t at_mux = 0;
     explicit operator bool() const { return kind != I2cErrorKind::none; }  // true when there IS an error
 };
+
+// An error from an errno value (0 gives "no error").
+I2cError i2c_error_from_errno(int os_errno);
+// "no_ack (ENXIO: No such device or address)", "no_ack at mux 0x70 (...)", "none".
+std::string describe(const I2cError& error);
 
 class I2cBus {
 public:

@@ -1,0 +1,246 @@
+#include "io/hmc58xx.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace magcal::io {
+namespace {
+
+std::int16_t be16(const std::uint8_t* p) { return static_cast<std::int16_t>((p[0] << 8) | p[1]); }
+
+// Data registers to X, Y, Z counts (5883L/5983 store X, Z, Y).
+std::array<std::int16_t, 3> decode(const std::array<std::uint8_t, 6>& d, bool xzy) {
+    const std::int16_t a = be16(&d[0]), b = be16(&d[2]), c = be16(&d[4]);
+    return xzy ? std::array<std::int16_t, 3>{a, c, b} : std::array<std::int16_t, 3>{a, b, c};
+}
+
+bool any_overflow(const std::array<std::int16_t, 3>& c) {
+    return c[0] == hmc_reg::overflow_code || c[1] == hmc_reg::overflow_code || c[2] == hmc_reg::overflow_code;
+}
+
+}  // namespace
+
+Hmc58xx::Hmc58xx(std::shared_ptr<I2cBus> bus, HmcConfig config, DriverClock clock)
+    : bus_(std::move(bus)), config_(config), clock_(std::move(clock)) {
+    if (auto code = hmc_rate_code_for(config_.variant, config_.rate_hz)) rate_code_ = *code;
+}
+
+double Hmc58xx::counts_per_gauss() const {
+    return hmc_variant_info(config_.variant).counts_per_gauss[static_cast<std::size_t>(config_.gain & 7)];
+}
+
+double Hmc58xx::output_rate_hz() const {
+    return hmc_variant_info(config_.variant).rates_hz[static_cast<std::size_t>(rate_code_)];
+}
+
+std::string Hmc58xx::describe() const {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%s@0x%02x on ", std::string(hmc_variant_info(config_.variant).name).c_str(),
+                  config_.address);
+    return buf + bus_->describe();
+}
+
+Error Hmc58xx::bus_error(const I2cError& e, const char* what) {
+    ++counters_.bus_errors[static_cast<std::size_t>(e.kind)];
+    verify_pending_ = true;   // whatever happened, check the chip's registers before trusting data again
+    return Error{to_string(e.kind), describe() + ": " + what + " failed: " + io::describe(e)};
+}
+
+Status Hmc58xx::check_config() const {
+    const auto& info = hmc_variant_info(config_.variant);
+    if (config_.gain < 0 || config_.gain > 7) return Status::fail("invalid_config", "gain must be 0..7");
+    if (!hmc_rate_code_for(config_.variant, config_.rate_hz)) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "rate_hz %.3g is above the %s's fastest output rate", config_.rate_hz,
+                      std::string(info.name).c_str());
+        return Status::fail("invalid_config", buf);
+    }
+    if (config_.averaging_log2 < 0 || config_.averaging_log2 > 3)
+        return Status::fail("invalid_config", "averaging_log2 must be 0..3");
+    if (config_.address > 0x7f) return Status::fail("invalid_config", "address must be 7-bit");
+    return {};
+}
+
+std::array<std::uint8_t, 3> Hmc58xx::wanted_registers(std::uint8_t ms, int gain, bool idle) const {
+    const auto& info = hmc_variant_info(config_.variant);
+    const std::uint8_t cra = static_cast<std::uint8_t>(
+        (((config_.averaging_log2 & 3) << 5) | (rate_code_ << 2) | (ms & 3)) & info.cra_writable_mask);
+    const std::uint8_t crb = static_cast<std::uint8_t>((gain & 7) << 5);
+    const std::uint8_t mr = idle ? hmc_reg::mode_idle : hmc_reg::mode_continuous;
+    return {cra, crb, mr};
+}
+
+void Hmc58xx::settle(double periods) {
+    // A configuration or mode write restarts the measurements: the first data set comes after 2/fDO,
+    // and after a gain change that first one still uses the old gain (hardware.md §1.7, §1.8).
+    settle_until_s_ = clock_.now_s() + periods / output_rate_hz();
+    have_last_ = false;
+    identical_run_ = 0;
+}
+
+Status Hmc58xx::write_registers(const std::array<std::uint8_t, 3>& regs) {
+    // One write: pointer 0x00 then CRA, CRB, MR (the pointer auto-increments on writes).
+    const std::array<std::uint8_t, 4> w{hmc_reg::cra, regs[0], regs[1], regs[2]};
+    if (I2cError e = bus_->write(config_.address, w)) return bus_error(e, "configuration write");
+    return {};
+}
+
+Status Hmc58xx::identify() {
+    const std::uint8_t reg = hmc_reg::ident;
+    std::array<std::uint8_t, 3> id{};
+    if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), id)) return bus_error(e, "identification read");
+    if (id[0] != 'H' || id[1] != '4' || id[2] != '3') {
+        ++counters_.wrong_id;
+        char buf[96];
+        std::snprintf(buf, sizeof buf, ": identification reads %02x %02x %02x, expected 48 34 33 (\"H43\")", id[0], id[1], id[2]);
+        return Status::fail("wrong_id", describe() + buf);
+    }
+    return {};
+}
+
+Status Hmc58xx::init() {
+    initialised_ = false;
+    if (Status s = check_config(); !s) return s;
+    if (Status s = identify(); !s) return s;
+
+    // Variant check: the 5883 family keeps CRA's averaging bits 6:5, the HMC5843 reads them as 0.
+    const std::array<std::uint8_t, 2> probe{hmc_reg::cra, static_cast<std::uint8_t>(0x60 | (rate_code_ << 2))};
+    if (I2cError e = bus_->write(config_.address, probe)) return bus_error(e, "variant probe write");
+    const std::uint8_t reg = hmc_reg::cra;
+    std::uint8_t cra = 0;
+    if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), std::span(&cra, 1)))
+        return bus_error(e, "variant probe read");
+    const bool is_5883_family = (cra & 0x60) == 0x60;
+    const bool want_5883_family = config_.variant != HmcVariant::hmc5843;
+    if (is_5883_family != want_5883_family)
+        return Status::fail("variant_mismatch",
+                            describe() + ": the chip behaves as " + (is_5883_family ? "an HMC5883L/HMC5983" : "an HMC5843") +
+                                " (CRA averaging bits " + (is_5883_family ? "kept" : "not kept") + ") but the config says " +
+                                std::string(hmc_variant_info(config_.variant).name));
+
+    idle_ = false;
+    if (Status s = write_registers(wanted_registers(hmc_reg::ms_normal, config_.gain, false)); !s) return s;
+    settle(3.5);
+    initialised_ = true;
+    verify_pending_ = true;   // the first read() confirms the registers took
+    return {};
+}
+
+Result<bool> Hmc58xx::check_and_repair() {
+    if (!initialised_) return Error{"not_initialised", describe() + ": init() has not succeeded"};
+    const std::uint8_t reg = hmc_reg::cra;
+    std::array<std::uint8_t, 3> now{};
+    if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), now)) return bus_error(e, "configuration read");
+    const auto want = wanted_registers(hmc_reg::ms_normal, config_.gain, idle_);
+    verify_pending_ = false;
+    if (now == want) return false;
+    if (Status s = write_registers(want); !s) return s.error();
+    ++counters_.config_repairs;
+    settle(3.5);
+    return true;
+}
+
+Result<MagSample> Hmc58xx::read() {
+    if (!initialised_) return Error{"not_initialised", describe() + ": init() has not succeeded"};
+    if (verify_pending_) {
+        if (auto r = check_and_repair(); !r) return r.error();
+    }
+    const std::uint8_t reg = hmc_reg::data;
+    std::array<std::uint8_t, 6> d{};
+    if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), d)) return bus_error(e, "data read");
+    ++counters_.reads;
+
+    MagSample s;
+    s.counts = decode(d, hmc_variant_info(config_.variant).xzy_order);
+    s.overflow = any_overflow(s.counts);
+    s.settling = clock_.now_s() < settle_until_s_;
+    if (have_last_ && s.counts == last_counts_) {
+        s.repeated = true;
+        ++identical_run_;
+    } else {
+        identical_run_ = 0;
+    }
+    s.stuck = identical_run_ + 1 >= config_.stuck_threshold;
+    last_counts_ = s.counts;
+    have_last_ = true;
+
+    const double uT_per_count = kMicroteslaPerGauss / counts_per_gauss();
+    for (int i = 0; i < 3; ++i) s.field_uT[i] = s.counts[static_cast<std::size_t>(i)] * uT_per_count;
+
+    counters_.overflow += s.overflow;
+    counters_.settling += s.settling;
+    counters_.stuck += s.stuck;
+    counters_.repeated += s.repeated;
+    counters_.usable += s.usable();
+    return s;
+}
+
+Status Hmc58xx::set_gain(int gain) {
+    if (gain < 0 || gain > 7) return Status::fail("invalid_config", "gain must be 0..7");
+    if (!initialised_) return Status::fail("not_initialised", describe() + ": init() has not succeeded");
+    const std::uint8_t w[2] = {hmc_reg::crb, static_cast<std::uint8_t>(gain << 5)};
+    if (I2cError e = bus_->write(config_.address, w)) return bus_error(e, "gain write");
+    config_.gain = gain;
+    settle(3.5);   // drop the first sample after the change: it was measured with the old gain
+    return {};
+}
+
+Status Hmc58xx::set_idle() {
+    if (!initialised_) return Status::fail("not_initialised", describe() + ": init() has not succeeded");
+    const std::uint8_t w[2] = {hmc_reg::mode, hmc_reg::mode_idle};
+    if (I2cError e = bus_->write(config_.address, w)) return bus_error(e, "mode write");
+    idle_ = true;
+    return {};
+}
+
+Status Hmc58xx::set_continuous() {
+    if (!initialised_) return Status::fail("not_initialised", describe() + ": init() has not succeeded");
+    const std::uint8_t w[2] = {hmc_reg::mode, hmc_reg::mode_continuous};
+    if (I2cError e = bus_->write(config_.address, w)) return bus_error(e, "mode write");
+    idle_ = false;
+    settle(2.5);
+    return {};
+}
+
+Result<SelfTestResult> Hmc58xx::self_test() {
+    if (!initialised_) return Error{"not_initialised", describe() + ": init() has not succeeded"};
+    const auto& info = hmc_variant_info(config_.variant);
+    const double period = 1.0 / output_rate_hz();
+    const std::uint8_t reg = hmc_reg::data;
+    std::array<std::uint8_t, 6> d{};
+    SelfTestResult r;
+    bool overflowed = false;
+
+    // Positive bias at the self-test gain: the first data set after the gain change still has the
+    // old gain, so wait for the second one (3/fDO, plus margin).
+    if (Status s = write_registers(wanted_registers(hmc_reg::ms_positive_bias, info.self_test_gain, false)); !s)
+        return s.error();
+    clock_.sleep_s(3.5 * period);
+    if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), d)) return bus_error(e, "self-test read");
+    r.positive_counts = decode(d, info.xzy_order);
+    overflowed |= any_overflow(r.positive_counts);
+
+    const std::uint8_t neg[2] = {hmc_reg::cra, wanted_registers(hmc_reg::ms_negative_bias, info.self_test_gain, false)[0]};
+    if (I2cError e = bus_->write(config_.address, neg)) return bus_error(e, "self-test write");
+    clock_.sleep_s(2.5 * period);
+    if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), d)) return bus_error(e, "self-test read");
+    r.negative_counts = decode(d, info.xzy_order);
+    overflowed |= any_overflow(r.negative_counts);
+
+    idle_ = false;
+    if (Status s = write_registers(wanted_registers(hmc_reg::ms_normal, config_.gain, false)); !s) return s.error();
+    settle(3.5);
+
+    const double cpg = info.counts_per_gauss[static_cast<std::size_t>(info.self_test_gain)];
+    r.pass = !overflowed;
+    for (int i = 0; i < 3; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        r.expected_gauss[i] = info.self_test_gauss[k];
+        r.measured_gauss[i] = (r.positive_counts[k] - r.negative_counts[k]) / 2.0 / cpg;
+        r.gain_ratio[i] = r.measured_gauss[i] / r.expected_gauss[i];
+        r.pass = r.pass && r.gain_ratio[i] >= info.self_test_min_ratio && r.gain_ratio[i] <= info.self_test_max_ratio;
+    }
+    return r;
+}
+
+}  // namespace magcal::io

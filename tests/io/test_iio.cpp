@@ -1,0 +1,94 @@
+// The optional IIO sysfs reader against a fake sysfs tree in a temp dir (hardware.md §4 formats).
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "io/iio_magnetometer.hpp"
+
+namespace fs = std::filesystem;
+using magcal::io::IioMagnetometer;
+
+namespace {
+
+struct FakeSysfs {
+    fs::path root;
+    FakeSysfs() {
+        char tmpl[] = "/tmp/magcal-iio-XXXXXX";
+        root = mkdtemp(tmpl);
+    }
+    ~FakeSysfs() { fs::remove_all(root); }
+    void put(const std::string& rel, const std::string& text) {
+        fs::create_directories((root / rel).parent_path());
+        std::ofstream(root / rel) << text << '\n';
+    }
+    std::string get(const std::string& rel) {
+        std::ifstream in(root / rel);
+        std::string s;
+        std::getline(in, s);
+        return s;
+    }
+};
+
+}  // namespace
+
+TEST(Iio, ReadsRawTimesSharedScale) {
+    FakeSysfs sys;
+    sys.put("iio:device0/name", "hmc5843");
+    sys.put("iio:device0/in_magn_x_raw", "1300");
+    sys.put("iio:device0/in_magn_y_raw", "-650");
+    sys.put("iio:device0/in_magn_z_raw", "0");
+    sys.put("iio:device0/in_magn_scale", "0.000007692");   // the kernel's 10^7/1300 nano-units
+    // hmc5843's scale is 100× below the ABI's Gauss: correction 100 gives 1300 counts ≈ 1 G = 100 µT.
+    auto m = IioMagnetometer::open(sys.root.string(), "iio:device0", 100.0);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    EXPECT_EQ(m->name(), "hmc5843");
+    auto v = m->read_uT();
+    ASSERT_TRUE(v.ok());
+    EXPECT_NEAR(v->x(), 1300 * 0.000007692 * 1e4, 1e-9);   // 99.996 µT
+    EXPECT_NEAR(v->y(), -650 * 0.000007692 * 1e4, 1e-9);
+    EXPECT_DOUBLE_EQ(v->z(), 0.0);
+}
+
+TEST(Iio, PerAxisScaleWinsAndDevicesAreFoundByName) {
+    FakeSysfs sys;
+    sys.put("iio:device0/name", "bmp280");
+    sys.put("iio:device3/name", "lsm303dlhc_magn");
+    for (const char* a : {"x", "y", "z"}) sys.put(std::string("iio:device3/in_magn_") + a + "_raw", "100");
+    sys.put("iio:device3/in_magn_scale", "0.001");
+    sys.put("iio:device3/in_magn_z_scale", "0.002");
+    auto dev = IioMagnetometer::find_by_name(sys.root.string(), "lsm303dlhc_magn");
+    ASSERT_TRUE(dev.ok());
+    EXPECT_EQ(dev.value(), "iio:device3");
+    auto m = IioMagnetometer::open(sys.root.string(), dev.value());
+    auto v = m->read_uT();
+    ASSERT_TRUE(v.ok());
+    EXPECT_NEAR(v->x(), 10.0, 1e-12);   // 100 × 0.001 G = 0.1 G = 10 µT
+    EXPECT_NEAR(v->z(), 20.0, 1e-12);
+    EXPECT_EQ(IioMagnetometer::open(sys.root.string(), "iio:device0").error().code, "invalid");   // not a magnetometer
+    EXPECT_EQ(IioMagnetometer::find_by_name(sys.root.string(), "hmc5843").error().code, "no_device");
+}
+
+TEST(Iio, SamplingFrequencyMustBeOffered) {
+    FakeSysfs sys;
+    sys.put("iio:device0/name", "hmc5843");
+    sys.put("iio:device0/in_magn_x_raw", "1");
+    sys.put("iio:device0/sampling_frequency_available", "0.500000 1.0 2.0 5.0 10.0 20.0 50.0");
+    sys.put("iio:device0/in_magn_sampling_frequency", "10.0");
+    auto m = IioMagnetometer::open(sys.root.string(), "iio:device0");
+    ASSERT_TRUE(m.ok());
+    EXPECT_TRUE(m->set_sampling_frequency(50).ok());
+    EXPECT_EQ(sys.get("iio:device0/in_magn_sampling_frequency"), "50.0");
+    EXPECT_EQ(m->set_sampling_frequency(75).error().code, "invalid");
+}
+
+TEST(Iio, BadContentIsAnError) {
+    FakeSysfs sys;
+    sys.put("iio:device0/name", "hmc5843");
+    sys.put("iio:device0/in_magn_x_raw", "garbage");
+    sys.put("iio:device0/in_magn_scale", "1");
+    auto m = IioMagnetometer::open(sys.root.string(), "iio:device0");
+    ASSERT_TRUE(m.ok());
+    EXPECT_EQ(m->read_uT().error().code, "io");
+}
