@@ -28,9 +28,14 @@ magcal_test(heading DEPS magcal_heading magcal_fit magcal_emu)
 magcal_test(io      DEPS magcal_io magcal_emu)
 magcal_test(emu     DEPS magcal_emu magcal_io)
 magcal_test(report  DEPS magcal_report magcal_emu)
-magcal_test(daemon  DEPS magcald_core)
+magcal_test(daemon  DEPS magcald_core magcal_emu)
 
 # Integration tests (shell or C++ driving the real binaries) register themselves here.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
+endif()
+
+# libFuzzer targets (clang build dir, scripts/fuzz.sh).
+if(MAGCAL_FUZZ)
+  add_subdirectory(fuzz)
 endif()

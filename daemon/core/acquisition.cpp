@@ -1,0 +1,492 @@
+// Acquisition workers: one thread per root bus, absolute CLOCK_MONOTONIC deadlines, fault isolation
+// with exponential backoff, idle chips when nobody needs data.
+#include "acquisition.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstring>
+#include <thread>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "io/hmc58xx.hpp"
+#include "io/linux_i2c_bus.hpp"
+#include "io/tca9548a.hpp"
+
+namespace magcald {
+namespace {
+
+std::int64_t monotonic_now_ns() {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// steady_clock is CLOCK_MONOTONIC with libstdc++, so condition waits use the same absolute deadlines.
+std::chrono::steady_clock::time_point to_steady(std::int64_t ns) {
+    return std::chrono::steady_clock::time_point(std::chrono::nanoseconds(ns));
+}
+
+class LinuxBusFactory final : public BusFactory {
+public:
+    magcal::Result<std::shared_ptr<magcal::io::I2cBus>> open(const std::string& device) override {
+        auto bus = magcal::io::LinuxI2cBus::open(device);
+        if (!bus) return bus.error();
+        return std::shared_ptr<magcal::io::I2cBus>(std::move(bus.value()));
+    }
+};
+
+void copy_reason(char (&dst)[48], const std::string& src) {
+    std::size_t n = std::min(src.size(), sizeof dst - 1);
+    std::memcpy(dst, src.data(), n);
+    dst[n] = '\0';
+}
+
+bool same_config(const SensorConfig& a, const SensorConfig& b) {
+    bool mux_same = a.mux.has_value() == b.mux.has_value() &&
+                    (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
+    return a.name == b.name && a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address &&
+           a.gain == b.gain && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
+}
+
+}  // namespace
+
+std::shared_ptr<BusFactory> make_linux_bus_factory() { return std::make_shared<LinuxBusFactory>(); }
+
+// ---------------------------------------------------------------------------------------------------
+class Acquisition::Worker {
+public:
+    Worker(std::string device, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
+           std::shared_ptr<BusFactory> factory, SampleQueue& queue, std::int64_t t0_ns, const std::atomic<bool>& active)
+        : device_(std::move(device)), config_(config), factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns), active_(active),
+          requested_(sensors) {
+        for (AcquiredSensor& s : sensors) slots_.push_back(make_slot(std::move(s)));
+        thread_ = std::thread([this] { run(); });
+    }
+
+    // A new sensor list for this bus, applied by the worker thread between cycles: sensors whose
+    // config is unchanged keep their driver, deadlines and counters (their stream is not interrupted).
+    void update(std::vector<AcquiredSensor> sensors) {
+        requested_ = sensors;
+        {
+            std::lock_guard lock(mu_);
+            pending_ = std::move(sensors);
+            woken_ = true;
+        }
+        cv_.notify_all();
+    }
+    ~Worker() { stop(); }
+
+    void stop() {
+        {
+            std::lock_guard lock(mu_);
+            stopping_ = true;
+        }
+        cv_.notify_all();
+        if (thread_.joinable()) thread_.join();
+    }
+    void wake() {
+        {
+            std::lock_guard lock(mu_);
+            woken_ = true;
+        }
+        cv_.notify_all();
+    }
+
+    // Caller's thread only (compares with what it asked for last).
+    bool same_sensors(const std::vector<AcquiredSensor>& sensors) const {
+        if (sensors.size() != requested_.size()) return false;
+        for (std::size_t i = 0; i < sensors.size(); ++i)
+            if (sensors[i].id != requested_[i].id || !same_config(sensors[i].config, requested_[i].config)) return false;
+        return true;
+    }
+
+    std::optional<SensorHealth> health(std::uint32_t id) const {
+        std::lock_guard lock(mu_);
+        for (const Slot& s : slots_)
+            if (s.id == id) return s.health;
+        return std::nullopt;
+    }
+
+private:
+    struct Slot {
+        std::uint32_t id = 0;
+        SensorConfig config;
+        std::int64_t period_ns = 0;
+        std::unique_ptr<magcal::io::Hmc58xx> chip;
+        bool initialised = false;     // init() succeeded since the last fault
+        bool faulted = false;
+        bool confirmed = true;        // enough changing samples arrived since the last (re)initialisation
+        int confirmations = 0;        // changing usable samples while not confirmed
+        int consecutive_failures = 0;
+        double backoff_s = 0;
+        std::int64_t retry_ns = 0;
+        std::int64_t next_ns = 0;     // next deadline (on the t0 + k·period grid)
+        std::int64_t last_check_ns = 0;
+        bool measuring = false;       // chip set to continuous by us
+        SensorHealth health;          // guarded by mu_ (copied out by health())
+    };
+
+    static constexpr int kConfirmSamples = 3;
+
+    static Slot make_slot(AcquiredSensor s) {
+        Slot slot;
+        slot.id = s.id;
+        slot.config = std::move(s.config);
+        slot.period_ns = static_cast<std::int64_t>(std::llround(1e9 / slot.config.rate_hz));
+        return slot;
+    }
+
+    std::unique_ptr<magcal::io::Hmc58xx> make_chip(const SensorConfig& c) {
+        if (c.mux) root_->add_mux(c.mux->address);
+        auto view = c.mux ? root_->channel(c.mux->address, c.mux->channel) : root_->direct();
+        magcal::io::HmcConfig hc;
+        hc.variant = magcal::io::parse_hmc_variant(c.chip).value_or(magcal::io::HmcVariant::hmc5843);
+        hc.address = c.address;
+        hc.gain = c.gain;
+        hc.rate_hz = c.rate_hz;
+        if (config_.stuck_after_samples > 0) hc.stuck_threshold = config_.stuck_after_samples;
+        return std::make_unique<magcal::io::Hmc58xx>(view, hc);
+    }
+
+    void apply_pending() {
+        std::optional<std::vector<AcquiredSensor>> next;
+        {
+            std::lock_guard lock(mu_);
+            next.swap(pending_);
+        }
+        if (!next) return;
+        std::vector<Slot> slots;
+        for (AcquiredSensor& a : *next) {
+            auto old = std::find_if(slots_.begin(), slots_.end(), [&](const Slot& s) { return s.id == a.id && same_config(s.config, a.config); });
+            if (old != slots_.end()) {
+                slots.push_back(std::move(*old));   // leaves old->chip empty: not idled below
+            } else {
+                slots.push_back(make_slot(std::move(a)));
+                if (root_) slots.back().chip = make_chip(slots.back().config);
+            }
+        }
+        for (Slot& s : slots_)
+            if (s.chip && s.initialised) (void)s.chip->set_idle();   // removed or changed: leave it idle
+        std::lock_guard lock(mu_);
+        slots_ = std::move(slots);
+    }
+
+    bool wants_data(const Slot& s) const { return s.config.always_on || active_.load(); }
+
+    std::int64_t next_grid_deadline(const Slot& s, std::int64_t after_ns) const {
+        // Smallest t0 + k·period strictly after after_ns: lockstep across sensors and buses.
+        std::int64_t k = (after_ns - t0_ns_) / s.period_ns + 1;
+        return t0_ns_ + k * s.period_ns;
+    }
+
+    void count_error(Slot& s, const magcal::Error& e) {
+        std::lock_guard lock(mu_);
+        ++s.health.counters.errors;
+        if (e.code == "no_ack") ++s.health.counters.no_ack;
+        else if (e.code == "timeout") ++s.health.counters.timeouts;
+        else ++s.health.counters.other_errors;
+        s.health.last_error = e.message.empty() ? e.code : e.message;
+    }
+
+    void push_state(Slot& s, AcqEventKind kind, std::int64_t now_ns, const std::string& why) {
+        AcqEvent ev;
+        ev.kind = kind;
+        ev.sensor_id = s.id;
+        ev.t_ns = now_ns;
+        ev.read_ns = now_ns;
+        copy_reason(ev.error, why);
+        queue_.push(ev);
+    }
+
+    // A failure of any kind: after fault_after_errors in a row (or any failure while re-initialising)
+    // the sensor is faulted and retried later.
+    void fail(Slot& s, const std::string& code, const std::string& message, std::int64_t now_ns) {
+        ++s.consecutive_failures;
+        const bool probing = !s.confirmed;
+        if (!s.faulted && (s.consecutive_failures >= config_.fault_after_errors || probing || !s.initialised)) {
+            s.faulted = true;
+            s.initialised = false;
+            s.measuring = false;
+            s.backoff_s = config_.retry_initial_s;
+            {
+                std::lock_guard lock(mu_);
+                s.health.faulted = true;
+                s.health.measuring = false;
+                s.health.last_error = message;
+                ++s.health.counters.faults;
+            }
+            spdlog::warn("sensor {} ({}) faulted: {}", s.config.name, s.config.location(), message);
+            push_state(s, AcqEventKind::faulted, now_ns, code);
+        } else if (s.faulted) {
+            s.initialised = false;
+            s.backoff_s = std::min(config_.retry_max_s, std::max(config_.retry_initial_s, s.backoff_s * 2));
+        }
+        if (s.faulted) s.retry_ns = now_ns + static_cast<std::int64_t>(s.backoff_s * 1e9);
+    }
+
+    void succeed(Slot& s, std::int64_t now_ns) {
+        s.consecutive_failures = 0;
+        s.confirmed = true;
+        if (s.faulted) {
+            s.faulted = false;
+            {
+                std::lock_guard lock(mu_);
+                s.health.faulted = false;
+                ++s.health.counters.recoveries;
+            }
+            spdlog::info("sensor {} ({}) recovered", s.config.name, s.config.location());
+            push_state(s, AcqEventKind::recovered, now_ns, "");
+        }
+    }
+
+    // Brings the chip to the wanted mode (continuous or idle), initialising it when needed.
+    void settle_mode(Slot& s, std::int64_t now_ns) {
+        const bool want = wants_data(s);
+        if (!s.initialised) {
+            if (s.faulted && now_ns < s.retry_ns) return;
+            if (!s.chip) return;
+            magcal::Status st = s.chip->init();
+            if (!st) {
+                count_error(s, st.error());
+                fail(s, st.error().code, st.error().message, now_ns);
+                return;
+            }
+            s.initialised = true;
+            s.confirmed = false;
+            s.confirmations = 0;
+            s.measuring = true;
+            s.next_ns = next_grid_deadline(s, now_ns);
+            s.last_check_ns = now_ns;
+            if (!want) {
+                if (magcal::Status idle = s.chip->set_idle(); !idle) {
+                    count_error(s, idle.error());
+                    fail(s, idle.error().code, idle.error().message, now_ns);
+                    return;
+                }
+                s.measuring = false;
+                succeed(s, now_ns);   // answers and configures: healthy, just not measuring
+            }
+        } else if (want && !s.measuring) {
+            if (magcal::Status st = s.chip->set_continuous(); !st) {
+                count_error(s, st.error());
+                fail(s, st.error().code, st.error().message, now_ns);
+                return;
+            }
+            s.measuring = true;
+            s.next_ns = next_grid_deadline(s, now_ns);
+        } else if (!want && s.measuring) {
+            if (magcal::Status st = s.chip->set_idle(); !st) {
+                count_error(s, st.error());
+                fail(s, st.error().code, st.error().message, now_ns);
+                return;
+            }
+            s.measuring = false;
+        }
+        std::lock_guard lock(mu_);
+        s.health.measuring = s.measuring && s.initialised;
+    }
+
+    void read_one(Slot& s, std::int64_t deadline_ns) {
+        auto r = s.chip->read();
+        const std::int64_t read_ns = monotonic_now_ns();
+        if (!r) {
+            count_error(s, r.error());
+            fail(s, r.error().code, r.error().message, read_ns);
+            return;
+        }
+        const magcal::io::MagSample& m = *r;
+        if (m.settling) return;   // measured before the configuration took effect: not data, not a failure
+        if (m.overflow || m.stuck) {
+            {
+                std::lock_guard lock(mu_);
+                if (m.overflow) ++s.health.counters.overflows;
+                if (m.stuck) ++s.health.counters.stuck;
+                s.health.last_error = m.overflow ? "overflow: some axis read -4096 (field beyond the gain's range)"
+                                                 : "stuck: the data registers stopped changing";
+            }
+            if (m.overflow) {
+                AcqEvent ev;
+                ev.kind = AcqEventKind::overflow;
+                ev.sensor_id = s.id;
+                ev.t_ns = deadline_ns;
+                ev.read_ns = read_ns;
+                queue_.push(ev);
+            }
+            fail(s, m.overflow ? "overflow" : "stuck", m.overflow ? "overflow" : "stuck", read_ns);
+            return;
+        }
+        if (!s.confirmed) {
+            // After a (re)initialisation the data must be seen changing before the sensor counts as ok:
+            // a stuck chip answers every read but repeats the same sample.
+            if (!m.repeated) ++s.confirmations;
+            if (s.confirmations < kConfirmSamples) return;
+        }
+        {
+            std::lock_guard lock(mu_);
+            ++s.health.counters.samples;
+            if (m.repeated) ++s.health.counters.not_ready;
+        }
+        succeed(s, read_ns);
+        AcqEvent ev;
+        ev.kind = AcqEventKind::sample;
+        ev.sensor_id = s.id;
+        ev.t_ns = deadline_ns;
+        ev.read_ns = read_ns;
+        ev.raw_uT = m.field_uT;
+        queue_.push(ev);
+    }
+
+    bool open_bus(std::int64_t now_ns) {
+        auto bus = factory_->open(device_);
+        if (!bus) {
+            const std::string msg = fmt::format("cannot open {}: {}", device_, bus.error().message.empty() ? bus.error().code : bus.error().message);
+            for (Slot& s : slots_) {
+                count_error(s, magcal::Error{bus.error().code, msg});
+                fail(s, bus.error().code, msg, now_ns);
+            }
+            bus_retry_s_ = std::min(config_.retry_max_s, std::max(config_.retry_initial_s, bus_retry_s_ * 2));
+            bus_retry_ns_ = now_ns + static_cast<std::int64_t>(bus_retry_s_ * 1e9);
+            return false;
+        }
+        root_ = magcal::io::RootBus::create(bus.value());
+        for (Slot& s : slots_)
+            if (s.config.mux) root_->add_mux(s.config.mux->address);
+        for (Slot& s : slots_) s.chip = make_chip(s.config);
+        return true;
+    }
+
+    void run() {
+        std::unique_lock lock(mu_, std::defer_lock);
+        for (;;) {
+            apply_pending();
+            std::int64_t now = monotonic_now_ns();
+            if (!root_ && now >= bus_retry_ns_) open_bus(now);
+
+            if (root_) {
+                for (Slot& s : slots_) settle_mode(s, now);
+                // Every sensor whose deadline has come, in config order: one acquisition cycle.
+                now = monotonic_now_ns();
+                for (Slot& s : slots_) {
+                    if (!s.initialised || !s.measuring || s.next_ns > now) continue;
+                    const std::int64_t deadline = s.next_ns;
+                    s.next_ns = next_grid_deadline(s, deadline);
+                    if (s.next_ns <= now) {   // we are late by whole periods: count them, keep the grid
+                        const std::int64_t skipped = (now - s.next_ns) / s.period_ns + 1;
+                        {
+                            std::lock_guard g(mu_);
+                            s.health.counters.missed_deadlines += static_cast<std::uint64_t>(skipped);
+                        }
+                        s.next_ns += skipped * s.period_ns;
+                    }
+                    read_one(s, deadline);
+                    // Registers checked (and repaired) every 5 s: a glitch or brown-out reverts them.
+                    if (s.initialised && now - s.last_check_ns > 5'000'000'000) {
+                        s.last_check_ns = now;
+                        if (auto c = s.chip->check_and_repair(); !c) {
+                            count_error(s, c.error());
+                            fail(s, c.error().code, c.error().message, now);
+                        }
+                    }
+                }
+            }
+
+            // Sleep until the next deadline or retry, or until stop/wake.
+            std::int64_t next = now + 1'000'000'000;
+            if (!root_) next = std::min(next, bus_retry_ns_);
+            for (const Slot& s : slots_) {
+                if (s.initialised && s.measuring) next = std::min(next, s.next_ns);
+                if (s.faulted && !s.initialised) next = std::min(next, s.retry_ns);
+            }
+            lock.lock();
+            cv_.wait_until(lock, to_steady(next), [this] { return stopping_ || woken_; });
+            const bool stop = stopping_;
+            woken_ = false;
+            lock.unlock();
+            if (stop) break;
+        }
+        // Leave the chips idle (no current drawn, no stale continuous mode).
+        for (Slot& s : slots_)
+            if (s.initialised && s.chip) (void)s.chip->set_idle();
+    }
+
+    std::string device_;
+    AcquisitionConfig config_;
+    std::shared_ptr<BusFactory> factory_;
+    SampleQueue& queue_;
+    std::int64_t t0_ns_;
+    const std::atomic<bool>& active_;
+    std::vector<AcquiredSensor> requested_;
+    std::shared_ptr<magcal::io::RootBus> root_;
+    double bus_retry_s_ = 0;
+    std::int64_t bus_retry_ns_ = 0;
+    std::vector<Slot> slots_;
+    std::optional<std::vector<AcquiredSensor>> pending_;   // guarded by mu_
+    mutable std::mutex mu_;
+    std::condition_variable cv_;
+    bool stopping_ = false;
+    bool woken_ = false;
+    std::thread thread_;
+};
+
+// ---------------------------------------------------------------------------------------------------
+Acquisition::Acquisition(AcquisitionConfig config, std::shared_ptr<BusFactory> buses, SampleQueue& queue)
+    : config_(config), buses_(buses ? std::move(buses) : make_linux_bus_factory()), queue_(queue) {
+    // A whole second as the epoch keeps the deadline grid readable in logs.
+    t0_ns_ = monotonic_now_ns() / 1'000'000'000 * 1'000'000'000;
+}
+
+Acquisition::~Acquisition() { stop(); }
+
+void Acquisition::configure(const std::vector<AcquiredSensor>& sensors) {
+    std::map<std::string, std::vector<AcquiredSensor>> by_device;
+    for (const AcquiredSensor& s : sensors)
+        if (s.config.enabled) by_device[s.config.device].push_back(s);
+    std::lock_guard lock(mu_);
+    for (auto it = workers_.begin(); it != workers_.end();) {
+        auto want = by_device.find(it->first);
+        if (want == by_device.end()) {
+            it->second->stop();
+            it = workers_.erase(it);
+        } else {
+            if (!it->second->same_sensors(want->second)) it->second->update(want->second);
+            ++it;
+        }
+    }
+    for (auto& [device, list] : by_device)
+        if (!workers_.count(device))
+            workers_[device] = std::make_unique<Worker>(device, list, config_, buses_, queue_, t0_ns_, active_);
+}
+
+void Acquisition::set_active(bool active) {
+    if (active_.exchange(active) == active) return;
+    std::lock_guard lock(mu_);
+    for (auto& [device, w] : workers_) w->wake();
+}
+
+void Acquisition::stop() {
+    std::lock_guard lock(mu_);
+    for (auto& [device, w] : workers_) w->stop();
+    workers_.clear();
+}
+
+std::optional<SensorHealth> Acquisition::health(std::uint32_t id) const {
+    std::lock_guard lock(mu_);
+    for (const auto& [device, w] : workers_)
+        if (auto h = w->health(id)) return h;
+    return std::nullopt;
+}
+
+std::vector<std::string> Acquisition::devices() const {
+    std::lock_guard lock(mu_);
+    std::vector<std::string> out;
+    for (const auto& [device, w] : workers_) out.push_back(device);
+    return out;
+}
+
+}  // namespace magcald

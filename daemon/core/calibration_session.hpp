@@ -1,0 +1,95 @@
+#pragma once
+// One calibration sweep over some sensors: idle -> collecting -> fitted | failed | cancelled, and
+// fitted -> accepted (the Service applies and stores accepted results). While collecting, every sample
+// (raw, sensor frame, lockstep timestamp) passes a minimum-spacing filter, then goes into the sensor's
+// moment accumulator (O(1) per sample) and its coverage grid; a bounded set of kept samples allows the
+// outlier refit (als.md §7 row 2). Live refits give the progress. The sweep ends by itself once every
+// sensor meets min_samples and min_coverage, or fails with a reason at timeout_s. After a sweep of
+// several sensors, the inter-sensor alignment (Wahba, lib/heading) runs on simultaneous samples.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/types.hpp"
+#include "config.hpp"
+#include "model/calibration.hpp"
+#include "store.hpp"
+
+namespace magcald {
+
+enum class SweepState { idle, collecting, fitted, accepted, failed, cancelled };
+const char* to_string(SweepState state);   // "idle", "collecting", ...
+
+struct SweepSensor {
+    std::string name;
+    magcal::Mat3 mounting = magcal::Mat3::Identity();   // sensor -> platform
+    // Centre for the sample directions until the first live fit: the bias in force, else zero. Never the
+    // data's own mean, which on a still platform would turn noise into "directions".
+    magcal::Vec3 prior_bias_uT = magcal::Vec3::Zero();
+};
+
+struct SweepSensorProgress {
+    std::string name;
+    int samples = 0;            // kept after spacing
+    int seen = 0;               // offered
+    double coverage = 0.0;      // 0..1 of the sphere cells
+    double progress = 0.0;      // 0..1: min of samples/min_samples and coverage/min_coverage
+    std::vector<std::string> missing_regions;   // e.g. "up", "down-north-east" (human direction names)
+    bool done = false;          // thresholds met
+};
+
+struct SweepResult {
+    std::string name;
+    bool fitted = false;                 // false: no fit possible (the reasons say why)
+    magcal::Calibration calibration;
+    std::string method;                  // "als" | "sphere"
+    std::string verdict = "rejected";    // good | poor | rejected
+    std::vector<std::string> reasons;    // machine-readable codes
+    std::vector<std::string> explanations;   // one human sentence per reason
+    int samples = 0, used_samples = 0;
+    double sigma_uT = 0, residual_rms_uT = 0, coverage = 0, conditioning = 0;
+    std::string field_norm_source;       // given | model | estimated
+    std::optional<Alignment> alignment;  // after a multi-sensor sweep
+    std::vector<std::string> alignment_warnings;   // e.g. a mounting that looks wrong
+};
+
+struct SweepOptions {
+    CalibrationConfig thresholds;
+    double field_norm_uT = 0.0;          // Hm; 0 = estimate from the fit
+    std::string field_norm_source = "given";   // given | model (reported in the results)
+};
+
+class CalibrationSession {
+public:
+    CalibrationSession(std::vector<SweepSensor> sensors, SweepOptions options, std::int64_t start_ns);
+    ~CalibrationSession();
+    CalibrationSession(CalibrationSession&&) noexcept;
+    CalibrationSession& operator=(CalibrationSession&&) noexcept;
+
+    // A raw sample of sensor `index` (position in the constructor's list). Ignored unless collecting.
+    void add(std::size_t index, std::int64_t t_ns, const magcal::Vec3& raw_uT);
+    // Advances time: ends the sweep when thresholds are met (-> fitted) or at the timeout (-> failed).
+    // Returns true when the state changed.
+    bool tick(std::int64_t now_ns);
+    // Ends collecting now and fits what there is (-> fitted, or failed when nothing can be fitted).
+    void finish();
+    void cancel();                       // -> cancelled (from collecting or fitted)
+    void mark_accepted();                // fitted -> accepted (the Service has applied the results)
+
+    SweepState state() const;
+    const std::string& failure_reason() const;   // set when failed
+    double progress() const;             // 0..1 over all sensors (the slowest one counts)
+    std::vector<SweepSensorProgress> sensor_progress() const;
+    const std::vector<SweepResult>& results() const;   // after fitted/failed, one per sensor
+    const std::vector<SweepSensor>& sensors() const;
+    std::optional<std::size_t> index_of(const std::string& name) const;
+    double elapsed_s(std::int64_t now_ns) const;
+
+    class Impl;
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace magcald

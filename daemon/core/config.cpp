@@ -1,0 +1,605 @@
+// Config parsing and validation: toml++ (exceptions, Debian's compiled library) -> plain structs.
+// Strict: unknown keys, wrong types and out-of-range values are errors naming file, line and key.
+#include "config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "geo/model_locator.hpp"
+#include "heading/frames.hpp"
+
+namespace magcald {
+namespace {
+
+constexpr std::size_t kMaxFileBytes = 1 << 20;   // a config file is a few hundred bytes
+
+std::string type_name(const toml::node& n) {
+    switch (n.type()) {
+        case toml::node_type::string: return "a string";
+        case toml::node_type::integer: return "an integer";
+        case toml::node_type::floating_point: return "a number";
+        case toml::node_type::boolean: return "a boolean";
+        case toml::node_type::array: return "an array";
+        case toml::node_type::table: return "a table";
+        case toml::node_type::date: return "a date";
+        case toml::node_type::time: return "a time";
+        case toml::node_type::date_time: return "a date-time";
+        default: return "nothing";
+    }
+}
+
+std::string fmt_number(double v) { return fmt::format("{}", v); }
+
+// Reads keys of one table, remembering which were used, reporting problems into `errors`.
+class TableReader {
+public:
+    TableReader(const toml::table& table, std::string file, std::string prefix, int table_line,
+                std::vector<ConfigMessage>& errors)
+        : t_(table), file_(std::move(file)), prefix_(std::move(prefix)), table_line_(table_line), errors_(errors) {}
+
+    std::string key_path(std::string_view key) const { return prefix_.empty() ? std::string(key) : prefix_ + "." + std::string(key); }
+    int line_of(std::string_view key) const {
+        const toml::node* n = t_.get(key);
+        return n ? static_cast<int>(n->source().begin.line) : table_line_;
+    }
+    void error(std::string_view key, std::string text, int line = -1) {
+        errors_.push_back({file_, line >= 0 ? line : line_of(key), key.empty() ? prefix_ : key_path(key), std::move(text)});
+    }
+    const toml::node* get(std::string_view key) {
+        used_.insert(std::string(key));
+        return t_.get(key);
+    }
+    bool has(std::string_view key) const { return t_.contains(key); }
+
+    std::optional<double> number(std::string_view key, double lo, double hi, std::string_view what = {}) {
+        const toml::node* n = get(key);
+        if (!n) return std::nullopt;
+        if (!n->is_number()) {
+            error(key, fmt::format("expected {} (got {})", what.empty() ? range_text(lo, hi) : what, type_name(*n)));
+            return std::nullopt;
+        }
+        double v = n->value<double>().value_or(NAN);
+        if (!std::isfinite(v) || v < lo || v > hi) {
+            error(key, fmt::format("expected {} (got {})", what.empty() ? range_text(lo, hi) : what, fmt_number(v)));
+            return std::nullopt;
+        }
+        return v;
+    }
+    std::optional<std::int64_t> integer(std::string_view key, std::int64_t lo, std::int64_t hi, bool hex = false) {
+        const toml::node* n = get(key);
+        if (!n) return std::nullopt;
+        std::string range = hex ? fmt::format("an integer from {:#04x} to {:#04x}", lo, hi)
+                                : fmt::format("an integer from {} to {}", lo, hi);
+        if (!n->is_integer()) {
+            error(key, fmt::format("expected {} (got {})", range, type_name(*n)));
+            return std::nullopt;
+        }
+        std::int64_t v = *n->value<std::int64_t>();
+        if (v < lo || v > hi) {
+            error(key, hex ? fmt::format("expected {} (got {:#04x})", range, v) : fmt::format("expected {} (got {})", range, v));
+            return std::nullopt;
+        }
+        return v;
+    }
+    std::optional<bool> boolean(std::string_view key) {
+        const toml::node* n = get(key);
+        if (!n) return std::nullopt;
+        if (!n->is_boolean()) {
+            error(key, fmt::format("expected true or false (got {})", type_name(*n)));
+            return std::nullopt;
+        }
+        return *n->value<bool>();
+    }
+    std::optional<std::string> string(std::string_view key, std::string_view expected = "a string") {
+        const toml::node* n = get(key);
+        if (!n) return std::nullopt;
+        if (!n->is_string()) {
+            error(key, fmt::format("expected {} (got {})", expected, type_name(*n)));
+            return std::nullopt;
+        }
+        return *n->value<std::string>();
+    }
+    std::optional<std::string> one_of(std::string_view key, const std::vector<std::string>& choices) {
+        std::string list = join(choices);
+        auto s = string(key, "one of " + list);
+        if (!s) return std::nullopt;
+        if (std::find(choices.begin(), choices.end(), *s) == choices.end()) {
+            error(key, fmt::format("expected one of {} (got \"{}\")", list, *s));
+            return std::nullopt;
+        }
+        return s;
+    }
+    const toml::table* subtable(std::string_view key) {
+        const toml::node* n = get(key);
+        if (!n) return nullptr;
+        if (!n->is_table()) {
+            error(key, fmt::format("expected a table (got {})", type_name(*n)));
+            return nullptr;
+        }
+        return n->as_table();
+    }
+    void require(std::string_view key, std::string_view expected) {
+        if (!has(key)) error(key, fmt::format("missing; expected {}", expected), table_line_);
+    }
+    // Every key not read is unknown.
+    void reject_unknown(const std::vector<std::string>& known) {
+        for (auto&& [k, node] : t_) {
+            std::string key(k.str());
+            if (used_.count(key)) continue;
+            errors_.push_back({file_, static_cast<int>(node.source().begin.line), key_path(key),
+                               fmt::format("unknown key; expected one of {}", join(known))});
+        }
+    }
+    const std::string& file() const { return file_; }
+
+    static std::string join(const std::vector<std::string>& v) {
+        std::string out;
+        for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + v[i];
+        return out;
+    }
+
+private:
+    static std::string range_text(double lo, double hi) {
+        return fmt::format("a number from {} to {}", fmt_number(lo), fmt_number(hi));
+    }
+    const toml::table& t_;
+    std::string file_, prefix_;
+    int table_line_;
+    std::vector<ConfigMessage>& errors_;
+    std::set<std::string> used_;
+};
+
+// Parses text with toml++; a syntax error becomes one message.
+std::optional<toml::table> parse_toml(const std::string& text, const std::string& name, std::vector<ConfigMessage>& errors) {
+    if (text.size() > kMaxFileBytes) {
+        errors.push_back({name, 0, "", fmt::format("file too large ({} bytes); expected a TOML file under {} bytes", text.size(), kMaxFileBytes)});
+        return std::nullopt;
+    }
+    if (text.find('\0') != std::string::npos) {
+        errors.push_back({name, 0, "", "not a text file (contains NUL bytes); expected TOML"});
+        return std::nullopt;
+    }
+    try {
+        return toml::parse(text, name);
+    } catch (const toml::parse_error& e) {
+        errors.push_back({name, static_cast<int>(e.source().begin.line), "",
+                          fmt::format("syntax error: {}", e.description())});
+    } catch (const std::exception& e) {   // toml++ may throw others on pathological input
+        errors.push_back({name, 0, "", fmt::format("cannot be parsed as TOML: {}", e.what())});
+    }
+    return std::nullopt;
+}
+
+bool valid_name(const std::string& s) {
+    if (s.empty() || s.size() > 32) return false;
+    return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+}
+
+// A 3-element numeric array.
+std::optional<std::vector<double>> numbers(TableReader& r, const toml::node& n, std::string_view key, std::size_t count) {
+    const toml::array* a = n.as_array();
+    std::string expected = fmt::format("an array of {} numbers", count);
+    if (!a || a->size() != count) {
+        r.error(key, fmt::format("expected {} (got {})", expected, a ? fmt::format("{} elements", a->size()) : type_name(n)),
+                static_cast<int>(n.source().begin.line));
+        return std::nullopt;
+    }
+    std::vector<double> out;
+    for (const toml::node& el : *a) {
+        auto d = el.is_number() ? el.value<double>() : std::nullopt;
+        if (!d || !std::isfinite(*d)) {
+            r.error(key, fmt::format("expected {} (got {})", expected, d ? fmt_number(*d) : type_name(el)),
+                    static_cast<int>(el.source().begin.line));
+            return std::nullopt;
+        }
+        out.push_back(*d);
+    }
+    return out;
+}
+
+std::optional<magcal::Mat3> read_mounting(TableReader& r) {
+    const bool has_m = r.has("mounting"), has_rpy = r.has("mounting_rpy_deg");
+    if (has_m && has_rpy) {
+        r.get("mounting_rpy_deg");
+        r.error("mounting_rpy_deg", "give either mounting or mounting_rpy_deg, not both");
+    }
+    if (has_m) {
+        const toml::node* n = r.get("mounting");
+        const toml::array* rows = n->as_array();
+        if (!rows || rows->size() != 3) {
+            r.error("mounting", fmt::format("expected a 3x3 rotation matrix [[..],[..],[..]] (got {})",
+                                            rows ? fmt::format("{} rows", rows->size()) : type_name(*n)));
+            return std::nullopt;
+        }
+        magcal::Mat3 m;
+        for (int i = 0; i < 3; ++i) {
+            auto row = numbers(r, (*rows)[static_cast<std::size_t>(i)], "mounting", 3);
+            if (!row) return std::nullopt;
+            for (int j = 0; j < 3; ++j) m(i, j) = (*row)[static_cast<std::size_t>(j)];
+        }
+        const double orth = (m * m.transpose() - magcal::Mat3::Identity()).cwiseAbs().maxCoeff();
+        if (orth > 1e-3 || m.determinant() < 0) {
+            r.error("mounting", fmt::format("expected a rotation matrix (orthonormal rows, determinant +1; got |M·Mᵀ − I| = {:.3g}, det = {:.3g})",
+                                            orth, m.determinant()));
+            return std::nullopt;
+        }
+        return m;
+    }
+    if (has_rpy) {
+        const toml::node* n = r.get("mounting_rpy_deg");
+        auto v = numbers(r, *n, "mounting_rpy_deg", 3);
+        if (!v) return std::nullopt;
+        magcal::Mat3 m = magcal::rotation_from_rpy_deg(magcal::Vec3((*v)[0], (*v)[1], (*v)[2]));   // ZYX, frames.hpp
+        return m;
+    }
+    return magcal::Mat3::Identity();
+}
+
+std::string rates_text(const std::vector<double>& rates) {
+    std::string out;
+    for (std::size_t i = 0; i < rates.size(); ++i) out += (i ? ", " : "") + fmt_number(rates[i]);
+    return out;
+}
+
+void parse_global_table(const toml::table& root, const std::string& file, Config& cfg, std::vector<ConfigMessage>& errors) {
+    TableReader top(root, file, "", 1, errors);
+    if (const toml::table* t = top.subtable("location")) {
+        TableReader r(*t, file, "location", static_cast<int>(t->source().begin.line), errors);
+        r.require("lat", "a latitude in degrees from -90 to 90");
+        r.require("lon", "a longitude in degrees from -180 to 180");
+        LocationConfig loc;
+        auto lat = r.number("lat", -90, 90);
+        auto lon = r.number("lon", -180, 180);
+        auto alt = r.number("alt_m", -1000, 1e6, "a height in metres from -1000 to 1000000");
+        if (lat) loc.lat_deg = *lat;
+        if (lon) loc.lon_deg = *lon;
+        if (alt) loc.alt_m = *alt;
+        if (lat && lon) cfg.location = loc;
+        r.reject_unknown({"lat", "lon", "alt_m"});
+    }
+    if (const toml::table* t = top.subtable("field")) {
+        TableReader r(*t, file, "field", static_cast<int>(t->source().begin.line), errors);
+        r.require("norm_uT", "the local field magnitude in µT, from 1 to 200");
+        if (auto v = r.number("norm_uT", 1, 200, "the local field magnitude in µT, from 1 to 200")) cfg.field_norm_uT = *v;
+        r.reject_unknown({"norm_uT"});
+    }
+    if (const toml::table* t = top.subtable("magnetic_model")) {
+        TableReader r(*t, file, "magnetic_model", static_cast<int>(t->source().begin.line), errors);
+        if (auto v = r.string("name", "a model name such as \"wmm2025\" or \"igrf14\"")) {
+            bool ok = !v->empty() && v->size() < 64 &&
+                      std::all_of(v->begin(), v->end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_'; });
+            if (ok) cfg.magnetic_model.name = *v;
+            else r.error("name", fmt::format("expected a model name of letters, digits, - or _ such as \"wmm2025\" (got \"{}\")", *v));
+        }
+        if (auto v = r.string("path", "a directory path")) {
+            if (v->empty() || (*v)[0] != '/') r.error("path", fmt::format("expected an absolute directory path (got \"{}\")", *v));
+            else cfg.magnetic_model.path = *v;
+        }
+        r.reject_unknown({"name", "path"});
+    }
+    if (const toml::table* t = top.subtable("dbus")) {
+        TableReader r(*t, file, "dbus", static_cast<int>(t->source().begin.line), errors);
+        if (auto v = r.string("bus", "\"system\", \"session\" or a D-Bus address such as \"unix:path=/run/bus\"")) {
+            if (*v == "system" || *v == "session" || (v->find(':') != std::string::npos && v->find('=') != std::string::npos))
+                cfg.dbus.bus = *v;
+            else
+                r.error("bus", fmt::format("expected \"system\", \"session\" or a D-Bus address such as \"unix:path=/run/bus\" (got \"{}\")", *v));
+        }
+        r.reject_unknown({"bus"});
+    }
+    if (const toml::table* t = top.subtable("daemon")) {
+        TableReader r(*t, file, "daemon", static_cast<int>(t->source().begin.line), errors);
+        if (auto v = r.string("state_dir", "an absolute directory path")) {
+            if (v->empty() || (*v)[0] != '/') r.error("state_dir", fmt::format("expected an absolute directory path (got \"{}\")", *v));
+            else cfg.daemon.state_dir = *v;
+        }
+        if (auto v = r.one_of("log_level", {"trace", "debug", "info", "warn", "error", "critical", "off"})) cfg.daemon.log_level = *v;
+        if (auto v = r.string("control_group", "a group name")) {
+            bool ok = !v->empty() && v->size() <= 32 &&
+                      std::all_of(v->begin(), v->end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; });
+            if (ok) cfg.daemon.control_group = *v;
+            else r.error("control_group", fmt::format("expected a group name (letters, digits, _ - .; got \"{}\")", *v));
+        }
+        r.reject_unknown({"state_dir", "log_level", "control_group"});
+    }
+    if (const toml::table* t = top.subtable("calibration")) {
+        TableReader r(*t, file, "calibration", static_cast<int>(t->source().begin.line), errors);
+        CalibrationConfig& c = cfg.calibration;
+        if (auto v = r.boolean("auto_accept")) c.auto_accept = *v;
+        if (auto v = r.number("timeout_s", 1, 86400, "seconds from 1 to 86400")) c.timeout_s = *v;
+        if (auto v = r.integer("min_samples", 20, 1000000)) c.min_samples = static_cast<int>(*v);
+        if (auto v = r.number("min_coverage", 0, 1, "a fraction from 0 to 1")) c.min_coverage = *v;
+        if (auto v = r.number("min_spacing_deg", 0, 45, "degrees from 0 to 45")) c.min_spacing_deg = *v;
+        if (auto v = r.integer("max_samples", 20, 1000000)) c.max_samples = static_cast<int>(*v);
+        if (auto v = r.number("outlier_sigma", 0, 100, "a multiple of σ̂ from 0 (no outlier refit) to 100")) c.outlier_sigma = *v;
+        if (auto v = r.integer("history", 0, 100)) c.history = static_cast<int>(*v);
+        if (auto v = r.boolean("apply_alignment")) c.apply_alignment = *v;
+        if (c.max_samples < c.min_samples)
+            r.error(r.has("max_samples") ? "max_samples" : "min_samples",
+                    fmt::format("expected max_samples >= min_samples (got max_samples = {}, min_samples = {})", c.max_samples, c.min_samples));
+        r.reject_unknown({"auto_accept", "timeout_s", "min_samples", "min_coverage", "min_spacing_deg", "max_samples",
+                          "outlier_sigma", "history", "apply_alignment"});
+    }
+    if (const toml::table* t = top.subtable("acquisition")) {
+        TableReader r(*t, file, "acquisition", static_cast<int>(t->source().begin.line), errors);
+        AcquisitionConfig& a = cfg.acquisition;
+        if (auto v = r.integer("fault_after_errors", 1, 1000)) a.fault_after_errors = static_cast<int>(*v);
+        if (auto v = r.number("retry_initial_s", 0.01, 60, "seconds from 0.01 to 60")) a.retry_initial_s = *v;
+        if (auto v = r.number("retry_max_s", 0.01, 600, "seconds from 0.01 to 600")) a.retry_max_s = *v;
+        if (auto v = r.integer("stuck_after_samples", 0, 1000000)) a.stuck_after_samples = static_cast<int>(*v);
+        if (a.retry_max_s < a.retry_initial_s)
+            r.error("retry_max_s", fmt::format("expected retry_max_s >= retry_initial_s (got {} < {})", a.retry_max_s, a.retry_initial_s));
+        r.reject_unknown({"fault_after_errors", "retry_initial_s", "retry_max_s", "stuck_after_samples"});
+    }
+    top.reject_unknown({"location", "field", "magnetic_model", "dbus", "daemon", "calibration", "acquisition"});
+}
+
+std::optional<SensorConfig> parse_sensor_table(const toml::table& root, const std::string& file, std::vector<ConfigMessage>& errors) {
+    const std::size_t before = errors.size();
+    TableReader r(root, file, "", 1, errors);
+    SensorConfig s;
+    s.source = file;
+    // Default name: the file's stem ("sensors.d/s03.conf" -> "s03").
+    std::string stem = std::filesystem::path(file).stem().string();
+    if (auto v = r.string("name", "a sensor name of letters, digits and _ (at most 32)")) {
+        if (valid_name(*v)) s.name = *v;
+        else r.error("name", fmt::format("expected a sensor name of letters, digits and _ (at most 32; got \"{}\")", *v));
+    } else if (!r.has("name")) {
+        if (valid_name(stem)) s.name = stem;
+        else r.error("name", fmt::format("missing, and the file name \"{}\" is not a valid sensor name; expected name = \"s00\"", stem), 0);
+    }
+    r.require("device", "the root bus device path, such as \"/dev/i2c-1\"");
+    if (auto v = r.string("device", "the root bus device path, such as \"/dev/i2c-1\"")) {
+        if (v->empty() || (*v)[0] != '/') r.error("device", fmt::format("expected an absolute device path such as \"/dev/i2c-1\" (got \"{}\")", *v));
+        else s.device = *v;
+    }
+    if (r.has("mux")) {
+        const toml::node* n = r.get("mux");
+        if (!n->is_table()) {
+            r.error("mux", fmt::format("expected a table {{ address = 0x70, channel = 0 }} (got {})", type_name(*n)));
+        } else {
+            TableReader m(*n->as_table(), file, "mux", static_cast<int>(n->source().begin.line), errors);
+            m.require("address", "the TCA9548A address, 0x70 to 0x77");
+            m.require("channel", "the mux channel, 0 to 7");
+            auto addr = m.integer("address", 0x70, 0x77, true);
+            auto ch = m.integer("channel", 0, 7);
+            if (addr && ch) s.mux = MuxConfig{static_cast<std::uint8_t>(*addr), static_cast<int>(*ch)};
+            m.reject_unknown({"address", "channel"});
+        }
+    }
+    if (auto v = r.one_of("chip", {"hmc5843", "hmc5883l", "hmc5983"})) s.chip = *v;
+    if (auto v = r.integer("address", 0x03, 0x77, true)) s.address = static_cast<std::uint8_t>(*v);
+    if (auto v = r.integer("gain", 0, 7)) s.gain = static_cast<int>(*v);
+    s.rate_hz = s.chip == "hmc5843" ? 10.0 : 15.0;   // the chips' power-on defaults
+    if (const toml::node* n = r.get("rate_hz")) {
+        auto rates = allowed_rates_hz(s.chip);
+        auto v = n->is_number() ? n->value<double>() : std::nullopt;
+        bool ok = v && std::any_of(rates.begin(), rates.end(), [&](double x) { return std::abs(x - *v) < 1e-9; });
+        if (ok) s.rate_hz = *v;
+        else r.error("rate_hz", fmt::format("expected one of {} (got {})", rates_text(rates),
+                                            v ? fmt_number(*v) : type_name(*n)));
+    }
+    if (auto m = read_mounting(r)) s.mounting = *m;
+    if (auto v = r.boolean("enabled")) s.enabled = *v;
+    if (auto v = r.boolean("always_on")) s.always_on = *v;
+    r.reject_unknown({"name", "device", "mux", "chip", "address", "gain", "rate_hz", "mounting", "mounting_rpy_deg", "enabled", "always_on"});
+    if (errors.size() != before) return std::nullopt;
+    return s;
+}
+
+// Lines of a sensor's keys for cross-file messages, recovered from the parsed table.
+struct SensorLines {
+    int name = 0, device = 0, address = 0;
+};
+
+void check_cross_sensor(std::vector<SensorConfig>& sensors, const std::map<std::string, SensorLines>& lines,
+                        std::vector<ConfigMessage>& errors) {
+    std::map<std::string, const SensorConfig*> by_name;
+    std::map<std::string, const SensorConfig*> by_location;
+    auto line_of = [&](const SensorConfig& s, int SensorLines::*m) {
+        auto it = lines.find(s.source);
+        return it == lines.end() ? 0 : it->second.*m;
+    };
+    for (const SensorConfig& s : sensors) {
+        if (auto [it, fresh] = by_name.emplace(s.name, &s); !fresh)
+            errors.push_back({s.source, line_of(s, &SensorLines::name), "name",
+                              fmt::format("\"{}\" is already the name of the sensor in {}; expected a unique name", s.name, it->second->source)});
+        if (auto [it, fresh] = by_location.emplace(s.location(), &s); !fresh)
+            errors.push_back({s.source, line_of(s, &SensorLines::address), "address",
+                              fmt::format("{} is already used by {} ({}); expected each sensor at its own bus/mux/channel/address",
+                                          s.location(), it->second->name, it->second->source)});
+    }
+    // A chip directly on the root bus answers whenever any mux channel is selected: it collides with
+    // every muxed chip of the same address on that bus.
+    for (const SensorConfig& d : sensors) {
+        if (d.mux) continue;
+        for (const SensorConfig& m : sensors)
+            if (m.mux && m.device == d.device && m.address == d.address)
+                errors.push_back({d.source, line_of(d, &SensorLines::address), "address",
+                                  fmt::format("{} is directly on {} at {:#04x}, which collides with {} behind mux {:#04x} at the same address; "
+                                              "expected a different address or a mux channel",
+                                              d.name, d.device, d.address, m.name, m.mux->address)});
+    }
+    // A mux address that is also a sensor address on the same bus.
+    for (const SensorConfig& m : sensors)
+        if (m.mux)
+            for (const SensorConfig& d : sensors)
+                if (d.device == m.device && d.address == m.mux->address)
+                    errors.push_back({d.source, line_of(d, &SensorLines::address), "address",
+                                      fmt::format("{:#04x} is the address of the mux used by {}; expected another address", d.address, m.name)});
+}
+
+SensorLines lines_of(const toml::table& t) {
+    auto l = [&](std::string_view k) { const toml::node* n = t.get(k); return n ? static_cast<int>(n->source().begin.line) : 0; };
+    SensorLines s{l("name"), l("device"), l("address")};
+    if (!s.address) s.address = l("mux") ? l("mux") : s.device;
+    return s;
+}
+
+std::optional<std::string> read_text(const std::filesystem::path& p, std::string& why) {
+    std::error_code ec;
+    auto size = std::filesystem::file_size(p, ec);
+    if (ec) { why = ec.message(); return std::nullopt; }
+    if (size > kMaxFileBytes) { why = fmt::format("file too large ({} bytes); expected a TOML file under {} bytes", size, kMaxFileBytes); return std::nullopt; }
+    std::ifstream in(p, std::ios::binary);
+    if (!in) { why = "cannot be opened for reading"; return std::nullopt; }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    if (in.bad()) { why = "read error"; return std::nullopt; }
+    return ss.str();
+}
+
+}  // namespace
+
+std::string SensorConfig::location() const {
+    std::string out = device;
+    if (mux) out += fmt::format(" mux {:#04x} ch {}", mux->address, mux->channel);
+    out += fmt::format(" addr {:#04x}", address);
+    return out;
+}
+
+const SensorConfig* Config::find(const std::string& name) const {
+    for (const SensorConfig& s : sensors)
+        if (s.name == name) return &s;
+    return nullptr;
+}
+
+std::string ConfigMessage::to_string() const {
+    std::string out = file;
+    if (line > 0) out += fmt::format(":{}", line);
+    out += ": ";
+    if (!key.empty()) out += key + ": ";
+    return out + text;
+}
+
+std::string ConfigLoad::summary() const {
+    std::string out;
+    for (const ConfigMessage& m : errors) out += m.to_string() + "\n";
+    return out;
+}
+
+std::vector<double> allowed_rates_hz(const std::string& chip) {
+    if (chip == "hmc5883l") return {0.75, 1.5, 3, 7.5, 15, 30, 75};
+    if (chip == "hmc5983") return {0.75, 1.5, 3, 7.5, 15, 30, 75, 220};
+    return {0.5, 1, 2, 5, 10, 20, 50};
+}
+
+ConfigLoad parse_config(const std::string& global_text, const std::string& global_name,
+                        const std::vector<std::pair<std::string, std::string>>& sensor_files) {
+    ConfigLoad out;
+    if (auto root = parse_toml(global_text, global_name, out.errors)) parse_global_table(*root, global_name, out.config, out.errors);
+    std::map<std::string, SensorLines> lines;
+    for (const auto& [name, text] : sensor_files) {
+        auto root = parse_toml(text, name, out.errors);
+        if (!root) continue;
+        if (auto s = parse_sensor_table(*root, name, out.errors)) {
+            lines[name] = lines_of(*root);
+            out.config.sensors.push_back(std::move(*s));
+        }
+    }
+    std::stable_sort(out.config.sensors.begin(), out.config.sensors.end(),
+                     [](const SensorConfig& a, const SensorConfig& b) { return a.name < b.name; });
+    check_cross_sensor(out.config.sensors, lines, out.errors);
+    if (sensor_files.empty()) out.errors.push_back({"sensors.d", 0, "", "no sensor files; expected one *.conf file per sensor"});
+    return out;
+}
+
+ConfigLoad load_config(const std::filesystem::path& dir) {
+    ConfigLoad out;
+    std::string why;
+    std::optional<std::string> global = read_text(dir / "magcald.conf", why);
+    if (!global) out.errors.push_back({"magcald.conf", 0, "", fmt::format("{} ({})", why, (dir / "magcald.conf").string())});
+    std::vector<std::pair<std::string, std::string>> sensors;
+    const std::filesystem::path sd = dir / "sensors.d";
+    std::error_code ec;
+    std::vector<std::filesystem::path> files;
+    if (std::filesystem::is_directory(sd, ec)) {
+        for (auto it = std::filesystem::directory_iterator(sd, ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
+            const auto& p = it->path();
+            if (p.extension() != ".conf" || p.filename().string().front() == '.') continue;   // editor backups, dpkg files
+            files.push_back(p);
+        }
+        if (ec) out.errors.push_back({"sensors.d", 0, "", fmt::format("cannot be listed: {}", ec.message())});
+    } else {
+        out.errors.push_back({"sensors.d", 0, "", fmt::format("missing directory ({}); expected one *.conf file per sensor", sd.string())});
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& p : files) {
+        std::string rel = "sensors.d/" + p.filename().string();
+        if (auto text = read_text(p, why)) sensors.emplace_back(rel, std::move(*text));
+        else out.errors.push_back({rel, 0, "", why});
+    }
+    bool sensors_dir_ok = std::filesystem::is_directory(sd, ec);
+    ConfigLoad parsed = parse_config(global.value_or(""), "magcald.conf", sensors);
+    if (!sensors_dir_ok || (files.size() != sensors.size())) {
+        // parse_config's "no sensor files" would repeat what is already said above.
+        std::erase_if(parsed.errors, [](const ConfigMessage& m) { return m.file == "sensors.d" && m.line == 0; });
+    }
+    out.config = std::move(parsed.config);
+    out.errors.insert(out.errors.end(), parsed.errors.begin(), parsed.errors.end());
+    out.config.directory = dir;
+    return out;
+}
+
+std::vector<std::string> check_config(const std::filesystem::path& dir) {
+    std::vector<std::string> out;
+    ConfigLoad c = load_config(dir);
+    for (const ConfigMessage& m : c.errors) out.push_back(m.to_string());
+    // A location needs its magnetic model: say so now rather than run without Hm and declination.
+    if (c.ok() && c.config.location) {
+        auto found = magcal::geo::locate_model_dir(c.config.magnetic_model.name,
+                                                   magcal::geo::default_model_search(c.config.magnetic_model.path));
+        if (!found)
+            out.push_back(ConfigMessage{"magcald.conf", 0, "magnetic_model",
+                                        fmt::format("the model \"{}\" for [location] is not available: {}", c.config.magnetic_model.name,
+                                                    found.error().message)}
+                              .to_string());
+    }
+    return out;
+}
+
+namespace {
+bool same_sensor(const SensorConfig& a, const SensorConfig& b) {
+    bool mux_same = a.mux.has_value() == b.mux.has_value() &&
+                    (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
+    return a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address && a.gain == b.gain &&
+           a.rate_hz == b.rate_hz && a.mounting.isApprox(b.mounting, 1e-12) && a.enabled == b.enabled &&
+           a.always_on == b.always_on;
+}
+}  // namespace
+
+ConfigDiff diff(const Config& before, const Config& after) {
+    ConfigDiff d;
+    for (const SensorConfig& s : after.sensors) {
+        const SensorConfig* old = before.find(s.name);
+        if (!old) d.added.push_back(s.name);
+        else if (!same_sensor(*old, s)) d.changed.push_back(s.name);
+    }
+    for (const SensorConfig& s : before.sensors)
+        if (!after.find(s.name)) d.removed.push_back(s.name);
+    auto loc_eq = [](const std::optional<LocationConfig>& a, const std::optional<LocationConfig>& b) {
+        return a.has_value() == b.has_value() && (!a || (a->lat_deg == b->lat_deg && a->lon_deg == b->lon_deg && a->alt_m == b->alt_m));
+    };
+    const CalibrationConfig &ca = before.calibration, &cb = after.calibration;
+    const AcquisitionConfig &aa = before.acquisition, &ab = after.acquisition;
+    d.globals_changed = !loc_eq(before.location, after.location) || before.field_norm_uT != after.field_norm_uT ||
+                        before.magnetic_model.name != after.magnetic_model.name || before.magnetic_model.path != after.magnetic_model.path ||
+                        before.daemon.state_dir != after.daemon.state_dir || before.daemon.log_level != after.daemon.log_level ||
+                        before.daemon.control_group != after.daemon.control_group || ca.auto_accept != cb.auto_accept ||
+                        ca.timeout_s != cb.timeout_s || ca.min_samples != cb.min_samples || ca.min_coverage != cb.min_coverage ||
+                        ca.min_spacing_deg != cb.min_spacing_deg || ca.max_samples != cb.max_samples ||
+                        ca.outlier_sigma != cb.outlier_sigma || ca.history != cb.history || ca.apply_alignment != cb.apply_alignment ||
+                        aa.fault_after_errors != ab.fault_after_errors || aa.retry_initial_s != ab.retry_initial_s ||
+                        aa.retry_max_s != ab.retry_max_s || aa.stuck_after_samples != ab.stuck_after_samples;
+    d.bus_changed = before.dbus.bus != after.dbus.bus;
+    return d;
+}
+
+}  // namespace magcald

@@ -1,0 +1,61 @@
+// Bounded hand-over queue: a ring under a mutex (short critical sections, no allocation after
+// construction) and an eventfd for poll().
+#include "sample_queue.hpp"
+
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdint>
+#include <stdexcept>
+
+namespace magcald {
+
+SampleQueue::SampleQueue(std::size_t capacity) : ring_(capacity == 0 ? 1 : capacity) {
+    efd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+    if (efd_ < 0) throw std::runtime_error("eventfd failed");
+}
+
+SampleQueue::~SampleQueue() {
+    if (efd_ >= 0) ::close(efd_);
+}
+
+void SampleQueue::push(const AcqEvent& event) {
+    bool was_empty;
+    {
+        std::lock_guard lock(mu_);
+        was_empty = size_ == 0;
+        if (size_ == ring_.size()) {   // the loop fell behind: overwrite the oldest
+            head_ = (head_ + 1) % ring_.size();
+            --size_;
+            ++dropped_;
+        }
+        ring_[(head_ + size_) % ring_.size()] = event;
+        ++size_;
+    }
+    // One wake-up per batch: the loop drains everything it finds.
+    if (was_empty) {
+        const std::uint64_t one = 1;
+        ssize_t rc;
+        do rc = ::write(efd_, &one, sizeof one);
+        while (rc < 0 && errno == EINTR);
+    }
+}
+
+void SampleQueue::drain(std::vector<AcqEvent>& out) {
+    std::uint64_t value;
+    while (::read(efd_, &value, sizeof value) < 0 && errno == EINTR) {
+    }
+    std::lock_guard lock(mu_);
+    out.reserve(out.size() + size_);
+    for (std::size_t i = 0; i < size_; ++i) out.push_back(ring_[(head_ + i) % ring_.size()]);
+    head_ = 0;
+    size_ = 0;
+}
+
+std::uint64_t SampleQueue::dropped() const {
+    std::lock_guard lock(mu_);
+    return dropped_;
+}
+
+}  // namespace magcald

@@ -1,0 +1,53 @@
+#pragma once
+// Hand-over from the acquisition threads to the loop thread: a bounded ring of events behind a mutex,
+// plus an eventfd that becomes readable when something is queued. When the loop falls behind, the
+// oldest events are overwritten and counted (acquisition never blocks on the loop).
+#include <cstddef>
+#include <cstdint>
+#include <mutex>
+#include <vector>
+
+#include "common/types.hpp"
+
+namespace magcald {
+
+enum class AcqEventKind : std::uint8_t {
+    sample,     // a new measurement
+    faulted,    // the sensor stopped answering (or answers garbage); `error` says why
+    recovered,  // re-initialised and reading again
+    overflow,   // a sample with the -4096 overflow code on some axis (not used)
+};
+
+struct AcqEvent {
+    AcqEventKind kind = AcqEventKind::sample;
+    std::uint32_t sensor_id = 0;      // Acquisition's id of the sensor (stable for a process lifetime)
+    std::int64_t t_ns = 0;            // scheduled deadline, CLOCK_MONOTONIC ns: equal across sensors of one cycle
+    std::int64_t read_ns = 0;         // when the read completed
+    magcal::Vec3 raw_uT = magcal::Vec3::Zero();  // sensor frame
+    char error[48] = {};              // short reason for faulted (no allocation in the hot path)
+};
+
+class SampleQueue {
+public:
+    explicit SampleQueue(std::size_t capacity = 8192);
+    ~SampleQueue();
+    SampleQueue(const SampleQueue&) = delete;
+    SampleQueue& operator=(const SampleQueue&) = delete;
+
+    // Readable (EFD_NONBLOCK eventfd) while events are queued. Owned by the queue.
+    int fd() const { return efd_; }
+
+    void push(const AcqEvent& event);          // any thread; never blocks for long
+    // Moves everything queued into `out` (appended) and clears the eventfd. Loop thread.
+    void drain(std::vector<AcqEvent>& out);
+    std::uint64_t dropped() const;             // events overwritten because the loop fell behind
+
+private:
+    mutable std::mutex mu_;
+    std::vector<AcqEvent> ring_;
+    std::size_t head_ = 0, size_ = 0;
+    std::uint64_t dropped_ = 0;
+    int efd_ = -1;
+};
+
+}  // namespace magcald

@@ -1,0 +1,845 @@
+// magcald::Service: sensor runtime state, commands, the sweep, storage and headings, driven from the
+// loop thread; acquisition threads only push into the SampleQueue.
+#include "service.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+
+#include "acquisition.hpp"
+#include "calibration_session.hpp"
+#include "geo/decimal_year.hpp"
+#include "geo/magnetic_field.hpp"
+#include "heading/array_heading.hpp"
+#include "heading/heading.hpp"
+#include "sample_queue.hpp"
+#include "store.hpp"
+
+namespace magcald {
+
+using magcal::Error;
+using magcal::Mat3;
+using magcal::Status;
+using magcal::Vec3;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::int64_t Clock::monotonic_ns() const {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+std::chrono::system_clock::time_point Clock::wall() const { return std::chrono::system_clock::now(); }
+
+const char* to_string(SensorState s) {
+    switch (s) {
+        case SensorState::ok: return "ok";
+        case SensorState::faulted: return "faulted";
+        case SensorState::uncalibrated: return "uncalibrated";
+        case SensorState::calibrating: return "calibrating";
+        case SensorState::disabled: return "disabled";
+    }
+    return "ok";
+}
+
+namespace {
+
+const Vec3 kNaN3 = Vec3::Constant(kNaN);
+
+std::string iso_utc(std::chrono::system_clock::time_point t) {
+    std::time_t tt = std::chrono::system_clock::to_time_t(t);
+    std::tm tm{};
+    gmtime_r(&tt, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    return buf;
+}
+
+double decimal_year_of(std::chrono::system_clock::time_point t) {
+    std::time_t tt = std::chrono::system_clock::to_time_t(t);
+    std::tm tm{};
+    gmtime_r(&tt, &tm);
+    return magcal::geo::decimal_year(tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday);
+}
+
+SensorIdentity identity_of(const SensorConfig& c) {
+    SensorIdentity id;
+    id.name = c.name;
+    id.device = c.device;
+    id.chip = c.chip;
+    id.mux_address = c.mux ? c.mux->address : -1;
+    id.mux_channel = c.mux ? c.mux->channel : -1;
+    id.address = c.address;
+    id.gain = c.gain;
+    return id;
+}
+
+// The stored calibration belongs to the chip at that bus position, with that gain.
+std::string identity_mismatch(const SensorIdentity& stored, const SensorConfig& c) {
+    const SensorIdentity now = identity_of(c);
+    if (stored.device != now.device || stored.mux_address != now.mux_address || stored.mux_channel != now.mux_channel ||
+        stored.address != now.address || stored.chip != now.chip || stored.gain != now.gain)
+        return fmt::format("the stored calibration was made for {} {} mux {} ch {} addr {:#04x} gain {}, the config now says {}; "
+                           "it is not used: recalibrate, or restore the old config",
+                           stored.chip, stored.device, stored.mux_address, stored.mux_channel, stored.address, stored.gain,
+                           c.location() + " gain " + std::to_string(c.gain));
+    return {};
+}
+
+struct Field {
+    double norm_uT = kNaN;
+    double declination_deg = kNaN;
+    double inclination_deg = kNaN;
+    double horizontal_uT = kNaN;
+    std::string source;   // given | model | "" (estimate)
+    std::string warning;
+    bool valid = false;
+};
+
+}  // namespace
+
+class Service::Impl {
+public:
+    struct Sensor {
+        std::uint32_t id = 0;
+        SensorConfig config;
+        std::optional<CalibrationRecord> record;   // in force (nullopt: uncalibrated)
+        std::string storage_problem;               // corrupt/unreadable/mismatching file
+        bool faulted = false;
+        std::string fault;
+        Vec3 raw = kNaN3;
+        Vec3 field_platform = kNaN3;
+        double heading_deg = kNaN;
+        bool disturbed = false;
+        std::int64_t last_ns = 0;
+        SensorState reported = SensorState::uncalibrated;
+        double reported_coverage = -1;
+
+        Mat3 alignment() const {
+            return record && record->alignment && record->alignment->applied ? record->alignment->rotation : Mat3::Identity();
+        }
+        Mat3 to_platform() const { return alignment() * config.mounting; }
+    };
+
+    Impl(Config config, ServiceOptions options) : config_(std::move(config)), options_(std::move(options)) {
+        if (!options_.clock) options_.clock = std::make_shared<Clock>();
+        if (options_.software_version.empty()) options_.software_version = MAGCALD_VERSION;
+        store_ = std::make_unique<Store>(options_.state_dir.value_or(std::filesystem::path(config_.daemon.state_dir)),
+                                         config_.calibration.history);
+        for (const SensorConfig& c : config_.sensors) add_sensor(c);
+        resolve_field();
+        rebuild_estimator();
+    }
+
+    ~Impl() { stop(); }
+
+    // ---- lifecycle ----
+    std::vector<std::string> start() {
+        std::vector<std::string> problems;
+        if (Status s = store_->prepare(); !s) {
+            problems.push_back(s.error().message);
+            spdlog::error("{}", s.error().message);
+        }
+        for (Sensor& s : sensors_) load_calibration(s, problems);
+        if (!field_.warning.empty()) problems.push_back(field_.warning);
+        rebuild_estimator();
+        if (options_.acquire) {
+            acquisition_ = std::make_unique<Acquisition>(config_.acquisition, options_.bus_factory, queue_);
+            acquisition_->configure(acquired_list());
+            update_active();
+        }
+        return problems;
+    }
+
+    void stop() {
+        if (acquisition_) acquisition_->stop();
+    }
+
+    // ---- commands ----
+    Status start_calibration(const std::vector<std::string>& names) {
+        if (session_ && session_->state() == SweepState::collecting)
+            return Status::fail(errc::already_running, fmt::format("a calibration sweep is already running ({:.0f}% done); cancel it first",
+                                                                   100 * session_->progress()));
+        std::vector<const Sensor*> chosen;
+        if (names.empty()) {
+            for (const Sensor& s : sensors_)
+                if (s.config.enabled) chosen.push_back(&s);
+            if (chosen.empty()) return Status::fail(errc::invalid_argument, "no sensor is enabled in the configuration");
+        } else {
+            for (const std::string& n : names) {
+                const Sensor* s = find(n);
+                if (!s) return unknown(n);
+                if (!s->config.enabled)
+                    return Status::fail(errc::invalid_argument, fmt::format("sensor {} is disabled in {}; enable it to calibrate it", n, s->config.source));
+                if (std::find(chosen.begin(), chosen.end(), s) == chosen.end()) chosen.push_back(s);
+            }
+        }
+        std::vector<SweepSensor> list;
+        for (const Sensor* s : chosen)
+            list.push_back({s->config.name, s->to_platform(), s->record ? s->record->calibration.bias_uT : Vec3::Zero()});
+        SweepOptions opt;
+        opt.thresholds = config_.calibration;
+        opt.field_norm_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
+        opt.field_norm_source = field_.source.empty() ? "given" : field_.source;
+        session_ = std::make_unique<CalibrationSession>(std::move(list), opt, options_.clock->monotonic_ns());
+        accepted_.clear();
+        std::vector<std::string> n;
+        for (const Sensor* s : chosen) n.push_back(s->config.name);
+        spdlog::info("calibration sweep started for {} sensor(s): {}", n.size(), fmt::join(n, ", "));
+        manager_changed_ = true;
+        update_active();
+        return {};
+    }
+
+    Status cancel_calibration() {
+        if (!session_ || (session_->state() != SweepState::collecting && session_->state() != SweepState::fitted))
+            return Status::fail(errc::not_running, "no calibration sweep is running or waiting for acceptance");
+        session_->cancel();
+        spdlog::info("calibration sweep cancelled; the calibrations in force are unchanged");
+        manager_changed_ = true;
+        for (const SweepSensor& s : session_->sensors()) changed_.insert(s.name);
+        update_active();
+        return {};
+    }
+
+    Status accept_calibration(const std::vector<std::string>& names, bool force) {
+        if (!session_ || (session_->state() != SweepState::fitted && session_->state() != SweepState::accepted)) {
+            if (session_ && session_->state() == SweepState::collecting)
+                return Status::fail(errc::not_running, "the sweep is still collecting; wait until it has finished (or cancel it)");
+            return Status::fail(errc::not_running, "there is no finished calibration sweep to accept; start one first");
+        }
+        std::vector<std::string> wanted = names;
+        if (wanted.empty())
+            for (const SweepSensor& s : session_->sensors()) wanted.push_back(s.name);
+        std::vector<const SweepResult*> results;
+        for (const std::string& n : wanted) {
+            if (!find(n)) return unknown(n);
+            auto idx = session_->index_of(n);
+            if (!idx) return Status::fail(errc::invalid_argument, fmt::format("sensor {} was not part of the last sweep", n));
+            const SweepResult& r = session_->results()[*idx];
+            if (!r.fitted || r.verdict == "rejected")
+                return Status::fail(errc::not_allowed, fmt::format("the result of {} is rejected ({}); it cannot be accepted: recalibrate",
+                                                                   n, fmt::join(r.reasons, ", ")));
+            if (r.verdict == "poor" && !force)
+                return Status::fail(errc::not_allowed, fmt::format("the result of {} is poor ({}); accept it with force, or recalibrate",
+                                                                   n, fmt::join(r.reasons, ", ")));
+            if (std::find(results.begin(), results.end(), &r) == results.end()) results.push_back(&r);
+        }
+        // Store first; apply in memory only what was stored.
+        std::vector<std::string> failed;
+        for (const SweepResult* r : results) {
+            Sensor& s = *find(r->name);
+            CalibrationRecord rec = make_record(s, *r, force && r->verdict == "poor");
+            if (Status st = store_->save(s.config.name, rec); !st) {
+                spdlog::error("storing the calibration of {} failed: {}", s.config.name, st.error().message);
+                failed.push_back(s.config.name + ": " + st.error().message);
+                continue;
+            }
+            s.record = rec;
+            s.storage_problem.clear();
+            accepted_.insert(s.config.name);
+            changed_.insert(s.config.name);
+            spdlog::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name, r->verdict,
+                         r->sigma_uT, r->calibration.bias_uT.x(), r->calibration.bias_uT.y(), r->calibration.bias_uT.z());
+        }
+        if (results.size() > failed.size()) session_->mark_accepted();
+        rebuild_estimator();
+        manager_changed_ = true;
+        if (!failed.empty())
+            return Status::fail(errc::storage_failed, fmt::format("{} of {} calibration(s) could not be stored and are not in force: {}",
+                                                                  failed.size(), results.size(), fmt::join(failed, "; ")));
+        return {};
+    }
+
+    Status reset_calibration(const std::string& name) {
+        Sensor* s = find(name);
+        if (!s) return unknown(name);
+        if (Status st = store_->reset(name); !st) return Status::fail(errc::storage_failed, st.error().message);
+        s->record.reset();
+        s->storage_problem.clear();
+        changed_.insert(name);
+        rebuild_estimator();
+        spdlog::info("calibration of {} reset (kept in its history)", name);
+        return {};
+    }
+
+    Status rollback_calibration(const std::string& name, int n) {
+        Sensor* s = find(name);
+        if (!s) return unknown(name);
+        auto r = store_->rollback(name, n);
+        if (!r) return Status::fail(r.error().code == "invalid_argument" ? errc::invalid_argument : errc::storage_failed, r.error().message);
+        if (std::string why = identity_mismatch(r->provenance.sensor, s->config); !why.empty()) {
+            s->record.reset();
+            s->storage_problem = why;
+        } else {
+            s->record = *r;
+            s->storage_problem.clear();
+        }
+        changed_.insert(name);
+        rebuild_estimator();
+        return {};
+    }
+
+    Status set_attitude(const Vec3& g) {
+        if (!g.allFinite()) return Status::fail(errc::invalid_argument, "the gravity vector must be three finite numbers");
+        if (g.isZero()) gravity_.reset();
+        else gravity_ = g;
+        manager_changed_ = true;
+        return {};
+    }
+
+    Status claim_stream(const std::string& client) {
+        if (client.empty()) return Status::fail(errc::invalid_argument, "a client id is required");
+        ++claims_[client];
+        update_active();
+        return {};
+    }
+    Status release_stream(const std::string& client) {
+        auto it = claims_.find(client);
+        if (it == claims_.end()) return Status::fail(errc::not_running, fmt::format("{} holds no stream claim", client));
+        if (--it->second <= 0) claims_.erase(it);
+        update_active();
+        return {};
+    }
+    void release_client(const std::string& client) {
+        claims_.erase(client);
+        update_active();
+    }
+
+    Status reload(Config next) {
+        ConfigDiff d = diff(config_, next);
+        if (d.bus_changed) spdlog::warn("dbus.bus changed from {} to {}: this needs a restart of magcald, not applied", config_.dbus.bus, next.dbus.bus);
+        next.dbus.bus = config_.dbus.bus;
+        if (session_ && session_->state() == SweepState::collecting) {
+            for (const SweepSensor& s : session_->sensors()) {
+                bool touched = std::find(d.changed.begin(), d.changed.end(), s.name) != d.changed.end() ||
+                               std::find(d.removed.begin(), d.removed.end(), s.name) != d.removed.end();
+                if (touched)
+                    return Status::fail(errc::invalid_argument, fmt::format("sensor {} is being calibrated and its configuration changed; "
+                                                                            "reload refused, the running configuration stays", s.name));
+            }
+        }
+        const bool store_changed = next.daemon.state_dir != config_.daemon.state_dir || next.calibration.history != config_.calibration.history;
+        config_ = std::move(next);
+        if (store_changed && !options_.state_dir)
+            store_ = std::make_unique<Store>(config_.daemon.state_dir, config_.calibration.history);
+        else if (store_changed)
+            store_ = std::make_unique<Store>(*options_.state_dir, config_.calibration.history);
+        std::vector<std::string> problems;
+        for (const std::string& n : d.removed) {
+            std::erase_if(sensors_, [&](const Sensor& s) { return s.config.name == n; });
+        }
+        for (const SensorConfig& c : config_.sensors) {
+            Sensor* s = find(c.name);
+            if (!s) {
+                add_sensor(c);
+                load_calibration(sensors_.back(), problems);
+            } else {
+                const bool changed = std::find(d.changed.begin(), d.changed.end(), c.name) != d.changed.end();
+                s->config = c;
+                if (changed || store_changed) load_calibration(*s, problems);
+            }
+            changed_.insert(c.name);
+        }
+        std::sort(sensors_.begin(), sensors_.end(), [](const Sensor& a, const Sensor& b) { return a.config.name < b.config.name; });
+        resolve_field();
+        rebuild_estimator();
+        if (acquisition_) acquisition_->configure(acquired_list());
+        update_active();
+        manager_changed_ = true;
+        spdlog::info("configuration reloaded: {} added, {} removed, {} changed{}", d.added.size(), d.removed.size(), d.changed.size(),
+                     d.globals_changed ? ", global settings changed" : "");
+        for (const std::string& p : problems) spdlog::warn("{}", p);
+        return {};
+    }
+
+    // ---- loop ----
+    ProcessResult process() {
+        ProcessResult out;
+        events_.clear();
+        queue_.drain(events_);
+        const bool stream = !claims_.empty();
+        // One acquisition cycle = the events with one deadline stamp (the workers read a bus's sensors together).
+        std::size_t i = 0;
+        while (i < events_.size()) {
+            std::size_t j = i;
+            const std::int64_t t = events_[i].t_ns;
+            bool any_sample = false;
+            while (j < events_.size() && events_[j].t_ns == t) {
+                any_sample |= handle(events_[j], out);
+                ++j;
+            }
+            if (any_sample) {
+                estimate_heading();
+                if (stream) out.batches.push_back(make_batch(t, i, j));
+            }
+            i = j;
+        }
+        if (session_) {
+            const SweepState before = session_->state();
+            if (session_->tick(options_.clock->monotonic_ns())) on_sweep_end(before, out);
+            if (session_->state() == SweepState::collecting) {
+                for (const SweepSensorProgress& p : session_->sensor_progress()) {
+                    Sensor* s = find(p.name);
+                    if (s && std::abs(p.coverage - s->reported_coverage) >= 0.01) {
+                        s->reported_coverage = p.coverage;
+                        changed_.insert(p.name);
+                        manager_changed_ = true;
+                    }
+                }
+            }
+        }
+        for (Sensor& s : sensors_) {
+            SensorState st = state_of(s);
+            if (st != s.reported) {
+                s.reported = st;
+                changed_.insert(s.config.name);
+            }
+        }
+        out.changed_sensors.insert(changed_.begin(), changed_.end());
+        changed_.clear();
+        out.manager_changed = manager_changed_ || out.manager_changed;
+        manager_changed_ = false;
+        return out;
+    }
+
+    bool streaming() const { return !claims_.empty(); }
+
+    // ---- views ----
+    SensorView view(const Sensor& s) const {
+        SensorView v;
+        v.name = s.config.name;
+        v.state = state_of(s);
+        v.device = s.config.device;
+        v.location = s.config.location();
+        v.rate_hz = s.config.rate_hz;
+        const bool fresh = s.last_ns > 0 && options_.clock->monotonic_ns() - s.last_ns < stale_after_ns(s);
+        v.raw_sensor_uT = fresh ? s.raw : kNaN3;
+        v.field_platform_uT = fresh ? s.field_platform : kNaN3;
+        v.heading_deg = fresh ? s.heading_deg : kNaN;
+        v.disturbed = fresh && s.disturbed;
+        v.last_sample_ns = s.last_ns;
+        v.calibrated = s.record.has_value();
+        if (s.record) {
+            v.bias_uT = s.record->calibration.bias_uT;
+            v.correction = s.record->calibration.correction;
+            v.sigma_uT = s.record->calibration.sigma_uT;
+            v.coverage = s.record->provenance.coverage;
+            v.verdict = s.record->provenance.verdict;
+            v.reasons = s.record->provenance.reasons;
+            const auto now_s = std::chrono::duration_cast<std::chrono::seconds>(options_.clock->wall().time_since_epoch()).count();
+            v.calibration_age_s = static_cast<double>(now_s - s.record->provenance.time_unix_s);
+            v.alignment_deg = s.record->alignment ? s.record->alignment->angle_deg : kNaN;
+        } else {
+            v.sigma_uT = kNaN;
+            v.calibration_age_s = kNaN;
+            v.alignment_deg = kNaN;
+        }
+        // A sweep that includes this sensor shows its live or final numbers until the next one.
+        if (session_) {
+            if (auto idx = session_->index_of(s.config.name)) {
+                if (session_->state() == SweepState::collecting) {
+                    auto p = session_->sensor_progress()[*idx];
+                    v.coverage = p.coverage;
+                    v.missing_regions = p.missing_regions;
+                } else if (session_->state() != SweepState::cancelled && *idx < session_->results().size() &&
+                           !accepted_.count(s.config.name)) {
+                    const SweepResult& r = session_->results()[*idx];
+                    v.verdict = r.verdict;
+                    v.reasons = r.reasons;
+                    v.coverage = r.coverage;
+                }
+            }
+        }
+        if (s.faulted) v.fault = s.fault;
+        else if (!s.storage_problem.empty()) v.fault = s.storage_problem;
+        if (acquisition_)
+            if (auto h = acquisition_->health(s.id)) {
+                const SensorCounters& c = h->counters;
+                v.counters = {c.samples, c.errors, c.no_ack, c.timeouts, c.other_errors, c.overflows, c.not_ready, c.stuck,
+                              c.missed_deadlines, c.faults, c.recoveries};
+                if (s.faulted && !h->last_error.empty()) v.fault = h->last_error;
+            }
+        return v;
+    }
+
+    ManagerView manager() const {
+        ManagerView m;
+        if (session_) {
+            m.calibration_state = to_string(session_->state());
+            m.calibration_failure = session_->failure_reason();
+            m.calibration_progress = session_->progress();
+            for (const SweepSensor& s : session_->sensors()) m.calibration_sensors.push_back(s.name);
+        }
+        m.field_norm_uT = field_.norm_uT;
+        m.declination_deg = field_.declination_deg;
+        m.inclination_deg = field_.inclination_deg;
+        m.field_warning = field_.warning;
+        const bool fresh = last_heading_ns_ > 0 && options_.clock->monotonic_ns() - last_heading_ns_ < 1'000'000'000;
+        m.heading_deg = fresh && heading_.valid ? heading_.magnetic_deg : kNaN;
+        m.true_heading_deg = fresh && heading_.valid && std::isfinite(field_.declination_deg)
+                                 ? magcal::true_heading(heading_.magnetic_deg, field_.declination_deg)
+                                 : kNaN;
+        m.heading_accuracy_deg = fresh && heading_.valid ? heading_.sigma_deg : kNaN;
+        m.gravity_platform = gravity_;
+        for (const Sensor& s : sensors_) m.sensors.push_back(s.config.name);
+        m.dropped_events = queue_.dropped();
+        return m;
+    }
+
+    std::vector<SweepReport> sweep_report() const {
+        std::vector<SweepReport> out;
+        if (!session_) return out;
+        for (const SweepResult& r : session_->results()) {
+            SweepReport rep;
+            rep.name = r.name;
+            rep.verdict = r.verdict;
+            rep.reasons = r.reasons;
+            rep.explanations = r.explanations;
+            rep.explanations.insert(rep.explanations.end(), r.alignment_warnings.begin(), r.alignment_warnings.end());
+            rep.bias_uT = r.calibration.bias_uT;
+            rep.correction = r.calibration.correction;
+            rep.sigma_uT = r.sigma_uT;
+            rep.residual_rms_uT = r.residual_rms_uT;
+            rep.coverage = r.coverage;
+            rep.samples = r.samples;
+            rep.used_samples = r.used_samples;
+            rep.alignment_deg = r.alignment ? r.alignment->angle_deg : kNaN;
+            rep.accepted = accepted_.count(r.name) > 0;
+            out.push_back(std::move(rep));
+        }
+        return out;
+    }
+
+    std::string summary() const {
+        std::map<std::string, int> by;
+        for (const Sensor& s : sensors_) ++by[to_string(state_of(s))];
+        std::string out = fmt::format("{} sensors:", sensors_.size());
+        bool first = true;
+        for (auto& [k, n] : by) {
+            out += fmt::format("{} {} {}", first ? "" : ",", n, k);
+            first = false;
+        }
+        if (session_ && session_->state() == SweepState::collecting) out += fmt::format("; calibrating {:.0f}%", 100 * session_->progress());
+        return out;
+    }
+
+    Sensor* find(const std::string& n) {
+        for (Sensor& s : sensors_)
+            if (s.config.name == n) return &s;
+        return nullptr;
+    }
+    const Sensor* find(const std::string& n) const { return const_cast<Impl*>(this)->find(n); }
+
+    Config config_;
+    ServiceOptions options_;
+    std::vector<Sensor> sensors_;
+    std::unique_ptr<Store> store_;
+    SampleQueue queue_;
+
+private:
+    static Status unknown(const std::string& n) {
+        return Status::fail(errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"; see the Sensors property for the names", n));
+    }
+
+    std::int64_t stale_after_ns(const Sensor& s) const {
+        return std::max<std::int64_t>(1'000'000'000, static_cast<std::int64_t>(3e9 / s.config.rate_hz));
+    }
+
+    void add_sensor(const SensorConfig& c) {
+        Sensor s;
+        s.id = next_id_++;
+        s.config = c;
+        sensors_.push_back(std::move(s));
+    }
+
+    void load_calibration(Sensor& s, std::vector<std::string>& problems) {
+        s.record.reset();
+        s.storage_problem.clear();
+        auto f = store_->load(s.config.name);
+        if (!f) {
+            s.storage_problem = f.error().message;
+            problems.push_back(fmt::format("{}: {}", s.config.name, f.error().message));
+            return;
+        }
+        if (!f->current) return;
+        if (std::string why = identity_mismatch(f->current->provenance.sensor, s.config); !why.empty()) {
+            s.storage_problem = why;
+            problems.push_back(fmt::format("{}: {}", s.config.name, why));
+            spdlog::warn("{}: {}", s.config.name, why);
+            return;
+        }
+        s.record = f->current;
+    }
+
+    std::vector<AcquiredSensor> acquired_list() const {
+        std::vector<AcquiredSensor> out;
+        for (const Sensor& s : sensors_) out.push_back({s.id, s.config});
+        return out;
+    }
+
+    void update_active() {
+        const bool active = !claims_.empty() || (session_ && session_->state() == SweepState::collecting);
+        if (acquisition_) acquisition_->set_active(active);
+    }
+
+    SensorState state_of(const Sensor& s) const {
+        if (!s.config.enabled) return SensorState::disabled;
+        if (s.faulted) return SensorState::faulted;
+        if (session_ && session_->state() == SweepState::collecting && session_->index_of(s.config.name)) return SensorState::calibrating;
+        if (!s.record) return SensorState::uncalibrated;
+        return SensorState::ok;
+    }
+
+    void resolve_field() {
+        field_ = Field{};
+        if (config_.location) {
+            std::string dir = options_.magnetic_model_dir ? options_.magnetic_model_dir->string() : config_.magnetic_model.path;
+            auto model = magcal::geo::GeomagneticModel::load(config_.magnetic_model.name, dir);
+            if (!model) {
+                field_.warning = fmt::format("magnetic model {} could not be loaded: {}", config_.magnetic_model.name, model.error().message);
+                spdlog::error("{}", field_.warning);
+            } else {
+                const LocationConfig& l = *config_.location;
+                auto f = model->field(l.lat_deg, l.lon_deg, l.alt_m, decimal_year_of(options_.clock->wall()));
+                if (!f) {
+                    field_.warning = f.error().message;
+                } else {
+                    field_.norm_uT = f->total_uT();
+                    field_.declination_deg = f->declination_deg;
+                    field_.inclination_deg = f->inclination_deg;
+                    field_.horizontal_uT = f->horizontal_nT * 1e-3;
+                    field_.valid = f->valid;
+                    field_.warning = f->warning;
+                    field_.source = "model";
+                    if (!f->valid) spdlog::warn("geomagnetic model: {}", f->warning);
+                }
+            }
+        }
+        if (config_.field_norm_uT) {
+            field_.norm_uT = *config_.field_norm_uT;
+            field_.source = "given";
+        }
+    }
+
+    void rebuild_estimator() {
+        std::vector<magcal::ArraySensor> list;
+        for (const Sensor& s : sensors_) {
+            magcal::ArraySensor a;
+            if (s.record) {
+                a.calibration = s.record->calibration;
+                a.quality.samples = s.record->provenance.used_samples;
+            }
+            a.mounting = s.config.mounting;
+            a.alignment = s.alignment();
+            list.push_back(a);
+        }
+        magcal::FieldReference ref;
+        ref.total_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
+        ref.horizontal_uT = std::isfinite(field_.horizontal_uT) ? field_.horizontal_uT : 0.0;
+        ref.inclination_deg = std::isfinite(field_.inclination_deg) ? field_.inclination_deg : 0.0;
+        ref.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
+        ref.valid = field_.valid;
+        estimator_ = std::make_unique<magcal::ArrayHeadingEstimator>(std::move(list), ref);
+        readings_.assign(sensors_.size(), magcal::SensorReading{Vec3::Zero(), false});
+    }
+
+    // Returns true for a usable sample.
+    bool handle(const AcqEvent& e, ProcessResult& out) {
+        Sensor* s = nullptr;
+        std::size_t index = 0;
+        for (std::size_t k = 0; k < sensors_.size(); ++k)
+            if (sensors_[k].id == e.sensor_id) s = &sensors_[k], index = k;
+        if (!s) return false;   // a sensor removed by a reload
+        switch (e.kind) {
+            case AcqEventKind::faulted:
+                s->faulted = true;
+                s->fault = e.error;
+                changed_.insert(s->config.name);
+                return false;
+            case AcqEventKind::recovered:
+                s->faulted = false;
+                s->fault.clear();
+                changed_.insert(s->config.name);
+                return false;
+            case AcqEventKind::overflow:
+                return false;
+            case AcqEventKind::sample:
+                break;
+        }
+        if (s->faulted) {   // a sample after a fault means it is back (the recovered event precedes it)
+            s->faulted = false;
+            changed_.insert(s->config.name);
+        }
+        s->raw = e.raw_uT;
+        s->last_ns = e.read_ns;
+        const magcal::Calibration cal = s->record ? s->record->calibration : magcal::Calibration::identity();
+        s->field_platform = s->to_platform() * cal.apply(e.raw_uT);
+        if (index < readings_.size()) readings_[index] = magcal::SensorReading{cal.apply(e.raw_uT), s->record.has_value()};
+        if (session_ && session_->state() == SweepState::collecting)
+            if (auto idx = session_->index_of(s->config.name)) session_->add(*idx, e.t_ns, e.raw_uT);
+        (void)out;
+        return true;
+    }
+
+    void estimate_heading() {
+        const std::int64_t now = options_.clock->monotonic_ns();
+        // Readings older than their staleness limit do not vote.
+        for (std::size_t k = 0; k < sensors_.size() && k < readings_.size(); ++k) {
+            const Sensor& s = sensors_[k];
+            if (s.faulted || !s.record || now - s.last_ns > stale_after_ns(s)) readings_[k].healthy = false;
+        }
+        const Vec3* g = gravity_ ? &*gravity_ : nullptr;
+        estimator_->estimate(readings_, g, heading_);
+        last_heading_ns_ = now;
+        for (std::size_t k = 0; k < sensors_.size() && k < heading_.sensors.size(); ++k) {
+            Sensor& s = sensors_[k];
+            const magcal::SensorHeadingResult& r = heading_.sensors[k];
+            if (!s.record) {
+                s.heading_deg = kNaN;
+                s.disturbed = false;
+                continue;
+            }
+            s.heading_deg = r.heading_deg;
+            s.disturbed = r.disturbance.flags != magcal::kDisturbNone;
+        }
+    }
+
+    SampleBatch make_batch(std::int64_t t, std::size_t from, std::size_t to) const {
+        SampleBatch b;
+        b.t_ns = t;
+        for (std::size_t k = from; k < to; ++k) {
+            const AcqEvent& e = events_[k];
+            if (e.kind != AcqEventKind::sample) continue;
+            for (const Sensor& s : sensors_)
+                if (s.id == e.sensor_id) {
+                    b.entries.push_back({s.config.name, s.field_platform, s.raw, s.heading_deg, s.record.has_value()});
+                    break;
+                }
+        }
+        b.array_heading_deg = heading_.valid ? heading_.magnetic_deg : kNaN;
+        return b;
+    }
+
+    CalibrationRecord make_record(const Sensor& s, const SweepResult& r, bool forced) const {
+        CalibrationRecord rec;
+        rec.calibration = r.calibration;
+        Provenance& p = rec.provenance;
+        const auto wall = options_.clock->wall();
+        p.time_utc = iso_utc(wall);
+        p.time_unix_s = std::chrono::duration_cast<std::chrono::seconds>(wall.time_since_epoch()).count();
+        if (config_.location) {
+            p.lat_deg = config_.location->lat_deg;
+            p.lon_deg = config_.location->lon_deg;
+            p.alt_m = config_.location->alt_m;
+            p.model = config_.magnetic_model.name;
+        }
+        p.field_norm_source = r.field_norm_source;
+        p.field_norm_uT = r.calibration.field_norm_uT;
+        p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
+        p.samples = r.samples;
+        p.used_samples = r.used_samples;
+        p.verdict = r.verdict;
+        p.reasons = r.reasons;
+        p.sigma_uT = r.sigma_uT;
+        p.residual_rms_uT = std::isfinite(r.residual_rms_uT) ? r.residual_rms_uT : 0.0;
+        p.coverage = std::isfinite(r.coverage) ? r.coverage : 0.0;
+        p.conditioning = std::isfinite(r.conditioning) ? r.conditioning : 0.0;
+        p.forced = forced;
+        p.software_version = options_.software_version;
+        p.sensor = identity_of(s.config);
+        rec.alignment = r.alignment;
+        return rec;
+    }
+
+    void on_sweep_end(SweepState before, ProcessResult& out) {
+        (void)before;
+        out.calibration_finished = true;
+        manager_changed_ = true;
+        for (const SweepSensor& s : session_->sensors()) changed_.insert(s.name);
+        if (session_->state() == SweepState::failed) {
+            spdlog::warn("calibration sweep failed: {}", session_->failure_reason());
+        } else {
+            for (const SweepResult& r : session_->results())
+                spdlog::info("sweep result {}: {} ({}) σ̂ = {:.3f} µT, {} samples, coverage {:.0f}%", r.name, r.verdict,
+                             fmt::join(r.reasons, ", "), r.sigma_uT, r.used_samples, 100 * r.coverage);
+            if (config_.calibration.auto_accept) {
+                std::vector<std::string> good;
+                for (const SweepResult& r : session_->results())
+                    if (r.fitted && r.verdict == "good") good.push_back(r.name);
+                if (!good.empty())
+                    if (Status st = accept_calibration(good, false); !st) spdlog::error("auto-accept: {}", st.error().message);
+            }
+        }
+        update_active();
+    }
+
+    std::unique_ptr<Acquisition> acquisition_;
+    std::unique_ptr<CalibrationSession> session_;
+    std::set<std::string> accepted_;
+    std::map<std::string, int> claims_;
+    std::optional<Vec3> gravity_;
+    Field field_;
+    std::unique_ptr<magcal::ArrayHeadingEstimator> estimator_;
+    std::vector<magcal::SensorReading> readings_;
+    magcal::ArrayHeading heading_;
+    std::int64_t last_heading_ns_ = 0;
+    std::vector<AcqEvent> events_;
+    std::set<std::string> changed_;
+    bool manager_changed_ = false;
+    std::uint32_t next_id_ = 1;
+};
+
+// ---- Service: thin forwarding ----
+Service::Service(Config config, ServiceOptions options) : impl_(std::make_unique<Impl>(std::move(config), std::move(options))) {}
+Service::~Service() = default;
+std::vector<std::string> Service::start() { return impl_->start(); }
+void Service::stop() { impl_->stop(); }
+Status Service::start_calibration(const std::vector<std::string>& names) { return impl_->start_calibration(names); }
+Status Service::cancel_calibration() { return impl_->cancel_calibration(); }
+Status Service::accept_calibration(const std::vector<std::string>& names, bool force) { return impl_->accept_calibration(names, force); }
+Status Service::reset_calibration(const std::string& name) { return impl_->reset_calibration(name); }
+Status Service::rollback_calibration(const std::string& name, int n) { return impl_->rollback_calibration(name, n); }
+Status Service::set_attitude(const Vec3& g) { return impl_->set_attitude(g); }
+Status Service::claim_stream(const std::string& c) { return impl_->claim_stream(c); }
+Status Service::release_stream(const std::string& c) { return impl_->release_stream(c); }
+void Service::release_client(const std::string& c) { impl_->release_client(c); }
+bool Service::streaming() const { return impl_->streaming(); }
+Status Service::reload(Config c) { return impl_->reload(std::move(c)); }
+int Service::wake_fd() const { return impl_->queue_.fd(); }
+ProcessResult Service::process() { return impl_->process(); }
+const Config& Service::config() const { return impl_->config_; }
+std::vector<std::string> Service::sensor_names() const {
+    std::vector<std::string> out;
+    for (const auto& s : impl_->sensors_) out.push_back(s.config.name);
+    return out;
+}
+bool Service::has_sensor(const std::string& n) const { return impl_->find(n) != nullptr; }
+std::optional<SensorView> Service::sensor(const std::string& n) const {
+    const auto* s = impl_->find(n);
+    if (!s) return std::nullopt;
+    return impl_->view(*s);
+}
+std::vector<SensorView> Service::sensors() const {
+    std::vector<SensorView> out;
+    for (const auto& s : impl_->sensors_) out.push_back(impl_->view(s));
+    return out;
+}
+ManagerView Service::manager() const { return impl_->manager(); }
+std::vector<SweepReport> Service::sweep_report() const { return impl_->sweep_report(); }
+magcal::Result<std::string> Service::calibration_file_json(const std::string& name) const {
+    if (!impl_->find(name)) return Error{errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name)};
+    auto f = impl_->store_->load(name);
+    if (!f) return Error{errc::storage_failed, f.error().message};
+    return serialize_calibration_file(*f);
+}
+std::string Service::status_summary() const { return impl_->summary(); }
+
+}  // namespace magcald

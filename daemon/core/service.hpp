@@ -1,0 +1,207 @@
+#pragma once
+// magcald::Service — everything the daemon does except D-Bus and the main loop.
+//
+// Threading: every method is called from the loop thread only. Acquisition runs in worker threads
+// (one per root bus) and hands samples over through a bounded queue whose eventfd is wake_fd().
+// The loop: poll(wake_fd(), POLLIN) -> process(); also call process() at least once a second (timeouts
+// of a sweep are checked there even when no sample arrives), then emit result.batches as the samples
+// signal (only while streaming()), and PropertiesChanged for result.changed_sensors / manager_changed.
+//
+// Command errors are magcal::Status with Error::code one of the errc:: names below; they map 1:1 to
+// D-Bus error names (org.magcald.Error.UnknownSensor, ...AlreadyRunning, ...NotRunning,
+// ...InvalidArgument, ...NotAllowed, ...StorageFailed). Messages are sentences a person can act on.
+//
+// Sentinels: every double that is unknown is NaN (field, heading, accuracy, age, ...). Live values
+// (Field, RawField, Heading, the manager's headings) are NaN once stale: no sample for max(1 s, 3
+// periods), which is normal while the chips idle because nobody streams and no sweep runs.
+// One SampleBatch holds the samples of one deadline stamp that one process() call found; a cycle that
+// straddles two process() calls comes as two batches with the same t_ns.
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/result.hpp"
+#include "common/types.hpp"
+#include "config.hpp"
+
+namespace magcald {
+
+namespace errc {
+inline constexpr const char* unknown_sensor = "unknown_sensor";
+inline constexpr const char* already_running = "already_running";
+inline constexpr const char* not_running = "not_running";
+inline constexpr const char* invalid_argument = "invalid_argument";
+inline constexpr const char* not_allowed = "not_allowed";      // poor result without force, rejected result
+inline constexpr const char* storage_failed = "storage_failed";
+}  // namespace errc
+
+class BusFactory;      // acquisition.hpp
+class Acquisition;
+class SampleQueue;
+class Store;
+class CalibrationSession;
+
+// Time sources, injectable for tests. monotonic: CLOCK_MONOTONIC ns (same clock as sample stamps);
+// wall: for provenance and calibration age.
+struct Clock {
+    virtual ~Clock() = default;
+    virtual std::int64_t monotonic_ns() const;
+    virtual std::chrono::system_clock::time_point wall() const;
+};
+
+struct ServiceOptions {
+    std::shared_ptr<BusFactory> bus_factory;    // null: /dev/i2c-N through lib/io's LinuxI2cBus
+    std::shared_ptr<const Clock> clock;         // null: the real clocks
+    std::optional<std::filesystem::path> state_dir;       // overrides config.daemon.state_dir
+    std::optional<std::filesystem::path> magnetic_model_dir;  // overrides model search (tests)
+    bool acquire = true;                        // false: no worker threads (command tests)
+    std::string software_version;               // empty: the project version magcald_core was built with
+};
+
+enum class SensorState { ok, faulted, uncalibrated, calibrating, disabled };
+const char* to_string(SensorState state);      // "ok", "faulted", "uncalibrated", "calibrating", "disabled"
+
+struct SensorErrorCounters {
+    std::uint64_t samples = 0, errors = 0, no_ack = 0, timeouts = 0, other_errors = 0, overflows = 0,
+                  not_ready = 0, stuck = 0, missed_deadlines = 0, faults = 0, recoveries = 0;
+};
+
+struct SensorView {
+    std::string name;
+    SensorState state = SensorState::uncalibrated;
+    std::string device;                         // "/dev/i2c-1"
+    std::string location;                       // "/dev/i2c-1 mux 0x70 ch 0 addr 0x1e"
+    double rate_hz = 0.0;
+    magcal::Vec3 field_platform_uT;             // calibrated, platform frame; NaN when unknown/stale
+    magcal::Vec3 raw_sensor_uT;                 // raw, sensor frame; NaN when unknown/stale
+    double heading_deg = 0.0;                   // magnetic, this sensor alone, [0, 360); NaN when unknown
+    std::int64_t last_sample_ns = 0;            // monotonic stamp of the values above, 0 = none
+    bool calibrated = false;
+    magcal::Vec3 bias_uT = magcal::Vec3::Zero();         // in force (zero when uncalibrated)
+    magcal::Mat3 correction = magcal::Mat3::Identity();  // A⁻¹ in force, row-major when flattened
+    double sigma_uT = 0.0;                      // of the calibration in force; NaN when uncalibrated
+    double coverage = 0.0;                      // live during a sweep, else of the calibration in force
+    std::string verdict;                        // of the last sweep result / calibration: good|poor|rejected|""
+    std::vector<std::string> reasons;
+    std::vector<std::string> missing_regions;   // during a sweep
+    double calibration_age_s = 0.0;             // NaN when uncalibrated
+    double alignment_deg = 0.0;                 // NaN when no alignment stored
+    bool disturbed = false;                     // last sample's norm departs from Hm beyond noise
+    std::string fault;                          // last error text when faulted (or storage problem)
+    SensorErrorCounters counters;
+};
+
+struct ManagerView {
+    std::string calibration_state = "idle";     // idle|collecting|fitted|accepted|failed|cancelled
+    std::string calibration_failure;            // reason when failed
+    double calibration_progress = 0.0;          // 0..1
+    std::vector<std::string> calibration_sensors;   // selected by the running/last sweep
+    double field_norm_uT = 0.0;                 // Hm in use; NaN when unknown (to be estimated)
+    double declination_deg = 0.0;               // NaN when no location
+    double inclination_deg = 0.0;               // NaN when no location
+    double heading_deg = 0.0;                   // array magnetic heading; NaN when unknown
+    double true_heading_deg = 0.0;              // heading + declination; NaN when either unknown
+    double heading_accuracy_deg = 0.0;          // 1-σ; NaN when unknown
+    std::optional<magcal::Vec3> gravity_platform;   // last SetAttitude
+    std::vector<std::string> sensors;           // names, config order (sorted)
+    std::uint64_t dropped_events = 0;           // queue overruns (the loop fell behind)
+    std::string field_warning;                  // e.g. outside the model's validity
+};
+
+// One acquisition cycle of one root bus: every sensor read at the same deadline.
+struct SampleBatch {
+    std::int64_t t_ns = 0;                      // scheduled deadline, CLOCK_MONOTONIC ns
+    struct Entry {
+        std::string sensor;
+        magcal::Vec3 field_platform_uT;         // calibrated (identity when uncalibrated), platform frame
+        magcal::Vec3 raw_sensor_uT;
+        double heading_deg = 0.0;               // NaN when unknown
+        bool calibrated = false;
+    };
+    std::vector<Entry> entries;
+    double array_heading_deg = 0.0;             // NaN when unknown
+};
+
+struct ProcessResult {
+    std::vector<SampleBatch> batches;           // filled only while streaming() (or when asked)
+    std::set<std::string> changed_sensors;      // state/verdict/calibration/coverage changed
+    bool manager_changed = false;               // calibration state/progress/field changed
+    bool calibration_finished = false;          // the sweep left `collecting` in this call
+};
+
+// The per-sensor result of the last sweep, for magcalctl's result table.
+struct SweepReport {
+    std::string name;
+    std::string verdict;
+    std::vector<std::string> reasons, explanations;
+    magcal::Vec3 bias_uT = magcal::Vec3::Zero();
+    magcal::Mat3 correction = magcal::Mat3::Identity();
+    double sigma_uT = 0, residual_rms_uT = 0, coverage = 0;
+    int samples = 0, used_samples = 0;
+    double alignment_deg = 0.0;                 // NaN when none
+    bool accepted = false;
+};
+
+class Service {
+public:
+    Service(Config config, ServiceOptions options = {});
+    ~Service();
+    Service(const Service&) = delete;
+    Service& operator=(const Service&) = delete;
+
+    // Loads stored calibrations (corrupt files are moved aside and reported) and starts acquisition.
+    // Returns the problems found (never fatal: the daemon runs with what it has).
+    std::vector<std::string> start();
+    void stop();                               // stops acquisition; idempotent (SIGTERM path)
+
+    // ---- commands (errors: see errc) ----
+    magcal::Status start_calibration(const std::vector<std::string>& names);   // empty = all enabled
+    magcal::Status cancel_calibration();
+    // Applies and stores the fitted results of `names` (empty = all of the sweep). good: accepted;
+    // poor: only with force; rejected: never (not_allowed). Partial success is not done: either every
+    // named result is acceptable and all are stored, or nothing changes.
+    magcal::Status accept_calibration(const std::vector<std::string>& names, bool force = false);
+    magcal::Status reset_calibration(const std::string& name);   // back to uncalibrated (kept in history)
+    magcal::Status rollback_calibration(const std::string& name, int n = 1);
+    // Gravity (any scale, platform frame) for tilt compensation; all zero clears it. NaN/inf -> invalid.
+    magcal::Status set_attitude(const magcal::Vec3& gravity_platform);
+    // Stream claims: bookkeeping per client id (the D-Bus unique name). Claims count; release of an
+    // unknown claim is not_running. release_client() drops all claims of a vanished client.
+    magcal::Status claim_stream(const std::string& client_id);
+    magcal::Status release_stream(const std::string& client_id);
+    void release_client(const std::string& client_id);
+    bool streaming() const;
+    // Reload: the caller validates (load_config) and passes a valid Config; Service diffs and applies.
+    // Unchanged sensors keep streaming. Refused (invalid_argument) while a sweep collects and the
+    // sweep's sensors change. A dbus.bus change is not applied (needs a restart; logged).
+    magcal::Status reload(Config new_config);
+
+    // ---- the loop ----
+    int wake_fd() const;
+    ProcessResult process();
+
+    // ---- read-only views ----
+    const Config& config() const;
+    std::vector<std::string> sensor_names() const;   // config order
+    bool has_sensor(const std::string& name) const;
+    std::optional<SensorView> sensor(const std::string& name) const;
+    std::vector<SensorView> sensors() const;
+    ManagerView manager() const;
+    std::vector<SweepReport> sweep_report() const;   // empty before the first sweep ends
+    // History of stored calibrations (newest first) as JSON text of the sensor's file, for magcalctl.
+    magcal::Result<std::string> calibration_file_json(const std::string& name) const;
+    std::string status_summary() const;             // for sd_notify STATUS=: "12 sensors: 11 ok, 1 faulted"
+
+    class Impl;
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace magcald

@@ -1,0 +1,449 @@
+// Calibration files: JSON text <-> structs, atomic replacement, history, corrupt files moved aside.
+#include "store.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+
+#include <Eigen/Cholesky>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+namespace magcald {
+namespace {
+
+using json = nlohmann::json;
+using magcal::Error;
+using magcal::Result;
+using magcal::Status;
+
+constexpr const char* kFormat = "magcald-calibration";
+constexpr int kFormatVersion = 1;
+constexpr std::size_t kMaxFileBytes = 4 << 20;   // a file with 100 history entries is ~200 kB
+
+json vec_json(const magcal::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+json mat_json(const magcal::Mat3& m) {
+    json rows = json::array();
+    for (int i = 0; i < 3; ++i) rows.push_back(json::array({m(i, 0), m(i, 1), m(i, 2)}));
+    return rows;
+}
+
+json record_json(const CalibrationRecord& r) {
+    const Provenance& p = r.provenance;
+    json prov = {
+        {"time_utc", p.time_utc},
+        {"time_unix_s", p.time_unix_s},
+        {"model", p.model},
+        {"field_norm_source", p.field_norm_source},
+        {"field_norm_uT", p.field_norm_uT},
+        {"declination_deg", p.declination_deg},
+        {"samples", p.samples},
+        {"used_samples", p.used_samples},
+        {"verdict", p.verdict},
+        {"reasons", p.reasons},
+        {"sigma_uT", p.sigma_uT},
+        {"residual_rms_uT", p.residual_rms_uT},
+        {"coverage", p.coverage},
+        {"conditioning", p.conditioning},
+        {"forced", p.forced},
+        {"software_version", p.software_version},
+        {"sensor",
+         {{"name", p.sensor.name},
+          {"device", p.sensor.device},
+          {"chip", p.sensor.chip},
+          {"mux_address", p.sensor.mux_address},
+          {"mux_channel", p.sensor.mux_channel},
+          {"address", p.sensor.address},
+          {"gain", p.sensor.gain}}},
+    };
+    if (p.lat_deg && p.lon_deg) {
+        prov["location"] = {{"lat_deg", *p.lat_deg}, {"lon_deg", *p.lon_deg}, {"alt_m", p.alt_m.value_or(0.0)}};
+    } else {
+        prov["location"] = nullptr;
+    }
+    json out = {
+        {"bias_uT", vec_json(r.calibration.bias_uT)},
+        {"correction", mat_json(r.calibration.correction)},
+        {"field_norm_uT", r.calibration.field_norm_uT},
+        {"sigma_uT", r.calibration.sigma_uT},
+        {"provenance", prov},
+    };
+    if (r.alignment)
+        out["alignment"] = {{"rotation", mat_json(r.alignment->rotation)}, {"angle_deg", r.alignment->angle_deg},
+                            {"applied", r.alignment->applied}};
+    return out;
+}
+
+// Strict readers: a wrong type or a missing key throws Bad with the path, caught in parse_calibration_file.
+struct Bad {
+    std::string what;
+};
+
+const json& member(const json& o, const char* key, const std::string& where) {
+    if (!o.is_object()) throw Bad{where + " is not an object"};
+    auto it = o.find(key);
+    if (it == o.end()) throw Bad{where + "." + key + " is missing"};
+    return *it;
+}
+double num(const json& o, const char* key, const std::string& where) {
+    const json& v = member(o, key, where);
+    if (!v.is_number()) throw Bad{where + "." + key + " is not a number"};
+    double d = v.get<double>();
+    if (!std::isfinite(d)) throw Bad{where + "." + key + " is not finite"};
+    return d;
+}
+std::int64_t integer(const json& o, const char* key, const std::string& where) {
+    const json& v = member(o, key, where);
+    if (!v.is_number_integer()) throw Bad{where + "." + key + " is not an integer"};
+    return v.get<std::int64_t>();
+}
+std::string str(const json& o, const char* key, const std::string& where) {
+    const json& v = member(o, key, where);
+    if (!v.is_string()) throw Bad{where + "." + key + " is not a string"};
+    return v.get<std::string>();
+}
+bool boolean(const json& o, const char* key, const std::string& where) {
+    const json& v = member(o, key, where);
+    if (!v.is_boolean()) throw Bad{where + "." + key + " is not a boolean"};
+    return v.get<bool>();
+}
+magcal::Vec3 vec(const json& v, const std::string& where) {
+    if (!v.is_array() || v.size() != 3) throw Bad{where + " is not an array of 3 numbers"};
+    magcal::Vec3 out;
+    for (int i = 0; i < 3; ++i) {
+        const json& e = v[static_cast<std::size_t>(i)];
+        if (!e.is_number() || !std::isfinite(e.get<double>())) throw Bad{where + " has a non-finite element"};
+        out[i] = e.get<double>();
+    }
+    return out;
+}
+magcal::Mat3 mat(const json& v, const std::string& where) {
+    if (!v.is_array() || v.size() != 3) throw Bad{where + " is not a 3x3 array"};
+    magcal::Mat3 m;
+    for (int i = 0; i < 3; ++i) m.row(i) = vec(v[static_cast<std::size_t>(i)], where).transpose();
+    return m;
+}
+
+CalibrationRecord record_from(const json& j, const std::string& where) {
+    CalibrationRecord r;
+    r.calibration.bias_uT = vec(member(j, "bias_uT", where), where + ".bias_uT");
+    r.calibration.correction = mat(member(j, "correction", where), where + ".correction");
+    r.calibration.field_norm_uT = num(j, "field_norm_uT", where);
+    r.calibration.sigma_uT = num(j, "sigma_uT", where);
+    const magcal::Mat3& c = r.calibration.correction;
+    if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, c.cwiseAbs().maxCoeff()))
+        throw Bad{where + ".correction is not symmetric"};
+    if (Eigen::LLT<magcal::Mat3>(c).info() != Eigen::Success || c.determinant() <= 0)
+        throw Bad{where + ".correction is not positive definite"};
+    if (!(r.calibration.field_norm_uT > 0)) throw Bad{where + ".field_norm_uT is not positive"};
+    if (r.calibration.sigma_uT < 0) throw Bad{where + ".sigma_uT is negative"};
+    if (r.calibration.bias_uT.cwiseAbs().maxCoeff() > 1e4) throw Bad{where + ".bias_uT is beyond any sensor's range"};
+
+    const std::string pw = where + ".provenance";
+    const json& pj = member(j, "provenance", where);
+    Provenance& p = r.provenance;
+    p.time_utc = str(pj, "time_utc", pw);
+    p.time_unix_s = integer(pj, "time_unix_s", pw);
+    p.model = str(pj, "model", pw);
+    p.field_norm_source = str(pj, "field_norm_source", pw);
+    p.field_norm_uT = num(pj, "field_norm_uT", pw);
+    p.declination_deg = num(pj, "declination_deg", pw);
+    p.samples = static_cast<int>(integer(pj, "samples", pw));
+    p.used_samples = static_cast<int>(integer(pj, "used_samples", pw));
+    p.verdict = str(pj, "verdict", pw);
+    if (p.verdict != "good" && p.verdict != "poor" && p.verdict != "rejected") throw Bad{pw + ".verdict is not good, poor or rejected"};
+    const json& reasons = member(pj, "reasons", pw);
+    if (!reasons.is_array()) throw Bad{pw + ".reasons is not an array"};
+    for (const json& s : reasons) {
+        if (!s.is_string()) throw Bad{pw + ".reasons has a non-string"};
+        p.reasons.push_back(s.get<std::string>());
+    }
+    p.sigma_uT = num(pj, "sigma_uT", pw);
+    p.residual_rms_uT = num(pj, "residual_rms_uT", pw);
+    p.coverage = num(pj, "coverage", pw);
+    p.conditioning = num(pj, "conditioning", pw);
+    p.forced = boolean(pj, "forced", pw);
+    p.software_version = str(pj, "software_version", pw);
+    const json& loc = member(pj, "location", pw);
+    if (!loc.is_null()) {
+        p.lat_deg = num(loc, "lat_deg", pw + ".location");
+        p.lon_deg = num(loc, "lon_deg", pw + ".location");
+        p.alt_m = num(loc, "alt_m", pw + ".location");
+    }
+    const std::string sw = pw + ".sensor";
+    const json& sj = member(pj, "sensor", pw);
+    p.sensor.name = str(sj, "name", sw);
+    p.sensor.device = str(sj, "device", sw);
+    p.sensor.chip = str(sj, "chip", sw);
+    p.sensor.mux_address = static_cast<int>(integer(sj, "mux_address", sw));
+    p.sensor.mux_channel = static_cast<int>(integer(sj, "mux_channel", sw));
+    p.sensor.address = static_cast<int>(integer(sj, "address", sw));
+    p.sensor.gain = static_cast<int>(integer(sj, "gain", sw));
+
+    if (auto it = j.find("alignment"); it != j.end() && !it->is_null()) {
+        Alignment a;
+        a.rotation = mat(member(*it, "rotation", where + ".alignment"), where + ".alignment.rotation");
+        a.angle_deg = num(*it, "angle_deg", where + ".alignment");
+        a.applied = boolean(*it, "applied", where + ".alignment");
+        if ((a.rotation * a.rotation.transpose() - magcal::Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-6 || a.rotation.determinant() < 0)
+            throw Bad{where + ".alignment.rotation is not a rotation"};
+        r.alignment = a;
+    }
+    return r;
+}
+
+bool valid_sensor_name(const std::string& s) {
+    if (s.empty() || s.size() > 32) return false;
+    for (char c : s)
+        if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
+    return true;
+}
+
+std::string errno_text(int e) { return std::strerror(e); }
+
+std::string utc_stamp(std::time_t t) {
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
+    return buf;
+}
+
+// Reads a whole file; nullopt + errno when it cannot be read.
+std::optional<std::string> slurp(const std::filesystem::path& p, int& err) {
+    int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+        err = errno;
+        return std::nullopt;
+    }
+    std::string out;
+    char buf[65536];
+    for (;;) {
+        ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) {
+            err = errno;
+            ::close(fd);
+            return std::nullopt;
+        }
+        if (n == 0) break;
+        out.append(buf, static_cast<std::size_t>(n));
+        if (out.size() > kMaxFileBytes) {
+            err = EFBIG;
+            ::close(fd);
+            return std::nullopt;
+        }
+    }
+    ::close(fd);
+    return out;
+}
+
+}  // namespace
+
+std::string serialize_calibration_file(const SensorFile& file) {
+    json history = json::array();
+    for (const CalibrationRecord& r : file.history) history.push_back(record_json(r));
+    json j = {
+        {"format", kFormat},
+        {"version", kFormatVersion},
+        {"sensor", file.sensor},
+        {"current", file.current ? record_json(*file.current) : json(nullptr)},
+        {"history", history},
+    };
+    return j.dump(2) + "\n";
+}
+
+Result<SensorFile> parse_calibration_file(std::string_view text) {
+    auto corrupt = [](const std::string& why) { return Error{"corrupt", why}; };
+    if (text.size() > kMaxFileBytes) return corrupt(fmt::format("file too large ({} bytes)", text.size()));
+    json j = json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded()) return corrupt("not valid JSON");
+    try {
+        if (!j.is_object()) throw Bad{"the top level is not an object"};
+        if (str(j, "format", "file") != kFormat) throw Bad{"file.format is not \"magcald-calibration\""};
+        if (integer(j, "version", "file") != kFormatVersion) throw Bad{fmt::format("file.version is not {}", kFormatVersion)};
+        SensorFile f;
+        f.sensor = str(j, "sensor", "file");
+        if (!valid_sensor_name(f.sensor)) throw Bad{"file.sensor is not a valid sensor name"};
+        const json& cur = member(j, "current", "file");
+        if (!cur.is_null()) f.current = record_from(cur, "current");
+        const json& hist = member(j, "history", "file");
+        if (!hist.is_array()) throw Bad{"file.history is not an array"};
+        for (std::size_t i = 0; i < hist.size(); ++i) f.history.push_back(record_from(hist[i], fmt::format("history[{}]", i)));
+        return f;
+    } catch (const Bad& b) {
+        return corrupt(b.what);
+    } catch (const std::exception& e) {   // nlohmann type/range errors: still just a corrupt file
+        return corrupt(e.what());
+    }
+}
+
+Status write_file_atomically(const std::filesystem::path& path, std::string_view text) {
+    static std::atomic<unsigned> counter{0};
+    const std::filesystem::path dir = path.parent_path();
+    const std::filesystem::path tmp =
+        dir / fmt::format(".{}.tmp-{}-{}", path.filename().string(), ::getpid(), counter.fetch_add(1));
+    auto fail = [&](const char* step, int e) {
+        ::unlink(tmp.c_str());   // our own incomplete temp file, never the data
+        return Status::fail("storage_failed", fmt::format("cannot write {}: {} failed: {}; the previous file is unchanged",
+                                                          path.string(), step, errno_text(e)));
+    };
+    int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0) {
+        int e = errno;
+        return Status::fail("storage_failed", fmt::format("cannot write {}: creating a temporary file failed: {}; the previous file is unchanged",
+                                                          path.string(), errno_text(e)));
+    }
+    const char* p = text.data();
+    std::size_t left = text.size();
+    while (left > 0) {
+        ssize_t n = ::write(fd, p, left);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            int e = n < 0 ? errno : ENOSPC;
+            ::close(fd);
+            return fail("write", e);
+        }
+        p += n;
+        left -= static_cast<std::size_t>(n);
+    }
+    if (::fsync(fd) != 0) {
+        int e = errno;
+        ::close(fd);
+        return fail("fsync", e);
+    }
+    if (::close(fd) != 0) return fail("close", errno);
+    if (::rename(tmp.c_str(), path.c_str()) != 0) return fail("rename", errno);
+    // The rename is durable only once the directory entry is on disk.
+    int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+        int rc = ::fsync(dfd);
+        int e = errno;
+        ::close(dfd);
+        if (rc != 0 && e != EINVAL)
+            return Status::fail("storage_failed", fmt::format("{} written, but syncing its directory failed: {}", path.string(), errno_text(e)));
+    }
+    return {};
+}
+
+Store::Store(std::filesystem::path state_dir, int history_length)
+    : dir_(std::move(state_dir)), history_length_(std::max(0, history_length)) {}
+
+std::filesystem::path Store::file_of(const std::string& sensor) const { return dir_ / (sensor + ".json"); }
+
+Status Store::prepare() const {
+    std::error_code ec;
+    std::filesystem::create_directories(dir_, ec);
+    if (ec) return Status::fail("storage_failed", fmt::format("cannot create the state directory {}: {}", dir_.string(), ec.message()));
+    if (!std::filesystem::is_directory(dir_, ec))
+        return Status::fail("storage_failed", fmt::format("the state directory {} is not a directory", dir_.string()));
+    // Temporary files left by a crash in the middle of a write: never the data in force, so removed.
+    for (auto it = std::filesystem::directory_iterator(dir_, ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
+        const std::string n = it->path().filename().string();
+        if (n.size() > 1 && n[0] == '.' && n.find(".json.tmp-") != std::string::npos) {
+            std::error_code rm;
+            std::filesystem::remove(it->path(), rm);
+        }
+    }
+    return {};
+}
+
+Result<SensorFile> Store::load(const std::string& sensor) const {
+    if (!valid_sensor_name(sensor)) return Error{"invalid_argument", fmt::format("\"{}\" is not a valid sensor name", sensor)};
+    const auto path = file_of(sensor);
+    int err = 0;
+    auto text = slurp(path, err);
+    if (!text) {
+        if (err == ENOENT) {
+            SensorFile empty;
+            empty.sensor = sensor;
+            return empty;
+        }
+        if (err != EFBIG)
+            return Error{"storage_failed", fmt::format("cannot read {}: {}", path.string(), errno_text(err))};
+    }
+    Result<SensorFile> parsed = text ? parse_calibration_file(*text) : Result<SensorFile>(Error{"corrupt", "file too large"});
+    if (parsed && parsed->sensor != sensor)
+        parsed = Error{"corrupt", fmt::format("it belongs to sensor \"{}\"", parsed->sensor)};
+    if (parsed) return parsed;
+
+    // Never used, never deleted: moved aside for a person to look at.
+    std::filesystem::path aside = path;
+    aside += ".corrupt-" + utc_stamp(std::time(nullptr));
+    for (int i = 1; std::filesystem::exists(aside); ++i) {
+        aside = path;
+        aside += fmt::format(".corrupt-{}-{}", utc_stamp(std::time(nullptr)), i);
+    }
+    std::string moved;
+    if (::rename(path.c_str(), aside.c_str()) == 0) {
+        moved = fmt::format("moved to {}", aside.string());
+    } else {
+        moved = fmt::format("could not be moved aside ({}), left in place", errno_text(errno));
+    }
+    std::string msg = fmt::format("calibration file {} is corrupt ({}); it is not used and was {}", path.string(),
+                                  parsed.error().message, moved);
+    spdlog::error("{}", msg);
+    return Error{"corrupt", msg};
+}
+
+Status Store::write(const SensorFile& file) const {
+    if (!valid_sensor_name(file.sensor)) return Status::fail("invalid_argument", fmt::format("\"{}\" is not a valid sensor name", file.sensor));
+    if (Status s = prepare(); !s) return s;
+    return write_file_atomically(file_of(file.sensor), serialize_calibration_file(file));
+}
+
+namespace {
+// A corrupt file was moved aside by load(): start afresh. Anything else (unreadable) stops the write.
+Result<SensorFile> load_for_update(const Store& store, const std::string& sensor) {
+    auto f = store.load(sensor);
+    if (f || f.error().code != "corrupt") return f;
+    SensorFile fresh;
+    fresh.sensor = sensor;
+    return fresh;
+}
+}  // namespace
+
+Status Store::save(const std::string& sensor, const CalibrationRecord& record) const {
+    auto f = load_for_update(*this, sensor);
+    if (!f) return Status::fail(f.error().code == "invalid_argument" ? "invalid_argument" : "storage_failed", f.error().message);
+    SensorFile file = std::move(f.value());
+    if (file.current) file.history.insert(file.history.begin(), *file.current);
+    if (static_cast<int>(file.history.size()) > history_length_) file.history.resize(static_cast<std::size_t>(history_length_));
+    file.current = record;
+    return write(file);
+}
+
+Status Store::reset(const std::string& sensor) const {
+    auto f = load_for_update(*this, sensor);
+    if (!f) return Status::fail(f.error().code == "invalid_argument" ? "invalid_argument" : "storage_failed", f.error().message);
+    SensorFile file = std::move(f.value());
+    if (!file.current) return {};
+    file.history.insert(file.history.begin(), *file.current);
+    if (static_cast<int>(file.history.size()) > history_length_) file.history.resize(static_cast<std::size_t>(history_length_));
+    file.current.reset();
+    return write(file);
+}
+
+Result<CalibrationRecord> Store::rollback(const std::string& sensor, int n) const {
+    auto f = load_for_update(*this, sensor);
+    if (!f) return Error{f.error().code == "invalid_argument" ? "invalid_argument" : "storage_failed", f.error().message};
+    SensorFile file = std::move(f.value());
+    if (n < 1 || n > static_cast<int>(file.history.size()))
+        return Error{"invalid_argument", fmt::format("sensor {} has {} earlier calibration(s); expected 1..{} (got {})", sensor,
+                                                     file.history.size(), file.history.size(), n)};
+    CalibrationRecord chosen = file.history[static_cast<std::size_t>(n - 1)];
+    file.history.erase(file.history.begin() + (n - 1));
+    if (file.current) file.history.insert(file.history.begin(), *file.current);
+    file.current = chosen;
+    if (Status s = write(file); !s) return s.error();
+    return chosen;
+}
+
+}  // namespace magcald

@@ -1,0 +1,106 @@
+#pragma once
+// Calibration storage: one JSON file per sensor, STATE_DIR/<name>.json, holding the calibration in
+// force plus the last few earlier ones (history, for rollback), each with its provenance. Writes are
+// atomic (temp file in the same directory, write, fsync, rename, fsync of the directory), so a crash at
+// any moment leaves the old or the new file, never a mix. A file that cannot be parsed is never used
+// and never deleted: it is renamed to <name>.json.corrupt-<UTC timestamp> and reported.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/result.hpp"
+#include "common/types.hpp"
+#include "model/calibration.hpp"
+
+namespace magcald {
+
+// Who the calibration belongs to (from the sensor's config file at the time of the sweep).
+struct SensorIdentity {
+    std::string name, device, chip;
+    int mux_address = -1;   // -1 = no mux
+    int mux_channel = -1;
+    int address = 0x1e;
+    int gain = 1;
+};
+
+struct Provenance {
+    std::string time_utc;            // ISO 8601, "2026-12-12T14:03:11Z"
+    std::int64_t time_unix_s = 0;
+    std::optional<double> lat_deg, lon_deg, alt_m;   // empty when the field norm was given
+    std::string model;               // "wmm2025", or "" when the field norm was given
+    std::string field_norm_source;   // "model" | "given" | "estimated"
+    double field_norm_uT = 0.0;      // Hm
+    double declination_deg = 0.0;
+    int samples = 0;                 // kept by the sweep
+    int used_samples = 0;            // after outlier removal
+    std::string verdict;             // good | poor | rejected
+    std::vector<std::string> reasons;
+    double sigma_uT = 0.0;
+    double residual_rms_uT = 0.0;
+    double coverage = 0.0;           // 0..1
+    double conditioning = 0.0;       // λ2/λmax of Ψ(ŝ)
+    bool forced = false;             // a poor result accepted with force
+    std::string software_version;
+    SensorIdentity sensor;
+};
+
+// Inter-sensor alignment (Wahba) estimated after a multi-sensor sweep, on top of the configured mounting.
+struct Alignment {
+    magcal::Mat3 rotation = magcal::Mat3::Identity();  // applied after mounting: platform = R·mounting·h
+    double angle_deg = 0.0;
+    bool applied = false;
+};
+
+struct CalibrationRecord {
+    magcal::Calibration calibration;
+    Provenance provenance;
+    std::optional<Alignment> alignment;
+};
+
+// The whole content of one sensor's file.
+struct SensorFile {
+    std::string sensor;                      // must match the file name
+    std::optional<CalibrationRecord> current;  // empty after a reset
+    std::vector<CalibrationRecord> history;  // newest first, at most the configured history length
+};
+
+// Text <-> structure. parse_calibration_file() accepts any bytes and never crashes: every problem
+// (not JSON, wrong types, NaN, non-positive-definite correction, ...) is an Error with code "corrupt".
+std::string serialize_calibration_file(const SensorFile& file);
+magcal::Result<SensorFile> parse_calibration_file(std::string_view text);
+
+class Store {
+public:
+    // history_length: how many earlier calibrations to keep per sensor (>= 0).
+    explicit Store(std::filesystem::path state_dir, int history_length = 5);
+
+    const std::filesystem::path& dir() const { return dir_; }
+    std::filesystem::path file_of(const std::string& sensor) const;
+
+    // Creates the directory if missing. Error code "storage_failed" when it cannot be used.
+    magcal::Status prepare() const;
+
+    // The sensor's file; an empty SensorFile (no current) when none exists. A corrupt file is moved
+    // aside and reported as Error{"corrupt", "...moved to <path>"}; an unreadable one as "storage_failed".
+    magcal::Result<SensorFile> load(const std::string& sensor) const;
+
+    // Makes `record` current; the previous current goes to the front of the history (trimmed).
+    magcal::Status save(const std::string& sensor, const CalibrationRecord& record) const;
+    // No calibration in force any more; the previous one goes to history (nothing is deleted here).
+    magcal::Status reset(const std::string& sensor) const;
+    // Makes history[n-1] current (n >= 1); the current one takes its place at the front of the history.
+    magcal::Result<CalibrationRecord> rollback(const std::string& sensor, int n = 1) const;
+    // Writes the whole file atomically. Errors: "storage_failed" (the old file is intact).
+    magcal::Status write(const SensorFile& file) const;
+
+private:
+    std::filesystem::path dir_;
+    int history_length_;
+};
+
+// Writes `text` to `path` atomically (tmp in the same dir, fsync, rename, fsync dir).
+magcal::Status write_file_atomically(const std::filesystem::path& path, std::string_view text);
+
+}  // namespace magcald

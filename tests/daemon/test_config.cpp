@@ -1,0 +1,280 @@
+// Config parsing: good files give the expected structs; every kind of error names file:line: key and
+// says what is expected (the known answers are the exact message texts).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "core/config.hpp"
+#include "emu/emulation_config.hpp"
+#include "temp_dir.hpp"
+
+using magcald::ConfigLoad;
+using magcald::load_config;
+using magcald::parse_config;
+using magcald::test::TempDir;
+
+namespace {
+
+const char* kGlobal = R"(# magcald.conf
+[location]
+lat = 51.08
+lon = -114.13
+alt_m = 1100
+[magnetic_model]
+name = "wmm2025"
+[dbus]
+bus = "session"
+[daemon]
+state_dir = "/var/lib/magcald"
+log_level = "debug"
+control_group = "magcal"
+[calibration]
+auto_accept = true
+timeout_s = 120
+)";
+
+std::string sensor_text(const std::string& name, int channel, int mux = 0x70, const std::string& extra = "") {
+    return "name = \"" + name + "\"\n" + "device = \"/dev/i2c-1\"\n" + "mux = { address = " + std::to_string(mux) +
+           ", channel = " + std::to_string(channel) + " }\n" + "chip = \"hmc5843\"\naddress = 0x1e\ngain = 1\nrate_hz = 50\n" + extra;
+}
+
+ConfigLoad one_sensor(const std::string& text, const std::string& global = kGlobal) {
+    return parse_config(global, "magcald.conf", {{"sensors.d/s03.conf", text}});
+}
+
+std::vector<std::string> messages(const ConfigLoad& c) {
+    std::vector<std::string> out;
+    for (const auto& m : c.errors) out.push_back(m.to_string());
+    return out;
+}
+
+bool has(const ConfigLoad& c, const std::string& msg) {
+    auto m = messages(c);
+    return std::find(m.begin(), m.end(), msg) != m.end();
+}
+
+std::string all(const ConfigLoad& c) { return c.summary(); }
+
+}  // namespace
+
+TEST(Config, GoodFilesGiveTheValues) {
+    TempDir d;
+    d.write("magcald.conf", kGlobal);
+    for (int i = 0; i < 12; ++i) {
+        char name[8];
+        std::snprintf(name, sizeof name, "s%02d", i);
+        d.write(std::string("sensors.d/") + name + ".conf", sensor_text(name, i % 6, i < 6 ? 0x70 : 0x71));
+    }
+    d.write("sensors.d/README", "not a sensor file: ignored");
+    ConfigLoad c = load_config(d.path());
+    ASSERT_TRUE(c.ok()) << all(c);
+    ASSERT_EQ(c.config.sensors.size(), 12u);
+    EXPECT_EQ(c.config.sensors[0].name, "s00");
+    EXPECT_EQ(c.config.sensors[11].name, "s11");
+    EXPECT_EQ(c.config.sensors[7].mux->address, 0x71);
+    EXPECT_EQ(c.config.sensors[7].mux->channel, 1);
+    EXPECT_EQ(c.config.sensors[7].source, "sensors.d/s07.conf");
+    EXPECT_DOUBLE_EQ(c.config.sensors[0].rate_hz, 50.0);
+    ASSERT_TRUE(c.config.location.has_value());
+    EXPECT_DOUBLE_EQ(c.config.location->lat_deg, 51.08);
+    EXPECT_DOUBLE_EQ(c.config.location->alt_m, 1100);
+    EXPECT_EQ(c.config.dbus.bus, "session");
+    EXPECT_EQ(c.config.daemon.log_level, "debug");
+    EXPECT_TRUE(c.config.calibration.auto_accept);
+    EXPECT_DOUBLE_EQ(c.config.calibration.timeout_s, 120);
+    EXPECT_EQ(c.config.sensors[3].location(), "/dev/i2c-1 mux 0x70 ch 3 addr 0x1e");
+    EXPECT_TRUE(magcald::check_config(d.path()).empty());
+}
+
+TEST(Config, ShippedExamplesAreValid) {
+    // config/ in the source tree is what users copy: it must pass --check-config.
+    auto msgs = magcald::check_config(std::filesystem::path(MAGCAL_SOURCE_DIR) / "config");
+    std::string joined;
+    for (auto& m : msgs) joined += m + "\n";
+    EXPECT_TRUE(msgs.empty()) << joined;
+    ConfigLoad c = load_config(std::filesystem::path(MAGCAL_SOURCE_DIR) / "config");
+    EXPECT_EQ(c.config.sensors.size(), 12u);
+}
+
+TEST(Config, RateNotOfTheChip) {
+    auto c = one_sensor("name = \"s03\"\ndevice = \"/dev/i2c-1\"\nmux = { address = 0x70, channel = 3 }\n"
+                        "chip = \"hmc5843\"\naddress = 0x1e\ngain = 1\nrate_hz = 100\n");
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:7: rate_hz: expected one of 0.5, 1, 2, 5, 10, 20, 50 (got 100)")) << all(c);
+    // The same rate is valid for nobody; 75 is an HMC5883L rate.
+    auto l = one_sensor("device = \"/dev/i2c-1\"\nchip = \"hmc5883l\"\nrate_hz = 75\n");
+    EXPECT_TRUE(l.ok()) << all(l);
+}
+
+TEST(Config, UnknownKeyIsAnError) {
+    auto c = one_sensor(sensor_text("s03", 3, 0x70, "rate = 5\n"));
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:8: rate: unknown key; expected one of name, device, mux, chip, address, gain, rate_hz, "
+                       "mounting, mounting_rpy_deg, enabled, always_on")) << all(c);
+    auto g = one_sensor(sensor_text("s03", 3), std::string(kGlobal) + "colour = \"blue\"\n");
+    EXPECT_TRUE(has(g, "magcald.conf:17: calibration.colour: unknown key; expected one of auto_accept, timeout_s, min_samples, "
+                       "min_coverage, min_spacing_deg, max_samples, outlier_sigma, history, apply_alignment")) << all(g);
+    auto t = one_sensor(sensor_text("s03", 3), std::string("[sensor]\nx = 1\n") + kGlobal);
+    EXPECT_TRUE(has(t, "magcald.conf:1: sensor: unknown key; expected one of location, field, magnetic_model, dbus, daemon, "
+                       "calibration, acquisition")) << all(t);
+}
+
+TEST(Config, WrongTypesSayWhatIsExpected) {
+    auto c = one_sensor("device = 1\ngain = \"high\"\nenabled = \"yes\"\nmux = 3\n");
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:1: device: expected the root bus device path, such as \"/dev/i2c-1\" (got an integer)")) << all(c);
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:2: gain: expected an integer from 0 to 7 (got a string)")) << all(c);
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:3: enabled: expected true or false (got a string)")) << all(c);
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:4: mux: expected a table { address = 0x70, channel = 0 } (got an integer)")) << all(c);
+}
+
+TEST(Config, OutOfRangeValues) {
+    auto c = one_sensor("device = \"/dev/i2c-1\"\nmux = { address = 0x69, channel = 8 }\ngain = 9\naddress = 0x80\n");
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:2: mux.address: expected an integer from 0x70 to 0x77 (got 0x69)")) << all(c);
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:2: mux.channel: expected an integer from 0 to 7 (got 8)")) << all(c);
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:3: gain: expected an integer from 0 to 7 (got 9)")) << all(c);
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:4: address: expected an integer from 0x03 to 0x77 (got 0x80)")) << all(c);
+    auto g = one_sensor(sensor_text("s03", 3), "[location]\nlat = 91\nlon = 0\n[calibration]\ntimeout_s = -1\n");
+    EXPECT_TRUE(has(g, "magcald.conf:2: location.lat: expected a number from -90 to 90 (got 91)")) << all(g);
+    EXPECT_TRUE(has(g, "magcald.conf:5: calibration.timeout_s: expected seconds from 1 to 86400 (got -1)")) << all(g);
+    auto e = one_sensor(sensor_text("s03", 3), "[daemon]\nlog_level = \"loud\"\n[dbus]\nbus = \"mine\"\n");
+    EXPECT_TRUE(has(e, "magcald.conf:2: daemon.log_level: expected one of trace, debug, info, warn, error, critical, off (got \"loud\")")) << all(e);
+    EXPECT_TRUE(has(e, "magcald.conf:4: dbus.bus: expected \"system\", \"session\" or a D-Bus address such as \"unix:path=/run/bus\" (got \"mine\")")) << all(e);
+}
+
+TEST(Config, MissingRequiredKeys) {
+    auto c = one_sensor("name = \"s03\"\n");
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:1: device: missing; expected the root bus device path, such as \"/dev/i2c-1\"")) << all(c);
+    auto m = one_sensor("device = \"/dev/i2c-1\"\nmux = { channel = 2 }\n");
+    EXPECT_TRUE(has(m, "sensors.d/s03.conf:2: mux.address: missing; expected the TCA9548A address, 0x70 to 0x77")) << all(m);
+    // A sensor file without name takes its file name.
+    auto n = one_sensor("device = \"/dev/i2c-1\"\n");
+    ASSERT_TRUE(n.ok()) << all(n);
+    EXPECT_EQ(n.config.sensors[0].name, "s03");
+}
+
+TEST(Config, MountingMustBeARotation) {
+    auto c = one_sensor("device = \"/dev/i2c-1\"\nmounting = [[1,0,0],[0,1,0],[0,0,2]]\n");
+    ASSERT_EQ(c.errors.size(), 1u) << all(c);
+    EXPECT_EQ(c.errors[0].file, "sensors.d/s03.conf");
+    EXPECT_EQ(c.errors[0].line, 2);
+    EXPECT_EQ(c.errors[0].key, "mounting");
+    EXPECT_NE(c.errors[0].text.find("expected a rotation matrix"), std::string::npos);
+    auto rows = one_sensor("device = \"/dev/i2c-1\"\nmounting = [[1,0,0],[0,1,0]]\n");
+    EXPECT_TRUE(has(rows, "sensors.d/s03.conf:2: mounting: expected a 3x3 rotation matrix [[..],[..],[..]] (got 2 rows)")) << all(rows);
+    auto both = one_sensor("device = \"/dev/i2c-1\"\nmounting = [[1,0,0],[0,1,0],[0,0,1]]\nmounting_rpy_deg = [0,0,90]\n");
+    EXPECT_TRUE(has(both, "sensors.d/s03.conf:3: mounting_rpy_deg: give either mounting or mounting_rpy_deg, not both")) << all(both);
+    // yaw 90°: sensor x -> platform y (ZYX convention), the known answer [[0,-1,0],[1,0,0],[0,0,1]].
+    auto rpy = one_sensor("device = \"/dev/i2c-1\"\nmounting_rpy_deg = [0, 0, 90]\n");
+    ASSERT_TRUE(rpy.ok()) << all(rpy);
+    magcal::Mat3 expect;
+    expect << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+    EXPECT_TRUE(rpy.config.sensors[0].mounting.isApprox(expect, 1e-12));
+}
+
+TEST(Config, SyntaxErrorsGiveTheLine) {
+    auto c = one_sensor("device = \"/dev/i2c-1\"\nmounting = [[1,0,0],[0,1,0]\nenabled = true\n");
+    ASSERT_FALSE(c.ok());
+    EXPECT_EQ(c.errors[0].file, "sensors.d/s03.conf");
+    EXPECT_GE(c.errors[0].line, 2);
+    EXPECT_NE(c.errors[0].text.find("syntax error"), std::string::npos) << all(c);
+    auto bin = one_sensor(std::string("device\0\x01\xff", 9));
+    EXPECT_TRUE(has(bin, "sensors.d/s03.conf: not a text file (contains NUL bytes); expected TOML")) << all(bin);
+    auto huge = one_sensor(std::string(2 << 20, '#'));
+    ASSERT_EQ(huge.errors.size(), 1u);
+    EXPECT_NE(huge.errors[0].text.find("file too large"), std::string::npos);
+}
+
+TEST(Config, TwoSensorsAtOneAddress) {
+    auto c = parse_config(kGlobal, "magcald.conf",
+                          {{"sensors.d/s03.conf", sensor_text("s03", 3)}, {"sensors.d/s04.conf", sensor_text("s04", 3)}});
+    EXPECT_TRUE(has(c, "sensors.d/s04.conf:5: address: /dev/i2c-1 mux 0x70 ch 3 addr 0x1e is already used by s03 "
+                       "(sensors.d/s03.conf); expected each sensor at its own bus/mux/channel/address")) << all(c);
+    auto same_name = parse_config(kGlobal, "magcald.conf",
+                                  {{"sensors.d/a.conf", sensor_text("s03", 3)}, {"sensors.d/b.conf", sensor_text("s03", 4)}});
+    EXPECT_TRUE(has(same_name, "sensors.d/b.conf:1: name: \"s03\" is already the name of the sensor in sensors.d/a.conf; "
+                               "expected a unique name")) << all(same_name);
+    // A chip on the root segment collides with a muxed chip of the same address.
+    auto direct = parse_config(kGlobal, "magcald.conf",
+                               {{"sensors.d/s03.conf", sensor_text("s03", 3)},
+                                {"sensors.d/d.conf", "name = \"d\"\ndevice = \"/dev/i2c-1\"\n"}});
+    ASSERT_EQ(direct.errors.size(), 1u) << all(direct);
+    EXPECT_EQ(direct.errors[0].file, "sensors.d/d.conf");
+    EXPECT_EQ(direct.errors[0].key, "address");
+    // Different buses do not collide.
+    auto other_bus = parse_config(kGlobal, "magcald.conf",
+                                  {{"sensors.d/s03.conf", sensor_text("s03", 3)},
+                                   {"sensors.d/d.conf", "name = \"d\"\ndevice = \"/dev/i2c-2\"\n"}});
+    EXPECT_TRUE(other_bus.ok()) << all(other_bus);
+}
+
+TEST(Config, MissingFilesAndDirectories) {
+    TempDir d;
+    auto none = load_config(d.path());
+    auto msgs = messages(none);
+    ASSERT_EQ(msgs.size(), 2u) << all(none);
+    EXPECT_EQ(msgs[0].rfind("magcald.conf: ", 0), 0u) << msgs[0];
+    EXPECT_EQ(msgs[1].rfind("sensors.d: missing directory", 0), 0u) << msgs[1];
+    d.write("magcald.conf", kGlobal);
+    std::filesystem::create_directories(d / "sensors.d");
+    auto empty = load_config(d.path());
+    EXPECT_TRUE(has(empty, "sensors.d: no sensor files; expected one *.conf file per sensor")) << all(empty);
+}
+
+TEST(Config, FieldNormInsteadOfLocation) {
+    auto c = one_sensor(sensor_text("s03", 3), "[field]\nnorm_uT = 56.0\n");
+    ASSERT_TRUE(c.ok()) << all(c);
+    EXPECT_FALSE(c.config.location.has_value());
+    EXPECT_DOUBLE_EQ(*c.config.field_norm_uT, 56.0);
+    auto bad = one_sensor(sensor_text("s03", 3), "[field]\nnorm_uT = 0\n");
+    EXPECT_TRUE(has(bad, "magcald.conf:2: field.norm_uT: expected the local field magnitude in µT, from 1 to 200 (got 0)")) << all(bad);
+}
+
+TEST(Config, DiffNamesWhatChanged) {
+    auto a = parse_config(kGlobal, "magcald.conf", {{"sensors.d/s00.conf", sensor_text("s00", 0)}, {"sensors.d/s01.conf", sensor_text("s01", 1)}});
+    // s01 changes its rate; s02 is new.
+    auto b = parse_config(kGlobal, "magcald.conf",
+                     {{"sensors.d/s00.conf", sensor_text("s00", 0)},
+                      {"sensors.d/s01.conf", "name = \"s01\"\ndevice = \"/dev/i2c-1\"\nmux = { address = 0x70, channel = 1 }\nrate_hz = 20\n"},
+                      {"sensors.d/s02.conf", sensor_text("s02", 2)}});
+    ASSERT_TRUE(a.ok() && b.ok()) << all(a) << all(b);
+    auto d = magcald::diff(a.config, b.config);
+    EXPECT_EQ(d.added, std::vector<std::string>{"s02"});
+    EXPECT_EQ(d.changed, std::vector<std::string>{"s01"});
+    EXPECT_TRUE(d.removed.empty());
+    EXPECT_FALSE(d.globals_changed);
+    auto back = magcald::diff(b.config, a.config);
+    EXPECT_EQ(back.removed, std::vector<std::string>{"s02"});
+    EXPECT_TRUE(magcald::diff(a.config, a.config).empty());
+}
+
+TEST(Config, ShippedSensorsMatchThePaperPlatformEmulation) {
+    // config/sensors.d describes the hardware of config/emulation/paper-platform.toml: same names, bus
+    // positions and mountings (the known answer is the emulation file itself).
+    const auto dir = std::filesystem::path(MAGCAL_SOURCE_DIR) / "config";
+    ConfigLoad c = load_config(dir);
+    ASSERT_TRUE(c.ok()) << all(c);
+    auto emu = magcal::emu::parse_emulation(magcald::test::read_file(dir / "emulation/paper-platform.toml"), "paper-platform.toml");
+    ASSERT_TRUE(emu) << emu.error().message;
+    ASSERT_EQ(emu->buses.size(), 1u);
+    const auto& es = emu->buses[0].sensors;
+    ASSERT_EQ(es.size(), c.config.sensors.size());
+    for (std::size_t i = 0; i < es.size(); ++i) {
+        const magcald::SensorConfig* s = c.config.find(es[i].name);
+        ASSERT_NE(s, nullptr) << es[i].name;
+        EXPECT_EQ(s->device, "/dev/i2c-" + std::to_string(emu->buses[0].number));
+        ASSERT_TRUE(s->mux && es[i].mux);
+        EXPECT_EQ(s->mux->address, *es[i].mux) << s->name;
+        EXPECT_EQ(s->mux->channel, es[i].channel) << s->name;
+        EXPECT_EQ(s->address, es[i].address) << s->name;
+        EXPECT_EQ(s->chip, es[i].chip) << s->name;
+        EXPECT_TRUE(s->mounting.isApprox(es[i].mounting, 1e-12)) << s->name;
+    }
+}
+
+TEST(Config, CheckConfigFindsAMissingMagneticModel) {
+    TempDir d;
+    d.write("magcald.conf", "[location]\nlat = 51\nlon = -114\n[magnetic_model]\nname = \"nosuchmodel\"\n");
+    d.write("sensors.d/s00.conf", sensor_text("s00", 0));
+    auto msgs = magcald::check_config(d.path());
+    ASSERT_EQ(msgs.size(), 1u);
+    EXPECT_EQ(msgs[0].rfind("magcald.conf: magnetic_model: the model \"nosuchmodel\" for [location] is not available", 0), 0u) << msgs[0];
+    EXPECT_TRUE(load_config(d.path()).ok());   // the daemon itself still starts (without Hm and declination)
+}

@@ -1,0 +1,233 @@
+// Storage faults against core's Store, beyond test_store.cpp: SIGKILL of a child process at random
+// points of Store::save() (the daemon's real path: load, rotate history, atomic write) for several
+// sensors; a really full file system (a 64 KiB tmpfs, when the test runs as root and may mount); a
+// read-only file system; files truncated at every kind of offset. Known answers: after every kill each
+// sensor's file parses, and its current record and history form an unbroken chain of saves (current = k,
+// history = k-1, k-2, ...), i.e. exactly the old or the new file; a failed write leaves every byte of the
+// previous file and of the other sensors' files as it was; a corrupt file is never used and its bytes are
+// kept in the moved-aside copy.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/mount.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <map>
+#include <random>
+#include <thread>
+
+#include "core/store.hpp"
+#include "temp_dir.hpp"
+
+using namespace magcald;
+using magcald::test::read_file;
+using magcald::test::TempDir;
+
+namespace {
+
+// A record whose bias x is the save counter k, so the chain can be checked after a kill.
+CalibrationRecord record(int k, const std::string& sensor) {
+    CalibrationRecord r;
+    r.calibration.bias_uT = magcal::Vec3(k, 44.15, -27.86);
+    r.calibration.correction << 1.02, 0.01, -0.02, 0.01, 0.99, 0.005, -0.02, 0.005, 1.01;
+    r.calibration.field_norm_uT = 56.3;
+    r.calibration.sigma_uT = 0.39;
+    Provenance& p = r.provenance;
+    p.time_utc = "2026-12-12T12:00:00Z";
+    p.time_unix_s = 1796990400 + k;
+    p.model = "wmm2025";
+    p.field_norm_source = "model";
+    p.field_norm_uT = 56.3;
+    p.samples = 1000 + k;
+    p.used_samples = 990;
+    p.verdict = "good";
+    p.reasons = {"none_really_but_a_long_reason_to_make_the_file_bigger_" + std::to_string(k)};
+    p.software_version = "0.1.0";
+    p.sensor = {sensor, "/dev/i2c-1", "hmc5843", 0x70, 0, 0x1e, 1};
+    return r;
+}
+
+// The chain property; returns the current counter k (0 = no file yet), or -1 when broken.
+int chain_of(const SensorFile& f) {
+    if (!f.current) return f.history.empty() ? 0 : -1;
+    const int k = static_cast<int>(f.current->calibration.bias_uT.x());
+    for (std::size_t i = 0; i < f.history.size(); ++i)
+        if (static_cast<int>(f.history[i].calibration.bias_uT.x()) != k - 1 - static_cast<int>(i)) return -1;
+    return k;
+}
+
+int count_files(const std::filesystem::path& dir, const std::string& part) {
+    int n = 0;
+    for (auto& e : std::filesystem::directory_iterator(dir))
+        if (e.path().filename().string().find(part) != std::string::npos) ++n;
+    return n;
+}
+
+// A small tmpfs for the duration of a test (root only); unmounted on destruction.
+class TmpfsMount {
+public:
+    TmpfsMount(const std::filesystem::path& where, const char* size) : where_(where) {
+        std::filesystem::create_directories(where);
+        std::string opts = std::string("size=") + size;
+        mounted_ = ::mount("tmpfs", where.c_str(), "tmpfs", 0, opts.c_str()) == 0;
+    }
+    ~TmpfsMount() {
+        if (mounted_) ::umount2(where_.c_str(), MNT_DETACH);
+    }
+    bool ok() const { return mounted_; }
+    bool remount_read_only() { return ::mount("tmpfs", where_.c_str(), "tmpfs", MS_REMOUNT | MS_RDONLY, nullptr) == 0; }
+    bool remount_read_write() { return ::mount("tmpfs", where_.c_str(), "tmpfs", MS_REMOUNT, nullptr) == 0; }
+
+private:
+    std::filesystem::path where_;
+    bool mounted_ = false;
+};
+
+}  // namespace
+
+TEST(ProofStoreFaults, SigkillDuringSaveLeavesAnUnbrokenChainForEverySensor) {
+    // 250 rounds; each round a child process saves sensors p0..p3 in turn, counting on from what is
+    // stored, and is SIGKILLed after a random 0..150 ms (a save with its two fsyncs takes milliseconds to
+    // tens of milliseconds here). History 40 makes a file ~60 kB, so a save is
+    // several syscalls and many kills land inside a write (counted through the temp files left behind).
+    constexpr int kRounds = 250;
+    const std::vector<std::string> sensors = {"p0", "p1", "p2", "p3"};
+    TempDir d;
+    Store store(d / "state", 40);
+    ASSERT_TRUE(store.prepare());
+    std::mt19937 rng(20261212);
+    std::map<std::string, int> last;   // k seen after the previous round
+    int mid_write = 0, progressed_rounds = 0;
+    for (int round = 0; round < kRounds; ++round) {
+        pid_t pid = fork();
+        ASSERT_GE(pid, 0);
+        if (pid == 0) {
+            for (;;)
+                for (const auto& s : sensors) {
+                    auto f = store.load(s);
+                    if (!f) _exit(3);
+                    int k = chain_of(*f);
+                    if (k < 0) _exit(4);
+                    if (!store.save(s, record(k + 1, s))) _exit(5);
+                }
+        }
+        std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 150000)(rng)));
+        kill(pid, SIGKILL);
+        int status = 0;
+        waitpid(pid, &status, 0);
+        ASSERT_TRUE(WIFSIGNALED(status)) << "round " << round << ": the writer stopped by itself, status " << status;
+        if (count_files(d / "state", ".tmp-") > 0) ++mid_write;
+        bool progressed = false;
+        for (const auto& s : sensors) {
+            auto f = store.load(s);
+            ASSERT_TRUE(f) << "round " << round << " " << s << ": " << f.error().message;
+            int k = chain_of(*f);
+            ASSERT_GE(k, 0) << "round " << round << " " << s << ": history is not the chain of saves";
+            ASSERT_GE(k, last[s]) << "round " << round << " " << s << ": a saved calibration was lost";
+            ASSERT_LE(k, last[s] + 1000000);
+            progressed |= k > last[s];
+            last[s] = k;
+        }
+        progressed_rounds += progressed;
+        ASSERT_EQ(count_files(d / "state", ".corrupt"), 0) << "round " << round;
+        ASSERT_TRUE(store.prepare());   // the daemon's start: removes temp files of the killed writer
+        ASSERT_EQ(count_files(d / "state", ".tmp-"), 0);
+    }
+    std::printf("[ proof ] %d kills, %d landed while a temp file existed (mid-write), %d rounds saved something, "
+                "final k: p0=%d p3=%d\n", kRounds, mid_write, progressed_rounds, last["p0"], last["p3"]);
+    // The kills hit the write itself, not only the gaps between writes.
+    EXPECT_GT(mid_write, kRounds / 10);
+    EXPECT_GT(progressed_rounds, kRounds / 4);
+}
+
+TEST(ProofStoreFaults, FullFileSystemLosesNothing) {
+    TempDir d;
+    TmpfsMount fs(d / "state", "64k");
+    if (!fs.ok()) GTEST_SKIP() << "cannot mount a tmpfs (needs root)";
+    Store store(d / "state", 100);
+    ASSERT_TRUE(store.save("q0", record(1, "q0")));
+    ASSERT_TRUE(store.save("q1", record(1, "q1")));
+    // Fill the file system with q1's history until a save fails with ENOSPC.
+    std::string q0_before = read_file(d / "state/q0.json"), q1_before;
+    magcal::Status s;
+    int k = 2;
+    for (; k < 1000; ++k) {
+        q1_before = read_file(d / "state/q1.json");
+        s = store.save("q1", record(k, "q1"));
+        if (!s) break;
+    }
+    ASSERT_FALSE(s) << "64 KiB never filled";
+    EXPECT_EQ(s.error().code, "storage_failed");
+    EXPECT_NE(s.error().message.find("No space left on device"), std::string::npos) << s.error().message;
+    EXPECT_NE(s.error().message.find("the previous file is unchanged"), std::string::npos) << s.error().message;
+    EXPECT_EQ(read_file(d / "state/q1.json"), q1_before);
+    EXPECT_EQ(read_file(d / "state/q0.json"), q0_before);
+    EXPECT_EQ(count_files(d / "state", ".tmp-"), 0);   // the failed temp file is gone, space is back
+    auto f = store.load("q1");
+    ASSERT_TRUE(f);
+    EXPECT_EQ(chain_of(*f), k - 1);
+    // A small save still fits once space is back (q0 is small): the store is usable after ENOSPC.
+    EXPECT_TRUE(store.save("q0", record(2, "q0")));
+}
+
+TEST(ProofStoreFaults, ReadOnlyFileSystemRefusesWritesAndKeepsReading) {
+    TempDir d;
+    TmpfsMount fs(d / "state", "1m");
+    if (!fs.ok()) GTEST_SKIP() << "cannot mount a tmpfs (needs root)";
+    Store store(d / "state");
+    ASSERT_TRUE(store.save("r0", record(1, "r0")));
+    d.write("state/r1.json", "{ this is not json");
+    const std::string r0 = read_file(d / "state/r0.json");
+    ASSERT_TRUE(fs.remount_read_only());
+    magcal::Status s = store.save("r0", record(2, "r0"));
+    ASSERT_FALSE(s);
+    EXPECT_EQ(s.error().code, "storage_failed");
+    EXPECT_NE(s.error().message.find("Read-only file system"), std::string::npos) << s.error().message;
+    auto f = store.load("r0");
+    ASSERT_TRUE(f) << f.error().message;
+    EXPECT_EQ(chain_of(*f), 1);
+    // A corrupt file on a read-only file system: reported, not used, left in place (cannot be moved).
+    auto c = store.load("r1");
+    ASSERT_FALSE(c);
+    EXPECT_EQ(c.error().code, "corrupt");
+    EXPECT_NE(c.error().message.find("left in place"), std::string::npos) << c.error().message;
+    EXPECT_FALSE(store.save("r1", record(1, "r1")));
+    ASSERT_TRUE(fs.remount_read_write());
+    EXPECT_EQ(read_file(d / "state/r0.json"), r0);
+    EXPECT_EQ(read_file(d / "state/r1.json"), "{ this is not json");
+}
+
+TEST(ProofStoreFaults, TruncatedFilesAreNeverUsedAndTheirBytesAreKept) {
+    // A file cut at 60 offsets across its length (what a non-atomic writer would leave): load() refuses
+    // each one, and the moved-aside copy holds exactly the bytes that were there (nothing deleted), even
+    // when several corrupt copies of one sensor appear within the same second.
+    TempDir d;
+    Store store(d / "state");
+    ASSERT_TRUE(store.save("t0", record(1, "t0")));
+    ASSERT_TRUE(store.save("t0", record(2, "t0")));
+    const std::string good = read_file(d / "state/t0.json");
+    int refused = 0;
+    for (int i = 0; i < 60; ++i) {
+        std::size_t cut = good.size() * static_cast<std::size_t>(i) / 60;
+        d.write("state/t0.json", good.substr(0, cut));
+        auto f = store.load("t0");
+        if (cut == 0) {   // an empty file is corrupt too (a zero-length file is what a crash before write leaves)
+            ASSERT_FALSE(f);
+        }
+        ASSERT_FALSE(f) << "cut at " << cut << " of " << good.size() << " was accepted";
+        EXPECT_EQ(f.error().code, "corrupt");
+        ++refused;
+    }
+    EXPECT_EQ(refused, 60);
+    // Every cut is kept: 60 moved-aside files, each a prefix of the good text.
+    int kept = 0;
+    for (auto& e : std::filesystem::directory_iterator(d / "state")) {
+        if (e.path().filename().string().find("t0.json.corrupt-") == std::string::npos) continue;
+        std::string bytes = read_file(e.path());
+        EXPECT_EQ(good.compare(0, bytes.size(), bytes), 0);
+        ++kept;
+    }
+    EXPECT_EQ(kept, 60);
+    EXPECT_FALSE(std::filesystem::exists(d / "state/t0.json"));
+}
