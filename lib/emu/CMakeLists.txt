@@ -1,4 +1,4 @@
-magcal_module(magcal_emu DEPS magcal_model magcal_io tomlplusplus::tomlplusplus Threads::Threads)
+magcal_module(magcal_emu DEPS magcal_model magcal_io magcal_geo tomlplusplus::tomlplusplus Threads::Threads)
 # The LD_PRELOAD interposer (lib/emu/preload/) is added here by the sensor I/O work.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/preload/CMakeLists.txt)
   add_subdirectory(preload)

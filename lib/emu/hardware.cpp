@@ -1,5 +1,7 @@
 #include "emu/hardware.hpp"
 
+#include "emu/field_resolution.hpp"
+
 #include <charconv>
 #include <cstdio>
 
@@ -114,6 +116,7 @@ Result<EmulatedWorld> build_emulated_world(const std::string& toml_text, const s
                                            const std::string& state_path) {
     auto cfg = parse_emulation(toml_text, source_name);
     if (!cfg) return cfg.error();
+    if (Status st = resolve_field(cfg.value()); !st) return st.error();
     EmulatedWorld w;
     w.platform = std::make_unique<Platform>(cfg.value());
     std::unique_ptr<SharedState> state;

@@ -64,9 +64,8 @@ struct EmulatedWorld {
     std::unique_ptr<Hardware> hardware;
 };
 // toml_text: the emulation file's content; source_name: its name for messages; state_path: the shared
-// state file ("" = process-private state). When the file gives a location instead of field_ned_uT,
-// the field used is config.field_ned_uT (the file's fallback value, or the parser's default): the WMM
-// is resolved by the daemon side, not here.
+// state file ("" = process-private state). A platform.location is evaluated with the WMM
+// (field_resolution.hpp); field_ned_uT is then only the fallback when no model file is found.
 Result<EmulatedWorld> build_emulated_world(const std::string& toml_text, const std::string& source_name,
                                            const std::string& state_path);
 

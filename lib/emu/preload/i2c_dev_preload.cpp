@@ -10,8 +10,7 @@
 //   MAGCALD_EMULATION_NACK=EREMOTEIO  report a NACK as EREMOTEIO (Raspberry Pi style) instead of ENXIO
 // platform.truth_log in the file: this process appends a truth row (truth_log.hpp) after an emulated
 // transaction when 20 ms of platform time have passed since its previous row.
-// A file giving platform.location instead of field_ned_uT uses the field_ned_uT value the parser
-// holds (the file's fallback or the default): the WMM is not evaluated here.
+// A file giving platform.location has its field evaluated with the WMM (emu/field_resolution.hpp).
 #include <dlfcn.h>
 #include <fcntl.h>
 #include <linux/i2c-dev.h>
