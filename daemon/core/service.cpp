@@ -183,7 +183,9 @@ public:
         }
         std::vector<SweepSensor> list;
         for (const Sensor* s : chosen)
-            list.push_back({s->config.name, s->to_platform(), s->record ? s->record->calibration.bias_uT : Vec3::Zero()});
+            // The configured mounting only: the sweep re-estimates the alignment on top of it from scratch
+            // (the new calibration's symmetric root brings its own small rotation).
+            list.push_back({s->config.name, s->config.mounting, s->record ? s->record->calibration.bias_uT : Vec3::Zero()});
         SweepOptions opt;
         opt.thresholds = config_.calibration;
         opt.field_norm_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
@@ -756,6 +758,9 @@ private:
         p.software_version = options_.software_version;
         p.sensor = identity_of(s.config);
         rec.alignment = r.alignment;
+        // A sweep of this sensor alone cannot align it to the array: the last alignment stays valid
+        // (it is a property of the mounting and the chip, which did not change).
+        if (!rec.alignment && s.record && s.record->alignment) rec.alignment = s.record->alignment;
         return rec;
     }
 

@@ -165,8 +165,10 @@ public:
     magcal::Status start_calibration(const std::vector<std::string>& names);   // empty = all enabled
     magcal::Status cancel_calibration();
     // Applies and stores the fitted results of `names` (empty = all of the sweep). good: accepted;
-    // poor: only with force; rejected: never (not_allowed). Partial success is not done: either every
-    // named result is acceptable and all are stored, or nothing changes.
+    // poor: only with force; rejected: never (not_allowed). Every named result is checked first: if one
+    // is not acceptable, nothing changes. Storage is per sensor: a sensor whose file cannot be written
+    // keeps its previous calibration and the Status is storage_failed naming it; the others are in force.
+    // A sensor whose new result has no alignment (a one-sensor sweep) keeps its previous alignment.
     magcal::Status accept_calibration(const std::vector<std::string>& names, bool force = false);
     magcal::Status reset_calibration(const std::string& name);   // back to uncalibrated (kept in history)
     magcal::Status rollback_calibration(const std::string& name, int n = 1);

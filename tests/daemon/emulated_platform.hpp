@@ -1,6 +1,7 @@
 #pragma once
 // Emulated hardware for daemon tests: a rigid platform with sensors behind TCA9548A muxes on emulated
 // root buses (lib/emu), turning along a sweep in real time, and a BusFactory that answers their paths.
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,7 +22,7 @@ public:
         ++opens;
         return opener_(device);
     }
-    int opens = 0;
+    std::atomic<int> opens{0};   // worker threads open buses concurrently
 
 private:
     magcal::io::BusRegistry::Opener opener_;

@@ -201,7 +201,11 @@ TEST(Acquisition, ABusThatCannotBeOpenedFaultsOnlyItsSensors) {
     acq.set_active(true);
     acq.configure(acquired(sensors));
     std::vector<AcqEvent> ev;
-    drain_until(q, ev, [&] { return count(ev, 100, AcqEventKind::sample) >= 25 && count(ev, 101, AcqEventKind::sample) >= 25; });
+    drain_until(q, ev, [&] {
+        auto h = acq.health(102);
+        return count(ev, 100, AcqEventKind::sample) >= 25 && count(ev, 101, AcqEventKind::sample) >= 25 &&
+               count(ev, 102, AcqEventKind::faulted) >= 1 && h && h->counters.errors >= 2;
+    });
     auto hx = acq.health(102);
     ASSERT_TRUE(hx);
     EXPECT_TRUE(hx->faulted);

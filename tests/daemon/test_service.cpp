@@ -151,6 +151,10 @@ TEST(Service, SweepCalibratesAcceptsStoresAndSurvivesARestart) {
         EXPECT_EQ(v->state, SensorState::ok);
         EXPECT_TRUE(v->calibrated);
         EXPECT_NEAR(v->calibration_age_s, 0, 5);
+        // The inter-sensor alignment of the four-sensor sweep is stored with the calibration: the paper's
+        // distortions rotate the symmetric roots by at most ~1° (als.md §4.3), so the angles are small.
+        EXPECT_TRUE(std::isfinite(v->alignment_deg));
+        EXPECT_LT(v->alignment_deg, 3.0);
         // Calibrated vectors (new samples: a client streams) now have the field's norm.
         ASSERT_TRUE(s.claim_stream("c"));
         const std::int64_t before = s.sensor("s03")->last_sample_ns;
@@ -165,6 +169,7 @@ TEST(Service, SweepCalibratesAcceptsStoresAndSurvivesARestart) {
         auto v = again.sensor(n);
         EXPECT_TRUE(v->calibrated) << n;
         EXPECT_TRUE(std::isfinite(v->sigma_uT)) << n;
+        EXPECT_TRUE(std::isfinite(v->alignment_deg)) << n;
     }
     auto json = again.calibration_file_json("s01");
     ASSERT_TRUE(json);
