@@ -15,6 +15,7 @@ PACKAGES=(
   dbus-daemon dbus-bin
   clang libclang-rt-14-dev
   chromium
+  python3
 )
 
 missing=()
