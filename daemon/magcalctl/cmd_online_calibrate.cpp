@@ -36,7 +36,10 @@ std::string hint(const std::set<std::string>& missing) {
     for (const auto& m : missing)
         if (m.find("z axis pointing up") != std::string::npos)
             return "turn the platform upside down (z axis up) and roll it slowly through every heading";
-    return "next: turn the platform so that its " + *missing.begin() + " (" + std::to_string(missing.size()) +
+    // "x axis pointing down" -> "next: turn the platform so that its x axis points down"
+    std::string region = *missing.begin();
+    if (auto at = region.find(" pointing "); at != std::string::npos) region.replace(at, 10, " points ");
+    return "next: turn the platform so that its " + region + " (" + std::to_string(missing.size()) +
            " direction(s) still missing)";
 }
 
