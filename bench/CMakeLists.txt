@@ -6,3 +6,7 @@ foreach(_b ${_benches})
   add_executable(${_name} ${_b})
   target_link_libraries(${_name} PRIVATE magcal_fit magcal_emu magcal_io magcal_heading benchmark::benchmark_main)
 endforeach()
+
+# A figure-printing program (not Google Benchmark): the accuracy table of BENCHMARKS.md.
+add_executable(accuracy_table accuracy_table.cpp)
+target_link_libraries(accuracy_table PRIVATE magcal_fit magcal_emu magcal_heading magcal_warnings)

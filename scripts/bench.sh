@@ -17,3 +17,5 @@ for b in "$BUILD"/bench/bench_*; do
   "$b" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
        --benchmark_out="$BUILD/results/$name.json" --benchmark_out_format=json 2>&1 | grep -E 'median|^Benchmark|^-' || true
 done
+echo "== accuracy_table"
+"$BUILD"/bench/accuracy_table
