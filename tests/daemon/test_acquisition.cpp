@@ -237,8 +237,9 @@ TEST(Acquisition, ReconfigureKeepsUnchangedSensorsRunning) {
     EXPECT_EQ(rig->factory->opens, 1);   // the bus was never reopened
     // Known answer: s00's stamps stay on its 50 Hz grid without a gap the missed-deadline counter does
     // not explain, across the reconfiguration.
+    // (A deadline counted as missed may still deliver its sample late, on its grid stamp, so the counter
+    // bounds the gaps from above only.)
     const std::uint64_t gaps = grid_gaps(stamps(ev, 100), 20'000'000);
-    EXPECT_GE(gaps, missed.before);
     EXPECT_LE(gaps, missed.after);
     EXPECT_LE(gaps, 5u);   // and there are (almost) none
     // s01 now on the 20 Hz grid (its last stamps), s02 running.
