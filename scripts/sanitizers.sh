@@ -1,0 +1,96 @@
+#!/bin/bash
+# The test suite under sanitizers (g++, the project's normal compiler):
+#   1. ASan + UBSan (-DMAGCAL_SANITIZE=ON, -O1) in build/asan: every unit-test program (test_*), run
+#      with ctest; integration tests (label "integration": real binaries, LD_PRELOAD emulation) too
+#      when SANITIZE_INTEGRATION=1 (slower: builds magcald, magcalctl and the preload library).
+#   2. TSan (-DMAGCAL_TSAN=ON, -O1) in build/tsan: the threaded parts — test_daemon (acquisition
+#      workers, sample queue, Service), test_io (per-bus locks), test_emu (shared emulated hardware).
+# Usage: scripts/sanitizers.sh [asan|tsan|all]   (default all). Exit 0 only when every run is clean.
+# Env: SAN_JOBS (build jobs, default 2), SAN_TEST_JOBS (ctest -j, default 2), SAN_BUILD_ROOT (build/).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SRC=$PWD
+ROOT=${SAN_BUILD_ROOT:-build}
+JOBS=${SAN_JOBS:-2}
+TJOBS=${SAN_TEST_JOBS:-2}
+WHAT=${1:-all}
+export CCACHE_BASEDIR=$SRC CCACHE_NOHASHDIR=true
+t0=$SECONDS
+
+configure() {   # configure DIR OPTION
+    [ -f "$1/CMakeCache.txt" ] && return 0
+    cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+        -D"$2"=ON -DMAGCAL_BENCHMARKS=OFF >"$1.configure.log" 2>&1 || { cat "$1.configure.log"; exit 1; }
+}
+# Test programs that exist in this checkout (one per tests/<module> with sources).
+unit_targets() {
+    for d in tests/*/; do
+        m=$(basename "$d")
+        case $m in integration|fuzz|data) continue ;; esac
+        ls "$d"*.cpp >/dev/null 2>&1 && echo "test_$m"
+    done
+}
+
+run_asan() {
+    local B=$ROOT/asan
+    mkdir -p "$ROOT"
+    configure "$B" MAGCAL_SANITIZE
+    local targets
+    targets=$(unit_targets | tr '\n' ' ')
+    if [ -n "${SANITIZE_INTEGRATION:-}" ]; then targets="$targets all"; fi
+    echo "== ASan+UBSan: building $targets"
+    cmake --build "$B" -j"$JOBS" --target $targets
+    # detect_leaks: the tests must not leak either. The emulation preload is an ASan-built .so loaded
+    # before libasan; verify_asan_link_order=0 lets that run (integration only).
+    export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:verify_asan_link_order=0
+    export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    # Only the unit tests of the programs built here (their gtest names start with "<module>."); other
+    # ctest entries (ctl.*, docs.*, integration) need binaries this pass does not build.
+    local modules label
+    modules=$(unit_targets | sed 's/^test_//' | paste -sd'|')
+    label=(-LE integration -R "^($modules)\.")
+    [ -n "${SANITIZE_INTEGRATION:-}" ] && label=()
+    echo "== ASan+UBSan: ctest"
+    ctest --test-dir "$B" --output-on-failure -j"$TJOBS" --timeout 900 "${label[@]}"
+    echo "== ASan+UBSan passed after $((SECONDS - t0)) s"
+}
+
+run_tsan() {
+    local B=$ROOT/tsan
+    mkdir -p "$ROOT"
+    configure "$B" MAGCAL_TSAN
+    local targets="" t all
+    all=" $(unit_targets | tr '\n' ' ') "
+    for t in test_daemon test_io test_emu; do
+        [[ $all == *" $t "* ]] && targets="$targets $t"
+    done
+    echo "== TSan: building$targets"
+    cmake --build "$B" -j"$JOBS" --target $targets
+    export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:report_signal_unsafe=0
+    # gcc 12's TSan cannot map its shadow with the kernel's 28+ bits of mmap randomisation: run without
+    # ASLR (setarch -R), which changes nothing else.
+    local norand=()
+    if setarch "$(uname -m)" -R true 2>/dev/null; then norand=(setarch "$(uname -m)" -R); fi
+    echo "== TSan: running"
+    local rc=0
+    for t in $targets; do
+        local log=$B/$t.tsan.log
+        if "${norand[@]}" "$B/tests/$t" --gtest_brief=1 >"$log" 2>&1; then
+            echo "$t: $(grep -E '^\[  PASSED  \]' "$log" || echo passed) (TSan clean)"
+        else
+            rc=1
+            echo "$t: FAILED under TSan (log $log)"
+            grep -A30 -m3 -E 'WARNING: ThreadSanitizer|FAILED|FATAL' "$log" | head -80
+        fi
+    done
+    [ $rc -eq 0 ] && echo "== TSan passed after $((SECONDS - t0)) s"
+    return $rc
+}
+
+case $WHAT in
+    asan) run_asan ;;
+    tsan) run_tsan ;;
+    all) run_asan; run_tsan ;;
+    *) echo "usage: $0 [asan|tsan|all]" >&2; exit 2 ;;
+esac
