@@ -19,7 +19,7 @@
   Authorization
     Reading properties, ClaimStream/ReleaseStream and the Samples signal are open to every client.
     Methods that change state (StartCalibration, CancelCalibration, AcceptCalibration,
-    ForceAcceptCalibration, SetAttitude, and Sensor1.ResetCalibration/Rollback) are
+    ForceAcceptCalibration, ImportCalibration, SetAttitude, and Sensor1.ResetCalibration/Rollback) are
     allowed for uid 0 and for members of the configured control group ([daemon] control_group,
     default "magcal"), checked from the caller's credentials by the daemon (and by the system bus
     policy); everyone else gets org.freedesktop.DBus.Error.AccessDenied.
@@ -66,6 +66,29 @@
     <!-- Like AcceptCalibration but also applies "poor" results (never "rejected" ones). -->
     <method name="ForceAcceptCalibration">
       <arg type="as" name="sensors" direction="in"/>
+    </method>
+
+    <!-- Apply and store a calibration made elsewhere (magcalctl import FILE). It is judged like a sweep result:
+         sensor: a configured sensor name. bias: 3 values, µT, sensor frame. correction: 9 values, row-major A⁻¹
+         (h = correction·(raw − bias)), symmetric positive definite. field_norm: Hm in µT the correction is scaled
+         to; 0 = use magcald's FieldNorm. sigma: σ̂ in µT (0 when unknown). source: what the client calls it (a file
+         name; stored in the provenance, may be empty). force: also apply a "poor" calibration.
+         Rejected, never applied (NotAllowed): an eigenvalue of A outside [0.5, 2] (implausible_scale, wrong units?)
+         or ‖bias‖ > 10·Hm (implausible_bias). Poor, applied only with force (NotAllowed otherwise): field_norm more
+         than 5 % from FieldNorm (field_norm_mismatch) or sigma > 5 % of Hm (noise_too_high).
+         Stored atomically with provenance origin "import"; the previous calibration goes to the history (Rollback);
+         the sensor keeps its stored alignment.
+         Errors: UnknownSensor, InvalidArgument (NaN/inf, wrong lengths, a correction that is not symmetric positive
+         definite, negative sigma or field_norm), AlreadyRunning (a collecting sweep includes the sensor),
+         NotAllowed, StorageFailed, AccessDenied. -->
+    <method name="ImportCalibration">
+      <arg type="s" name="sensor" direction="in"/>
+      <arg type="ad" name="bias" direction="in"/>
+      <arg type="ad" name="correction" direction="in"/>
+      <arg type="d" name="field_norm" direction="in"/>
+      <arg type="d" name="sigma" direction="in"/>
+      <arg type="s" name="source" direction="in"/>
+      <arg type="b" name="force" direction="in"/>
     </method>
 
     <!-- Optional tilt input: the gravity vector measured by an accelerometer, platform frame (x forward, y right,

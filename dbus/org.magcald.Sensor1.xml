@@ -34,6 +34,15 @@
       <arg type="u" name="n" direction="in"/>
     </method>
 
+    <!-- The raw samples the last finished calibration sweep of this daemon run fitted for this sensor, for the
+         calibration report (magcalctl report): one (t, x, y, z) per sample, t in seconds since the sweep started,
+         x, y, z raw µT in the sensor frame (after the sweep's minimum-spacing filter, at most [calibration]
+         max_samples). Kept in memory until the next sweep starts; not stored, so empty after a restart.
+         Open to every client. Errors: NotRunning (no finished sweep of this run included the sensor). -->
+    <method name="GetSweepSamples">
+      <arg type="a(dddd)" name="samples" direction="out"/>
+    </method>
+
     <!-- Configured name (the last element of the object path). -->
     <property name="Name" type="s" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="const"/>

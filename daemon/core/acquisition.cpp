@@ -223,6 +223,8 @@ private:
             }
             spdlog::warn("sensor {} ({}) faulted: {}", s.config.name, s.config.location(), message);
             push_state(s, AcqEventKind::faulted, now_ns, code);
+            std::lock_guard lock(mu_);
+            s.health.probed = true;   // after the event: whoever sees probed finds the fault in the queue
         } else if (s.faulted) {
             s.initialised = false;
             s.backoff_s = std::min(config_.retry_max_s, std::max(config_.retry_initial_s, s.backoff_s * 2));
@@ -290,6 +292,7 @@ private:
         }
         std::lock_guard lock(mu_);
         s.health.measuring = s.measuring && s.initialised;
+        if (s.initialised) s.health.probed = true;
     }
 
     void read_one(Slot& s, std::int64_t deadline_ns) {

@@ -49,6 +49,9 @@ struct SensorCounters {
 struct SensorHealth {
     bool faulted = false;
     bool measuring = false;              // chip in continuous mode (false: idle or not yet initialised)
+    // The worker tried this chip at least once since it started: initialised, or faulted (its fault event
+    // is queued before this turns true). What READY=1 waits for.
+    bool probed = false;
     std::string last_error;              // "" when none
     SensorCounters counters;
 };

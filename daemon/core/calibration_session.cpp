@@ -17,6 +17,7 @@
 #include "fit/coverage.hpp"
 #include "fit/ellipsoid_fit.hpp"
 #include "fit/moment_accumulator.hpp"
+#include "fit/uncertainty.hpp"
 #include "heading/alignment.hpp"
 #include "heading/frames.hpp"
 
@@ -47,6 +48,7 @@ struct SensorRun {
     SweepSensor sensor;
     magcal::MomentAccumulator acc;
     std::vector<magcal::Vec3> retained;        // exactly the samples in acc
+    std::vector<std::int64_t> retained_t_ns;   // their lockstep stamps
     magcal::CoverageGrid grid;                 // platform-frame directions of the retained samples
     int seen = 0;
     int cap_per_cell = 0;
@@ -91,6 +93,7 @@ public:
         for (SensorRun& r : runs_) {
             r.cap_per_cell = cap;
             r.retained.reserve(static_cast<std::size_t>(options_.thresholds.max_samples));
+            r.retained_t_ns.reserve(static_cast<std::size_t>(options_.thresholds.max_samples));
         }
         state_ = runs_.empty() ? SweepState::failed : SweepState::collecting;
         if (runs_.empty()) failure_ = "no sensors selected";
@@ -111,6 +114,7 @@ public:
         if (static_cast<int>(r.retained.size()) >= options_.thresholds.max_samples) return;
         if (!r.acc.add(raw)) return;
         r.retained.push_back(raw);
+        r.retained_t_ns.push_back(t_ns);
         r.grid.add(d);
         r.last_dir = d;
         r.have_last = true;
@@ -162,8 +166,11 @@ public:
         } else {
             state_ = SweepState::fitted;
         }
-        // The samples are no longer needed: free them (bounded memory between sweeps).
-        for (SensorRun& r : runs_) std::vector<magcal::Vec3>().swap(r.retained);
+        // The results own the samples now (for the report); the runs' copies go (bounded memory).
+        for (SensorRun& r : runs_) {
+            std::vector<magcal::Vec3>().swap(r.retained);
+            std::vector<std::int64_t>().swap(r.retained_t_ns);
+        }
         std::vector<Epoch>().swap(epochs_);
         pending_.clear();
     }
@@ -248,6 +255,14 @@ private:
         out.conditioning = rep.conditioning;
         out.field_norm_source = rep.field_norm_source;
         if (rep.fitted) out.calibration = rep.calibration();
+        out.samples_uT = r.retained;
+        out.sample_t_s.reserve(r.retained_t_ns.size());
+        for (std::int64_t t : r.retained_t_ns) out.sample_t_s.push_back((t - start_ns_) * 1e-9);
+        if (rep.fitted) {
+            const magcal::CramerRaoBound crb = magcal::cramer_rao_bound(r.retained, out.calibration.correction, out.calibration.bias_uT,
+                                                                        out.calibration.field_norm_uT, out.calibration.sigma_uT);
+            if (crb.determined && crb.covariance.allFinite()) out.covariance = crb.covariance;
+        }
         return out;
     }
 
@@ -309,7 +324,11 @@ private:
             al.applied = options_.thresholds.apply_alignment && magcal::apply_alignment(s, q);
             al.rotation = al.applied ? q : s.rotation;
             res.alignment = al;
-            if (s.gross_error || !s.observable) res.alignment_warnings.push_back(s.message);
+            if (s.gross_error || !s.observable) {
+                // lib/heading numbers the sensors of its input ("sensor 1: ..."); say which one this is.
+                const auto colon = s.message.find(": ");
+                res.alignment_warnings.push_back(res.name + (colon == std::string::npos ? ": " + s.message : s.message.substr(colon)));
+            }
         }
     }
 

@@ -53,6 +53,12 @@ struct SweepResult {
     std::string field_norm_source;       // given | model | estimated
     std::optional<Alignment> alignment;  // after a multi-sensor sweep
     std::vector<std::string> alignment_warnings;   // e.g. a mounting that looks wrong
+    // The raw samples the fit used (sensor frame, µT, after the spacing filter; at most max_samples) and
+    // their times in seconds since the sweep started: kept until the next sweep for the report.
+    std::vector<magcal::Vec3> samples_uT;
+    std::vector<double> sample_t_s;
+    // Cramér–Rao covariance of the fit (lib/fit/uncertainty.hpp), over samples_uT; none when undetermined.
+    std::optional<FitCovariance> covariance;
 };
 
 struct SweepOptions {

@@ -9,6 +9,9 @@
 #include <limits>
 #include <map>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
@@ -260,6 +263,84 @@ public:
         return {};
     }
 
+    Status import_calibration(const std::string& name, magcal::Calibration cal, const std::string& source, bool force) {
+        Sensor* s = find(name);
+        if (!s) return unknown(name);
+        if (session_ && session_->state() == SweepState::collecting && session_->index_of(name))
+            return Status::fail(errc::already_running, fmt::format("sensor {} is being calibrated by the running sweep; "
+                                                                   "cancel it or wait for it to finish before importing", name));
+        const Mat3& c = cal.correction;
+        if (!c.allFinite() || !cal.bias_uT.allFinite() || !std::isfinite(cal.field_norm_uT) || !std::isfinite(cal.sigma_uT))
+            return Status::fail(errc::invalid_argument, fmt::format("the calibration for {} has a NaN or infinite number", name));
+        if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-6 * std::max(1.0, c.cwiseAbs().maxCoeff()) ||
+            Eigen::LLT<Mat3>(c).info() != Eigen::Success)
+            return Status::fail(errc::invalid_argument, fmt::format("the correction for {} is not a symmetric positive definite matrix "
+                                                                    "(h = correction·(raw − bias), A⁻¹ row-major)", name));
+        if (cal.sigma_uT < 0) return Status::fail(errc::invalid_argument, fmt::format("the σ̂ for {} is negative", name));
+        cal.correction = 0.5 * (c + c.transpose());
+        const bool have_hm = std::isfinite(field_.norm_uT) && field_.norm_uT > 0;
+        if (!(cal.field_norm_uT > 0)) {
+            if (!have_hm)
+                return Status::fail(errc::invalid_argument, fmt::format("the calibration for {} has no field norm and magcald has none "
+                                                                        "configured; give field_norm_uT", name));
+            cal.field_norm_uT = field_.norm_uT;
+        }
+        // Plausibility as for a fit (lib/fit/calibrator.hpp): fatal -> rejected, warning -> poor.
+        std::vector<std::string> fatal, warning;
+        Eigen::SelfAdjointEigenSolver<Mat3> es(cal.distortion());
+        if (es.eigenvalues().minCoeff() < 0.5 || es.eigenvalues().maxCoeff() > 2.0)
+            fatal.push_back(fmt::format("implausible_scale (eigenvalues of A {:.3f}..{:.3f}, outside [0.5, 2]: wrong units?)",
+                                        es.eigenvalues().minCoeff(), es.eigenvalues().maxCoeff()));
+        if (cal.bias_uT.norm() > 10.0 * cal.field_norm_uT)
+            fatal.push_back(fmt::format("implausible_bias (‖b‖ = {:.1f} µT > 10·Hm)", cal.bias_uT.norm()));
+        if (have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) > 0.05 * field_.norm_uT)
+            warning.push_back(fmt::format("field_norm_mismatch (the calibration's Hm {:.2f} µT, magcald's {:.2f} µT)", cal.field_norm_uT,
+                                          field_.norm_uT));
+        if (cal.sigma_uT > 0.05 * cal.field_norm_uT)
+            warning.push_back(fmt::format("noise_too_high (σ̂ = {:.2f} µT > 5% of Hm)", cal.sigma_uT));
+        if (!fatal.empty())
+            return Status::fail(errc::not_allowed, fmt::format("the calibration for {} is rejected: {}; it is not applied", name,
+                                                               fmt::join(fatal, "; ")));
+        if (!warning.empty() && !force)
+            return Status::fail(errc::not_allowed, fmt::format("the calibration for {} is poor: {}; import it with force, or recalibrate",
+                                                               name, fmt::join(warning, "; ")));
+        CalibrationRecord rec;
+        rec.calibration = cal;
+        Provenance& p = rec.provenance;
+        const auto wall = options_.clock->wall();
+        p.time_utc = iso_utc(wall);
+        p.time_unix_s = std::chrono::duration_cast<std::chrono::seconds>(wall.time_since_epoch()).count();
+        if (config_.location) {
+            p.lat_deg = config_.location->lat_deg;
+            p.lon_deg = config_.location->lon_deg;
+            p.alt_m = config_.location->alt_m;
+            p.model = config_.magnetic_model.name;
+        }
+        p.field_norm_source = have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) < 1e-9 ? (field_.source.empty() ? "given" : field_.source)
+                                                                                              : "given";
+        p.field_norm_uT = cal.field_norm_uT;
+        p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
+        p.verdict = warning.empty() ? "good" : "poor";
+        for (const std::string& w : warning) p.reasons.push_back(w.substr(0, w.find(' ')));
+        p.sigma_uT = cal.sigma_uT;
+        p.forced = !warning.empty();
+        p.software_version = options_.software_version;
+        p.sensor = identity_of(s->config);
+        p.origin = "import";
+        p.import_source = source;
+        if (s->record && s->record->alignment) rec.alignment = s->record->alignment;
+        if (Status st = store_->save(name, rec); !st)
+            return Status::fail(errc::storage_failed, fmt::format("the imported calibration of {} could not be stored and is not in force: {}",
+                                                                  name, st.error().message));
+        s->record = rec;
+        s->storage_problem.clear();
+        changed_.insert(name);
+        rebuild_estimator();
+        spdlog::info("calibration of {} imported{} ({}, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", name, source.empty() ? "" : " from " + source,
+                     p.verdict, cal.bias_uT.x(), cal.bias_uT.y(), cal.bias_uT.z());
+        return {};
+    }
+
     Status reset_calibration(const std::string& name) {
         Sensor* s = find(name);
         if (!s) return unknown(name);
@@ -413,6 +494,18 @@ public:
     }
 
     bool streaming() const { return !claims_.empty(); }
+    const CalibrationSession* session() const { return session_.get(); }
+
+    bool sensors_probed() const {
+        if (!options_.acquire) return true;
+        if (!acquisition_) return false;   // before start()
+        for (const Sensor& s : sensors_) {
+            if (!s.config.enabled) continue;
+            auto h = acquisition_->health(s.id);
+            if (!h || !h->probed) return false;
+        }
+        return true;
+    }
 
     // ---- views ----
     SensorView view(const Sensor& s) const {
@@ -638,6 +731,9 @@ private:
             if (s.record) {
                 a.calibration = s.record->calibration;
                 a.quality.samples = s.record->provenance.used_samples;
+                // The fit's own Cramér–Rao covariance when the sweep (this run's, or the stored one) gave it;
+                // else lib/heading falls back to the full-sphere approximation at `samples`.
+                a.quality.covariance = s.record->covariance;
             }
             a.mounting = s.config.mounting;
             a.alignment = s.alignment();
@@ -758,6 +854,7 @@ private:
         p.software_version = options_.software_version;
         p.sensor = identity_of(s.config);
         rec.alignment = r.alignment;
+        rec.covariance = r.covariance;
         // A sweep of this sensor alone cannot align it to the array: the last alignment stays valid
         // (it is a property of the mounting and the chip, which did not change).
         if (!rec.alignment && s.record && s.record->alignment) rec.alignment = s.record->alignment;
@@ -810,6 +907,9 @@ void Service::stop() { impl_->stop(); }
 Status Service::start_calibration(const std::vector<std::string>& names) { return impl_->start_calibration(names); }
 Status Service::cancel_calibration() { return impl_->cancel_calibration(); }
 Status Service::accept_calibration(const std::vector<std::string>& names, bool force) { return impl_->accept_calibration(names, force); }
+Status Service::import_calibration(const std::string& name, const magcal::Calibration& c, const std::string& source, bool force) {
+    return impl_->import_calibration(name, c, source, force);
+}
 Status Service::reset_calibration(const std::string& name) { return impl_->reset_calibration(name); }
 Status Service::rollback_calibration(const std::string& name, int n) { return impl_->rollback_calibration(name, n); }
 Status Service::set_attitude(const Vec3& g) { return impl_->set_attitude(g); }
@@ -839,6 +939,19 @@ std::vector<SensorView> Service::sensors() const {
 }
 ManagerView Service::manager() const { return impl_->manager(); }
 std::vector<SweepReport> Service::sweep_report() const { return impl_->sweep_report(); }
+magcal::Result<SweepSamples> Service::sweep_samples(const std::string& name) const {
+    if (!impl_->find(name)) return Error{errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name)};
+    const CalibrationSession* session = impl_->session();
+    const auto idx = session ? session->index_of(name) : std::nullopt;
+    if (!idx || *idx >= session->results().size())
+        return Error{errc::not_running, fmt::format("no finished calibration sweep of this daemon run included {}; "
+                                                    "run one (magcalctl calibrate {}) or report from a CSV", name, name)};
+    const SweepResult& r = session->results()[*idx];
+    SweepSamples out;
+    out.t_s = r.sample_t_s;
+    out.raw_uT = r.samples_uT;
+    return out;
+}
 magcal::Result<std::string> Service::calibration_file_json(const std::string& name) const {
     if (!impl_->find(name)) return Error{errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name)};
     auto f = impl_->store_->load(name);
@@ -846,5 +959,6 @@ magcal::Result<std::string> Service::calibration_file_json(const std::string& na
     return serialize_calibration_file(*f);
 }
 std::string Service::status_summary() const { return impl_->summary(); }
+bool Service::sensors_probed() const { return impl_->sensors_probed(); }
 
 }  // namespace magcald

@@ -30,6 +30,7 @@
 #include "common/result.hpp"
 #include "common/types.hpp"
 #include "config.hpp"
+#include "model/calibration.hpp"
 
 namespace magcald {
 
@@ -149,6 +150,12 @@ struct SweepReport {
     bool accepted = false;
 };
 
+// The raw samples the last sweep fitted for one sensor (sensor frame, µT), for the calibration report.
+struct SweepSamples {
+    std::vector<double> t_s;                    // seconds since the sweep started
+    std::vector<magcal::Vec3> raw_uT;
+};
+
 class Service {
 public:
     Service(Config config, ServiceOptions options = {});
@@ -170,6 +177,18 @@ public:
     // keeps its previous calibration and the Status is storage_failed naming it; the others are in force.
     // A sensor whose new result has no alignment (a one-sensor sweep) keeps its previous alignment.
     magcal::Status accept_calibration(const std::vector<std::string>& names, bool force = false);
+    // Applies and stores a calibration made elsewhere (magcalctl import), judged like a sweep result:
+    // invalid_argument: a non-finite number, a correction that is not symmetric positive definite, σ̂ < 0,
+    //   no field norm (calibration.field_norm_uT ≤ 0 and the daemon's Hm unknown: then the daemon's is used);
+    // rejected (not_allowed, never applied): an eigenvalue of A = correction⁻¹ outside [0.5, 2]
+    //   (implausible_scale) or ‖b‖ > 10·Hm (implausible_bias);
+    // poor (not_allowed unless force): Hm differs from the daemon's by more than 5 % (field_norm_mismatch)
+    //   or σ̂/Hm > 0.05 (noise_too_high).
+    // already_running while a collecting sweep includes the sensor. Stored atomically, the previous
+    // calibration going to the history, with provenance origin "import" and `source` (e.g. the file name);
+    // the sensor keeps its stored alignment (a property of the mounting, not of the calibration).
+    magcal::Status import_calibration(const std::string& name, const magcal::Calibration& calibration,
+                                      const std::string& source, bool force = false);
     magcal::Status reset_calibration(const std::string& name);   // back to uncalibrated (kept in history)
     magcal::Status rollback_calibration(const std::string& name, int n = 1);
     // Gravity (any scale, platform frame) for tilt compensation; all zero clears it. NaN/inf -> invalid.
@@ -197,8 +216,16 @@ public:
     std::vector<SensorView> sensors() const;
     ManagerView manager() const;
     std::vector<SweepReport> sweep_report() const;   // empty before the first sweep ends
+    // The samples the last finished sweep kept for `name` (until the next sweep starts; not stored).
+    // Errors: unknown_sensor; not_running when no finished sweep of this run included the sensor.
+    magcal::Result<SweepSamples> sweep_samples(const std::string& name) const;
     // History of stored calibrations (newest first) as JSON text of the sensor's file, for magcalctl.
     magcal::Result<std::string> calibration_file_json(const std::string& name) const;
+    // True once every enabled sensor has been probed since start(): initialised, or faulted at least once
+    // (its fault already queued: the next process() shows it). False before start(); true when
+    // ServiceOptions::acquire is false or no sensor is enabled.
+    // READY=1 waits for this (with a maximum wait).
+    bool sensors_probed() const;
     std::string status_summary() const;             // for sd_notify STATUS=: "12 sensors: 11 ok, 1 faulted"
 
     class Impl;

@@ -62,7 +62,9 @@ json record_json(const CalibrationRecord& r) {
           {"mux_channel", p.sensor.mux_channel},
           {"address", p.sensor.address},
           {"gain", p.sensor.gain}}},
+        {"origin", p.origin},
     };
+    if (!p.import_source.empty()) prov["import_source"] = p.import_source;
     if (p.lat_deg && p.lon_deg) {
         prov["location"] = {{"lat_deg", *p.lat_deg}, {"lon_deg", *p.lon_deg}, {"alt_m", p.alt_m.value_or(0.0)}};
     } else {
@@ -78,6 +80,15 @@ json record_json(const CalibrationRecord& r) {
     if (r.alignment)
         out["alignment"] = {{"rotation", mat_json(r.alignment->rotation)}, {"angle_deg", r.alignment->angle_deg},
                             {"applied", r.alignment->applied}};
+    if (r.covariance) {
+        json rows = json::array();
+        for (int i = 0; i < 9; ++i) {
+            json row = json::array();
+            for (int k = 0; k < 9; ++k) row.push_back((*r.covariance)(i, k));
+            rows.push_back(std::move(row));
+        }
+        out["covariance"] = std::move(rows);
+    }
     return out;
 }
 
@@ -186,6 +197,11 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     p.sensor.mux_channel = static_cast<int>(integer(sj, "mux_channel", sw));
     p.sensor.address = static_cast<int>(integer(sj, "address", sw));
     p.sensor.gain = static_cast<int>(integer(sj, "gain", sw));
+    if (pj.contains("origin")) {
+        p.origin = str(pj, "origin", pw);
+        if (p.origin != "sweep" && p.origin != "import") throw Bad{pw + ".origin is not sweep or import"};
+    }
+    if (pj.contains("import_source")) p.import_source = str(pj, "import_source", pw);
 
     if (auto it = j.find("alignment"); it != j.end() && !it->is_null()) {
         Alignment a;
@@ -195,6 +211,22 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
         if ((a.rotation * a.rotation.transpose() - magcal::Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-6 || a.rotation.determinant() < 0)
             throw Bad{where + ".alignment.rotation is not a rotation"};
         r.alignment = a;
+    }
+    if (auto it = j.find("covariance"); it != j.end() && !it->is_null()) {
+        const std::string cw = where + ".covariance";
+        if (!it->is_array() || it->size() != 9) throw Bad{cw + " is not a 9x9 array"};
+        FitCovariance c;
+        for (std::size_t i = 0; i < 9; ++i) {
+            const json& row = (*it)[i];
+            if (!row.is_array() || row.size() != 9) throw Bad{cw + " is not a 9x9 array"};
+            for (std::size_t k = 0; k < 9; ++k) {
+                if (!row[k].is_number() || !std::isfinite(row[k].get<double>())) throw Bad{cw + " has a non-finite element"};
+                c(static_cast<int>(i), static_cast<int>(k)) = row[k].get<double>();
+            }
+        }
+        for (int i = 0; i < 9; ++i)
+            if (!(c(i, i) >= 0)) throw Bad{cw + " has a negative variance"};
+        r.covariance = c;
     }
     return r;
 }

@@ -10,6 +10,8 @@
 #include <string_view>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "common/result.hpp"
 #include "common/types.hpp"
 #include "model/calibration.hpp"
@@ -44,6 +46,10 @@ struct Provenance {
     bool forced = false;             // a poor result accepted with force
     std::string software_version;
     SensorIdentity sensor;
+    // Where the calibration came from: "sweep" (fitted by this daemon) or "import" (handed over with
+    // ImportCalibration; samples/coverage/conditioning are then 0). Files without the key: "sweep".
+    std::string origin = "sweep";
+    std::string import_source;       // for origin "import": what the client named (a file name), may be empty
 };
 
 // Inter-sensor alignment (Wahba) estimated after a multi-sensor sweep, on top of the configured mounting.
@@ -53,10 +59,15 @@ struct Alignment {
     bool applied = false;
 };
 
+// Cramér–Rao covariance of the fit (lib/fit/uncertainty.hpp), θ = (p11, p12, p22, p13, p23, p33, b1, b2, b3):
+// stored with a swept calibration so the heading accuracy can use it after a restart (optional key).
+using FitCovariance = Eigen::Matrix<double, 9, 9>;
+
 struct CalibrationRecord {
     magcal::Calibration calibration;
     Provenance provenance;
     std::optional<Alignment> alignment;
+    std::optional<FitCovariance> covariance;   // none: imported, or stored by an older version
 };
 
 // The whole content of one sensor's file.

@@ -135,6 +135,35 @@ void ManagerObject::ForceAcceptCalibration(const std::vector<std::string>& senso
     });
 }
 
+void ManagerObject::ImportCalibration(const std::string& sensor, const std::vector<double>& bias,
+                                      const std::vector<double>& correction, const double& field_norm, const double& sigma,
+                                      const std::string& source, const bool& force) {
+    guarded("ImportCalibration", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "ImportCalibration");
+        if (sensor.empty()) throw sdbus::Error(error::kInvalidArgument, "ImportCalibration: an empty sensor name");
+        if (bias.size() != 3 || correction.size() != 9)
+            throw sdbus::Error(error::kInvalidArgument,
+                               "ImportCalibration: bias needs 3 values (µT) and correction 9 (row-major A⁻¹); got " +
+                                   std::to_string(bias.size()) + " and " + std::to_string(correction.size()));
+        auto finite = [](const std::vector<double>& v) {
+            for (double x : v)
+                if (!std::isfinite(x)) return false;
+            return true;
+        };
+        if (!finite(bias) || !finite(correction) || !std::isfinite(field_norm) || !std::isfinite(sigma))
+            throw sdbus::Error(error::kInvalidArgument, "ImportCalibration: NaN or infinite numbers given");
+        if (field_norm < 0 || sigma < 0)
+            throw sdbus::Error(error::kInvalidArgument, "ImportCalibration: field_norm and sigma must not be negative (0 = unknown)");
+        magcal::Calibration cal;
+        cal.bias_uT = magcal::Vec3(bias[0], bias[1], bias[2]);
+        for (int i = 0; i < 9; ++i) cal.correction(i / 3, i % 3) = correction[static_cast<std::size_t>(i)];
+        cal.field_norm_uT = field_norm;
+        cal.sigma_uT = sigma;
+        throw_if_failed(ctx_.service().import_calibration(sensor, cal, source, force));
+        ctx_.state_changed();
+    });
+}
+
 void ManagerObject::SetAttitude(const double& x, const double& y, const double& z) {
     guarded("SetAttitude", [&] {
         ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "SetAttitude");

@@ -103,6 +103,20 @@ void SensorObject::Rollback(const uint32_t& n) {
     });
 }
 
+std::vector<sdbus::Struct<double, double, double, double>> SensorObject::GetSweepSamples() {
+    return guarded("GetSweepSamples", [&] {
+        auto got = ctx_.service().sweep_samples(name_);
+        if (!got.ok()) throw sdbus::Error(error_name_for(got.error().code), got.error().message);
+        std::vector<sdbus::Struct<double, double, double, double>> out;
+        out.reserve(got->raw_uT.size());
+        for (std::size_t i = 0; i < got->raw_uT.size(); ++i) {
+            const magcal::Vec3& x = got->raw_uT[i];
+            out.emplace_back(i < got->t_s.size() ? got->t_s[i] : kNaN, x.x(), x.y(), x.z());
+        }
+        return out;
+    });
+}
+
 // ---- properties ----
 
 std::string SensorObject::Name() { return name_; }

@@ -30,6 +30,7 @@ private:
     void ResetCalibration() override;
     std::string History() override;
     void Rollback(const uint32_t& n) override;
+    std::vector<sdbus::Struct<double, double, double, double>> GetSweepSamples() override;
     std::string Name() override;
     std::string State() override;
     std::string FaultReason() override;

@@ -1,5 +1,5 @@
 // Registers every online (D-Bus) subcommand of magcalctl: status, watch, record, calibrate, accept,
-// cancel, reset, history, rollback, and the daemon source of export.
+// cancel, reset, history, rollback, and the daemon sides of export, import and report.
 #include "cmd_online_commands.hpp"
 #include "commands.hpp"
 
@@ -11,6 +11,7 @@ void register_online_commands(CLI::App& app) {
     ctl::register_online_calibrate(app);
     ctl::register_online_manage(app);
     ctl::register_online_transfer(app);
+    ctl::register_online_report(app);
 }
 
 }  // namespace magcald

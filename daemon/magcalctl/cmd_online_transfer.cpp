@@ -1,5 +1,7 @@
-// The daemon side of `magcalctl export` (cmd_export_format.cpp): without --from, the calibrations in force
-// are read from magcald over D-Bus (Sensor1 Bias, Correction, Sigma; Manager1 FieldNorm).
+// The daemon side of `magcalctl export` and `import` (cmd_export_format.cpp): without --from, the calibrations
+// in force are read from magcald over D-Bus (Sensor1 Bias, Correction, Sigma; Manager1 FieldNorm); import
+// hands calibrations over with Manager1.ImportCalibration.
+#include <algorithm>
 #include <cmath>
 
 #include "cmd_export_format.hpp"
@@ -49,8 +51,34 @@ magcal::Result<std::vector<magcal::SensorCalibration>> calibrations_from_daemon(
     }
 }
 
+// Every sensor is checked to exist before the first one is sent; then one ImportCalibration call each
+// (the daemon judges each like a sweep result; the first refusal stops the import with its message).
+magcal::Status calibrations_to_daemon(const std::vector<magcal::SensorCalibration>& cals, bool force) {
+    try {
+        Client client(bus_option());
+        std::vector<std::string> names;
+        for (const auto& c : cals) names.push_back(c.sensor);
+        client.check_sensors(names);
+        for (const auto& c : cals) {
+            std::vector<double> bias{c.calibration.bias_uT.x(), c.calibration.bias_uT.y(), c.calibration.bias_uT.z()};
+            std::vector<double> corr;
+            for (int i = 0; i < 9; ++i) corr.push_back(c.calibration.correction(i / 3, i % 3));
+            client.manager().ImportCalibration(c.sensor, bias, corr, std::max(0.0, c.calibration.field_norm_uT),
+                                               std::max(0.0, c.calibration.sigma_uT), "magcalctl import", force);
+        }
+        return {};
+    } catch (const CommandError& e) {
+        return magcal::Status::fail("daemon", e.message);
+    } catch (const sdbus::Error& e) {
+        return magcal::Status::fail("daemon", e.getMessage() + " [" + e.getName() + "]");
+    }
+}
+
 }  // namespace
 
-void register_online_transfer(CLI::App&) { set_export_daemon_source(calibrations_from_daemon); }
+void register_online_transfer(CLI::App&) {
+    set_export_daemon_source(calibrations_from_daemon);
+    set_import_daemon_sink(calibrations_to_daemon);
+}
 
 }  // namespace magcald::ctl

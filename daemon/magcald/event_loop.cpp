@@ -79,21 +79,23 @@ void Loop::process_service() {
     frontend_->publish(r);
 }
 
-// The acquisition workers probe every chip as they start; a probe that fails arrives as an event. READY=1
-// waits until events have been quiet for a moment (at most 2 s), so the first STATUS tells the truth.
+// The acquisition workers probe every chip as they start. READY=1 waits until the Service says every
+// enabled sensor was probed (initialised, or faulted at least once), so the first STATUS tells the truth;
+// a bus that hangs cannot hold READY back longer than kProbeMaxWait.
 void Loop::settle_probes() {
     using namespace std::chrono;
+    constexpr auto kProbeMaxWait = 2s;
     const auto start = steady_clock::now();
-    auto last_event = start;
-    while (true) {
-        auto now = steady_clock::now();
-        if (now - start > 2s || (now - start > 500ms && now - last_event > 300ms)) break;
-        pollfd fd{service_->wake_fd(), POLLIN, 0};
-        if (::poll(&fd, 1, 100) > 0 && (fd.revents & POLLIN)) {
-            process_service();
-            last_event = steady_clock::now();
+    while (!service_->sensors_probed()) {
+        if (steady_clock::now() - start > kProbeMaxWait) {
+            spdlog::warn("not every sensor answered its first probe within {} s; ready anyway (STATUS tells the states)",
+                         duration_cast<seconds>(kProbeMaxWait).count());
+            break;
         }
+        pollfd fd{service_->wake_fd(), POLLIN, 0};
+        if (::poll(&fd, 1, 20) > 0 && (fd.revents & POLLIN)) process_service();
     }
+    process_service();   // the fault events of the probes, queued before `probed` turned true
 }
 
 void Loop::notify_status() {

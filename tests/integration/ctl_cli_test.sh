@@ -147,7 +147,7 @@ export_roundtrip)
             ardupilot) grep -q 'field_mGauss = M \* (raw_mGauss + COMPASS_OFS)' "cal.$f" || fail "ardupilot convention" ;;
             matlab) grep -q 'C = (D - b) \* A' "cal.$f" || fail "matlab convention" ;;
         esac
-        run 0 "$CTL" import --json "cal.$f"
+        run 0 "$CTL" import --dry-run --json "cal.$f"
         read -r bx by bz <<<"$(json_array3 bias_uT out.txt)"
         near "$ax" "$bx" 1e-6 && near "$ay" "$by" 1e-6 && near "$az" "$bz" 1e-6 || fail "$f round trip: ($bx $by $bz) vs ($ax $ay $az)"
     done

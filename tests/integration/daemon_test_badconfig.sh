@@ -28,7 +28,7 @@ expect_bad() {
     out=$("$MAGCALD" --config "$dir" --check-config 2>&1) || rc=$?
     [ $rc -ne 0 ] || fail "$what: --check-config exited 0"
     grep -qE "$pattern" <<<"$out" || fail "$what: message does not match /$pattern/: $out"
-    log "$what: $(echo "$out" | head -n 1)"
+    log "$what: ${out%%$'\n'*}"
 }
 
 expect_bad "unknown key" '^magcald\.conf:[0-9]+: daemon\.colour: unknown key' \

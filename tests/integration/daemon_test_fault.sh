@@ -34,8 +34,8 @@ c2=$(sprop s00 SampleCount | awk '{print $2}')
 log "s03 back: $(sprop s03 State); s00 samples $c0 -> $c1 (at the fault) -> $c2 (at the recovery)"
 [ "$c2" -gt "$c1" ] && [ "$c1" -gt "$c0" ] || fail "s00 did not keep reading during s03's outage ($c0, $c1, $c2)"
 counts=$("${BUSCTL[@]}" --json=short get-property $NAME $MPATH/sensors/s03 $SIFACE ErrorCounts)
-faults=$(echo "$counts" | grep -oE '"faults":[0-9]+' | cut -d: -f2)
-recov=$(echo "$counts" | grep -oE '"recoveries":[0-9]+' | cut -d: -f2)
+faults=$(grep -oE '"faults":[0-9]+' <<<"$counts" | cut -d: -f2)
+recov=$(grep -oE '"recoveries":[0-9]+' <<<"$counts" | cut -d: -f2)
 [ "${faults:-0}" -ge 1 ] && [ "${recov:-0}" -ge 1 ] || fail "s03 ErrorCounts do not show the fault and recovery: $counts"
 log "s03 ErrorCounts: faults $faults, recoveries $recov"
 for s in $(sensor_names); do

@@ -17,6 +17,7 @@ unset NOTIFY_SOCKET WATCHDOG_USEC
 ready_seen() { grep -q "READY=1" "$WORK/notify.txt"; }
 wait_for 5 "READY=1" ready_seen
 grep -q "READY=1.*STATUS=12 sensors" "$WORK/notify.txt" || fail "READY=1 without a STATUS summary: $(grep READY "$WORK/notify.txt")"
+grep -q "ready anyway" "$LOG" && fail "READY=1 came from the maximum wait, not from every sensor probed"
 sleep 3
 stop_magcald
 wait "$LISTEN" || true

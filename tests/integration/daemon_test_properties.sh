@@ -16,13 +16,13 @@ start_magcald
 
 # --- objects
 paths=$(mprop Sensors)
-n=$(echo "$paths" | awk '{print $2}')
+n=$(awk '{print $2}' <<<"$paths")
 [ "$n" = 12 ] || fail "Sensors has $n entries, expected 12: $paths"
 for s in $(sensor_names); do
     grep -q "\"$MPATH/sensors/$s\"" <<<"$paths" || fail "Sensors lacks $MPATH/sensors/$s"
 done
 managed=$(dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH org.freedesktop.DBus.ObjectManager.GetManagedObjects)
-count=$(echo "$managed" | grep -c "string \"$SIFACE\"" || true)
+count=$(grep -c "string \"$SIFACE\"" <<<"$managed" || true)
 [ "$count" = 12 ] || fail "GetManagedObjects lists $count $SIFACE objects, expected 12"
 log "12 sensor objects (Sensors property and ObjectManager)"
 
@@ -56,10 +56,10 @@ if [ -n "$want" ]; then
 fi
 [ "$(mprop CalibrationState)" = 's "idle"' ] || fail "CalibrationState is $(mprop CalibrationState)"
 
-raw_finite() { sprop s00 RawField | grep -vq nan; }
+raw_finite() { local v; v=$(sprop s00 RawField) && ! grep -q nan <<<"$v"; }
 wait_for 15 "s00 RawField finite" raw_finite
 raw=$(sprop s00 RawField)
-norm=$(echo "$raw" | awk '{print sqrt($2*$2 + $3*$3 + $4*$4)}')
+norm=$(awk '{print sqrt($2*$2 + $3*$3 + $4*$4)}' <<<"$raw")
 awk -v n="$norm" 'BEGIN { exit !(n > 10 && n < 200) }' || fail "s00 RawField $raw has an implausible norm $norm uT"
 log "s00 RawField $raw (|raw| = $norm uT)"
 

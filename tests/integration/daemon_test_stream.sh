@@ -44,7 +44,7 @@ full=$(awk '/member=Samples/ { if (n != "") c[n]++; n = 0 } /string "s[0-9][0-9]
 log "dbus-monitor: $signals Samples signals (~$((signals / 5))/s), $full % with all 12 sensors"
 
 last=$(tail -n 1 "$WORK/watch.jsonl")
-n=$(echo "$last" | grep -oE '"name":"s[0-9]+"' | wc -l)
+n=$(grep -oE '"name":"s[0-9]+"' <<<"$last" | wc -l)
 [ "$n" = 12 ] || fail "watch --json shows $n sensors: $last"
 grep -q '"raw_uT":\[null' <<<"$last" && fail "watch --json has a sensor without a raw field: $last"
 log "watch --json: 12 sensors, $(wc -l <"$WORK/watch.jsonl") refreshes"
@@ -73,7 +73,7 @@ wait "$CAL" || rc=$?
 [ "$(mprop CalibrationState)" = 's "cancelled"' ] || fail "Ctrl-C did not cancel the sweep: $(mprop CalibrationState)"
 rc=0
 err=$(ctl calibrate s02 --timeout 2 2>&1 >/dev/null) || rc=$?
-[ $rc -eq 1 ] && [ "$(echo "$err" | wc -l)" = 1 ] || fail "calibrate --timeout 2: exit $rc, stderr: $err"
+[ $rc -eq 1 ] && [ "$(wc -l <<<"$err")" = 1 ] || fail "calibrate --timeout 2: exit $rc, stderr: $err"
 [ "$(mprop CalibrationState)" = 's "cancelled"' ] || fail "--timeout did not cancel the sweep"
 rc=0
 err=$(ctl cancel 2>&1) || rc=$?

@@ -1,0 +1,137 @@
+// Service::import_calibration (magcalctl import): the accept rules applied to a calibration made
+// elsewhere, atomic storage with history, provenance "import", survival of a restart.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/service.hpp"
+#include "core/store.hpp"
+#include "emulated_platform.hpp"
+#include "temp_dir.hpp"
+
+using namespace magcald;
+using magcald::test::EmulatedRig;
+using magcald::test::TempDir;
+using magcal::Mat3;
+using magcal::Vec3;
+
+namespace {
+
+const double kHm = Vec3(16.5, 4.0, 52.9).norm();
+
+Config config_for(const EmulatedRig& rig, const TempDir& dir) {
+    Config c;
+    c.field_norm_uT = kHm;
+    c.daemon.state_dir = (dir / "state").string();
+    c.sensors = rig.sensors;
+    return c;
+}
+
+ServiceOptions no_acquisition(const EmulatedRig& rig) {
+    ServiceOptions o;
+    o.bus_factory = rig.factory;
+    o.acquire = false;
+    return o;
+}
+
+magcal::Calibration plausible() {
+    magcal::Calibration c;
+    c.bias_uT = Vec3(4.29, 44.15, -27.86);
+    c.correction << 0.97, -0.02, 0.02, -0.02, 0.99, 0.01, 0.02, 0.01, 1.0;
+    c.field_norm_uT = kHm;
+    c.sigma_uT = 0.39;
+    return c;
+}
+
+std::string code(const magcal::Status& st) { return st ? std::string("ok") : st.error().code; }
+
+}  // namespace
+
+TEST(ServiceImport, AGoodCalibrationIsInForceStoredAndSurvivesARestart) {
+    auto rig = EmulatedRig::paper_like(2);
+    TempDir d;
+    const Config c = config_for(*rig, d);
+    const magcal::Calibration cal = plausible();
+    {
+        Service s(c, no_acquisition(*rig));
+        s.start();
+        ASSERT_EQ(code(s.import_calibration("s01", cal, "cal.json")), "ok");
+        auto v = s.sensor("s01");
+        // Known answer: exactly the numbers handed over.
+        EXPECT_TRUE(v->calibrated);
+        EXPECT_EQ(v->state, SensorState::ok);
+        EXPECT_LT((v->bias_uT - cal.bias_uT).norm(), 1e-12);
+        EXPECT_LT((v->correction - cal.correction).norm(), 1e-12);
+        EXPECT_DOUBLE_EQ(v->sigma_uT, 0.39);
+        EXPECT_EQ(v->verdict, "good");
+        EXPECT_FALSE(s.sensor("s00")->calibrated);
+        // A second import pushes the first into the history (rollback brings it back).
+        magcal::Calibration cal2 = cal;
+        cal2.bias_uT += Vec3(1, 0, 0);
+        ASSERT_EQ(code(s.import_calibration("s01", cal2, "cal2.json")), "ok");
+        EXPECT_NEAR(s.sensor("s01")->bias_uT.x(), cal.bias_uT.x() + 1, 1e-12);
+        ASSERT_EQ(code(s.rollback_calibration("s01", 1)), "ok");
+        EXPECT_NEAR(s.sensor("s01")->bias_uT.x(), cal.bias_uT.x(), 1e-12);
+    }
+    Store store(d / "state");
+    auto f = store.load("s01");
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->current);
+    EXPECT_EQ(f->current->provenance.origin, "import");
+    EXPECT_EQ(f->current->provenance.import_source, "cal.json");
+    EXPECT_EQ(f->current->provenance.samples, 0);
+    ASSERT_EQ(f->history.size(), 1u);
+    EXPECT_EQ(f->history[0].provenance.import_source, "cal2.json");
+
+    Service again(c, no_acquisition(*rig));
+    EXPECT_TRUE(again.start().empty());
+    EXPECT_LT((again.sensor("s01")->bias_uT - cal.bias_uT).norm(), 1e-12);
+}
+
+TEST(ServiceImport, TheAcceptRulesApply) {
+    auto rig = EmulatedRig::paper_like(2);
+    TempDir d;
+    Service s(config_for(*rig, d), no_acquisition(*rig));
+    s.start();
+    EXPECT_EQ(code(s.import_calibration("nope", plausible(), "")), "unknown_sensor");
+
+    magcal::Calibration nan = plausible();
+    nan.bias_uT.y() = NAN;
+    EXPECT_EQ(code(s.import_calibration("s00", nan, "")), "invalid_argument");
+    magcal::Calibration asym = plausible();
+    asym.correction(0, 1) = 0.3;
+    EXPECT_EQ(code(s.import_calibration("s00", asym, "")), "invalid_argument");
+    magcal::Calibration indefinite = plausible();
+    indefinite.correction(2, 2) = -1.0;
+    EXPECT_EQ(code(s.import_calibration("s00", indefinite, "")), "invalid_argument");
+
+    // Rejected, even with force: A's eigenvalues 1/0.01 (nT given as µT), a bias of 20·Hm.
+    magcal::Calibration scale = plausible();
+    scale.correction = 0.01 * Mat3::Identity();
+    EXPECT_EQ(code(s.import_calibration("s00", scale, "", true)), "not_allowed");
+    EXPECT_NE(s.import_calibration("s00", scale, "").error().message.find("implausible_scale"), std::string::npos);
+    magcal::Calibration far = plausible();
+    far.bias_uT = Vec3(20 * kHm, 0, 0);
+    EXPECT_EQ(code(s.import_calibration("s00", far, "", true)), "not_allowed");
+
+    // Poor: Hm 10 % off the daemon's. Only with force, then stored as poor and forced.
+    magcal::Calibration other_place = plausible();
+    other_place.field_norm_uT = 1.1 * kHm;
+    auto st = s.import_calibration("s00", other_place, "");
+    EXPECT_EQ(code(st), "not_allowed");
+    EXPECT_NE(st.error().message.find("field_norm_mismatch"), std::string::npos);
+    EXPECT_FALSE(s.sensor("s00")->calibrated);
+    EXPECT_EQ(code(s.import_calibration("s00", other_place, "", true)), "ok");
+    EXPECT_EQ(s.sensor("s00")->verdict, "poor");
+    EXPECT_EQ(s.sensor("s00")->reasons, std::vector<std::string>{"field_norm_mismatch"});
+
+    // No field norm given: the daemon's Hm is used.
+    magcal::Calibration no_hm = plausible();
+    no_hm.field_norm_uT = 0;
+    EXPECT_EQ(code(s.import_calibration("s01", no_hm, "")), "ok");
+
+    // Not while a sweep collects this sensor.
+    ASSERT_TRUE(s.start_calibration({"s01"}));
+    EXPECT_EQ(code(s.import_calibration("s01", plausible(), "")), "already_running");
+    EXPECT_EQ(code(s.import_calibration("s00", plausible(), "")), "ok");
+}
