@@ -307,15 +307,7 @@ public:
         CalibrationRecord rec;
         rec.calibration = cal;
         Provenance& p = rec.provenance;
-        const auto wall = options_.clock->wall();
-        p.time_utc = iso_utc(wall);
-        p.time_unix_s = std::chrono::duration_cast<std::chrono::seconds>(wall.time_since_epoch()).count();
-        if (config_.location) {
-            p.lat_deg = config_.location->lat_deg;
-            p.lon_deg = config_.location->lon_deg;
-            p.alt_m = config_.location->alt_m;
-            p.model = config_.magnetic_model.name;
-        }
+        stamp_time_and_place(p);
         p.field_norm_source = have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) < 1e-9 ? (field_.source.empty() ? "given" : field_.source)
                                                                                               : "given";
         p.field_norm_uT = cal.field_norm_uT;
@@ -826,10 +818,8 @@ private:
         return b;
     }
 
-    CalibrationRecord make_record(const Sensor& s, const SweepResult& r, bool forced) const {
-        CalibrationRecord rec;
-        rec.calibration = r.calibration;
-        Provenance& p = rec.provenance;
+    // When and where a calibration was made: shared by sweeps and imports.
+    void stamp_time_and_place(Provenance& p) const {
         const auto wall = options_.clock->wall();
         p.time_utc = iso_utc(wall);
         p.time_unix_s = std::chrono::duration_cast<std::chrono::seconds>(wall.time_since_epoch()).count();
@@ -839,6 +829,13 @@ private:
             p.alt_m = config_.location->alt_m;
             p.model = config_.magnetic_model.name;
         }
+    }
+
+    CalibrationRecord make_record(const Sensor& s, const SweepResult& r, bool forced) const {
+        CalibrationRecord rec;
+        rec.calibration = r.calibration;
+        Provenance& p = rec.provenance;
+        stamp_time_and_place(p);
         p.field_norm_source = r.field_norm_source;
         p.field_norm_uT = r.calibration.field_norm_uT;
         p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
