@@ -100,6 +100,17 @@ Builder ddd(double x, double y, double z) { return [=](sd_bus_message* m) { retu
 Builder u32(std::uint32_t v) { return [=](sd_bus_message* m) { return sd_bus_message_append(m, "u", v); }; }
 Builder str(std::string s) { return [s](sd_bus_message* m) { return sd_bus_message_append(m, "s", s.c_str()); }; }
 Builder none() { return {}; }
+// ImportCalibration(s sensor, ad bias, ad correction, d field_norm, d sigma, s source, b force).
+Builder import_args() {
+    return [](sd_bus_message* m) {
+        const double bias[3] = {0, 0, 0};
+        const double correction[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        int r = sd_bus_message_append(m, "s", "s00");
+        r = r < 0 ? r : sd_bus_message_append_array(m, 'd', bias, sizeof bias);
+        r = r < 0 ? r : sd_bus_message_append_array(m, 'd', correction, sizeof correction);
+        return r < 0 ? r : sd_bus_message_append(m, "ddsb", 55.0, 0.4, "proof", 0);
+    };
+}
 
 std::vector<std::string> sensor_paths(sd_bus* b) {
     std::vector<std::string> out;
@@ -256,8 +267,8 @@ void shutdown_burst(int n) {
 
 void authz(sd_bus* b) {
     // Every method of an org.magcald.* interface found by introspection; state-changing ones must be
-    // AccessDenied, the reading ones (History, ClaimStream, ReleaseStream) allowed.
-    const std::set<std::string> reading = {"History", "ClaimStream", "ReleaseStream"};
+    // AccessDenied, the reading ones (History, GetSweepSamples, ClaimStream, ReleaseStream) allowed.
+    const std::set<std::string> reading = {"History", "GetSweepSamples", "ClaimStream", "ReleaseStream"};
     std::vector<std::string> paths = {kPath};
     auto sp = sensor_paths(b);
     paths.insert(paths.end(), sp.begin(), sp.begin() + std::min<std::size_t>(2, sp.size()));
@@ -280,6 +291,7 @@ void authz(sd_bus* b) {
                 if (sig == "as") build = strv({});
                 else if (sig == "ddd") build = ddd(0, 0, 9.81);
                 else if (sig == "u") build = u32(1);
+                else if (sig == "sadadddsb") build = import_args();   // ImportCalibration: a valid identity calibration
                 else if (!sig.empty()) { std::printf("FAIL no arguments known for %s(%s)\n", method.c_str(), sig.c_str()); ++g_failures; continue; }
                 std::string what = iface + "." + method + " on " + p.substr(p.rfind('/') + 1) + " as uid " + std::to_string(getuid());
                 if (reading.count(method)) expect(what, b, p, iface.c_str(), method.c_str(), build, {kOk, kNotRunning});

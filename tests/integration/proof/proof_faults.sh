@@ -26,7 +26,9 @@ EMULATION="$WORK/faults.toml"
 start_magcald
 healthy="s00 s02 s04 s06 s08 s09"
 
-wait_for 10 "s00 reading" test "$(samples s00)" -gt 50
+# (a function, so the count is read again on every try; "$(samples s00)" as an argument would be read once)
+s00_reading() { [ "$(samples s00)" -gt 50 ]; }
+wait_for 10 "s00 reading" s00_reading
 declare -A c0 m0
 for s in $healthy s01; do c0[$s]=$(samples "$s"); m0[$s]=$(missed "$s"); done
 t0=$(date +%s.%N)
