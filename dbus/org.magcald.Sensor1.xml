@@ -160,8 +160,17 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
+    <!-- Whether the sensor's bus worker runs with a real-time priority (SCHED_FIFO, config
+         acquisition.realtime_priority). False when the priority was refused (no LimitRTPRIO= or CAP_SYS_NICE)
+         or not asked for: the deadlines then depend on the machine's load. -->
+    <property name="RealTime" type="b" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="const"/>
+    </property>
+
     <!-- Counters since start: "errors" (all failed reads), "no_ack", "timeouts", "other_errors", "overflows",
-         "not_ready", "stuck", "missed_deadlines", "faults" (times it became faulted), "recoveries". -->
+         "not_ready", "stuck", "missed_deadlines", "late_wakeups" (of the missed deadlines, those that had
+         already passed when the kernel woke the bus worker: the machine's load; the rest are the daemon's own),
+         "faults" (times it became faulted), "recoveries". -->
     <property name="ErrorCounts" type="a{st}" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>

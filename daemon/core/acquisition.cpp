@@ -2,13 +2,20 @@
 // with exponential backoff, idle chips when nobody needs data.
 #include "acquisition.hpp"
 
+#include <poll.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/eventfd.h>
+#include <sys/timerfd.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
+#include <cerrno>
 #include <cstring>
+#include <system_error>
 #include <thread>
 
 #include <fmt/format.h>
@@ -27,9 +34,15 @@ std::int64_t monotonic_now_ns() {
     return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-// steady_clock is CLOCK_MONOTONIC with libstdc++, so condition waits use the same absolute deadlines.
-std::chrono::steady_clock::time_point to_steady(std::int64_t ns) {
-    return std::chrono::steady_clock::time_point(std::chrono::nanoseconds(ns));
+int checked_fd(int fd, const char* what) {
+    if (fd < 0) throw std::system_error(errno, std::generic_category(), what);
+    return fd;
+}
+
+void clear_fd(int fd) {   // timerfd expirations or eventfd counter: read and forget
+    std::uint64_t value;
+    while (::read(fd, &value, sizeof value) < 0 && errno == EINTR) {
+    }
 }
 
 class LinuxBusFactory final : public BusFactory {
@@ -58,13 +71,19 @@ bool same_config(const SensorConfig& a, const SensorConfig& b) {
 
 std::shared_ptr<BusFactory> make_linux_bus_factory() { return std::make_shared<LinuxBusFactory>(); }
 
+// Bus worker ids are unique for the process lifetime, across Acquisition objects (a reload may replace
+// one while watermarks of the old workers are still queued).
+std::atomic<std::uint32_t> Acquisition::next_bus_id_{1'000'000};   // apart from sensor ids in logs
+
 // ---------------------------------------------------------------------------------------------------
 class Acquisition::Worker {
 public:
-    Worker(std::string device, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
+    Worker(std::uint32_t bus_id, std::string device, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
            std::shared_ptr<BusFactory> factory, SampleQueue& queue, std::int64_t t0_ns, const std::atomic<bool>& active)
-        : device_(std::move(device)), config_(config), factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns), active_(active),
-          requested_(sensors) {
+        : bus_id_(bus_id), device_(std::move(device)), config_(config), factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
+          active_(active), requested_(sensors),
+          timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK), "timerfd_create")),
+          wake_fd_(checked_fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK), "eventfd")) {
         for (AcquiredSensor& s : sensors) slots_.push_back(make_slot(std::move(s)));
         thread_ = std::thread([this] { run(); });
     }
@@ -76,27 +95,28 @@ public:
         {
             std::lock_guard lock(mu_);
             pending_ = std::move(sensors);
-            woken_ = true;
         }
-        cv_.notify_all();
+        wake();
     }
-    ~Worker() { stop(); }
+    ~Worker() {
+        stop();
+        ::close(timer_fd_);
+        ::close(wake_fd_);
+    }
 
     void stop() {
-        {
-            std::lock_guard lock(mu_);
-            stopping_ = true;
-        }
-        cv_.notify_all();
+        stopping_.store(true);
+        wake();
         if (thread_.joinable()) thread_.join();
     }
+    // Ends the worker's sleep now (mode change, new sensor list, stop).
     void wake() {
-        {
-            std::lock_guard lock(mu_);
-            woken_ = true;
+        const std::uint64_t one = 1;
+        while (::write(wake_fd_, &one, sizeof one) < 0 && errno == EINTR) {
         }
-        cv_.notify_all();
     }
+    std::uint32_t bus_id() const { return bus_id_; }
+    bool realtime() const { return realtime_.load(); }
 
     // Caller's thread only (compares with what it asked for last).
     bool same_sensors(const std::vector<AcquiredSensor>& sensors) const {
@@ -109,7 +129,11 @@ public:
     std::optional<SensorHealth> health(std::uint32_t id) const {
         std::lock_guard lock(mu_);
         for (const Slot& s : slots_)
-            if (s.id == id) return s.health;
+            if (s.id == id) {
+                SensorHealth h = s.health;
+                h.realtime = realtime_.load();
+                return h;
+            }
         return std::nullopt;
     }
 
@@ -364,60 +388,126 @@ private:
         return true;
     }
 
+    // SCHED_FIFO at config_.realtime_priority for this thread only: the loop, D-Bus and clients stay
+    // ordinary, so a busy machine delays them, not the deadlines. Refused without CAP_SYS_NICE or an
+    // RLIMIT_RTPRIO (systemd: LimitRTPRIO=); acquisition then runs on, at the scheduler's mercy.
+    void enter_realtime() {
+        if (config_.realtime_priority <= 0) return;
+        sched_param p{};
+        p.sched_priority = config_.realtime_priority;
+        if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p); rc != 0) {
+            spdlog::warn("acquisition on {}: real-time priority {} refused ({}); deadlines now depend on the machine's load "
+                         "(grant it with LimitRTPRIO= or CAP_SYS_NICE)",
+                         device_, config_.realtime_priority, std::strerror(rc));
+            return;
+        }
+        realtime_.store(true);
+        spdlog::info("acquisition on {}: real-time priority {} (SCHED_FIFO)", device_, config_.realtime_priority);
+    }
+
+    // Sleeps until the absolute CLOCK_MONOTONIC time next_ns (timerfd: no drift, no lock) or a wake().
+    // Returns when it woke.
+    std::int64_t sleep_until(std::int64_t next_ns) {
+        itimerspec at{};
+        next_ns = std::max<std::int64_t>(next_ns, 1);   // 0 would disarm the timer
+        at.it_value.tv_sec = static_cast<time_t>(next_ns / 1'000'000'000);
+        at.it_value.tv_nsec = static_cast<long>(next_ns % 1'000'000'000);
+        ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &at, nullptr);
+        pollfd fds[2] = {{timer_fd_, POLLIN, 0}, {wake_fd_, POLLIN, 0}};
+        while (::poll(fds, 2, -1) < 0 && errno == EINTR) {
+        }
+        const std::int64_t woke = monotonic_now_ns();
+        if (fds[0].revents & POLLIN) clear_fd(timer_fd_);
+        if (fds[1].revents & POLLIN) clear_fd(wake_fd_);
+        return woke;
+    }
+
+    // The latest point of s's deadline grid at or before t: the acquisition cycle a read at t belongs to.
+    std::int64_t cycle_at(const Slot& s, std::int64_t t) const { return next_grid_deadline(s, t) - s.period_ns; }
+
+    // Deadlines of s between the one it waited for and the cycle it reads now were missed. Those that
+    // had already passed when the kernel woke the thread (after a sleep that started in time) are the
+    // machine's: late_wakeups. The rest came after the wake-up, from the worker's own work, locks or
+    // bus transfers: the daemon's (missed_deadlines - late_wakeups).
+    void count_missed(Slot& s, std::int64_t cycle, std::int64_t woke_ns) {
+        const std::int64_t missed = (cycle - s.next_ns) / s.period_ns;
+        if (missed <= 0) return;
+        const std::int64_t before_wake = woke_ns > s.next_ns ? (woke_ns - s.next_ns) / s.period_ns : 0;
+        std::lock_guard g(mu_);
+        s.health.counters.missed_deadlines += static_cast<std::uint64_t>(missed);
+        s.health.counters.late_wakeups += static_cast<std::uint64_t>(std::min(missed, before_wake));
+    }
+
+    // One pass: every sensor whose deadline has come, in config order (one acquisition cycle).
+    void read_due(std::int64_t woke_ns) {
+        for (Slot& s : slots_) {
+            const std::int64_t now = monotonic_now_ns();
+            if (!s.initialised || !s.measuring || s.next_ns > now) continue;
+            // Stamped with the cycle it is read in (not the deadline it waited for): a late read carries
+            // the field of now, and its timestamp says so to within one period.
+            const std::int64_t cycle = cycle_at(s, now);
+            count_missed(s, cycle, woke_ns);
+            s.next_ns = cycle + s.period_ns;
+            read_one(s, cycle);
+            // Registers checked (and repaired) every 5 s: a glitch or brown-out reverts them.
+            if (s.initialised && now - s.last_check_ns > 5'000'000'000) {
+                s.last_check_ns = now;
+                if (auto c = s.chip->check_and_repair(); !c) {
+                    count_error(s, c.error());
+                    fail(s, c.error().code, c.error().message, now);
+                }
+            }
+        }
+    }
+
+    // When the worker next has something to do: a deadline, a retry, or at the latest in a second.
+    std::int64_t next_wake(std::int64_t now) const {
+        std::int64_t next = now + 1'000'000'000;
+        if (!root_) return std::min(next, bus_retry_ns_);   // no chip can be retried before the bus
+        for (const Slot& s : slots_) {
+            if (s.initialised && s.measuring) next = std::min(next, s.next_ns);
+            if (s.faulted && !s.initialised) next = std::min(next, s.retry_ns);
+        }
+        return next;
+    }
+
+    // Tells the loop that every event of this bus stamped before `before_ns` is queued: cycles up to
+    // there are complete and can be published without waiting for the next cycle.
+    void push_watermark(std::int64_t before_ns) {
+        AcqEvent ev;
+        ev.kind = AcqEventKind::watermark;
+        ev.sensor_id = bus_id_;
+        ev.t_ns = before_ns;
+        ev.read_ns = before_ns;
+        queue_.push(ev);
+    }
+
     void run() {
-        std::unique_lock lock(mu_, std::defer_lock);
-        for (;;) {
+        enter_realtime();
+        std::int64_t woke = 0;   // when the last sleep ended; 0 after a pass that overran its next deadline
+        while (!stopping_.load()) {
             apply_pending();
             std::int64_t now = monotonic_now_ns();
             if (!root_ && now >= bus_retry_ns_) open_bus(now);
-
             if (root_) {
                 for (Slot& s : slots_) settle_mode(s, now);
-                // Every sensor whose deadline has come, in config order: one acquisition cycle.
-                now = monotonic_now_ns();
-                for (Slot& s : slots_) {
-                    if (!s.initialised || !s.measuring || s.next_ns > now) continue;
-                    const std::int64_t deadline = s.next_ns;
-                    s.next_ns = next_grid_deadline(s, deadline);
-                    if (s.next_ns <= now) {   // we are late by whole periods: count them, keep the grid
-                        const std::int64_t skipped = (now - s.next_ns) / s.period_ns + 1;
-                        {
-                            std::lock_guard g(mu_);
-                            s.health.counters.missed_deadlines += static_cast<std::uint64_t>(skipped);
-                        }
-                        s.next_ns += skipped * s.period_ns;
-                    }
-                    read_one(s, deadline);
-                    // Registers checked (and repaired) every 5 s: a glitch or brown-out reverts them.
-                    if (s.initialised && now - s.last_check_ns > 5'000'000'000) {
-                        s.last_check_ns = now;
-                        if (auto c = s.chip->check_and_repair(); !c) {
-                            count_error(s, c.error());
-                            fail(s, c.error().code, c.error().message, now);
-                        }
-                    }
-                }
+                read_due(woke);
             }
-
-            // Sleep until the next deadline or retry, or until stop/wake.
-            std::int64_t next = now + 1'000'000'000;
-            if (!root_) next = std::min(next, bus_retry_ns_);
-            for (const Slot& s : slots_) {
-                if (s.initialised && s.measuring) next = std::min(next, s.next_ns);
-                if (s.faulted && !s.initialised) next = std::min(next, s.retry_ns);
+            now = monotonic_now_ns();
+            const std::int64_t next = next_wake(now);
+            push_watermark(next);
+            if (next <= now) {   // overran: the next deadline passed while working; no sleep, no excuse
+                woke = 0;
+                continue;
             }
-            lock.lock();
-            cv_.wait_until(lock, to_steady(next), [this] { return stopping_ || woken_; });
-            const bool stop = stopping_;
-            woken_ = false;
-            lock.unlock();
-            if (stop) break;
+            woke = sleep_until(next);
         }
         // Leave the chips idle (no current drawn, no stale continuous mode).
         for (Slot& s : slots_)
             if (s.initialised && s.chip) (void)s.chip->set_idle();
     }
 
+    std::uint32_t bus_id_;
     std::string device_;
     AcquisitionConfig config_;
     std::shared_ptr<BusFactory> factory_;
@@ -430,10 +520,13 @@ private:
     std::int64_t bus_retry_ns_ = 0;
     std::vector<Slot> slots_;
     std::optional<std::vector<AcquiredSensor>> pending_;   // guarded by mu_
-    mutable std::mutex mu_;
-    std::condition_variable cv_;
-    bool stopping_ = false;
-    bool woken_ = false;
+    // Guards what the loop thread reads (health) or hands over (pending_). Priority inheritance: the
+    // worker may be real-time and the loop is not.
+    mutable PiMutex mu_;
+    int timer_fd_;
+    int wake_fd_;
+    std::atomic<bool> stopping_{false};
+    std::atomic<bool> realtime_{false};
     std::thread thread_;
 };
 
@@ -463,7 +556,7 @@ void Acquisition::configure(const std::vector<AcquiredSensor>& sensors) {
     }
     for (auto& [device, list] : by_device)
         if (!workers_.count(device))
-            workers_[device] = std::make_unique<Worker>(device, list, config_, buses_, queue_, t0_ns_, active_);
+            workers_[device] = std::make_unique<Worker>(next_bus_id_.fetch_add(1), device, list, config_, buses_, queue_, t0_ns_, active_);
 }
 
 void Acquisition::set_active(bool active) {
@@ -483,6 +576,12 @@ std::optional<SensorHealth> Acquisition::health(std::uint32_t id) const {
     for (const auto& [device, w] : workers_)
         if (auto h = w->health(id)) return h;
     return std::nullopt;
+}
+
+void Acquisition::bus_ids(std::vector<std::uint32_t>& out) const {
+    out.clear();
+    std::lock_guard lock(mu_);
+    for (const auto& [device, w] : workers_) out.push_back(w->bus_id());
 }
 
 std::vector<std::string> Acquisition::devices() const {

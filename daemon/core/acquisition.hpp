@@ -4,6 +4,9 @@
 // shared by all buses so sensors at equal rates are sampled in lockstep), and pushes timestamped events
 // into a SampleQueue. A sensor that fails is faulted, re-initialised with exponential backoff and
 // returns by itself; it never delays the other sensors' deadlines beyond its own bus transfers.
+// Workers run with a real-time priority when allowed (config acquisition.realtime_priority) and share
+// only priority-inheriting locks with the loop. After each pass a worker queues a watermark: every
+// event of its bus stamped before it is queued, so the loop can publish a cycle as soon as it is whole.
 // When inactive (nobody streams, no sweep) the chips are put in idle mode unless always_on.
 #include <atomic>
 #include <cstdint>
@@ -17,8 +20,10 @@
 
 #include "common/result.hpp"
 #include "config.hpp"
+#include "pi_mutex.hpp"
 #include "io/i2c_bus.hpp"
 #include "sample_queue.hpp"
+#include "sensor_counters.hpp"
 
 namespace magcald {
 
@@ -31,27 +36,13 @@ public:
 };
 std::shared_ptr<BusFactory> make_linux_bus_factory();
 
-// Counters of one sensor, monotonically increasing for the process lifetime of the sensor.
-struct SensorCounters {
-    std::uint64_t samples = 0;           // good samples delivered
-    std::uint64_t errors = 0;            // failed transfers/reads, all kinds
-    std::uint64_t no_ack = 0;            // of which: no acknowledge
-    std::uint64_t timeouts = 0;          // of which: bus timeouts
-    std::uint64_t other_errors = 0;      // of which: anything else (io, busy, arbitration, identity, config)
-    std::uint64_t overflows = 0;         // samples with the overflow code (dropped)
-    std::uint64_t not_ready = 0;         // deadline came but the chip had no new data
-    std::uint64_t stuck = 0;             // times the data stopped changing
-    std::uint64_t missed_deadlines = 0;  // a deadline passed before its read could start
-    std::uint64_t faults = 0;            // transitions to faulted
-    std::uint64_t recoveries = 0;        // transitions faulted -> ok
-};
-
 struct SensorHealth {
     bool faulted = false;
     bool measuring = false;              // chip in continuous mode (false: idle or not yet initialised)
     // The worker tried this chip at least once since it started: initialised, or faulted (its fault event
     // is queued before this turns true). What READY=1 waits for.
     bool probed = false;
+    bool realtime = false;               // its bus worker runs with a real-time priority (SCHED_FIFO)
     std::string last_error;              // "" when none
     SensorCounters counters;
 };
@@ -78,6 +69,8 @@ public:
 
     std::optional<SensorHealth> health(std::uint32_t id) const;
     std::vector<std::string> devices() const;   // root buses with a running worker
+    // The ids of the running bus workers: the sensor_id of their AcqEventKind::watermark events.
+    void bus_ids(std::vector<std::uint32_t>& out) const;
 
     class Worker;   // one per root bus (acquisition.cpp)
 
@@ -87,6 +80,7 @@ private:
     SampleQueue& queue_;
     std::atomic<bool> active_{false};
     std::int64_t t0_ns_;                       // common epoch of every deadline grid
+    static std::atomic<std::uint32_t> next_bus_id_;
     mutable std::mutex mu_;
     std::map<std::string, std::unique_ptr<Worker>> workers_;   // by device
 };

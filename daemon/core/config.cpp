@@ -334,9 +334,10 @@ void parse_global_table(const toml::table& root, const std::string& file, Config
         if (auto v = r.number("retry_initial_s", 0.01, 60, "seconds from 0.01 to 60")) a.retry_initial_s = *v;
         if (auto v = r.number("retry_max_s", 0.01, 600, "seconds from 0.01 to 600")) a.retry_max_s = *v;
         if (auto v = r.integer("stuck_after_samples", 0, 1000000)) a.stuck_after_samples = static_cast<int>(*v);
+        if (auto v = r.integer("realtime_priority", 0, 99)) a.realtime_priority = static_cast<int>(*v);
         if (a.retry_max_s < a.retry_initial_s)
             r.error("retry_max_s", fmt::format("expected retry_max_s >= retry_initial_s (got {} < {})", a.retry_max_s, a.retry_initial_s));
-        r.reject_unknown({"fault_after_errors", "retry_initial_s", "retry_max_s", "stuck_after_samples"});
+        r.reject_unknown({"fault_after_errors", "retry_initial_s", "retry_max_s", "stuck_after_samples", "realtime_priority"});
     }
     top.reject_unknown({"location", "field", "magnetic_model", "dbus", "daemon", "calibration", "acquisition"});
 }
@@ -596,8 +597,7 @@ ConfigDiff diff(const Config& before, const Config& after) {
                         ca.timeout_s != cb.timeout_s || ca.min_samples != cb.min_samples || ca.min_coverage != cb.min_coverage ||
                         ca.min_spacing_deg != cb.min_spacing_deg || ca.max_samples != cb.max_samples ||
                         ca.outlier_sigma != cb.outlier_sigma || ca.history != cb.history || ca.apply_alignment != cb.apply_alignment ||
-                        aa.fault_after_errors != ab.fault_after_errors || aa.retry_initial_s != ab.retry_initial_s ||
-                        aa.retry_max_s != ab.retry_max_s || aa.stuck_after_samples != ab.stuck_after_samples;
+                        aa != ab;
     d.bus_changed = before.dbus.bus != after.dbus.bus;
     return d;
 }

@@ -51,6 +51,8 @@ struct AcquisitionConfig {
     double retry_initial_s = 0.1;        // first re-initialisation delay of a faulted sensor ...
     double retry_max_s = 4.0;            // ... doubling up to this
     int stuck_after_samples = 0;         // identical samples in a row that count as stuck (0 = driver default, 25)
+    int realtime_priority = 10;          // SCHED_FIFO priority of the bus workers, 1..99; 0 = ordinary scheduling
+    friend bool operator==(const AcquisitionConfig&, const AcquisitionConfig&) = default;
 };
 
 struct MuxConfig {

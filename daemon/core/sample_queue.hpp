@@ -4,10 +4,10 @@
 // oldest events are overwritten and counted (acquisition never blocks on the loop).
 #include <cstddef>
 #include <cstdint>
-#include <mutex>
 #include <vector>
 
 #include "common/types.hpp"
+#include "pi_mutex.hpp"
 
 namespace magcald {
 
@@ -16,12 +16,13 @@ enum class AcqEventKind : std::uint8_t {
     faulted,    // the sensor stopped answering (or answers garbage); `error` says why
     recovered,  // re-initialised and reading again
     overflow,   // a sample with the -4096 overflow code on some axis (not used)
+    watermark,  // from bus worker `sensor_id`: all its events stamped before t_ns are queued
 };
 
 struct AcqEvent {
     AcqEventKind kind = AcqEventKind::sample;
     std::uint32_t sensor_id = 0;      // Acquisition's id of the sensor (stable for a process lifetime)
-    std::int64_t t_ns = 0;            // scheduled deadline, CLOCK_MONOTONIC ns: equal across sensors of one cycle
+    std::int64_t t_ns = 0;            // the acquisition cycle (deadline grid point), CLOCK_MONOTONIC ns: equal across sensors of one cycle
     std::int64_t read_ns = 0;         // when the read completed
     magcal::Vec3 raw_uT = magcal::Vec3::Zero();  // sensor frame
     char error[48] = {};              // short reason for faulted (no allocation in the hot path)
@@ -43,7 +44,7 @@ public:
     std::uint64_t dropped() const;             // events overwritten because the loop fell behind
 
 private:
-    mutable std::mutex mu_;
+    mutable PiMutex mu_;   // shared with real-time acquisition workers
     std::vector<AcqEvent> ring_;
     std::size_t head_ = 0, size_ = 0;
     std::uint64_t dropped_ = 0;

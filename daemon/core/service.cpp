@@ -124,6 +124,7 @@ public:
         std::int64_t last_ns = 0;
         SensorState reported = SensorState::uncalibrated;
         double reported_coverage = -1;
+        SensorCounters counted_before;   // by bus workers that were replaced (an [acquisition] reload)
 
         Mat3 alignment() const {
             return record && record->alignment && record->alignment->applied ? record->alignment->rotation : Mat3::Identity();
@@ -402,6 +403,7 @@ public:
             }
         }
         const bool store_changed = next.daemon.state_dir != config_.daemon.state_dir || next.calibration.history != config_.calibration.history;
+        const bool acquisition_changed = next.acquisition != config_.acquisition;
         config_ = std::move(next);
         if (store_changed && !options_.state_dir)
             store_ = std::make_unique<Store>(config_.daemon.state_dir, config_.calibration.history);
@@ -426,6 +428,12 @@ public:
         std::sort(sensors_.begin(), sensors_.end(), [](const Sensor& a, const Sensor& b) { return a.config.name < b.config.name; });
         resolve_field();
         rebuild_estimator();
+        if (acquisition_ && acquisition_changed) {   // fault handling or priority changed: new bus workers
+            for (Sensor& s : sensors_)
+                if (auto h = acquisition_->health(s.id)) s.counted_before += h->counters;
+            acquisition_.reset();
+            acquisition_ = std::make_unique<Acquisition>(config_.acquisition, options_.bus_factory, queue_);
+        }
         if (acquisition_) acquisition_->configure(acquired_list());
         update_active();
         manager_changed_ = true;
@@ -441,15 +449,19 @@ public:
         events_.clear();
         queue_.drain(events_);
         const bool stream = !claims_.empty();
-        // One acquisition cycle = the events with one deadline stamp (the workers read a bus's sensors together).
+        // One acquisition cycle = the events with one cycle stamp (the workers read a bus's sensors together).
         std::size_t i = 0;
         while (i < events_.size()) {
+            if (events_[i].kind == AcqEventKind::watermark) {
+                note_watermark(events_[i++]);
+                continue;
+            }
             std::size_t j = i;
             const std::int64_t t = events_[i].t_ns;
             bool any_sample = false;
-            while (j < events_.size() && events_[j].t_ns == t) {
-                any_sample |= handle(events_[j], out);
-                ++j;
+            for (; j < events_.size() && (events_[j].t_ns == t || events_[j].kind == AcqEventKind::watermark); ++j) {
+                if (events_[j].kind == AcqEventKind::watermark) note_watermark(events_[j]);
+                else any_sample |= handle(events_[j], out);
             }
             if (any_sample) {
                 estimate_heading();
@@ -478,6 +490,7 @@ public:
                 changed_.insert(s.config.name);
             }
         }
+        out.complete_before_ns = complete_before();
         out.changed_sensors.insert(changed_.begin(), changed_.end());
         changed_.clear();
         out.manager_changed = manager_changed_ || out.manager_changed;
@@ -549,9 +562,9 @@ public:
         else if (!s.storage_problem.empty()) v.fault = s.storage_problem;
         if (acquisition_)
             if (auto h = acquisition_->health(s.id)) {
-                const SensorCounters& c = h->counters;
-                v.counters = {c.samples, c.errors, c.no_ack, c.timeouts, c.other_errors, c.overflows, c.not_ready, c.stuck,
-                              c.missed_deadlines, c.faults, c.recoveries};
+                v.counters = s.counted_before;
+                v.counters += h->counters;
+                v.realtime = h->realtime;
                 if (s.faulted && !h->last_error.empty()) v.fault = h->last_error;
             }
         return v;
@@ -742,6 +755,28 @@ private:
     }
 
     // Returns true for a usable sample.
+    void note_watermark(const AcqEvent& e) {
+        for (auto& [bus, t] : watermarks_)
+            if (bus == e.sensor_id) {
+                t = e.t_ns;
+                return;
+            }
+        watermarks_.emplace_back(e.sensor_id, e.t_ns);
+    }
+
+    // The earliest watermark of the running bus workers (a worker not heard from yet holds everything).
+    std::int64_t complete_before() {
+        if (!acquisition_) return std::numeric_limits<std::int64_t>::max();
+        acquisition_->bus_ids(live_buses_);
+        std::erase_if(watermarks_, [&](const auto& w) { return std::find(live_buses_.begin(), live_buses_.end(), w.first) == live_buses_.end(); });
+        std::int64_t before = std::numeric_limits<std::int64_t>::max();
+        for (std::uint32_t bus : live_buses_) {
+            auto w = std::find_if(watermarks_.begin(), watermarks_.end(), [&](const auto& x) { return x.first == bus; });
+            before = std::min(before, w == watermarks_.end() ? std::int64_t{0} : w->second);
+        }
+        return before;
+    }
+
     bool handle(const AcqEvent& e, ProcessResult& out) {
         Sensor* s = nullptr;
         std::size_t index = 0;
@@ -760,6 +795,7 @@ private:
                 changed_.insert(s->config.name);
                 return false;
             case AcqEventKind::overflow:
+            case AcqEventKind::watermark:
                 return false;
             case AcqEventKind::sample:
                 break;
@@ -881,6 +917,8 @@ private:
     }
 
     std::unique_ptr<Acquisition> acquisition_;
+    std::vector<std::pair<std::uint32_t, std::int64_t>> watermarks_;   // bus worker id -> its latest watermark
+    std::vector<std::uint32_t> live_buses_;                            // scratch of complete_before()
     std::unique_ptr<CalibrationSession> session_;
     std::set<std::string> accepted_;
     std::map<std::string, int> claims_;

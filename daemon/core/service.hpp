@@ -30,6 +30,7 @@
 #include "common/result.hpp"
 #include "common/types.hpp"
 #include "config.hpp"
+#include "sensor_counters.hpp"
 #include "model/calibration.hpp"
 
 namespace magcald {
@@ -69,10 +70,6 @@ struct ServiceOptions {
 enum class SensorState { ok, faulted, uncalibrated, calibrating, disabled };
 const char* to_string(SensorState state);      // "ok", "faulted", "uncalibrated", "calibrating", "disabled"
 
-struct SensorErrorCounters {
-    std::uint64_t samples = 0, errors = 0, no_ack = 0, timeouts = 0, other_errors = 0, overflows = 0,
-                  not_ready = 0, stuck = 0, missed_deadlines = 0, faults = 0, recoveries = 0;
-};
 
 struct SensorView {
     std::string name;
@@ -96,7 +93,8 @@ struct SensorView {
     double alignment_deg = 0.0;                 // NaN when no alignment stored
     bool disturbed = false;                     // last sample's norm departs from Hm beyond noise
     std::string fault;                          // last error text when faulted (or storage problem)
-    SensorErrorCounters counters;
+    SensorCounters counters;
+    bool realtime = false;                      // its bus worker runs with a real-time priority
 };
 
 struct ManagerView {
@@ -118,7 +116,7 @@ struct ManagerView {
 
 // One acquisition cycle of one root bus: every sensor read at the same deadline.
 struct SampleBatch {
-    std::int64_t t_ns = 0;                      // scheduled deadline, CLOCK_MONOTONIC ns
+    std::int64_t t_ns = 0;                      // acquisition cycle (deadline grid point), CLOCK_MONOTONIC ns
     struct Entry {
         std::string sensor;
         magcal::Vec3 field_platform_uT;         // calibrated (identity when uncalibrated), platform frame
@@ -135,6 +133,9 @@ struct ProcessResult {
     std::set<std::string> changed_sensors;      // state/verdict/calibration/coverage changed
     bool manager_changed = false;               // calibration state/progress/field changed
     bool calibration_finished = false;          // the sweep left `collecting` in this call
+    // Every cycle stamped before this is whole: each bus worker has queued all its events up to here
+    // (its watermark), so a batch with t_ns < complete_before_ns will not grow any more.
+    std::int64_t complete_before_ns = 0;
 };
 
 // The per-sensor result of the last sweep, for magcalctl's result table.

@@ -128,7 +128,9 @@ void Frontend::publish(const ProcessResult& result) {
         cycle.entries.insert(cycle.entries.end(), batch.entries.begin(), batch.entries.end());
         if (!std::isnan(batch.array_heading_deg)) cycle.array_heading_deg = batch.array_heading_deg;
     }
-    while (pending_.size() > 1) {   // the newest cycle may still grow
+    // A cycle goes out as soon as every bus has delivered its part (the watermarks); one that a stalled
+    // bus holds back goes out by age (flush_samples).
+    while (!pending_.empty() && pending_.begin()->first < result.complete_before_ns) {
         emit_cycle(pending_.begin()->second);
         pending_.erase(pending_.begin());
     }

@@ -197,6 +197,9 @@ uint64_t SensorObject::SampleCount() {
 uint64_t SensorObject::MissedDeadlines() {
     return guarded("MissedDeadlines", [&] { return static_cast<uint64_t>(view().counters.missed_deadlines); });
 }
+bool SensorObject::RealTime() {
+    return guarded("RealTime", [&] { return view().realtime; });
+}
 std::map<std::string, uint64_t> SensorObject::ErrorCounts() {
     return guarded("ErrorCounts", [&] {
         const auto& c = view().counters;
@@ -208,6 +211,7 @@ std::map<std::string, uint64_t> SensorObject::ErrorCounts() {
                                                {"not_ready", c.not_ready},
                                                {"stuck", c.stuck},
                                                {"missed_deadlines", c.missed_deadlines},
+                                               {"late_wakeups", c.late_wakeups},
                                                {"faults", c.faults},
                                                {"recoveries", c.recoveries}};
     });

@@ -52,6 +52,7 @@ private:
     double RateHz() override;
     uint64_t SampleCount() override;
     uint64_t MissedDeadlines() override;
+    bool RealTime() override;
     std::map<std::string, uint64_t> ErrorCounts() override;
 
     std::string name_;

@@ -44,6 +44,8 @@ std::size_t block_size(std::size_t n_mux, std::size_t n_chips, std::size_t heade
 void init_mutex(pthread_mutex_t* m, bool shared) {
     pthread_mutexattr_t a;
     pthread_mutexattr_init(&a);
+    // Priority inheritance: the daemon's real-time bus workers take this lock on every emulated transfer.
+    pthread_mutexattr_setprotocol(&a, PTHREAD_PRIO_INHERIT);
     if (shared) {
         pthread_mutexattr_setpshared(&a, PTHREAD_PROCESS_SHARED);
         pthread_mutexattr_setrobust(&a, PTHREAD_MUTEX_ROBUST);

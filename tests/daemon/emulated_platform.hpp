@@ -51,8 +51,9 @@ struct EmulatedRig {
 
     // n sensors on /dev/i2c-1 behind 0x70 (channels 0-5) and 0x71 (channels 0-5), like the paper
     // platform. Sensor 3 gets the paper's screw distortion (Table 3), the others the void one (Table 2).
+    // With buses = 2 the odd-numbered sensors sit on /dev/i2c-2 instead (same mux addresses).
     static std::unique_ptr<EmulatedRig> paper_like(int n, magcal::emu::Phase::Kind motion = magcal::emu::Phase::Kind::sweep,
-                                                   double rate_dps = 90, double rate_hz = 50) {
+                                                   double rate_dps = 90, double rate_hz = 50, int buses = 1) {
         auto rig = std::make_unique<EmulatedRig>();
         magcal::emu::EmulationConfig& e = rig->emulation;
         e.source = "test";
@@ -61,9 +62,11 @@ struct EmulatedRig {
         ph.rate_dps = rate_dps;
         e.phases = {ph};
         e.seed = 11;
-        magcal::emu::EmulatedBus bus;
+        magcal::emu::EmulatedBus bus, bus2;
         bus.number = 1;
         bus.muxes = {0x70, 0x71};
+        bus2.number = 2;
+        bus2.muxes = {0x70, 0x71};
         const magcal::emu::SensorTruth voidcfg = magcal::emu::paper_void(), screw = magcal::emu::paper_screw();
         for (int i = 0; i < n; ++i) {
             magcal::emu::EmulatedSensor s;
@@ -76,16 +79,18 @@ struct EmulatedRig {
             s.A = t.A;
             s.b_uT = t.b_uT + magcal::Vec3(0.5 * i, -0.3 * i, 0.2 * i);
             s.noise_uT = 0.39;
-            bus.sensors.push_back(s);
+            const bool second = buses == 2 && i % 2 == 1;
+            (second ? bus2 : bus).sensors.push_back(s);
             SensorConfig c;
             c.name = name;
-            c.device = "/dev/i2c-1";
+            c.device = second ? "/dev/i2c-2" : "/dev/i2c-1";
             c.mux = MuxConfig{*s.mux, s.channel};
             c.rate_hz = rate_hz;
             c.source = std::string("sensors.d/") + name + ".conf";
             rig->sensors.push_back(c);
         }
         e.buses = {bus};
+        if (buses == 2) e.buses.push_back(bus2);
         rig->platform = std::make_unique<magcal::emu::Platform>(e);
         auto* p = rig->platform.get();
         auto hw = magcal::emu::Hardware::create(

@@ -100,9 +100,16 @@ TEST(ProofStoreFaults, SigkillDuringSaveLeavesAnUnbrokenChainForEverySensor) {
     std::map<std::string, int> last;   // k seen after the previous round
     int mid_write = 0, progressed_rounds = 0;
     for (int round = 0; round < kRounds; ++round) {
+        // The child says when it starts writing, so the random delay counts from there (not from the
+        // fork, which under ASan on a busy machine can take longer than the delay itself).
+        int ready[2];
+        ASSERT_EQ(::pipe(ready), 0);
         pid_t pid = fork();
         ASSERT_GE(pid, 0);
         if (pid == 0) {
+            ::close(ready[0]);
+            const char go = 1;
+            if (::write(ready[1], &go, 1) != 1) _exit(6);
             for (;;)
                 for (const auto& s : sensors) {
                     auto f = store.load(s);
@@ -112,6 +119,10 @@ TEST(ProofStoreFaults, SigkillDuringSaveLeavesAnUnbrokenChainForEverySensor) {
                     if (!store.save(s, record(k + 1, s))) _exit(5);
                 }
         }
+        ::close(ready[1]);
+        char go = 0;
+        ASSERT_EQ(::read(ready[0], &go, 1), 1);
+        ::close(ready[0]);
         std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 150000)(rng)));
         kill(pid, SIGKILL);
         int status = 0;

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <set>
 
 #include <Eigen/Eigenvalues>
@@ -230,6 +231,37 @@ TEST(Service, StreamClaimsGateTheBatches) {
     bool any = false;
     run_until(s, [&](const ProcessResult& r) { any |= !r.batches.empty(); return false; }, 0.5);
     EXPECT_FALSE(any);
+}
+
+TEST(Service, CyclesOfTwoBusesAreWholeOnceBothWatermarksPassThem) {
+    auto rig = EmulatedRig::paper_like(6, magcal::emu::Phase::Kind::sweep, 90, 50, 2);
+    TempDir d;
+    Service s(config_for(*rig, d), options_for(*rig));
+    s.start();
+    ASSERT_TRUE(s.claim_stream(":1.5"));
+    std::int64_t complete = 0;
+    std::map<std::int64_t, std::size_t> entries;   // cycle stamp -> sensors seen
+    std::size_t calls = 0;
+    run_until(s, [&](const ProcessResult& r) {
+        for (const SampleBatch& b : r.batches) {
+            // Known answer: nothing arrives for a cycle already declared whole (it would be published twice).
+            EXPECT_GE(b.t_ns, complete) << "a batch for a cycle declared complete";
+            entries[b.t_ns] += b.entries.size();
+        }
+        EXPECT_GE(r.complete_before_ns, complete) << "watermarks go forward";
+        complete = r.complete_before_ns;
+        return ++calls > 5 && entries.size() >= 50;
+    });
+    ASSERT_GE(entries.size(), 50u);
+    // Whole cycles: three sensors on each bus, read in lockstep. The watermarks pass every cycle but
+    // the newest; on a quiet machine nearly every cycle has all six (a missed deadline removes one).
+    std::size_t whole = 0, done = 0;
+    for (const auto& [t, n] : entries) {
+        EXPECT_LE(n, 6u);
+        if (t < complete) ++done, whole += n == 6;
+    }
+    EXPECT_GE(done, entries.size() - 2);
+    EXPECT_GE(whole, done * 8 / 10);
 }
 
 TEST(Service, FaultedSensorIsReportedAndComesBack) {

@@ -19,18 +19,35 @@ alive() { kill -0 "$MAGCALD_PID" 2>/dev/null || fail "magcald (pid $MAGCALD_PID)
 rss_kb() { awk '/^VmRSS:/ {print $2}' "/proc/$1/status"; }
 cpu_ticks() { awk '{print $14 + $15}' "/proc/$1/stat"; }
 
-# Missed deadlines: the daemon counts every acquisition deadline it was late for by a period or more,
-# whatever the cause. On a loaded CI machine (2 cores shared by compiles) the scheduler alone makes some
-# late. proof_load_client's canary thread, on the same 20 ms grid, measures that share; what the daemon
-# may miss is CYCLES x (3 x canary share + 2 %), or 0 with PROOF_STRICT_DEADLINES=1. (The daemon's
-# acquisition thread also runs the emulated hardware, so it needs more CPU per cycle than the canary and
-# is hit harder by a saturated machine: measured 2-3x the canary's share with 70 clients and compiles.)
-missed_allowed() {   # CYCLES CANARY_CYCLES CANARY_MISSED -> allowed count
-    if [ -n "${PROOF_STRICT_DEADLINES:-}" ]; then echo 0; return; fi
-    echo "$1 * (${PROOF_CANARY_FACTOR:-3} * $3 / ($2 + 1) + 0.02)" | bc -l | cut -d. -f1 | sed 's/^$/0/'
+# Missed deadlines: the daemon counts every acquisition deadline it was a period or more late for, and of
+# those the late_wakeups: deadlines that had already passed when the kernel woke the bus worker. The rest
+# passed while the worker was awake (its own work, locks, bus transfers): the daemon's. The bus workers
+# run SCHED_FIFO when allowed (acquisition.realtime_priority; root may), so no ordinary load in the
+# machine delays their wake-ups; what still does is the machine itself stalling (on the 2-core VM here a
+# SCHED_FIFO thread and an ordinary one both saw wake-ups up to 19 ms late while it compiled). The
+# canary of proof_load_client, a thread on the same 20 ms grid at the same priority, measures that.
+late() { counter "$1" late_wakeups; }
+# realtime_all: every sensor's bus worker runs with a real-time priority (Sensor1.RealTime).
+realtime_all() {
+    local s
+    for s in $(sensor_names); do [ "$(sprop "$s" RealTime | awk '{print $2}')" = true ] || return 1; done
 }
-# canary FILE.json -> "CYCLES MISSED"
-canary_of() { python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); print(r["canary_cycles"], r["canary_missed"])' "$1"; }
+# deadline_verdict WHAT MISSED LATE: fails unless the daemon's own share (MISSED - LATE) is 0; with
+# PROOF_STRICT_DEADLINES=1 (a quiet machine) MISSED itself must be 0.
+deadline_verdict() {
+    local own=$(($2 - $3))
+    [ "$own" -eq 0 ] || fail "$1: $own missed deadlines attributable to the daemon (missed $2, of which late wake-ups $3)"
+    if [ -n "${PROOF_STRICT_DEADLINES:-}" ]; then
+        [ "$2" -eq 0 ] || fail "$1: $2 missed deadlines (PROOF_STRICT_DEADLINES; real-time bus workers: ${REALTIME:-no})"
+    fi
+}
+# REALTIME=yes|no after the daemon started, logged.
+note_realtime() {
+    if realtime_all; then REALTIME=yes; else REALTIME=no; fi
+    log "bus workers real-time (SCHED_FIFO): $REALTIME"
+}
+# canary FILE.json -> "CYCLES MISSED REALTIME"
+canary_of() { python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); print(r["canary_cycles"], r["canary_missed"], str(r["canary_realtime"]).lower())' "$1"; }
 
 # start_bus_limited MAX_OUTGOING_BYTES: like start_bus, with a per-connection limit on what the bus keeps
 # queued for one client (the system bus has such limits too): a client that never reads loses messages

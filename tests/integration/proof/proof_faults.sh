@@ -5,17 +5,14 @@
 #   /dev/i2c-3, which does not exist. (make_fault_emulation.py writes the variant.)
 # Known answers, read at t ~ 24 s:
 #   - the six healthy sensors (s00 s02 s04 s06 s08 s09) were never faulted, delivered >= 80 % of 50 Hz
-#     over the fault window (the daemon's SampleCount) and missed <= 20 % of their deadlines (0 with
-#     PROOF_STRICT_DEADLINES=1); the scheduling canary's share is logged beside it
+#     over the fault window (the daemon's SampleCount) and missed no deadline attributable to the daemon
+#     while the others failed (deadline_verdict, harness.sh: none at all with real-time bus workers)
 #   - s03, s10, s11: faulted during the outage, back by themselves (not faulted), faults >= 1 and
 #     recoveries >= 1, no_ack > 0
 #   - s01: no_ack > 0 and still >= 50 % of its samples
 #   - s05: stuck > 0; s07: overflows > 0; s12: faulted with a FaultReason naming /dev/i2c-3
 #   - the daemon never exits and stops cleanly (exit 0 on SIGTERM)
 source "$(dirname "$0")/harness.sh"
-# With faulted chips on bus 1 the healthy bus-1 sensors miss far more deadlines than the scheduling canary
-# (measured 15-29 % vs 2-6 % on a saturated 2-core machine; cause not isolated, see RELIABILITY.md). The
-# bound here is therefore the rate (>= 80 % of 50 Hz, i.e. <= 20 % missed); PROOF_STRICT_DEADLINES=1: 0.
 
 start_bus
 write_config
@@ -24,13 +21,14 @@ python3 "$PROOF_DIR/make_fault_emulation.py" "$EMULATION" "$WORK/faults.toml" "$
 EMULATION="$WORK/faults.toml"
 "$MAGCALD" --config "$CONF" --check-config >/dev/null || fail "fault config invalid: $("$MAGCALD" --config "$CONF" --check-config 2>&1)"
 start_magcald
+note_realtime
 healthy="s00 s02 s04 s06 s08 s09"
 
 # (a function, so the count is read again on every try; "$(samples s00)" as an argument would be read once)
 s00_reading() { [ "$(samples s00)" -gt 50 ]; }
 wait_for 10 "s00 reading" s00_reading
-declare -A c0 m0
-for s in $healthy s01; do c0[$s]=$(samples "$s"); m0[$s]=$(missed "$s"); done
+declare -A c0 m0 l0 c1 m1 l1
+for s in $healthy s01; do c0[$s]=$(samples "$s"); m0[$s]=$(missed "$s"); l0[$s]=$(late "$s"); done
 t0=$(date +%s.%N)
 "$LOAD_CLIENT" --address "$BUS_ADDR" --streamers 0 --seconds 18 >"$WORK/canary.json" 2>&1 &   # scheduling canary
 CANARY=$!
@@ -42,11 +40,10 @@ while [ $SECONDS -lt $obs_end ]; do   # 18 s of observation: the outages are at 
     for s in $healthy; do [ "$(state "$s")" = faulted ] && fail "healthy $s faulted: $(sprop "$s" FaultReason)"; done
     sleep 1
 done
-declare -A c1 m1
-for s in $healthy s01; do c1[$s]=$(samples "$s"); m1[$s]=$(missed "$s"); done
+for s in $healthy s01; do c1[$s]=$(samples "$s"); m1[$s]=$(missed "$s"); l1[$s]=$(late "$s"); done
 t1=$(date +%s.%N)   # the counters above were read over ~1 s: the window ends after them
 wait "$CANARY" || fail "canary: $(cat "$WORK/canary.json")"
-read -r cc cm < <(canary_of "$WORK/canary.json")
+read -r cc cm _ < <(canary_of "$WORK/canary.json")
 # Wait for the recoveries (reconnect at 14 s emulated, plus backoff of at most a few seconds).
 for s in s03 s10 s11; do
     echo "$saw_faulted" | grep -qw "$s" || fail "$s was never seen faulted during its outage"
@@ -60,10 +57,9 @@ for s in $healthy; do
     md=$(( m1[$s] - m0[$s] ))
     rate=$(echo "$n / $window" | bc -l)
     report="$report $s:$(printf '%.1f' "$rate")Hz"
-    allowed=$(echo "50 * $window * 0.20" | bc -l | cut -d. -f1)
-    [ -n "${PROOF_STRICT_DEADLINES:-}" ] && allowed=0
-    report="$report/${md}missed"
-    [ "$md" -le "$allowed" ] || fail "healthy $s missed $md deadlines (allowed $allowed) during the faults of the others"
+    lw=$(( l1[$s] - l0[$s] ))
+    report="$report/${md}missed/${lw}late"
+    deadline_verdict "healthy $s during the faults of the others" "$md" "$lw"
     [ "$(echo "$rate >= 40" | bc)" = 1 ] || fail "healthy $s delivered only $rate Hz (expected 50)"
     [ "$(counter "$s" faults)" -eq 0 ] || fail "healthy $s counts $(counter "$s" faults) faults"
 done

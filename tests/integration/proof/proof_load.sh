@@ -2,10 +2,10 @@
 # Load: twelve sensors at 50 Hz during a calibration sweep, with 50 clients holding a stream claim, 20
 # clients reading properties back to back and one client that claims the stream and never reads its
 # socket (proof_load_client), for LOAD_SECONDS (default 30). Known answers:
-#   - no missed acquisition deadline attributable to the daemon: the summed MissedDeadlines over the run
-#     within what the scheduling canary explains (missed_allowed, harness.sh; 0 with
-#     PROOF_STRICT_DEADLINES=1), and the daemon kept 12 x 50 Hz
-#     (summed SampleCount >= 90 % of 600/s)
+#   - no missed acquisition deadline attributable to the daemon: summed over the run and the twelve
+#     sensors, MissedDeadlines - late_wakeups = 0 (deadline_verdict, harness.sh; all of them 0 with
+#     PROOF_STRICT_DEADLINES=1); the late wake-ups are logged beside the canary's; the daemon kept
+#     12 x 50 Hz (summed SampleCount >= 90 % of 600/s)
 #   - every streamer received what the daemon sent: the fewest batches any streamer got >= 99 % of the
 #     most (the stuck client blocks no one), and the daemon sent >= 90 % of the 50 Hz grid
 #   - the stuck client's backlog is bounded: the bus (max_outgoing_bytes 500 kB) keeps at most that much for
@@ -16,17 +16,16 @@
 # BENCH_OUT is set, to that file.
 source "$(dirname "$0")/harness.sh"
 SECS=${LOAD_SECONDS:-30}
-# Under this load the daemon missed 2-5x the canary's share (5.5 % vs 1.2 % in the last run): bound 5x + 2 %.
-PROOF_CANARY_FACTOR=${PROOF_CANARY_FACTOR:-5}
 start_bus_limited 500000
 SWEEP_TIMEOUT_S=600
 write_config
 start_magcald
+note_realtime
 mcall StartCalibration as 0 >/dev/null || fail "StartCalibration"
 sleep 2
 pid=$MAGCALD_PID
-declare -A m0
-for s in $(sensor_names); do m0[$s]=$(missed "$s"); done
+declare -A m0 l0
+for s in $(sensor_names); do m0[$s]=$(missed "$s"); l0[$s]=$(late "$s"); done
 n0=0; for s in $(sensor_names); do n0=$((n0 + $(samples "$s"))); done
 "$LOAD_CLIENT" --address "$BUS_ADDR" --streamers 50 --readers 20 --stuck 1 --seconds "$SECS" >"$WORK/load.json" 2>"$WORK/load.err" &
 LOADER=$!
@@ -46,8 +45,10 @@ hz=$(getconf CLK_TCK)
 state=$(mprop CalibrationState)
 cpu_s=$(echo "($cpu1 - $cpu0) / $hz" | bc -l)
 per_sample_us=$(echo "$cpu_s * 1000000 / ($n2 - $n1)" | bc -l)
-md_total=0
-for s in $(sensor_names); do md_total=$((md_total + $(missed "$s") - m0[$s])); done
+md_total=0; late_total=0
+for s in $(sensor_names); do
+    md_total=$((md_total + $(missed "$s") - m0[$s])); late_total=$((late_total + $(late "$s") - l0[$s]))
+done
 dropped=$(mprop DroppedEvents | awk '{print $2}')
 {
     echo "load: 12 sensors x 50 Hz during a sweep ($state), 50 streamers, 20 readers, 1 stuck, ${SECS}s"
@@ -55,15 +56,14 @@ dropped=$(mprop DroppedEvents | awk '{print $2}')
     printf 'daemon CPU: %.2f s over %.1f s = %.1f %% of a core; %.1f us CPU per sensor-sample (%d samples)\n' \
         "$cpu_s" "$(echo "$t1 - $t0" | bc -l)" "$(echo "100 * $cpu_s / ($t1 - $t0)" | bc -l)" "$per_sample_us" $((n2 - n1))
     echo "daemon RSS: warm ${rss_warm} kB, max ${rss_max} kB, end ${rss_end} kB"
-    echo "missed deadlines during the run: $md_total; DroppedEvents: $dropped"
+    echo "missed deadlines during the run: $md_total (late wake-ups $late_total, real-time bus workers: $REALTIME); DroppedEvents: $dropped"
     echo "dbus-daemon RSS at the end: $(rss_kb "$BUS_PID") kB"
 } | tee "$WORK/load.txt"
 [ -n "${BENCH_OUT:-}" ] && cp "$WORK/load.txt" "$BENCH_OUT"
 wall=$(echo "$t1 - $t0" | bc -l)
-read -r cc cm < <(canary_of "$WORK/load.json")
-allowed=$(missed_allowed "$(echo "600 * $wall" | bc -l)" "$cc" "$cm")
-log "missed deadlines: daemon $md_total of $(echo "600 * $wall" | bc | cut -d. -f1) sensor-cycles; scheduling canary $cm of $cc cycles; allowed $allowed"
-[ "$md_total" -le "$allowed" ] || fail "$md_total missed acquisition deadlines under load (allowed $allowed)"
+read -r cc cm crt < <(canary_of "$WORK/load.json")
+log "missed deadlines: daemon $md_total of $(echo "600 * $wall" | bc | cut -d. -f1) sensor-cycles (late wake-ups $late_total, real-time $REALTIME); the canary on the same grid (real-time $crt) missed $cm of $cc cycles"
+deadline_verdict "under load" "$md_total" "$late_total"
 [ "$(echo "($n2 - $n1) >= 0.9 * 600 * $wall" | bc -l)" = 1 ] || fail "only $((n2 - n1)) sensor-samples in ${wall}s (expected 600/s)"
 python3 - "$WORK/load.json" <<'PY' || fail "streamers did not receive their batches (see load.json)"
 import json, sys

@@ -12,6 +12,8 @@
 // streamer, min), the largest gap between consecutive batches' time_us, latency p50/p99/max in ms over all streamers, reader calls/s, errors.
 #include <poll.h>
 #include <systemd/sd-bus.h>
+#include <pthread.h>
+#include <sched.h>
 #include <time.h>
 
 #include <algorithm>
@@ -55,10 +57,16 @@ bool g_stop = false;
 
 // The scheduling canary: a thread on absolute 20 ms deadlines (CLOCK_MONOTONIC, like the daemon's
 // acquisition) that counts the deadlines it woke up too late for by a whole period or more — the
-// daemon's own definition of a missed deadline. What the canary misses, the machine's scheduler caused.
+// daemon's own definition of a missed deadline. It asks for the bus workers' priority (SCHED_FIFO 10)
+// and reports whether it got it: what a real-time canary misses, nothing in the guest caused (the
+// machine itself stalled: a hypervisor, firmware).
 std::atomic<bool> g_canary_stop{false};
 std::uint64_t g_canary_cycles = 0, g_canary_missed = 0;
+bool g_canary_realtime = false;
 void canary(double period_ms) {
+    sched_param prio{};
+    prio.sched_priority = 10;
+    g_canary_realtime = pthread_setschedparam(pthread_self(), SCHED_FIFO, &prio) == 0;
     const std::int64_t period_ns = static_cast<std::int64_t>(period_ms * 1e6);
     timespec ts{};
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -289,14 +297,14 @@ int main(int argc, char** argv) {
                 "\"receive_ratio_min\": %.4f, \"max_gap_ms\": %.1f, \"entries_total\": %llu, \"bad_messages\": %llu, "
                 "\"latency_ms_p50\": %s, \"latency_ms_p99\": %s, \"latency_ms_max\": %s, \"latency_samples\": %zu, "
                 "\"reader_calls\": %llu, \"reader_calls_per_s\": %.0f, \"reader_errors\": %llu, "
-                "\"stuck_received\": %llu, \"stuck_connected\": %llu, \"canary_cycles\": %llu, \"canary_missed\": %llu}\n",
+                "\"stuck_received\": %llu, \"stuck_connected\": %llu, \"canary_cycles\": %llu, \"canary_missed\": %llu, \"canary_realtime\": %s}\n",
                 seconds, streamers, readers, stuck, (unsigned long long)min_recv, (unsigned long long)max_recv,
                 (unsigned long long)(streamers ? min_expected_gap : 0), (unsigned long long)missing_max, recv_ratio_min, max_gap_us / 1000.0,
                 (unsigned long long)entries, (unsigned long long)bad, jnum(pct(all, 0.5)).c_str(), jnum(pct(all, 0.99)).c_str(),
                 jnum(all.empty() ? NAN : *std::max_element(all.begin(), all.end())).c_str(), all.size(), (unsigned long long)reader_calls,
                 reader_calls / seconds, (unsigned long long)reader_errors,
                 (unsigned long long)stuck_received, (unsigned long long)stuck_connected,
-                (unsigned long long)g_canary_cycles, (unsigned long long)g_canary_missed);
+                (unsigned long long)g_canary_cycles, (unsigned long long)g_canary_missed, g_canary_realtime ? "true" : "false");
     for (auto& c : clients) sd_bus_close_unref(c.bus);
     return 0;
 }

@@ -6,17 +6,18 @@
 #   - 20 SIGHUPs within a second with the unchanged valid config: nothing changes, daemon alive
 #   - a valid change (s11 enabled = false) is applied: s11 "disabled", the other eleven untouched
 #   - across all of it the stream was never dropped: the client's largest gap between consecutive
-#     batches stays <= 250 ms (a 20 ms grid; late cycles on a loaded machine are allowed), and the unchanged sensors missed no more deadlines than scheduling
-#     explains (missed_allowed, harness.sh)
+#     batches stays <= 250 ms (a 20 ms grid; late cycles on a loaded machine are allowed), and the
+#     unchanged sensors missed no deadline attributable to the daemon (deadline_verdict, harness.sh)
 source "$(dirname "$0")/harness.sh"
 start_bus
 write_config
 start_magcald
+note_realtime
 dev02=$(sprop s02 Device)
 good="$WORK/good"
 cp -r "$CONF" "$good"
-declare -A m0
-for s in $(sensor_names); do m0[$s]=$(missed "$s"); done
+declare -A m0 l0
+for s in $(sensor_names); do m0[$s]=$(missed "$s"); l0[$s]=$(late "$s"); done
 "$LOAD_CLIENT" --address "$BUS_ADDR" --streamers 1 --seconds 14 >"$WORK/stream.json" 2>"$WORK/stream.err" &
 STREAM=$!
 sleep 2
@@ -60,13 +61,13 @@ r = json.load(open(sys.argv[1]))
 sys.exit(0 if r["signals_min"] > 400 and r["max_gap_ms"] <= 250 else 1)
 PY
 md_all=""
-read -r cc cm < <(canary_of "$WORK/stream.json")
+read -r cc cm _ < <(canary_of "$WORK/stream.json")
 for s in $(sensor_names); do
     [ "$s" = s11 ] && continue
-    md=$(( $(missed "$s") - m0[$s] ))
-    md_all="$md_all $md"
-    [ "$md" -le "$(missed_allowed $((50 * 16)) "$cc" "$cm")" ] || fail "$s missed $md deadlines across the reloads"
+    md=$(( $(missed "$s") - m0[$s] )); lw=$(( $(late "$s") - l0[$s] ))
+    md_all="$md_all $md/$lw"
+    deadline_verdict "$s across the reloads" "$md" "$lw"
 done
-log "stream never dropped; missed deadlines of the eleven unchanged sensors:$md_all (scheduling canary: $cm of $cc)"
+log "stream never dropped; missed deadlines/late wake-ups of the eleven unchanged sensors:$md_all (canary: $cm of $cc)"
 stop_magcald
 log "PASS"
