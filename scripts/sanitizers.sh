@@ -1,8 +1,8 @@
 #!/bin/bash
 # The test suite under sanitizers (g++, the project's normal compiler):
-#   1. ASan + UBSan (-DMAGCAL_SANITIZE=ON, -O1) in build/asan: every unit-test program (test_*), run
-#      with ctest; integration tests (label "integration": real binaries, LD_PRELOAD emulation) too
-#      when SANITIZE_INTEGRATION=1 (slower: builds magcald, magcalctl and the preload library).
+#   1. ASan + UBSan (-DMAGCAL_SANITIZE=ON, -O1) in build/asan: the whole ctest suite — unit tests and
+#      the integration and proof tests, which run the sanitized magcald, magcalctl and emulation preload
+#      library on private buses. SANITIZE_UNIT_ONLY=1 limits it to the unit-test programs (faster).
 #   2. TSan (-DMAGCAL_TSAN=ON, -O1) in build/tsan: the threaded parts — test_daemon (acquisition
 #      workers, sample queue, Service), test_io (per-bus locks), test_emu (shared emulated hardware).
 # Usage: scripts/sanitizers.sh [asan|tsan|all]   (default all). Exit 0 only when every run is clean.
@@ -38,7 +38,7 @@ run_asan() {
     configure "$B" MAGCAL_SANITIZE
     local targets
     targets=$(unit_targets | tr '\n' ' ')
-    if [ -n "${SANITIZE_INTEGRATION:-}" ]; then targets="$targets all"; fi
+    if [ -z "${SANITIZE_UNIT_ONLY:-}" ]; then targets="$targets all"; fi
     echo "== ASan+UBSan: building $targets"
     cmake --build "$B" -j"$JOBS" --target $targets
     # detect_leaks: the tests must not leak either. The emulation preload is an ASan-built .so loaded
@@ -50,7 +50,7 @@ run_asan() {
     local modules label
     modules=$(unit_targets | sed 's/^test_//' | paste -sd'|')
     label=(-LE integration -R "^($modules)\.")
-    [ -n "${SANITIZE_INTEGRATION:-}" ] && label=()
+    [ -z "${SANITIZE_UNIT_ONLY:-}" ] && label=()
     echo "== ASan+UBSan: ctest"
     ctest --test-dir "$B" --output-on-failure -j"$TJOBS" --timeout 900 "${label[@]}"
     echo "== ASan+UBSan passed after $((SECONDS - t0)) s"

@@ -2,7 +2,8 @@
 # The README's test command: installs what the build needs, builds from scratch, runs every test:
 #   1. the whole suite (unit tests of lib/ and daemon/core, integration tests of the real magcald,
 #      magcalctl and the emulation library on private D-Bus buses) in a fresh RelWithDebInfo build;
-#   2. the unit tests again under ASan+UBSan, the threaded parts under TSan (scripts/sanitizers.sh);
+#   2. the whole suite again under ASan+UBSan (sanitized daemon, CLI and preload library too), the
+#      threaded parts under TSan (scripts/sanitizers.sh);
 #   3. every libFuzzer target for a bounded time (scripts/fuzz.sh, FUZZ_SECONDS each, default 20).
 # MAGCAL_QUICK=1 runs step 1 only (for development).
 set -euo pipefail

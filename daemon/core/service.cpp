@@ -181,7 +181,7 @@ public:
                 const Sensor* s = find(n);
                 if (!s) return unknown(n);
                 if (!s->config.enabled)
-                    return Status::fail(errc::invalid_argument, fmt::format("sensor {} is disabled in {}; enable it to calibrate it", n, s->config.source));
+                    return Status::fail(errc::not_allowed, fmt::format("sensor {} is disabled in {}; enable it to calibrate it", n, s->config.source));
                 if (std::find(chosen.begin(), chosen.end(), s) == chosen.end()) chosen.push_back(s);
             }
         }

@@ -40,7 +40,7 @@ inline constexpr const char* unknown_sensor = "unknown_sensor";
 inline constexpr const char* already_running = "already_running";
 inline constexpr const char* not_running = "not_running";
 inline constexpr const char* invalid_argument = "invalid_argument";
-inline constexpr const char* not_allowed = "not_allowed";      // poor result without force, rejected result
+inline constexpr const char* not_allowed = "not_allowed";      // poor result without force, rejected result, disabled sensor
 inline constexpr const char* storage_failed = "storage_failed";
 }  // namespace errc
 

@@ -3,12 +3,15 @@
 // batches, a faulted sensor's state, corrupt stored files, and reload.
 #include <gtest/gtest.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <chrono>
 #include <cmath>
 #include <functional>
 #include <map>
 #include <set>
+#include <thread>
 
 #include <Eigen/Eigenvalues>
 
@@ -73,7 +76,7 @@ TEST(Service, CommandErrorsHaveTheirCodes) {
     auto code = [](const magcal::Status& st) { return st ? std::string("ok") : st.error().code; };
     EXPECT_EQ(code(s.start_calibration({"nope"})), "unknown_sensor");
     EXPECT_EQ(code(s.reset_calibration("nope")), "unknown_sensor");
-    EXPECT_EQ(code(s.start_calibration({"s02"})), "invalid_argument");   // disabled
+    EXPECT_EQ(code(s.start_calibration({"s02"})), "not_allowed");   // disabled (Manager1.xml: NotAllowed)
     EXPECT_EQ(code(s.cancel_calibration()), "not_running");
     EXPECT_EQ(code(s.accept_calibration({}, false)), "not_running");
     EXPECT_EQ(code(s.set_attitude(Vec3(0, NAN, 1))), "invalid_argument");
@@ -352,4 +355,32 @@ TEST(Service, ReloadAddsAndRemovesSensorsWithoutStoppingTheOthers) {
     ASSERT_FALSE(st);
     EXPECT_EQ(st.error().code, "invalid_argument");
     EXPECT_DOUBLE_EQ(s.config().sensors[0].rate_hz, 50);
+}
+
+TEST(Service, AcquisitionReloadRestartsTheBusWorkersAndCountersCarryOn) {
+    auto rig = EmulatedRig::paper_like(2);
+    TempDir d;
+    Config c = config_for(*rig, d);
+    c.acquisition.realtime_priority = 0;
+    Service s(c, options_for(*rig));
+    s.start();
+    ASSERT_TRUE(s.claim_stream("c"));
+    run_until(s, [&](const ProcessResult&) { return s.sensor("s00")->counters.samples > 20; }, 10);
+    EXPECT_FALSE(s.sensor("s00")->realtime);   // priority 0: ordinary scheduling asked for
+    const std::uint64_t before = s.sensor("s00")->counters.samples;
+    Config next = c;
+    next.acquisition.realtime_priority = 10;
+    next.acquisition.retry_max_s = 0.8;
+    ASSERT_TRUE(s.reload(next));
+    EXPECT_EQ(s.config().acquisition.realtime_priority, 10);
+    // Known answers: the samples of the replaced workers still count (the counter never goes back), the
+    // new workers deliver on top, and they run real-time exactly when this process may.
+    EXPECT_GE(s.sensor("s00")->counters.samples, before);
+    run_until(s, [&](const ProcessResult&) { return s.sensor("s00")->counters.samples > before + 20; }, 10);
+    EXPECT_GT(s.sensor("s00")->counters.samples, before + 20);
+    sched_param p{};
+    p.sched_priority = 10;
+    bool permitted = false;
+    std::thread([&] { permitted = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0; }).join();
+    EXPECT_EQ(s.sensor("s00")->realtime, permitted);
 }
