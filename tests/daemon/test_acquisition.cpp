@@ -11,29 +11,15 @@
 #include <set>
 
 #include "core/acquisition.hpp"
+#include "acquisition_helpers.hpp"
 #include "emulated_platform.hpp"
 
 using namespace magcald;
+using magcald::test::acquired;
+using magcald::test::drain_until;
 using magcald::test::EmulatedRig;
 
 namespace {
-
-std::vector<AcquiredSensor> acquired(const std::vector<SensorConfig>& sensors) {
-    std::vector<AcquiredSensor> out;
-    for (std::size_t i = 0; i < sensors.size(); ++i) out.push_back({static_cast<std::uint32_t>(100 + i), sensors[i]});
-    return out;
-}
-
-// Drains the queue into `events` until `done()` or until `limit_s` passed (a safety net against a hung
-// test, not an assertion on speed).
-void drain_until(SampleQueue& q, std::vector<AcqEvent>& events, const std::function<bool()>& done, double limit_s = 30) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(limit_s);
-    while (!done() && std::chrono::steady_clock::now() < end) {
-        pollfd p{q.fd(), POLLIN, 0};
-        ::poll(&p, 1, 100);
-        q.drain(events);
-    }
-}
 
 std::size_t count(const std::vector<AcqEvent>& ev, std::uint32_t id, AcqEventKind kind) {
     return static_cast<std::size_t>(std::count_if(ev.begin(), ev.end(), [&](const AcqEvent& e) { return e.sensor_id == id && e.kind == kind; }));

@@ -3,7 +3,6 @@
 // wake-ups) and the daemon's own (a pass that overran). A bus that stalls on some transfers stands in
 // for the daemon overrunning its period.
 #include <gtest/gtest.h>
-#include <poll.h>
 #include <pthread.h>
 #include <sched.h>
 
@@ -12,29 +11,17 @@
 #include <thread>
 
 #include "core/acquisition.hpp"
+#include "acquisition_helpers.hpp"
 #include "emulated_platform.hpp"
 
 using namespace magcald;
+using magcald::test::drain_for;
 using magcald::test::EmulatedRig;
+using magcald::test::RunningAcquisition;
 
 namespace {
 
 constexpr std::int64_t kPeriod = 20'000'000;   // 50 Hz
-
-std::vector<AcquiredSensor> acquired(const std::vector<SensorConfig>& sensors) {
-    std::vector<AcquiredSensor> out;
-    for (std::size_t i = 0; i < sensors.size(); ++i) out.push_back({static_cast<std::uint32_t>(100 + i), sensors[i]});
-    return out;
-}
-
-void drain_for(SampleQueue& q, std::vector<AcqEvent>& events, double seconds) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (std::chrono::steady_clock::now() < end) {
-        pollfd p{q.fd(), POLLIN, 0};
-        ::poll(&p, 1, 50);
-        q.drain(events);
-    }
-}
 
 // Every `every`-th data read (a write_read) sleeps `stall` before it answers.
 class StallingBus final : public magcal::io::I2cBus {
@@ -91,12 +78,10 @@ bool realtime_permitted() {
 
 TEST(AcquisitionTiming, EveryWatermarkFollowsAllEarlierStampsOfItsBus) {
     auto rig = EmulatedRig::paper_like(12);
-    SampleQueue q;
-    Acquisition acq(AcquisitionConfig{}, rig->factory, q);
-    acq.set_active(true);
-    acq.configure(acquired(rig->sensors));
+    RunningAcquisition run(AcquisitionConfig{}, rig->factory, rig->sensors);
     std::vector<AcqEvent> ev;
-    drain_for(q, ev, 1.0);
+    drain_for(run.queue, ev, 1.0);
+    Acquisition& acq = run.acq;
     acq.stop();
     // Known answer: one bus, so each watermark W promises that no sample after it is stamped before W,
     // and it comes after the samples of the pass before it (stamped before W).
@@ -122,12 +107,10 @@ TEST(AcquisitionTiming, EveryWatermarkFollowsAllEarlierStampsOfItsBus) {
 TEST(AcquisitionTiming, APassThatOverrunsIsTheDaemonsMissAndLateReadsCarryTheirCycle) {
     auto rig = EmulatedRig::paper_like(2);
     auto stalling = std::make_shared<StallingFactory>(rig->factory, 10, std::chrono::milliseconds(45));
-    SampleQueue q;
-    Acquisition acq(AcquisitionConfig{}, stalling, q);
-    acq.set_active(true);
-    acq.configure(acquired(rig->sensors));
+    RunningAcquisition run(AcquisitionConfig{}, stalling, rig->sensors);
+    Acquisition& acq = run.acq;
     std::vector<AcqEvent> ev;
-    drain_for(q, ev, 2.0);
+    drain_for(run.queue, ev, 2.0);
     const SensorHealth h0 = *acq.health(100), h1 = *acq.health(101);
     acq.stop();
     const int stalls = stalling->stalls.load();
@@ -159,15 +142,12 @@ TEST(AcquisitionTiming, WorkersRunRealTimeWhenTheSystemAllowsIt) {
     auto rig = EmulatedRig::paper_like(1);
     const bool permitted = realtime_permitted();
     for (int priority : {0, 10}) {
-        SampleQueue q;
         AcquisitionConfig cfg;
         cfg.realtime_priority = priority;
-        Acquisition acq(cfg, rig->factory, q);
-        acq.set_active(true);
-        acq.configure(acquired(rig->sensors));
+        RunningAcquisition run(cfg, rig->factory, rig->sensors);
         std::vector<AcqEvent> ev;
-        drain_for(q, ev, 0.3);
-        auto h = acq.health(100);
+        drain_for(run.queue, ev, 0.3);
+        auto h = run.acq.health(100);
         ASSERT_TRUE(h.has_value());
         // Known answer: priority 0 asks for nothing; 10 gets SCHED_FIFO exactly when this process may.
         EXPECT_EQ(h->realtime, priority > 0 && permitted) << "priority " << priority << ", permitted " << permitted;
