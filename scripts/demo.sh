@@ -134,22 +134,8 @@ if [ -n "${MAGCAL_DEMO_PREPARE_ONLY:-}" ]; then   # tests: config and emulation 
     exit 0
 fi
 
-cat >"$WORK/bus.conf" <<EOF
-<!DOCTYPE busconfig PUBLIC "-//freedesktop//DTD D-Bus Bus Configuration 1.0//EN"
- "http://www.freedesktop.org/standards/dbus/1.0/busconfig.dtd">
-<busconfig>
-  <type>session</type>
-  <listen>$BUS_ADDR</listen>
-  <auth>EXTERNAL</auth>
-  <policy context="default">
-    <allow user="*"/> <allow own="*"/> <allow send_destination="*"/> <allow receive_sender="*"/>
-  </policy>
-</busconfig>
-EOF
-dbus-daemon --config-file="$WORK/bus.conf" --nofork --nopidfile >"$WORK/dbus.log" 2>&1 &
-BUS_PID=$!
-for _ in $(seq 100); do [ -S "$WORK/bus.sock" ] && break; sleep 0.05; done
-[ -S "$WORK/bus.sock" ] || die "the private dbus-daemon did not start: $(cat "$WORK/dbus.log")"
+source scripts/private-bus.sh
+launch_private_bus "$WORK/bus.conf" "$WORK/bus.sock" session "$OPEN_BUS_POLICY" || die "cannot start the demo's bus"
 
 LD_PRELOAD=$PRELOAD MAGCALD_EMULATION=$EMU "$MAGCALD" --config "$WORK/etc" >>"$LOG" 2>&1 &
 MAGCALD_PID=$!

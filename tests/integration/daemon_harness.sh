@@ -10,6 +10,7 @@
 set -euo pipefail
 
 : "${MAGCALD:?}" "${EMU_PRELOAD:?}" "${EMULATION:?}" "${SOURCE_DIR:?}"
+source "$SOURCE_DIR/scripts/private-bus.sh"
 
 WORK=$(mktemp -d /tmp/magcald-it.XXXXXX)
 chmod 755 "$WORK"                 # tests run clients as another uid (nobody): they must reach the socket
@@ -51,32 +52,7 @@ harness_cleanup() {
 trap harness_cleanup EXIT
 
 # A private bus that lets every uid connect, own and call anything: authorization under test is the daemon's.
-start_bus() {
-    cat >"$WORK/bus.conf" <<EOF
-<!DOCTYPE busconfig PUBLIC "-//freedesktop//DTD D-Bus Bus Configuration 1.0//EN"
- "http://www.freedesktop.org/standards/dbus/1.0/busconfig.dtd">
-<busconfig>
-  <type>session</type>
-  <listen>$BUS_ADDR</listen>
-  <auth>EXTERNAL</auth>
-  <policy context="default">
-    <allow user="*"/>
-    <allow own="*"/>
-    <allow send_type="method_call"/>
-    <allow send_destination="*" eavesdrop="true"/>
-    <allow eavesdrop="true"/>
-  </policy>
-</busconfig>
-EOF
-    dbus-daemon --config-file="$WORK/bus.conf" --nofork --nopidfile >"$WORK/dbus.log" 2>&1 &
-    BUS_PID=$!
-    for _ in $(seq 100); do
-        [ -S "$BUS_SOCKET" ] && break
-        sleep 0.05
-    done
-    [ -S "$BUS_SOCKET" ] || fail "private dbus-daemon did not start: $(cat "$WORK/dbus.log")"
-    chmod 777 "$BUS_SOCKET"
-}
+start_bus() { launch_private_bus "$WORK/bus.conf" "$BUS_SOCKET" session "$OPEN_BUS_POLICY" || fail "cannot start the test bus"; }
 
 # write_config [EXTRA_DAEMON_TOML...]: magcald.conf for the private bus + the shipped sensors.d examples.
 # The reference field is the emulation's (printed by daemon_truth_check), so fits are scaled alike.

@@ -7,13 +7,8 @@
 [ "$(id -u)" = 0 ] || { echo "SKIP: running a client as another uid (setpriv) needs root"; exit 77; }
 source "$(dirname "$0")/daemon_harness.sh"
 
-cat >"$WORK/bus.conf" <<EOF2
-<!DOCTYPE busconfig PUBLIC "-//freedesktop//DTD D-Bus Bus Configuration 1.0//EN"
- "http://www.freedesktop.org/standards/dbus/1.0/busconfig.dtd">
-<busconfig>
-  <type>system</type>
-  <listen>$BUS_ADDR</listen>
-  <auth>EXTERNAL</auth>
+# The system bus's default-deny rules, then the shipped policy.
+SYSTEM_DEFAULTS=$(cat <<'POLICY'
   <policy context="default">
     <allow user="*"/>
     <deny own="*"/>
@@ -28,14 +23,10 @@ cat >"$WORK/bus.conf" <<EOF2
     <allow send_destination="org.freedesktop.DBus" send_interface="org.freedesktop.DBus"/>
     <allow send_destination="org.freedesktop.DBus" send_interface="org.freedesktop.DBus.Introspectable"/>
   </policy>
-  <include>$SOURCE_DIR/dbus/org.magcald.Magcald1.conf</include>
-</busconfig>
-EOF2
-dbus-daemon --config-file="$WORK/bus.conf" --nofork --nopidfile >"$WORK/dbus.log" 2>&1 &
-BUS_PID=$!
-for _ in $(seq 100); do [ -S "$BUS_SOCKET" ] && break; sleep 0.05; done
-[ -S "$BUS_SOCKET" ] || fail "dbus-daemon did not start with the policy: $(cat "$WORK/dbus.log")"
-chmod 777 "$BUS_SOCKET"
+POLICY
+)
+launch_private_bus "$WORK/bus.conf" "$BUS_SOCKET" system "$SYSTEM_DEFAULTS
+  <include>$SOURCE_DIR/dbus/org.magcald.Magcald1.conf</include>" || fail "dbus-daemon did not start with the policy"
 write_config
 start_magcald   # as root: the policy lets root own the name
 log "root owns $NAME under the shipped policy"

@@ -53,27 +53,7 @@ canary_of() { python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); print
 # queued for one client (the system bus has such limits too): a client that never reads loses messages
 # beyond it instead of growing the bus without bound.
 start_bus_limited() {
-    cat >"$WORK/bus.conf" <<EOF2
-<!DOCTYPE busconfig PUBLIC "-//freedesktop//DTD D-Bus Bus Configuration 1.0//EN"
- "http://www.freedesktop.org/standards/dbus/1.0/busconfig.dtd">
-<busconfig>
-  <type>session</type>
-  <listen>$BUS_ADDR</listen>
-  <auth>EXTERNAL</auth>
-  <limit name="max_outgoing_bytes">$1</limit>
-  <limit name="max_message_size">$1</limit>
-  <policy context="default">
-    <allow user="*"/>
-    <allow own="*"/>
-    <allow send_type="method_call"/>
-    <allow send_destination="*" eavesdrop="true"/>
-    <allow eavesdrop="true"/>
-  </policy>
-</busconfig>
-EOF2
-    dbus-daemon --config-file="$WORK/bus.conf" --nofork --nopidfile >"$WORK/dbus.log" 2>&1 &
-    BUS_PID=$!
-    for _ in $(seq 100); do [ -S "$BUS_SOCKET" ] && break; sleep 0.05; done
-    [ -S "$BUS_SOCKET" ] || fail "private dbus-daemon did not start: $(cat "$WORK/dbus.log")"
-    chmod 777 "$BUS_SOCKET"
+    launch_private_bus "$WORK/bus.conf" "$BUS_SOCKET" session "  <limit name=\"max_outgoing_bytes\">$1</limit>
+  <limit name=\"max_message_size\">$1</limit>
+$OPEN_BUS_POLICY" || fail "cannot start the limited test bus"
 }
