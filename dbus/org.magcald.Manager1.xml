@@ -110,10 +110,13 @@
     <method name="ReleaseStream"/>
 
     <!-- One batch per acquisition cycle, only while some client holds a stream claim.
-         time_us: cycle timestamp, µs of CLOCK_MONOTONIC.
+         time_us: cycle timestamp, µs of CLOCK_MONOTONIC: the point of the sensors' deadline grid (t0 + k/rate)
+         the reads were made in. A read delayed past its deadline carries the cycle it was read in, never an
+         earlier one, so the timestamp is within one period of the measurement. A batch is sent once every
+         bus has delivered its part of the cycle (typically well under a millisecond after the reads).
          samples: one entry per sensor read in this cycle:
            name      sensor name
-           time_us   the sample's timestamp, µs of CLOCK_MONOTONIC (lockstep across sensors of one cycle)
+           time_us   the sample's timestamp, µs of CLOCK_MONOTONIC (lockstep across the sensors of one cycle)
            field     calibrated field, µT, platform frame (NaN when the sample is unusable)
            raw       raw field, µT, sensor frame
            heading   this sensor's magnetic heading, degrees [0, 360) (NaN unknown)

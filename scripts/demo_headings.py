@@ -172,7 +172,7 @@ def main():
     b, c = stats(array_before), stats(array_after)
     print("%-10s %s   %s  %d" % ("array", fmt(b), fmt(c), (c or b or (0, 0, 0, 0))[3]))
     print("(array before: heading of the sum of the raw platform-frame vectors; after: magcald's Heading.")
-    print(" Sample times are the acquisition deadlines: a read delayed by CPU load adds rate x delay to the error.)")
+    print(" Sample times are the acquisition cycles they were read in: within one 20 ms period of the read.)")
     return 0
 
 
