@@ -1,5 +1,6 @@
 #!/bin/bash
-# Regenerates the raw benchmark figures: builds Release and runs every bench_* program.
+# Regenerates every benchmark figure of BENCHMARKS.md: builds Release and runs every bench_* program and
+# the accuracy table, then the daemon figures (scripts/bench_daemon.sh: streaming and the load mix).
 # Output: build/bench/results/*.json and a summary printed to stdout (pasted into BENCHMARKS.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,3 +20,5 @@ for b in "$BUILD"/bench/bench_*; do
 done
 echo "== accuracy_table"
 "$BUILD"/bench/accuracy_table
+echo "== daemon (scripts/bench_daemon.sh)"
+bash scripts/bench_daemon.sh build/bench-daemon
