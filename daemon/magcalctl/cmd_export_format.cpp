@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -125,7 +126,10 @@ void run_import(const ImportArgs& a) {
     if (send) {
         for (const auto& c : cals)
             if (c.sensor.empty()) fail("import", a.file + ": a calibration has no sensor name; name them with --sensor");
-        if (auto st = import_sink()(cals, a.force); !st) fail("import", st.error().message);
+        std::error_code ec;
+        const std::filesystem::path file = std::filesystem::absolute(a.file, ec);
+        const std::string source = "magcalctl import " + (ec ? a.file : file.lexically_normal().string());
+        if (auto st = import_sink()(cals, source, a.force); !st) fail("import", st.error().message);
     }
     if (a.json) {
         std::cout << calibrations_to_json(cals) << "\n";

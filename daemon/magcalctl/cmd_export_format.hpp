@@ -24,7 +24,9 @@ namespace magcald {
 using ExportSource = std::function<magcal::Result<std::vector<magcal::SensorCalibration>>(const std::vector<std::string>& sensors)>;
 void set_export_daemon_source(ExportSource source);
 // Hands imported calibrations to the daemon; force: also apply a poor one.
-using ImportSink = std::function<magcal::Status(const std::vector<magcal::SensorCalibration>& calibrations, bool force)>;
+// source: the provenance the daemon stores with each calibration ("magcalctl import FILE").
+using ImportSink = std::function<magcal::Status(const std::vector<magcal::SensorCalibration>& calibrations,
+                                                const std::string& source, bool force)>;
 void set_import_daemon_sink(ImportSink sink);
 
 // The text `export` prints, for tests and for the daemon-backed path.

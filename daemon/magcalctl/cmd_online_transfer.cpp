@@ -53,7 +53,7 @@ magcal::Result<std::vector<magcal::SensorCalibration>> calibrations_from_daemon(
 
 // Every sensor is checked to exist before the first one is sent; then one ImportCalibration call each
 // (the daemon judges each like a sweep result; the first refusal stops the import with its message).
-magcal::Status calibrations_to_daemon(const std::vector<magcal::SensorCalibration>& cals, bool force) {
+magcal::Status calibrations_to_daemon(const std::vector<magcal::SensorCalibration>& cals, const std::string& source, bool force) {
     try {
         Client client(bus_option());
         std::vector<std::string> names;
@@ -64,7 +64,7 @@ magcal::Status calibrations_to_daemon(const std::vector<magcal::SensorCalibratio
             std::vector<double> corr;
             for (int i = 0; i < 9; ++i) corr.push_back(c.calibration.correction(i / 3, i % 3));
             client.manager().ImportCalibration(c.sensor, bias, corr, std::max(0.0, c.calibration.field_norm_uT),
-                                               std::max(0.0, c.calibration.sigma_uT), "magcalctl import", force);
+                                               std::max(0.0, c.calibration.sigma_uT), source, force);
         }
         return {};
     } catch (const CommandError& e) {

@@ -73,8 +73,8 @@ for s in $(sensor_names); do
     st=$(sprop "$s" State)
     [ "$st" = 's "ok"' ] || fail "$s: State $st after import"
 done
-python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["current"]["provenance"]["origin"]=="import", d["current"]["provenance"]' \
-    "$STATE/s00.json" || fail "stored provenance of s00 is not origin import"
+python3 -c 'import json,sys; p=json.load(open(sys.argv[1]))["current"]["provenance"]; assert p["origin"]=="import" and p["import_source"]=="magcalctl import "+sys.argv[2], p' \
+    "$STATE/s00.json" "$WORK/export.json" || fail "stored provenance of s00 is not origin import from $WORK/export.json"
 log "export -> reset -> import: $n_sensors calibrations restored"
 
 # ---- an implausible one is refused ----
