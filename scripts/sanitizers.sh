@@ -45,6 +45,9 @@ run_asan() {
     # before libasan; verify_asan_link_order=0 lets that run (integration only).
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:verify_asan_link_order=0
     export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    # proof.load bounds the daemon's RSS growth under load; ASan's quarantine of freed memory (up to
+    # 256 MB) makes a sanitized daemon's RSS creep without a leak (measured +8.7 MB in 30 s).
+    export PROOF_RSS_GROWTH_KB=65536
     # Only the unit tests of the programs built here (their gtest names start with "<module>."); other
     # ctest entries (ctl.*, docs.*, integration) need binaries this pass does not build.
     local modules label

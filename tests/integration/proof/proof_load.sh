@@ -10,7 +10,8 @@
 #     most (the stuck client blocks no one), and the daemon sent >= 90 % of the 50 Hz grid
 #   - the stuck client's backlog is bounded: the bus (max_outgoing_bytes 500 kB) keeps at most that much for
 #     it and drops the rest; counted as produced - received when it finally reads (stuck_received)
-#   - magcald's resident memory after the run is within 8 MiB of its value after warm-up (bounded)
+#   - magcald's resident memory after the run is within 8 MiB of its value after warm-up (bounded;
+#     PROOF_RSS_GROWTH_KB overrides, the ASan pass allows 64 MiB for its quarantine)
 #   - the daemon is still alive and answering; its DroppedEvents (queue overruns) reported
 # Figures (CPU per sensor-sample, RSS, latency p50/p99, reader calls/s) go to $WORK/load.txt and, when
 # BENCH_OUT is set, to that file.
@@ -76,7 +77,10 @@ print("streamers got %d..%d batches of %d expected; stuck client received %d of 
          r["signals_max"] - r["stuck_received"], r["stuck_connected"]))
 sys.exit(0 if ok else 1)
 PY
-[ $((rss_end - rss_warm)) -lt 8192 ] || fail "RSS grew from $rss_warm kB to $rss_end kB under load"
+# PROOF_RSS_GROWTH_KB: the sanitizer pass raises it (ASan keeps freed memory in its quarantine, so the
+# resident size of a sanitized daemon creeps up without a leak; LeakSanitizer checks leaks at exit).
+rss_limit=${PROOF_RSS_GROWTH_KB:-8192}
+[ $((rss_end - rss_warm)) -lt "$rss_limit" ] || fail "RSS grew from $rss_warm kB to $rss_end kB under load (limit +$rss_limit kB)"
 mprop Version >/dev/null || fail "daemon not answering after the load"
 stop_magcald
 log "PASS"
