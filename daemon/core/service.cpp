@@ -754,7 +754,6 @@ private:
         readings_.assign(sensors_.size(), magcal::SensorReading{Vec3::Zero(), false});
     }
 
-    // Returns true for a usable sample.
     void note_watermark(const AcqEvent& e) {
         for (auto& [bus, t] : watermarks_)
             if (bus == e.sensor_id) {
@@ -777,6 +776,7 @@ private:
         return before;
     }
 
+    // Returns true for a usable sample.
     bool handle(const AcqEvent& e, ProcessResult& out) {
         Sensor* s = nullptr;
         std::size_t index = 0;

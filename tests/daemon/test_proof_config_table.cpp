@@ -82,6 +82,8 @@ std::vector<Row> rows() {
          "magcald.conf", 2, "location.lat", "(got 91)"},
         {"negative timeout", [](TempDir& d) { base(d, kGlobal + "[calibration]\ntimeout_s = -1\n"); },
          "magcald.conf", 6, "calibration.timeout_s", "(got -1)"},
+        {"real-time priority 100", [](TempDir& d) { base(d, kGlobal + "[acquisition]\nrealtime_priority = 100\n"); },
+         "magcald.conf", 6, "acquisition.realtime_priority", "(got 100)"},
         {"coverage above 1", [](TempDir& d) { base(d, kGlobal + "[calibration]\nmin_coverage = 1.5\n"); },
          "magcald.conf", 6, "calibration.min_coverage", "(got 1.5)"},
         {"nan field norm", [](TempDir& d) { base(d, "[field]\nnorm_uT = nan\n"); },
@@ -169,7 +171,7 @@ TEST(ProofConfigTable, EveryBrokenDirectoryIsRefusedWithAClearMessage) {
                            << row.fragment << "...; got\n" << c.summary();
         ++checked;
     }
-    EXPECT_EQ(checked, 41);
+    EXPECT_EQ(checked, 42);
 }
 
 // The same texts through parse_config (what the fuzz target drives) agree with load_config for rows
