@@ -190,6 +190,15 @@ TEST(Service, LevelTurnsGiveAResultThatCannotBeAccepted) {
     s.start();
     ASSERT_TRUE(s.start_calibration({"s00"}));
     run_until(s, [&](const ProcessResult&) { return s.manager().calibration_state != "collecting"; });
+    // Samples on one horizontal circle leave the quadric's vertical axis to the noise: the fit comes out
+    // either as an ellipsoid judged not good, or as no ellipsoid at all (the sweep fails). Known answer:
+    // either way nothing can be accepted and the sensor stays uncalibrated.
+    if (s.manager().calibration_state == "failed") {
+        EXPECT_NE(s.manager().calibration_failure.find("s00"), std::string::npos) << s.manager().calibration_failure;
+        EXPECT_FALSE(s.accept_calibration({}, true));
+        EXPECT_FALSE(s.sensor("s00")->calibrated);
+        return;
+    }
     ASSERT_EQ(s.manager().calibration_state, "fitted") << s.manager().calibration_failure;
     auto rep = s.sweep_report();
     ASSERT_EQ(rep.size(), 1u);
