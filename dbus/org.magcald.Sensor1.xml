@@ -162,9 +162,10 @@
 
     <!-- Whether the sensor's bus worker runs with a real-time priority (SCHED_FIFO, config
          acquisition.realtime_priority). False when the priority was refused (no LimitRTPRIO= or CAP_SYS_NICE)
-         or not asked for: the deadlines then depend on the machine's load. -->
+         or not asked for: the deadlines then depend on the machine's load. Changes only when a reload changes
+         [acquisition]. -->
     <property name="RealTime" type="b" access="read">
-      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="const"/>
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
     <!-- Counters since start: "errors" (all failed reads), "no_ack", "timeouts", "other_errors", "overflows",

@@ -64,6 +64,7 @@ ChangeTracker::Snapshot SensorObject::snapshot() {
             {"RateHz", fp(v.rate_hz)},
             {"SampleCount", fp(static_cast<unsigned long long>(v.counters.samples))},
             {"MissedDeadlines", fp(static_cast<unsigned long long>(v.counters.missed_deadlines))},
+            {"RealTime", fp(v.realtime)},
             {"ErrorCounts", fp(static_cast<unsigned long long>(v.counters.errors + v.counters.overflows +
                                                                  v.counters.not_ready + v.counters.stuck +
                                                                  v.counters.faults + v.counters.recoveries))}};
