@@ -2,10 +2,13 @@
 // Shared by the acquisition tests: sensor ids for a rig's sensors, a running Acquisition on a rig, and
 // draining its queue for a while.
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <chrono>
 #include <functional>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "core/acquisition.hpp"
@@ -39,6 +42,18 @@ inline void drain_until(SampleQueue& q, std::vector<AcqEvent>& events, const std
         ::poll(&p, 1, 50);
         q.drain(events);
     }
+}
+
+// Whether a thread of this process may take the bus workers' default priority (SCHED_FIFO 10), tried
+// on a throw-away thread: what Acquisition's `realtime` must then report.
+inline bool realtime_permitted() {
+    bool ok = false;
+    std::thread([&] {
+        sched_param p{};
+        p.sched_priority = 10;
+        ok = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
+    }).join();
+    return ok;
 }
 
 inline void drain_for(SampleQueue& q, std::vector<AcqEvent>& events, double seconds) {

@@ -3,8 +3,6 @@
 // wake-ups) and the daemon's own (a pass that overran). A bus that stalls on some transfers stands in
 // for the daemon overrunning its period.
 #include <gtest/gtest.h>
-#include <pthread.h>
-#include <sched.h>
 
 #include <chrono>
 #include <functional>
@@ -17,6 +15,7 @@
 using namespace magcald;
 using magcald::test::drain_for;
 using magcald::test::EmulatedRig;
+using magcald::test::realtime_permitted;
 using magcald::test::RunningAcquisition;
 
 namespace {
@@ -63,16 +62,6 @@ private:
     int every_;
     std::chrono::milliseconds stall_;
 };
-
-bool realtime_permitted() {
-    std::atomic<bool> ok{false};
-    std::thread([&] {
-        sched_param p{};
-        p.sched_priority = 10;
-        ok = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
-    }).join();
-    return ok;
-}
 
 }  // namespace
 

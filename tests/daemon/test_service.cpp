@@ -3,20 +3,18 @@
 // batches, a faulted sensor's state, corrupt stored files, and reload.
 #include <gtest/gtest.h>
 #include <poll.h>
-#include <pthread.h>
-#include <sched.h>
 
 #include <chrono>
 #include <cmath>
 #include <functional>
 #include <map>
 #include <set>
-#include <thread>
 
 #include <Eigen/Eigenvalues>
 
 #include "core/service.hpp"
 #include "core/store.hpp"
+#include "acquisition_helpers.hpp"
 #include "emulated_platform.hpp"
 #include "temp_dir.hpp"
 
@@ -387,9 +385,5 @@ TEST(Service, AcquisitionReloadRestartsTheBusWorkersAndCountersCarryOn) {
     EXPECT_GE(s.sensor("s00")->counters.samples, before);
     run_until(s, [&](const ProcessResult&) { return s.sensor("s00")->counters.samples > before + 20; }, 10);
     EXPECT_GT(s.sensor("s00")->counters.samples, before + 20);
-    sched_param p{};
-    p.sched_priority = 10;
-    bool permitted = false;
-    std::thread([&] { permitted = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0; }).join();
-    EXPECT_EQ(s.sensor("s00")->realtime, permitted);
+    EXPECT_EQ(s.sensor("s00")->realtime, magcald::test::realtime_permitted());
 }
