@@ -14,6 +14,7 @@ option(MAGCAL_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer
 option(MAGCAL_TSAN "Build with ThreadSanitizer" OFF)
 option(MAGCAL_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(MAGCAL_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(MAGCAL_INSTALL_EMULATION "Also install the emulation preload library and emulated platforms (demos, tests; the magcald-emulation package)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

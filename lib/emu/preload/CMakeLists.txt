@@ -7,4 +7,9 @@ set_target_properties(magcal_emu_preload PROPERTIES OUTPUT_NAME magcald-emu-prel
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_link_libraries(magcal_emu_preload PRIVATE magcal_emu magcal_io ${CMAKE_DL_LIBS} magcal_warnings)
 target_link_options(magcal_emu_preload PRIVATE -Wl,--exclude-libs,ALL -Wl,-z,defs)
-install(TARGETS magcal_emu_preload LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/magcald)
+# Not part of a default install: a production system must not carry a library that fakes its sensors.
+if(MAGCAL_INSTALL_EMULATION)
+  install(TARGETS magcal_emu_preload LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/magcald)
+  install(FILES ${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml ${PROJECT_SOURCE_DIR}/config/emulation/single.toml
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/magcald-emulation)
+endif()
