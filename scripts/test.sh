@@ -4,7 +4,14 @@
 #      magcalctl and the emulation library on private D-Bus buses) in a fresh RelWithDebInfo build;
 #   2. the whole suite again under ASan+UBSan (sanitized daemon, CLI and preload library too), the
 #      threaded parts under TSan (scripts/sanitizers.sh);
-#   3. every libFuzzer target for a bounded time (scripts/fuzz.sh, FUZZ_SECONDS each, default 20).
+#   3. every libFuzzer target for a bounded time (scripts/fuzz.sh, FUZZ_SECONDS each, default 20);
+#   4. the README's first command in a fresh clone of this checkout (scripts/fresh-clone-demo.sh): it
+#      mostly waits for the emulated sweep, so it runs in the background beside steps 2 and 3, and its
+#      build hits the ccache of step 1;
+#   5. the Debian packages (scripts/build-deb.sh, beside step 3) linted, installed into a throwaway root
+#      and run (scripts/test-deb.sh).
+# ctest runs at -j(2·nproc): the integration tests mostly wait on sockets and emulated time (the daemon
+# takes ~1 % of a core), so two per core overlap their waits; the proof tests stay RUN_SERIAL.
 # MAGCAL_QUICK=1 runs step 1 only (for development).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,14 +23,31 @@ rm -rf "$BUILD"
 cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
 cmake --build "$BUILD" -j"$(nproc)"
 echo "== build finished after $((SECONDS - t0)) s"
-ctest --test-dir "$BUILD" --output-on-failure -j"$(nproc)" --timeout 600 | tee "$BUILD/ctest.log"
+ctest --test-dir "$BUILD" --output-on-failure -j"$((2 * $(nproc)))" --timeout 600 | tee "$BUILD/ctest.log"
 total=$(sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' "$BUILD/ctest.log" | tail -1)
 echo "== main suite finished after $((SECONDS - t0)) s"
 if [ -z "${MAGCAL_QUICK:-}" ]; then
+  trap 'kill $(jobs -p) 2>/dev/null || true' EXIT   # the background steps end with this script
+  bash scripts/fresh-clone-demo.sh >build/fresh-clone.log 2>&1 &
+  fresh_pid=$!
   rm -rf build/asan build/tsan build/fuzz
   bash scripts/sanitizers.sh all
   echo "== sanitizers finished after $((SECONDS - t0)) s"
+  # The package build overlaps the fuzzing, which runs one target at a time on one core.
+  bash scripts/build-deb.sh >build/deb-build.log 2>&1 &
+  deb_pid=$!
   FUZZ_SECONDS=${FUZZ_SECONDS:-20} bash scripts/fuzz.sh
   echo "== fuzzing finished after $((SECONDS - t0)) s"
+  deb_rc=0
+  wait "$deb_pid" || deb_rc=$?
+  [ $deb_rc -eq 0 ] || { tail -40 build/deb-build.log; echo "== scripts/build-deb.sh failed"; exit 1; }
+  tail -3 build/deb-build.log
+  fresh_rc=0
+  wait "$fresh_pid" || fresh_rc=$?
+  cat build/fresh-clone.log
+  [ $fresh_rc -eq 0 ] || { echo "== the README's first command failed in a fresh clone"; exit 1; }
+  echo "== fresh-clone demo finished after $((SECONDS - t0)) s"
+  TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh
+  echo "== Debian packages finished after $((SECONDS - t0)) s"
 fi
 echo "magcald: ${total:-0} passed, 0 failed"
