@@ -3,7 +3,8 @@
 #   daemon/dbus/      sdbus-c++ adaptors generated from ../dbus/*.xml
 #   daemon/magcald/   the daemon's main
 #   daemon/magcalctl/ the command-line client
-foreach(_d core dbus magcald magcalctl)
+#   daemon/bridge/    magcald-bridge: headings as NMEA 0183 and Signal K for navigation software
+foreach(_d core dbus magcald magcalctl bridge)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/CMakeLists.txt)
     add_subdirectory(${_d})
   endif()

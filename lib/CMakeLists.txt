@@ -1,6 +1,6 @@
 # lib/: the heart of magcald. No D-Bus, no systemd, no files it was not handed.
 # Layering (each arrow one way): common <- model <- fit, geo <- heading; common <- io <- emu (uses model too);
-# report uses model + fit. io never includes fit; fit never includes io.
+# report uses model + fit; nav (NMEA 0183 / Signal K formatting) stands alone. io never includes fit; fit never includes io.
 add_subdirectory(common)
 add_subdirectory(model)
 add_subdirectory(fit)
@@ -9,3 +9,4 @@ add_subdirectory(heading)
 add_subdirectory(io)
 add_subdirectory(emu)
 add_subdirectory(report)
+add_subdirectory(nav)

@@ -10,6 +10,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 t0=$SECONDS
 bash scripts/install-deps.sh
+bash scripts/install-nav-clients.sh   # gpsd and signalk-server for the bridge tests
 export CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=true
 BUILD=${MAGCAL_BUILD_DIR:-build/test}
 rm -rf "$BUILD"

@@ -23,6 +23,17 @@ install(CODE "
   configure_file(\"${CMAKE_CURRENT_SOURCE_DIR}/magcald.service.in\" \"${CMAKE_CURRENT_BINARY_DIR}/install/magcald.service\" @ONLY)
 ")
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/install/magcald.service DESTINATION ${MAGCALD_SYSTEMD_UNIT_DIR})
+# magcald-bridge.service likewise runs the installed bridge with the installed /etc/magcald/bridge.conf.
+set(MAGCALD_BRIDGE_CONF "/etc/magcald/bridge.conf" CACHE FILEPATH "the bridge's configuration file (the unit's --config)")
+install(CODE "
+  set(MAGCALD_BRIDGE_EXEC_PATH \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_SBINDIR}/magcald-bridge\")
+  set(MAGCALD_BRIDGE_CONF \"${MAGCALD_BRIDGE_CONF}\")
+  configure_file(\"${CMAKE_CURRENT_SOURCE_DIR}/magcald-bridge.service.in\" \"${CMAKE_CURRENT_BINARY_DIR}/install/magcald-bridge.service\" @ONLY)
+")
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/install/magcald-bridge.service DESTINATION ${MAGCALD_SYSTEMD_UNIT_DIR})
+cmake_path(GET MAGCALD_BRIDGE_CONF PARENT_PATH _bridge_conf_dir)
+cmake_path(GET MAGCALD_BRIDGE_CONF FILENAME _bridge_conf_name)
+install(FILES ${PROJECT_SOURCE_DIR}/config/bridge.conf DESTINATION ${_bridge_conf_dir} RENAME ${_bridge_conf_name})
 install(FILES magcald.sysusers.conf DESTINATION ${MAGCALD_SYSUSERS_DIR} RENAME magcald.conf)
 install(FILES 60-magcald-i2c.rules DESTINATION ${MAGCALD_UDEV_RULES_DIR})
 
@@ -38,3 +49,13 @@ configure_file(magcald.service.in ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.ser
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service
      INPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service.in)
 set(MAGCALD_VERIFY_UNIT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service CACHE INTERNAL "unit copy for systemd-analyze verify")
+
+if(TARGET magcald-bridge)
+  set(MAGCALD_BRIDGE_EXEC_PATH "$<TARGET_FILE:magcald-bridge>")
+else()
+  set(MAGCALD_BRIDGE_EXEC_PATH "/bin/true")
+endif()
+configure_file(magcald-bridge.service.in ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald-bridge.service.in @ONLY)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald-bridge.service
+     INPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald-bridge.service.in)
+set(MAGCALD_BRIDGE_VERIFY_UNIT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald-bridge.service CACHE INTERNAL "bridge unit copy for systemd-analyze verify")

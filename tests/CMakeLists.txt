@@ -29,6 +29,7 @@ magcal_test(io      DEPS magcal_io magcal_emu)
 magcal_test(emu     DEPS magcal_emu magcal_io)
 magcal_test(report  DEPS magcal_report magcal_emu)
 magcal_test(daemon  DEPS magcald_core magcal_emu)
+magcal_test(nav     DEPS magcal_nav nlohmann_json::nlohmann_json)
 
 # Integration tests (shell or C++ driving the real binaries) register themselves here.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)

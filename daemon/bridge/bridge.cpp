@@ -1,0 +1,198 @@
+#include "bridge.hpp"
+
+#include <signal.h>
+#include <sys/signalfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+#include <systemd/sd-daemon.h>
+
+#include "nav/nmea.hpp"
+
+namespace magcald::bridge {
+namespace {
+
+constexpr std::size_t kDeltaBytes = 8192;   // the array update plus ~60 per-sensor updates
+
+sigset_t loop_signals() {
+    sigset_t s;
+    sigemptyset(&s);
+    sigaddset(&s, SIGTERM);
+    sigaddset(&s, SIGINT);
+    return s;
+}
+
+std::int64_t realtime_ms() {
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<std::int64_t>(ts.tv_sec) * 1000 + ts.tv_nsec / 1'000'000;
+}
+
+}  // namespace
+
+void block_signals() {
+    sigset_t s = loop_signals();
+    sigprocmask(SIG_BLOCK, &s, nullptr);
+    signal(SIGPIPE, SIG_IGN);
+}
+
+Bridge::Bridge(BridgeConfig config) : config_(std::move(config)) {
+    if (config_.nmea) {
+        const NmeaConfig& n = *config_.nmea;
+        if (n.tcp) nmea_tcp_ = std::make_unique<TcpFanout>(*n.tcp, "nmea.tcp.listen " + n.tcp->listen.text);
+        if (n.udp) nmea_udp_ = std::make_unique<UdpSender>(*n.udp, "nmea.udp.send_to " + n.udp->text);
+        if (n.tcp || n.udp) nmea_gate_.emplace(n.rate_hz);
+    }
+    if (config_.signalk) {
+        const SignalKConfig& k = *config_.signalk;
+        if (k.tcp) signalk_tcp_ = std::make_unique<TcpFanout>(*k.tcp, "signalk.tcp.listen " + k.tcp->listen.text);
+        if (k.udp) signalk_udp_ = std::make_unique<UdpSender>(*k.udp, "signalk.udp.send_to " + k.udp->text);
+        if (k.tcp || k.udp) signalk_gate_.emplace(k.rate_hz);
+    }
+    sigset_t s = loop_signals();
+    signal_fd_ = signalfd(-1, &s, SFD_NONBLOCK | SFD_CLOEXEC);
+    if (signal_fd_ < 0) throw std::runtime_error(std::string("signalfd: ") + std::strerror(errno));
+    delta_buf_.resize(kDeltaBytes);
+    fds_.reserve(4 + 2 * (kMaxTcpClients + 1));
+    link_ = std::make_unique<MagcaldLink>(config_.bus, config_.stale_after_s, [this] { on_batch(); });
+}
+
+Bridge::~Bridge() {
+    link_.reset();   // releases the claim before the sockets close
+    if (signal_fd_ >= 0) ::close(signal_fd_);
+}
+
+void Bridge::on_batch() {
+    const std::int64_t now = monotonic_ns();
+    if (!link_->fresh(now)) return;
+    if (nmea_gate_ && nmea_gate_->on_batch(now)) send_nmea(now, true);
+    if (signalk_gate_ && signalk_gate_->on_batch(now)) send_signalk(now, true);
+}
+
+void Bridge::on_timers(std::int64_t now_ns) {
+    // Repeats keep the configured rate when magcald delivers slower; an unknown heading sends nothing.
+    const bool fresh = link_->fresh(now_ns);
+    if (nmea_gate_ && nmea_gate_->on_timer(now_ns) && fresh) send_nmea(now_ns, false);
+    if (signalk_gate_ && signalk_gate_->on_timer(now_ns) && fresh) send_signalk(now_ns, false);
+}
+
+void Bridge::send_nmea(std::int64_t now_ns, bool fresh_batch) {
+    const HeadingState& h = link_->latest();
+    const NmeaConfig& n = *config_.nmea;
+    bool any = false;
+    for (SentenceKind k : n.sentences) {
+        magcal::nav::Sentence s;
+        switch (k) {
+            case SentenceKind::hdg: s = magcal::nav::hdg(n.talker, h.magnetic_deg, h.declination_deg); break;
+            case SentenceKind::hdt: s = magcal::nav::hdt(n.talker, h.true_deg); break;
+            case SentenceKind::hdm: s = magcal::nav::hdm(n.talker, h.magnetic_deg); break;
+        }
+        if (s.empty()) continue;   // NaN: no sentence
+        if (nmea_tcp_) nmea_tcp_->send(s.view());
+        if (nmea_udp_) nmea_udp_->send(s.view());
+        any = true;
+    }
+    if (!any) return;
+    ++nmea_sent_;
+    if (fresh_batch) nmea_latency_.add(monotonic_ns() - static_cast<std::int64_t>(h.cycle_us) * 1000);
+    (void)now_ns;
+}
+
+void Bridge::send_signalk(std::int64_t now_ns, bool fresh_batch) {
+    const HeadingState& h = link_->latest();
+    const SignalKConfig& k = *config_.signalk;
+    sensor_view_.clear();
+    if (k.per_sensor)
+        for (std::size_t i = 0; i < h.sensor_count; ++i) sensor_view_.push_back({h.sensors[i].name, h.sensors[i].magnetic_deg});
+    // The measurement's wall time: now, minus how long ago its cycle was.
+    const std::int64_t age_ms = (now_ns - static_cast<std::int64_t>(h.cycle_us) * 1000) / 1'000'000;
+    magcal::nav::HeadingUpdate u{k.source, realtime_ms() - std::max<std::int64_t>(age_ms, 0), h.magnetic_deg,
+                                 h.true_deg, h.declination_deg, sensor_view_};
+    // Leave room for the line end TCP readers split on.
+    std::size_t len = magcal::nav::signalk_delta(u, delta_buf_.data(), delta_buf_.size() - 2);
+    if (len == 0) return;
+    if (signalk_udp_) signalk_udp_->send({delta_buf_.data(), len});
+    if (signalk_tcp_) {
+        delta_buf_[len] = '\r';
+        delta_buf_[len + 1] = '\n';
+        signalk_tcp_->send({delta_buf_.data(), len + 2});
+    }
+    ++signalk_sent_;
+    if (fresh_batch) signalk_latency_.add(monotonic_ns() - static_cast<std::int64_t>(h.cycle_us) * 1000);
+}
+
+void Bridge::log_summary() const {
+    if (nmea_gate_)
+        spdlog::info("nmea: {} sends; latency cycle->socket p50 {:.1f} ms, p99 {:.1f} ms, max {:.1f} ms over {} fresh batches",
+                     nmea_sent_, nmea_latency_.quantile_ms(0.5), nmea_latency_.quantile_ms(0.99), nmea_latency_.max_ms(),
+                     nmea_latency_.count());
+    if (signalk_gate_)
+        spdlog::info("signalk: {} sends; latency cycle->socket p50 {:.1f} ms, p99 {:.1f} ms, max {:.1f} ms over {} fresh batches",
+                     signalk_sent_, signalk_latency_.quantile_ms(0.5), signalk_latency_.quantile_ms(0.99),
+                     signalk_latency_.max_ms(), signalk_latency_.count());
+    for (const TcpFanout* t : {nmea_tcp_.get(), signalk_tcp_.get()})
+        if (t)
+            spdlog::info("tcp port {}: {} accepted, {} refused (max_clients), {} dropped for not reading, {} closed", t->port(),
+                         t->counters().accepted, t->counters().refused, t->counters().dropped_slow, t->counters().closed);
+    for (const UdpSender* u : {nmea_udp_.get(), signalk_udp_.get()})
+        if (u) spdlog::info("udp: {} datagrams sent, {} failed", u->sent(), u->failed());
+}
+
+int Bridge::run() {
+    std::string outputs;
+    if (nmea_tcp_) outputs += " nmea tcp " + config_.nmea->tcp->listen.text;
+    if (nmea_udp_) outputs += " nmea udp " + config_.nmea->udp->text;
+    if (signalk_tcp_) outputs += " signalk tcp " + config_.signalk->tcp->listen.text;
+    if (signalk_udp_) outputs += " signalk udp " + config_.signalk->udp->text;
+    spdlog::info("magcald-bridge {} ready:{}", MAGCALD_VERSION, outputs);
+    sd_notify(0, "READY=1");
+
+    for (;;) {
+        const std::int64_t now = monotonic_ns();
+        link_->process(fds_, now);   // D-Bus first: batches may send right away
+        on_timers(monotonic_ns());
+
+        fds_.clear();
+        fds_.push_back({signal_fd_, POLLIN, 0});
+        const std::size_t link_at = fds_.size();
+        link_->add_pollfds(fds_);
+        (void)link_at;
+        if (nmea_tcp_) nmea_tcp_->add_pollfds(fds_);
+        if (signalk_tcp_) signalk_tcp_->add_pollfds(fds_);
+
+        const std::int64_t t = monotonic_ns();
+        int timeout = link_->timeout_ms(t);
+        auto gate_timeout = [&](const std::optional<RateGate>& g) {
+            if (!g) return;
+            const int ms = static_cast<int>(std::max<std::int64_t>(0, (g->repeat_at() - t + 999'999) / 1'000'000));
+            timeout = timeout < 0 ? ms : std::min(timeout, ms);
+        };
+        gate_timeout(nmea_gate_);
+        gate_timeout(signalk_gate_);
+
+        int n = ::poll(fds_.data(), fds_.size(), timeout);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            spdlog::critical("poll: {}", std::strerror(errno));
+            return 1;
+        }
+        if (fds_[0].revents & POLLIN) {
+            signalfd_siginfo si{};
+            while (::read(signal_fd_, &si, sizeof si) == sizeof si) {
+            }
+            spdlog::info("stopping");
+            sd_notify(0, "STOPPING=1");
+            log_summary();
+            return 0;
+        }
+        if (nmea_tcp_) nmea_tcp_->handle(fds_);
+        if (signalk_tcp_) signalk_tcp_->handle(fds_);
+    }
+}
+
+}  // namespace magcald::bridge

@@ -1,0 +1,69 @@
+#pragma once
+// magcald-bridge's configuration (/etc/magcald/bridge.conf, TOML, strict keys; every key is in
+// config/README.md "bridge.conf"). A transport is on when its table is present. Problems are
+// ConfigMessages naming file, line and key ("bridge.conf:7: nmea.rate_hz: expected a number from 1 to 50 (got 80)").
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <sys/socket.h>
+
+#include "config.hpp"
+
+namespace magcald::bridge {
+
+// A resolved "HOST:PORT" (IPv4, [IPv6] or a host name, resolved once when the config is read).
+struct Endpoint {
+    std::string text;             // as written, for messages
+    sockaddr_storage addr{};
+    socklen_t addr_len = 0;
+};
+
+enum class SentenceKind { hdg, hdt, hdm };
+
+struct TcpListen {
+    Endpoint listen;
+    int max_clients = 16;          // 1..16; more connections are accepted and closed at once
+    int client_buffer_bytes = 16384;   // per client; a client that falls further behind is dropped
+};
+
+struct NmeaConfig {
+    std::string talker = "HC";
+    double rate_hz = 10.0;
+    std::vector<SentenceKind> sentences{SentenceKind::hdg, SentenceKind::hdt};
+    std::optional<TcpListen> tcp;        // [nmea.tcp]
+    std::optional<Endpoint> udp;         // [nmea.udp] send_to
+};
+
+struct SignalKConfig {
+    std::string source = "magcald";
+    double rate_hz = 10.0;
+    bool per_sensor = false;             // also each sensor's headingMagnetic, $source "<source>.<sensor>"
+    std::optional<TcpListen> tcp;        // [signalk.tcp]
+    std::optional<Endpoint> udp;         // [signalk.udp] send_to
+};
+
+struct BridgeConfig {
+    std::string bus = "system";          // "system" | "session" | a D-Bus address
+    double stale_after_s = 1.0;          // a heading older than this is unknown (nothing is sent)
+    std::string log_level = "info";
+    std::optional<NmeaConfig> nmea;      // [nmea]; on when present (or when a [nmea.*] transport is)
+    std::optional<SignalKConfig> signalk;
+};
+
+struct BridgeConfigLoad {
+    BridgeConfig config;
+    std::vector<ConfigMessage> errors;
+    bool ok() const { return errors.empty(); }
+};
+
+// Validates `text` (named `name` in messages).
+BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string& name);
+// Reads and validates FILE; messages name the file as given.
+BridgeConfigLoad load_bridge_config(const std::filesystem::path& file);
+
+inline constexpr int kMaxTcpClients = 16;
+inline constexpr const char* kDefaultNmeaListen = "127.0.0.1:10110";
+
+}  // namespace magcald::bridge

@@ -1,0 +1,263 @@
+#include "magcald_link.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <spdlog/spdlog.h>
+
+#include "manager1-proxy.h"
+#include "names.hpp"
+
+namespace magcald::bridge {
+namespace {
+
+constexpr double kBackoffMin_s = 0.25;
+constexpr double kBackoffMax_s = 2.0;   // a restarted magcald is found within about 2 s at worst
+constexpr auto kCallTimeout = std::chrono::seconds(2);
+
+std::int64_t seconds_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
+
+std::unique_ptr<sdbus::IConnection> open_bus(const std::string& bus) {
+    if (bus == "system") return sdbus::createSystemBusConnection();
+    if (bus == "session") return sdbus::createSessionBusConnection();
+    return sdbus::createSessionBusConnectionWithAddress(bus);
+}
+
+std::string describe(const sdbus::Error& e) {
+    const std::string& name = e.getName();
+    if (name == "org.freedesktop.DBus.Error.ServiceUnknown" || name == "org.freedesktop.DBus.Error.NameHasNoOwner")
+        return std::string("magcald is not on the bus (no owner of ") + dbus::kBusName + ")";
+    return e.getMessage() + " [" + name + "]";
+}
+
+}  // namespace
+
+std::int64_t monotonic_ns() {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// The generated Manager1 proxy (dbus/org.magcald.Manager1.xml) plus PropertiesChanged for Declination.
+class MagcaldLink::Manager final : public sdbus::ProxyInterfaces<org::magcald::Manager1_proxy, sdbus::Properties_proxy> {
+public:
+    Manager(sdbus::IConnection& c, MagcaldLink& link) : ProxyInterfaces(c, dbus::kBusName, dbus::kManagerPath), link_(link) {
+        registerProxy();
+    }
+    ~Manager() { unregisterProxy(); }
+    sdbus::IProxy& proxy() { return getProxy(); }   // for the asynchronous calls
+
+private:
+    void onSamples(const uint64_t& time_us,
+                   const std::vector<sdbus::Struct<std::string, uint64_t, sdbus::Struct<double, double, double>,
+                                                   sdbus::Struct<double, double, double>, double, uint32_t>>& samples,
+                   const double& heading, const double& true_heading, const double& heading_accuracy) override {
+        link_.on_samples(time_us, samples, heading, true_heading, heading_accuracy);
+    }
+    void onPropertiesChanged(const std::string& iface, const std::map<std::string, sdbus::Variant>& changed,
+                             const std::vector<std::string>&) override {
+        if (iface != dbus::kManagerInterface) return;
+        auto it = changed.find("Declination");
+        if (it != changed.end() && it->second.containsValueOfType<double>()) link_.on_declination(it->second.get<double>());
+    }
+    MagcaldLink& link_;
+};
+
+MagcaldLink::MagcaldLink(std::string bus, double stale_after_s, std::function<void()> on_batch)
+    : bus_(std::move(bus)),
+      stale_ns_(seconds_ns(stale_after_s)),
+      quiet_ns_(std::max(seconds_ns(2 * stale_after_s), seconds_ns(2.0))),
+      on_batch_(std::move(on_batch)) {}
+
+MagcaldLink::~MagcaldLink() {
+    if (manager_ && (state_ == State::claimed || state_ == State::claiming)) {
+        try {
+            manager_->proxy()
+                .callMethod("ReleaseStream")
+                .onInterface(dbus::kManagerInterface)
+                .withTimeout(std::chrono::milliseconds(500));
+        } catch (const sdbus::Error& e) {
+            spdlog::debug("ReleaseStream: {}", describe(e));
+        }
+    }
+    disconnect();
+}
+
+void MagcaldLink::disconnect() {
+    owner_watch_.reset();
+    manager_.reset();
+    conn_.reset();
+    state_ = State::disconnected;
+}
+
+void MagcaldLink::forget_heading() {
+    const double decl = latest_.declination_deg;
+    latest_ = HeadingState{};
+    latest_.declination_deg = decl;   // a property of the place, kept until magcald says otherwise
+}
+
+void MagcaldLink::problem(const std::string& what) {
+    if (!outage_logged_) {
+        spdlog::warn("{}; no headings are sent until it is back (retrying every {}-{} s)", what, kBackoffMin_s, kBackoffMax_s);
+        outage_logged_ = true;
+    } else {
+        spdlog::debug("{}", what);
+    }
+    forget_heading();
+    next_try_ns_ = monotonic_ns() + seconds_ns(backoff_s_);
+    backoff_s_ = std::min(backoff_s_ * 2, kBackoffMax_s);
+}
+
+void MagcaldLink::connect(std::int64_t now_ns) {
+    try {
+        conn_ = open_bus(bus_);
+        manager_ = std::make_unique<Manager>(*conn_, *this);
+        const std::string rule = std::string("type='signal',sender='org.freedesktop.DBus',interface='org.freedesktop.DBus',"
+                                             "member='NameOwnerChanged',arg0='") + dbus::kBusName + "'";
+        owner_watch_ = conn_->addMatch(rule, [this](sdbus::Message& m) {
+            std::string name, old_owner, new_owner;
+            m >> name >> old_owner >> new_owner;
+            on_owner_changed(new_owner);
+        });
+        state_ = State::need_claim;
+        next_try_ns_ = now_ns;
+    } catch (const sdbus::Error& e) {
+        disconnect();
+        problem("cannot connect to the " + bus_ + " bus: " + e.getMessage());
+    }
+}
+
+void MagcaldLink::claim(std::int64_t now_ns) {
+    state_ = State::claiming;
+    claimed_ns_ = now_ns;
+    manager_->proxy()
+        .callMethodAsync("ClaimStream")
+        .onInterface(dbus::kManagerInterface)
+        .withTimeout(kCallTimeout)
+        .uponReplyInvoke([this](const sdbus::Error* error) { on_claim_reply(error); });
+}
+
+void MagcaldLink::on_claim_reply(const sdbus::Error* error) {
+    if (state_ != State::claiming) return;
+    if (error) {
+        state_ = State::need_claim;
+        problem("ClaimStream failed: " + describe(*error));
+        return;
+    }
+    state_ = State::claimed;
+    claimed_ns_ = monotonic_ns();
+    backoff_s_ = kBackoffMin_s;
+    if (outage_logged_) spdlog::info("stream claimed on the {} bus: sending headings again", bus_);
+    else spdlog::info("stream claimed on the {} bus", bus_);
+    outage_logged_ = false;
+    manager_->proxy()
+        .callMethodAsync("Get")
+        .onInterface("org.freedesktop.DBus.Properties")
+        .withTimeout(kCallTimeout)
+        .withArguments(std::string(dbus::kManagerInterface), std::string("Declination"))
+        .uponReplyInvoke([this](const sdbus::Error* e, sdbus::Variant v) {
+            if (!e && v.containsValueOfType<double>()) on_declination(v.get<double>());
+            else if (e) spdlog::debug("Declination: {}", describe(*e));
+        });
+}
+
+void MagcaldLink::on_owner_changed(const std::string& new_owner) {
+    if (!conn_) return;
+    if (new_owner.empty()) {
+        if (state_ != State::need_claim || !outage_logged_) {
+            state_ = State::need_claim;
+            backoff_s_ = kBackoffMin_s;
+            problem(std::string(dbus::kBusName) + " left the bus");
+        }
+        return;
+    }
+    // A (new) magcald: claim at once; its stream claims start empty.
+    spdlog::debug("{} is owned by {}", dbus::kBusName, new_owner);
+    forget_heading();
+    latest_.declination_deg = HeadingState::kNaN;
+    state_ = State::need_claim;
+    backoff_s_ = kBackoffMin_s;
+    next_try_ns_ = monotonic_ns();
+}
+
+void MagcaldLink::on_samples(std::uint64_t time_us,
+                             const std::vector<sdbus::Struct<std::string, uint64_t, sdbus::Struct<double, double, double>,
+                                                             sdbus::Struct<double, double, double>, double, uint32_t>>& samples,
+                             double heading, double true_heading, double accuracy) {
+    if (state_ != State::claimed) return;   // a batch for another client's claim, before ours is confirmed
+    latest_.magnetic_deg = heading;
+    latest_.true_deg = true_heading;
+    latest_.accuracy_deg = accuracy;
+    latest_.cycle_us = time_us;
+    latest_.received_ns = monotonic_ns();
+    if (latest_.sensors.size() < samples.size()) latest_.sensors.resize(samples.size());
+    latest_.sensor_count = samples.size();
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        latest_.sensors[i].name = std::get<0>(samples[i]);
+        latest_.sensors[i].magnetic_deg = std::get<4>(samples[i]);
+    }
+    ++batches_;
+    if (on_batch_) on_batch_();
+}
+
+bool MagcaldLink::fresh(std::int64_t now_ns) const {
+    return state_ == State::claimed && latest_.received_ns > 0 && now_ns - latest_.received_ns <= stale_ns_;
+}
+
+void MagcaldLink::add_pollfds(std::vector<pollfd>& fds) {
+    if (!conn_) return;
+    auto pd = conn_->getEventLoopPollData();
+    fds.push_back({pd.fd, pd.events, 0});
+}
+
+int MagcaldLink::timeout_ms(std::int64_t now_ns) const {
+    if (conn_ && more_) return 0;   // sd-bus may hold messages it has read already
+    std::int64_t due = -1;
+    auto earliest = [&](std::int64_t t) { due = due < 0 ? t : std::min(due, t); };
+    if (state_ == State::disconnected || state_ == State::need_claim) earliest(next_try_ns_);
+    if (state_ == State::claimed) earliest(std::max(latest_.received_ns, claimed_ns_) + quiet_ns_);
+    if (conn_) {
+        auto pd = conn_->getEventLoopPollData();
+        if (pd.timeout_usec != UINT64_MAX) {
+            const std::int64_t t = static_cast<std::int64_t>(pd.timeout_usec) * 1000;
+            earliest(t);
+        }
+    }
+    if (due < 0) return -1;
+    return static_cast<int>(std::clamp<std::int64_t>((due - now_ns + 999'999) / 1'000'000, 0, 60'000));
+}
+
+void MagcaldLink::process(const std::vector<pollfd>&, std::int64_t now_ns) {
+    if (!conn_ && now_ns >= next_try_ns_) connect(now_ns);
+    if (conn_) {
+        try {
+            more_ = false;
+            for (int i = 0; i < 64 && (more_ = conn_->processPendingRequest()); ++i) {
+            }
+        } catch (const sdbus::Error& e) {
+            disconnect();
+            backoff_s_ = kBackoffMin_s;
+            problem("lost the " + bus_ + " bus: " + e.getMessage());
+            return;
+        }
+    }
+    if (!conn_) return;
+    now_ns = monotonic_ns();
+    if (state_ == State::claimed && now_ns - std::max(latest_.received_ns, claimed_ns_) > quiet_ns_) {
+        state_ = State::need_claim;
+        problem("no Samples from magcald for " + std::to_string(quiet_ns_ / 1'000'000'000) + " s");
+    }
+    if (state_ == State::need_claim && now_ns >= next_try_ns_) {
+        try {
+            claim(now_ns);
+        } catch (const sdbus::Error& e) {
+            state_ = State::need_claim;
+            problem("ClaimStream: " + describe(e));
+        }
+    }
+}
+
+}  // namespace magcald::bridge

@@ -1,0 +1,1 @@
+magcal_module(magcal_nav)

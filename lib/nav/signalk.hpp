@@ -1,0 +1,41 @@
+#pragma once
+// Signal K delta messages (Signal K specification v1, "Delta format") carrying a heading:
+//   {"updates":[{"source":{"label":L},"timestamp":T,"values":[
+//       {"path":"navigation.headingMagnetic","value":rad},
+//       {"path":"navigation.headingTrue","value":rad},
+//       {"path":"navigation.magneticVariation","value":rad}]},
+//     {"$source":"L.<sensor>","timestamp":T,"values":[{"path":"navigation.headingMagnetic","value":rad}]}, ...]}
+// Angles in radians (headings wrapped into [0, 2π), variation east positive); a NaN value is left out,
+// and a delta with no value at all is not made. Pure formatting into a caller's fixed buffer.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string_view>
+
+namespace magcal::nav {
+
+struct SensorHeading {
+    std::string_view name;
+    double magnetic_deg;
+};
+
+struct HeadingUpdate {
+    std::string_view source;        // the source label, e.g. "magcald"
+    std::int64_t unix_ms = 0;       // when the heading was measured, ms since the epoch (UTC)
+    double magnetic_deg;            // NaN: unknown
+    double true_deg;
+    double declination_deg;
+    std::span<const SensorHeading> sensors;   // per-sensor updates; empty: none
+};
+
+// "2026-12-17T07:20:01.234Z" into out (at least 25 bytes); returns the length (24).
+std::size_t iso8601_utc(std::int64_t unix_ms, char* out, std::size_t cap);
+
+// Degrees to radians; headings wrapped into [0, 2π).
+double heading_rad(double deg);
+
+// Writes the delta (one line, no newline) into buf. Returns its length, or 0 when nothing is known or
+// it does not fit (per-sensor updates that do not fit are left out rather than the whole delta).
+std::size_t signalk_delta(const HeadingUpdate& u, char* buf, std::size_t cap);
+
+}  // namespace magcal::nav

@@ -1,0 +1,221 @@
+#!/usr/bin/env python3
+"""Test clients of magcald-bridge (plain sockets, nothing of ours): they read what the bridge sends and
+print one JSON summary line. Every NMEA line is checked independently of the bridge's code: "$", talker,
+fields, "*hh" equal to the XOR of the characters between "$" and "*", CR LF.
+
+  bridge_client.py nmea-tcp PORT SECONDS        read a TCP stream
+  bridge_client.py nmea-udp PORT SECONDS        bind 127.0.0.1:PORT, read datagrams
+  bridge_client.py signalk-udp PORT SECONDS     bind 127.0.0.1:PORT, read Signal K deltas
+  bridge_client.py fault PORT SECONDS           100 connections, never-reading clients and a garbage
+                                                sender at once, while one good client reads
+"""
+import json
+import re
+import socket
+import statistics
+import sys
+import time
+
+SENTENCE = re.compile(r"^\$([A-Z0-9]{2})(HDG|HDT|HDM),([^*]*)\*([0-9A-F]{2})\r\n$")
+
+
+def check_line(line, out):
+    m = SENTENCE.match(line)
+    if not m:
+        out["bad"].append(line)
+        return
+    body = line[1:line.index("*")]
+    x = 0
+    for c in body:
+        x ^= ord(c)
+    if "%02X" % x != m.group(4):
+        out["bad"].append(line)
+        return
+    talker, kind, fields = m.group(1), m.group(2), m.group(3).split(",")
+    out["talkers"].add(talker)
+    out["count"][kind] = out["count"].get(kind, 0) + 1
+    out["t"].setdefault(kind, []).append(time.monotonic())
+    h = fields[0]
+    if not re.fullmatch(r"\d{1,3}\.\d", h) or float(h) >= 360.0:
+        out["bad"].append(line)
+        return
+    out["values"].setdefault(kind, []).append(float(h))
+    if kind == "HDG":
+        if fields[1:3] != ["", ""] or len(fields) != 5:
+            out["bad"].append(line)
+        elif fields[3]:
+            v = float(fields[3]) * (1 if fields[4] == "E" else -1)
+            out["values"].setdefault("variation", []).append(v)
+    elif kind == "HDT" and fields[1:] != ["T"]:
+        out["bad"].append(line)
+    elif kind == "HDM" and fields[1:] != ["M"]:
+        out["bad"].append(line)
+
+
+def summary(out, seconds):
+    rates = {k: (len(t) - 1) / (t[-1] - t[0]) if len(t) > 2 and t[-1] > t[0] else 0.0 for k, t in out["t"].items()}
+    return {
+        "count": out["count"],
+        "rate_hz": rates,
+        "median": {k: statistics.median(v) for k, v in out["values"].items() if v},
+        "talkers": sorted(out["talkers"]),
+        "bad": out["bad"][:5],
+        "bad_count": len(out["bad"]),
+        "first_s": out.get("first_s"),
+        "seconds": seconds,
+    }
+
+
+def new_out():
+    return {"bad": [], "talkers": set(), "count": {}, "t": {}, "values": {}}
+
+
+def nmea_tcp(port, seconds):
+    out = new_out()
+    t0 = time.monotonic()
+    s = socket.create_connection(("127.0.0.1", port), timeout=5)
+    s.settimeout(0.2)
+    buf = b""
+    while time.monotonic() - t0 < seconds:
+        try:
+            data = s.recv(65536)
+        except socket.timeout:
+            continue
+        if not data:
+            break
+        if out.get("first_s") is None:
+            out["first_s"] = time.monotonic() - t0
+        buf += data
+        while b"\n" in buf:
+            line, buf = buf.split(b"\n", 1)
+            check_line(line.decode("ascii", "replace") + "\n", out)
+    s.close()
+    return summary(out, seconds)
+
+
+def bound_udp(port):
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    s.bind(("127.0.0.1", port))
+    s.settimeout(0.2)
+    return s
+
+
+def nmea_udp(port, seconds):
+    out = new_out()
+    s = bound_udp(port)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        try:
+            data = s.recv(65536)
+        except socket.timeout:
+            continue
+        if out.get("first_s") is None:
+            out["first_s"] = time.monotonic() - t0
+        text = data.decode("ascii", "replace")
+        if not text.endswith("\r\n") or text.count("\n") != 1:   # one sentence per datagram
+            out["bad"].append(text)
+            continue
+        check_line(text, out)
+    return summary(out, seconds)
+
+
+def signalk_udp(port, seconds):
+    s = bound_udp(port)
+    values, sources, times, bad = {}, {}, [], []
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        try:
+            data = s.recv(65536)
+        except socket.timeout:
+            continue
+        times.append(time.monotonic())
+        try:
+            d = json.loads(data)
+            for u in d["updates"]:
+                src = u.get("$source") or u["source"]["label"]
+                if not re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z", u["timestamp"]):
+                    bad.append(u["timestamp"])
+                for v in u["values"]:
+                    values.setdefault(src + " " + v["path"], []).append(float(v["value"]))
+                sources[src] = sources.get(src, 0) + 1
+        except (ValueError, KeyError, TypeError) as e:
+            bad.append("%s: %r" % (e, data[:200]))
+    rate = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 2 else 0.0
+    return {"deltas": len(times), "rate_hz": rate, "sources": sources,
+            "median": {k: statistics.median(v) for k, v in values.items()}, "bad": bad[:5], "bad_count": len(bad)}
+
+
+def fault(port, seconds):
+    """One good reader; meanwhile 100 connections at once (most refused: max 16), 8 clients that never
+    read (tiny receive buffers, so the bridge sees them stall quickly) and one that sends garbage."""
+    good = new_out()
+    g = socket.create_connection(("127.0.0.1", port), timeout=5)
+    g.settimeout(0.05)
+    stalled = []
+    for _ in range(8):
+        c = socket.socket()
+        c.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1024)
+        c.connect(("127.0.0.1", port))
+        stalled.append(c)
+    garbage = socket.create_connection(("127.0.0.1", port), timeout=5)
+    garbage.setblocking(False)
+    flood = []
+    for _ in range(100):
+        try:
+            flood.append(socket.create_connection(("127.0.0.1", port), timeout=2))
+        except OSError:
+            pass
+    t0 = time.monotonic()
+    buf = b""
+    junk = bytes(range(256)) * 16
+    while time.monotonic() - t0 < seconds:
+        try:
+            garbage.send(junk)
+        except (BlockingIOError, OSError):
+            pass
+        try:
+            data = g.recv(65536)
+            if not data:
+                break
+            buf += data
+            while b"\n" in buf:
+                line, buf = buf.split(b"\n", 1)
+                check_line(line.decode("ascii", "replace") + "\n", good)
+        except socket.timeout:
+            pass
+    # how many flood connections the bridge kept (it closes those beyond max_clients at once)
+    open_flood = 0
+    for c in flood:
+        c.settimeout(0.01)
+        try:
+            open_flood += 1 if c.recv(1, socket.MSG_PEEK) else 0
+        except socket.timeout:
+            open_flood += 1
+        except OSError:
+            pass
+    stalled_open = 0
+    for c in stalled:
+        try:
+            c.setblocking(False)
+            c.send(b"")
+            err = c.getsockopt(socket.SOL_SOCKET, socket.SO_ERROR)
+            stalled_open += 0 if err else 1
+        except OSError:
+            pass
+    out = summary(good, seconds)
+    out["flood_connected"] = len(flood)
+    out["flood_still_open"] = open_flood
+    for c in flood + stalled + [g, garbage]:
+        c.close()
+    return out
+
+
+def main():
+    mode, port, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+    fn = {"nmea-tcp": nmea_tcp, "nmea-udp": nmea_udp, "signalk-udp": signalk_udp, "fault": fault}[mode]
+    print(json.dumps(fn(port, seconds), sort_keys=True))
+
+
+if __name__ == "__main__":
+    main()
