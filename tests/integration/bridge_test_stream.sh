@@ -44,31 +44,39 @@ log "signalk udp: $(cat "$WORK/sk.json")"
 [ "$(mprop StreamClients)" = "u 1" ] || fail "StreamClients is $(mprop StreamClients) while the bridge runs (expected 1)"
 
 j() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2], {"d": d}))' "$@"; }
-[ "$(j "$WORK/tcp.json" 'd["bad_count"]')" = 0 ] || fail "malformed NMEA lines: $(j "$WORK/tcp.json" 'd["bad"]')"
-[ "$(j "$WORK/tcp.json" 'd["talkers"]')" = "['HC']" ] || fail "talkers: $(j "$WORK/tcp.json" 'd["talkers"]')"
-for k in HDG HDT HDM; do
-    r=$(j "$WORK/tcp.json" "d['rate_hz'].get('$k', 0)")
-    python3 -c "import sys; sys.exit(0 if 9 <= $r <= 11 else 1)" || fail "$k at $r Hz over TCP (expected 10)"
-done
-in_tolerance "$(j "$WORK/tcp.json" 'd["median"]["HDG"]')" "$mag" 0.1 || fail "HDG heading != Heading $mag"
-in_tolerance "$(j "$WORK/tcp.json" 'd["median"]["HDM"]')" "$mag" 0.1 || fail "HDM heading != Heading $mag"
-in_tolerance "$(j "$WORK/tcp.json" 'd["median"]["HDT"]')" "$tru" 0.1 || fail "HDT heading != TrueHeading $tru"
-in_tolerance "$(j "$WORK/tcp.json" 'd["median"]["variation"]')" "$dec" 0.1 || fail "HDG variation != Declination $dec"
-log "NMEA TCP: HDG/HDT/HDM at 10 Hz, checksums valid, values equal magcald's"
-
-[ "$(j "$WORK/sk.json" 'd["bad_count"]')" = 0 ] || fail "bad Signal K deltas: $(j "$WORK/sk.json" 'd["bad"]')"
-r=$(j "$WORK/sk.json" 'd["rate_hz"]')
-python3 -c "import sys; sys.exit(0 if 9 <= $r <= 11 else 1)" || fail "Signal K deltas at $r Hz (expected 10)"
-rad() { python3 -c "import math,sys; print(math.radians(float(sys.argv[1])))" "$1"; }
-sk() { j "$WORK/sk.json" "d['median']['$1']"; }
-in_tolerance "$(sk 'magcald navigation.headingMagnetic')" "$(rad "$mag")" 0.002 6.283185307179586 || fail "headingMagnetic"
-in_tolerance "$(sk 'magcald navigation.headingTrue')" "$(rad "$tru")" 0.002 6.283185307179586 || fail "headingTrue"
-in_tolerance "$(sk 'magcald navigation.magneticVariation')" "$(rad "$dec")" 0.002 6.283185307179586 || fail "magneticVariation"
-for s in s00 s01; do
-    v=$(sk "magcald.$s navigation.headingMagnetic") || fail "no per-sensor update of $s"
-    log "Signal K magcald.$s headingMagnetic $v rad"
-done
-log "Signal K UDP: 10 Hz, values equal magcald's within 0.002 rad, per-sensor sources present"
+python3 - "$WORK/tcp.json" "$WORK/sk.json" "$mag" "$tru" "$dec" <<'EOP' || fail "the bridge's output differs from magcald's"
+import json, math, sys
+tcp, sk = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+mag, tru, dec = map(float, sys.argv[3:6])
+bad = []
+def near(a, b, tol, m):
+    d = abs((a - b + m / 2) % m - m / 2)
+    return d <= tol
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    if not ok: bad.append(what)
+check(tcp["bad_count"] == 0, "NMEA lines well framed, checksums right: %s" % tcp["bad"])
+check(tcp["talkers"] == ["HC"], "talker HC: %s" % tcp["talkers"])
+for k in ("HDG", "HDT", "HDM"):
+    r = tcp["rate_hz"].get(k, 0)
+    check(9 <= r <= 11, "%s at %.2f Hz over TCP (10)" % (k, r))
+med = tcp["median"]
+check(near(med["HDG"], mag, 0.1, 360), "HDG %s == Heading %.3f" % (med["HDG"], mag))
+check(near(med["HDM"], mag, 0.1, 360), "HDM %s == Heading %.3f" % (med["HDM"], mag))
+check(near(med["HDT"], tru, 0.1, 360), "HDT %s == TrueHeading %.3f" % (med["HDT"], tru))
+check(near(med["variation"], dec, 0.1, 360), "HDG variation %s == Declination %.3f" % (med["variation"], dec))
+check(sk["bad_count"] == 0, "Signal K deltas parse, ISO-8601 timestamps: %s" % sk["bad"])
+check(9 <= sk["rate_hz"] <= 11, "Signal K deltas at %.2f Hz (10)" % sk["rate_hz"])
+m = sk["median"]
+for path, want in (("headingMagnetic", mag), ("headingTrue", tru), ("magneticVariation", dec)):
+    v = m.get("magcald navigation." + path, float("nan"))
+    check(near(v, math.radians(want), 0.002, 2 * math.pi), "Signal K %s %.5f rad == %.5f rad" % (path, v, math.radians(want)))
+for s in ("s00", "s01"):
+    v = m.get("magcald.%s navigation.headingMagnetic" % s)
+    check(v is not None and near(v, math.radians(mag), 0.01, 2 * math.pi), "per-sensor $source magcald.%s headingMagnetic %s rad" % (s, v))
+sys.exit(1 if bad else 0)
+EOP
+log "NMEA TCP at 10 Hz and Signal K UDP: values equal magcald's (0.1°, 0.002 rad), per-sensor sources present"
 
 # headings unknown: nothing is sent
 for s in s00 s01; do "${BUSCTL[@]}" call $NAME $MPATH/sensors/$s $SIFACE ResetCalibration || fail "ResetCalibration $s"; done
@@ -98,11 +106,14 @@ EXTRA_PIDS+=("$C3")
 start_bridge
 wait "$C3" || fail "udp client failed"
 log "udp: $(cat "$WORK/udp.json")"
-[ "$(j "$WORK/udp.json" 'd["bad_count"]')" = 0 ] || fail "malformed UDP datagrams: $(j "$WORK/udp.json" 'd["bad"]')"
-r=$(j "$WORK/udp.json" "d['rate_hz'].get('HDT', 0)")
-python3 -c "import sys; sys.exit(0 if 18 <= $r <= 22 else 1)" || fail "HDT at $r Hz over UDP (expected 20)"
-[ "$(j "$WORK/udp.json" "d['count'].get('HDM', 0)")" = 0 ] || fail "HDM sent though not configured (default HDG, HDT)"
-in_tolerance "$(j "$WORK/udp.json" 'd["median"]["HDT"]')" "$tru" 0.1 || fail "UDP HDT != TrueHeading $tru"
+python3 - "$WORK/udp.json" "$tru" <<'EOP' || fail "NMEA over UDP: $(cat "$WORK/udp.json")"
+import json, sys
+u, tru = json.load(open(sys.argv[1])), float(sys.argv[2])
+r = u["rate_hz"].get("HDT", 0)
+ok = u["bad_count"] == 0 and 18 <= r <= 22 and u["count"].get("HDM", 0) == 0 and abs((u["median"]["HDT"] - tru + 180) % 360 - 180) <= 0.1
+print("UDP: %d malformed, HDT at %.2f Hz (20), HDM %d (not configured), HDT %s vs TrueHeading %.3f" % (u["bad_count"], r, u["count"].get("HDM", 0), u["median"].get("HDT"), tru))
+sys.exit(0 if ok else 1)
+EOP
 stop_bridge
 released() { [ "$(mprop StreamClients)" = "u 0" ]; }
 wait_for 3 "StreamClients 0 after the bridge stopped" released
