@@ -3,7 +3,7 @@
 file(GLOB _magcalctl_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(magcalctl ${_magcalctl_src})
 target_include_directories(magcalctl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(magcalctl PRIVATE magcal_fit magcal_geo magcal_report magcal_model magcal_common
+target_link_libraries(magcalctl PRIVATE magcal_fit magcal_heading magcal_geo magcal_report magcal_model magcal_common
                                         CLI11::CLI11 nlohmann_json::nlohmann_json magcal_warnings magcal_sanitizers)
 # Online subcommands (cmd_online_*.cpp) talk D-Bus: sdbus-c++, and the daemon's client code if it exists.
 file(GLOB _magcalctl_online CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_online_*.cpp)

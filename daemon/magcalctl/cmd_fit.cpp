@@ -8,11 +8,60 @@
 #include "calibration_json.hpp"
 #include "cmd_field.hpp"
 #include "commands.hpp"
+#include "fit_modes.hpp"
 #include "fit_output.hpp"
 #include "geo/field_request.hpp"
 
 namespace magcald {
 namespace {
+
+// The model field for modes level/heading: --lat/--lon, or --field-norm with --inclination.
+magcal::Result<std::optional<ModeField>> mode_field(const FitArgs& args, std::string* warning) {
+    if (args.lat_deg && args.lon_deg) {
+        magcal::geo::FieldRequest q;
+        q.lat_deg = *args.lat_deg;
+        q.lon_deg = *args.lon_deg;
+        q.height_m = args.alt_m;
+        q.date = args.date.empty() ? today_utc() : args.date;
+        q.model = args.model;
+        q.model_dir = args.model_dir;
+        auto f = magcal::geo::compute_field(q);
+        if (!f) return f.error();
+        if (!f->valid && warning) *warning = f->warning;
+        return std::optional<ModeField>(ModeField{f->total_uT(), f->inclination_deg, f->declination_deg});
+    }
+    if (args.field_norm_uT && args.inclination_deg)
+        return std::optional<ModeField>(ModeField{*args.field_norm_uT, *args.inclination_deg, 0.0});
+    return std::optional<ModeField>();
+}
+
+void run_fit_mode(const FitArgs& args, const magcal::CsvSamples& samples) {
+    FitContext ctx{args.file, args.units, ""};
+    auto options = calibrator_options(args, &ctx.field_model_warning);  // validates the field arguments
+    if (!options) {
+        std::cerr << "magcalctl fit: " << options.error().message << "\n";
+        throw CLI::RuntimeError(1);
+    }
+    auto field = mode_field(args, &ctx.field_model_warning);
+    if (!field) {
+        std::cerr << "magcalctl fit: " << field.error().message << "\n";
+        throw CLI::RuntimeError(1);
+    }
+    auto text = read_text_file(args.file);
+    if (!text) {
+        std::cerr << text.error().message << "\n";
+        throw CLI::RuntimeError(1);
+    }
+    auto cols = samples.has_header ? read_mode_columns(*text, args.file, samples.xyz.size()) : ModeColumns{};
+    if (!cols) {
+        std::cerr << cols.error().message << "\n";
+        throw CLI::RuntimeError(1);
+    }
+    const ModeFitOutput out = fit_mode(args.mode, samples, *cols, *field, ctx);
+    std::cout << (args.json ? out.json + "\n" : out.text);
+    std::cout.flush();
+    if (out.rejected) throw CLI::RuntimeError(3);
+}
 
 void run_fit(const FitArgs& args) {
     auto samples = load_samples_uT(args.file, args.units, args.columns);
@@ -20,6 +69,7 @@ void run_fit(const FitArgs& args) {
         std::cerr << samples.error().message << "\n";  // "FILE:LINE: what", nothing else
         throw CLI::RuntimeError(1);
     }
+    if (args.mode != "sphere") return run_fit_mode(args, *samples);
     FitContext ctx{args.file, args.units, ""};
     auto options = calibrator_options(args, &ctx.field_model_warning);
     if (!options) {
@@ -114,6 +164,13 @@ void register_fit_command(CLI::App& app) {
     cmd->add_option("file", a->file, "CSV of raw samples: header optional, # comments, columns x,y,z or mx,my,mz")->required();
     add_fit_options(*cmd, *a);
     cmd->add_flag("--json", a->json, "print one JSON object (issue 2 keys) instead of text");
+    cmd->add_option("--mode", a->mode,
+                    "sphere (default: a full sweep), level (full turns about the vertical) or heading (holds at the "
+                    "headings of a heading_deg column)")
+        ->check(CLI::IsMember({"sphere", "level", "heading"}));
+    cmd->add_option("--inclination", a->inclination_deg,
+                    "model inclination in degrees (positive down), with --field-norm, for modes level and heading")
+        ->check(CLI::Range(-90.0, 90.0));
     cmd->footer("Exit codes: 0 good or poor, 3 rejected (output still printed), 1 bad file or arguments.");
     cmd->callback([a] { run_fit(*a); });
 }

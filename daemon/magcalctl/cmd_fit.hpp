@@ -35,6 +35,9 @@ struct FitArgs {
     std::string date;  // default: today (UTC)
     std::string model = "wmm2025";
     std::string model_dir;
+    // Modes for platforms that cannot tumble (fit_modes.hpp): sphere (default), level, heading.
+    std::string mode = "sphere";
+    std::optional<double> inclination_deg;  // with --field-norm, for modes level and heading
 };
 
 // Adds the options shared by `fit` and `report` (method, field norm, units, columns, location) to cmd.
