@@ -48,6 +48,34 @@
       <arg type="as" name="sensors" direction="in"/>
     </method>
 
+    <!-- Start a calibration in a mode. sensors: as StartCalibration. options (every key optional):
+           "mode" (s): "sphere" (the full sweep, the default; StartCalibration means this), "level" (one or
+                  more slow full turns about the vertical, level or at the tilt given with SetAttitude; ends by
+                  itself once the heading circle is covered: a full turn with no gap over 30°), or "heading"
+                  (the platform held still at headings the user knows; see NextHeading);
+           "heading_deg" (d, mode "heading"): the heading held now (true when [location] gives a declination,
+                  else magnetic); AcceptCalibration records it unless NextHeading recorded a hold first;
+           "timeout_s" (u, ≥ 1): instead of [calibration] timeout_s.
+         A level result determines the horizontal hard and soft iron and (from the model's vertical field) the
+         z offset; a previous sphere calibration's z terms are kept. Each sensor's Determined names what the
+         data determined.
+         Errors: InvalidArgument (an unknown key, a wrong type, an unknown mode, heading_deg outside mode
+         "heading", timeout_s 0, mode "heading" without a model field), and those of StartCalibration. -->
+    <method name="StartCalibrationWithOptions">
+      <arg type="as" name="sensors" direction="in"/>
+      <arg type="a{sv}" name="options" direction="in"/>
+    </method>
+
+    <!-- Mode "heading": records the current still period (the last 64 samples) of every sensor as a hold at
+         heading_deg (degrees, true or magnetic as for "heading_deg"), then collects the next hold. After the
+         last hold, AcceptCalibration fits the holds and applies the result. One hold gives the bias; two or
+         more far apart (≥ 60°) the horizontal soft iron too.
+         Errors: NotRunning (no calibration collecting), NotAllowed (another mode; too few samples yet; the
+         platform is not still), InvalidArgument (not finite), AccessDenied. -->
+    <method name="NextHeading">
+      <arg type="d" name="heading_deg" direction="in"/>
+    </method>
+
     <!-- Cancel the running sweep; every sensor keeps the calibration in force before it.
          Errors: NotRunning, AccessDenied. -->
     <method name="CancelCalibration"/>
@@ -153,6 +181,16 @@
 
     <!-- Progress of the running (or last) sweep, 0..1 (the slowest selected sensor's progress). 0 when idle. -->
     <property name="CalibrationProgress" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Mode of the running (or last) calibration: "sphere", "level" or "heading"; "" before the first. -->
+    <property name="CalibrationMode" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Mode "heading": the headings (degrees) of the holds recorded so far, in order; empty otherwise. -->
+    <property name="CalibrationHeadingDone" type="ad" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 

@@ -145,6 +145,44 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
+    <!-- Mode of the calibration in force (or of the finished sweep result not yet accepted): "sphere", "level"
+         or "heading"; "" when uncalibrated. -->
+    <property name="CalibrationMode" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- The parameters the calibration's data determined: "bx", "by", "bz", "a_xx", "a_xy", "a_yy", "a_xz",
+         "a_yz", "a_zz" (A in the sensor's level frame); the others were kept from a previous sphere
+         calibration or assumed (z gain 1, z cross terms 0). Empty for a sphere calibration (all determined)
+         and when uncalibrated. -->
+    <property name="Determined" type="as" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- The compass deviation after calibration, (heading, deviation) in degrees every 15° of the reference
+         heading (bins without data left out): compass heading − reference. Known only against reference
+         headings (mode "heading"); empty when unknown. -->
+    <property name="Deviation" type="a(dd)" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Archibald Smith's coefficients A, B, C, D, E (degrees) of Deviation:
+         δ(ψ) = A + B sinψ + C cosψ + D sin2ψ + E cos2ψ; empty when unknown (fewer than 5 headings). -->
+    <property name="DeviationCoefficients" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- The deviation before the calibration (through the calibration in force before it; for mode "level"
+         as the fitted model predicts it), as Deviation; empty when unknown. -->
+    <property name="DeviationBefore" type="a(dd)" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- Smith's A–E (degrees) of DeviationBefore; empty when unknown. -->
+    <property name="DeviationCoefficientsBefore" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
     <!-- Configured output rate, Hz. -->
     <property name="RateHz" type="d" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>

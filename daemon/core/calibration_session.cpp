@@ -4,6 +4,8 @@
 // samples of all sensors (equal lockstep stamps) are kept, thinned, for the inter-sensor alignment.
 #include "calibration_session.hpp"
 
+#include "calibration_modes.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -97,10 +99,12 @@ public:
         }
         state_ = runs_.empty() ? SweepState::failed : SweepState::collecting;
         if (runs_.empty()) failure_ = "no sensors selected";
+        if (options_.mode != "sphere") modes_.emplace(sensors_, options_);
     }
 
     void add(std::size_t index, std::int64_t t_ns, const magcal::Vec3& raw) {
         if (state_ != SweepState::collecting || index >= runs_.size() || !raw.allFinite()) return;
+        if (modes_) return modes_->add(index, t_ns, raw);
         SensorRun& r = runs_[index];
         ++r.seen;
         collect_epoch(index, t_ns, raw);
@@ -125,6 +129,7 @@ public:
         if (state_ != SweepState::collecting) return false;
         bool all_done = true;
         for (const SensorRun& r : runs_) all_done = all_done && done(r);
+        if (modes_) return tick_mode(now_ns);
         if (all_done) {
             finish_now(false);
             return true;
@@ -151,7 +156,7 @@ public:
         results_.clear();
         int fitted = 0;
         for (SensorRun& r : runs_) {
-            results_.push_back(final_fit(r));
+            results_.push_back(modes_ ? fit_mode(r) : final_fit(r));
             fitted += results_.back().fitted;
         }
         run_alignment();
@@ -180,6 +185,7 @@ public:
     }
 
     double progress_of(const SensorRun& r) const {
+        if (modes_ && state_ == SweepState::collecting) return modes_->progress(static_cast<std::size_t>(&r - runs_.data()));
         if (state_ != SweepState::collecting) return state_ == SweepState::fitted || state_ == SweepState::accepted ? 1.0 : progress_at_end(r);
         const double s = std::min(1.0, double(r.retained.size()) / std::max(1, options_.thresholds.min_samples));
         const double c = options_.thresholds.min_coverage > 0 ? std::min(1.0, r.grid.fraction() / options_.thresholds.min_coverage) : 1.0;
@@ -201,6 +207,30 @@ public:
     std::vector<double> final_progress_;
 
     double elapsed_s(std::int64_t now_ns) const { return (now_ns - start_ns_) * 1e-9; }
+
+    std::optional<ModeCollector> modes_;   // modes level and heading
+
+    bool tick_mode(std::int64_t now_ns) {
+        bool all_done = true;
+        for (std::size_t i = 0; i < runs_.size(); ++i) all_done = all_done && modes_->done(i);
+        if (all_done) {
+            finish_now(false);
+            return true;
+        }
+        if (elapsed_s(now_ns) < options_.thresholds.timeout_s) return false;
+        std::string why = fmt::format("timed out after {:.0f} s:", options_.thresholds.timeout_s);
+        for (std::size_t i = 0; i < runs_.size(); ++i)
+            if (!modes_->done(i)) why += modes_->not_done(i) + ";";
+        why.pop_back();
+        failure_ = why;
+        finish_now(true);
+        return true;
+    }
+
+    SweepResult fit_mode(const SensorRun& r) {
+        final_progress_.push_back(modes_->progress(static_cast<std::size_t>(&r - runs_.data())));
+        return modes_->fit(static_cast<std::size_t>(&r - runs_.data()), start_ns_);
+    }
 
 private:
     void live_refit(SensorRun& r, std::int64_t t_ns) {
@@ -371,6 +401,12 @@ std::vector<SweepSensorProgress> CalibrationSession::sensor_progress() const {
         p.coverage = r.grid.fraction();
         p.progress = impl_->progress_of(r);
         p.done = impl_->state_ == SweepState::collecting ? impl_->done(r) : p.progress >= 1.0;
+        if (impl_->modes_) {
+            impl_->modes_->fill_progress(out.size(), p);
+            if (impl_->state_ != SweepState::collecting) p.progress = impl_->progress_of(r);
+            out.push_back(std::move(p));
+            continue;
+        }
         for (const magcal::MissingRegion& m : r.grid.missing_regions()) p.missing_regions.push_back(m.phrase);
         out.push_back(std::move(p));
     }
@@ -384,5 +420,19 @@ std::optional<std::size_t> CalibrationSession::index_of(const std::string& name)
     return std::nullopt;
 }
 double CalibrationSession::elapsed_s(std::int64_t now_ns) const { return impl_->elapsed_s(now_ns); }
+const std::string& CalibrationSession::mode() const { return impl_->options_.mode; }
+void CalibrationSession::set_gravity(const std::optional<magcal::Vec3>& g) {
+    if (impl_->modes_) impl_->modes_->set_gravity(g);
+}
+magcal::Status CalibrationSession::next_heading(double heading_deg) {
+    if (impl_->state_ != SweepState::collecting)
+        return magcal::Status::fail("not_running", "no calibration is collecting; start one in mode heading first");
+    if (!impl_->modes_)
+        return magcal::Status::fail("not_allowed", "NextHeading belongs to mode heading; this calibration is mode sphere");
+    return impl_->modes_->next_heading(heading_deg);
+}
+std::vector<double> CalibrationSession::headings_done() const {
+    return impl_->modes_ ? impl_->modes_->headings_done() : std::vector<double>{};
+}
 
 }  // namespace magcald

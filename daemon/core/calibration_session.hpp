@@ -7,13 +7,16 @@
 // sensor meets min_samples and min_coverage, or fails with a reason at timeout_s. After a sweep of
 // several sensors, the inter-sensor alignment (Wahba, lib/heading) runs on simultaneous samples.
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "common/types.hpp"
+#include "common/result.hpp"
 #include "config.hpp"
+#include "heading/deviation.hpp"
 #include "model/calibration.hpp"
 #include "store.hpp"
 
@@ -28,6 +31,10 @@ struct SweepSensor {
     // Centre for the sample directions until the first live fit: the bias in force, else zero. Never the
     // data's own mean, which on a still platform would turn noise into "directions".
     magcal::Vec3 prior_bias_uT = magcal::Vec3::Zero();
+    // Modes level/heading: the calibration in force (identity when none) and, when it came from a sphere
+    // sweep, that one (a level result keeps its z terms).
+    magcal::Calibration current = magcal::Calibration::identity();
+    std::optional<magcal::Calibration> previous_sphere;
 };
 
 struct SweepSensorProgress {
@@ -38,6 +45,9 @@ struct SweepSensorProgress {
     double progress = 0.0;      // 0..1: min of samples/min_samples and coverage/min_coverage
     std::vector<std::string> missing_regions;   // e.g. "up", "down-north-east" (human direction names)
     bool done = false;          // thresholds met
+    // Mode level: the heading circle (NaN otherwise).
+    double heading_max_gap_deg = std::numeric_limits<double>::quiet_NaN();
+    double heading_turned_deg = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct SweepResult {
@@ -59,12 +69,20 @@ struct SweepResult {
     std::vector<double> sample_t_s;
     // Cramér–Rao covariance of the fit (lib/fit/uncertainty.hpp), over samples_uT; none when undetermined.
     std::optional<FitCovariance> covariance;
+    // The calibration mode (sphere | level | heading), the parameters the data determined, those kept
+    // from the previous sphere calibration, and the deviation card (modes level and heading).
+    std::string mode = "sphere";
+    std::vector<std::string> determined, kept;
+    std::optional<magcal::DeviationTable> deviation;
 };
 
 struct SweepOptions {
     CalibrationConfig thresholds;
     double field_norm_uT = 0.0;          // Hm; 0 = estimate from the fit
     std::string field_norm_source = "given";   // given | model (reported in the results)
+    std::string mode = "sphere";         // sphere | level | heading (calibration_modes.hpp)
+    double inclination_deg = std::numeric_limits<double>::quiet_NaN();   // of the model field (level, heading)
+    double declination_deg = std::numeric_limits<double>::quiet_NaN();   // NaN: headings are magnetic
 };
 
 class CalibrationSession {
@@ -92,6 +110,12 @@ public:
     const std::vector<SweepSensor>& sensors() const;
     std::optional<std::size_t> index_of(const std::string& name) const;
     double elapsed_s(std::int64_t now_ns) const;
+
+    // Modes level/heading (calibration_modes.hpp).
+    const std::string& mode() const;
+    void set_gravity(const std::optional<magcal::Vec3>& gravity_platform);   // SetAttitude while collecting
+    magcal::Status next_heading(double heading_deg);   // mode heading; not_allowed in other modes
+    std::vector<double> headings_done() const;
 
     class Impl;
 private:

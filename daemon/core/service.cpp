@@ -56,6 +56,21 @@ namespace {
 
 const Vec3 kNaN3 = Vec3::Constant(kNaN);
 
+// The deviation card as the D-Bus properties and the store carry it: (heading, deviation) for every 15°
+// bin with data and Smith's A–E, after calibration (known only against reference headings: mode heading)
+// and before (for mode level predicted by the fitted model). Empty when unknown.
+void fill_deviation(const magcal::DeviationTable& t, DeviationCard& c) {
+    c = DeviationCard{};
+    for (int i = 0; i < magcal::kDeviationBins; ++i) {
+        const double h = t.heading_deg[std::size_t(i)];
+        if (std::isfinite(t.after_deg[std::size_t(i)])) c.after.emplace_back(h, t.after_deg[std::size_t(i)]);
+        if (std::isfinite(t.before_deg[std::size_t(i)])) c.before.emplace_back(h, t.before_deg[std::size_t(i)]);
+    }
+    if (t.after_coefficients.valid()) c.after_coefficients.assign(t.after_coefficients.abcde.begin(), t.after_coefficients.abcde.end());
+    if (t.before_coefficients.valid())
+        c.before_coefficients.assign(t.before_coefficients.abcde.begin(), t.before_coefficients.abcde.end());
+}
+
 std::string iso_utc(std::chrono::system_clock::time_point t) {
     std::time_t tt = std::chrono::system_clock::to_time_t(t);
     std::tm tm{};
@@ -167,7 +182,8 @@ public:
     }
 
     // ---- commands ----
-    Status start_calibration(const std::vector<std::string>& names) {
+    Status start_calibration(const std::vector<std::string>& names, const CalibrationRequest& req = {}) {
+        if (Status st = check_request(req); !st) return st;
         if (session_ && session_->state() == SweepState::collecting)
             return Status::fail(errc::already_running, fmt::format("a calibration sweep is already running ({:.0f}% done); cancel it first",
                                                                    100 * session_->progress()));
@@ -189,12 +205,14 @@ public:
         for (const Sensor* s : chosen)
             // The configured mounting only: the sweep re-estimates the alignment on top of it from scratch
             // (the new calibration's symmetric root brings its own small rotation).
-            list.push_back({s->config.name, s->config.mounting, s->record ? s->record->calibration.bias_uT : Vec3::Zero()});
+            list.push_back(sweep_sensor(*s));
         SweepOptions opt;
         opt.thresholds = config_.calibration;
+        apply_request(req, opt);
         opt.field_norm_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
         opt.field_norm_source = field_.source.empty() ? "given" : field_.source;
         session_ = std::make_unique<CalibrationSession>(std::move(list), opt, options_.clock->monotonic_ns());
+        session_->set_gravity(gravity_);
         accepted_.clear();
         std::vector<std::string> n;
         for (const Sensor* s : chosen) n.push_back(s->config.name);
@@ -203,6 +221,61 @@ public:
         update_active();
         return {};
     }
+
+    // ---- modes level and heading ----
+    Status check_request(const CalibrationRequest& req) const {
+        if (req.mode != "sphere" && req.mode != "level" && req.mode != "heading")
+            return Status::fail(errc::invalid_argument, fmt::format("unknown calibration mode '{}' (sphere, level or heading)", req.mode));
+        if (req.heading_deg && (req.mode != "heading" || !std::isfinite(*req.heading_deg)))
+            return Status::fail(errc::invalid_argument, "heading_deg is a finite number of degrees and belongs to mode heading");
+        if (req.timeout_s && !(*req.timeout_s > 0))
+            return Status::fail(errc::invalid_argument, "timeout_s must be at least 1 second");
+        if (req.mode == "heading" && !(std::isfinite(field_.norm_uT) && std::isfinite(field_.inclination_deg)))
+            return Status::fail(errc::invalid_argument, "mode heading needs the model field: configure [location] so magcald knows "
+                                                        "the field's direction");
+        return {};
+    }
+
+    SweepSensor sweep_sensor(const Sensor& s) const {
+        SweepSensor out{s.config.name, s.config.mounting, s.record ? s.record->calibration.bias_uT : Vec3::Zero()};
+        if (s.record) {
+            out.current = s.record->calibration;
+            if (s.record->provenance.mode == "sphere") out.previous_sphere = s.record->calibration;
+        }
+        return out;
+    }
+
+    void apply_request(const CalibrationRequest& req, SweepOptions& opt) {
+        opt.mode = req.mode;
+        if (req.timeout_s) opt.thresholds.timeout_s = *req.timeout_s;
+        opt.inclination_deg = field_.inclination_deg;
+        opt.declination_deg = field_.declination_deg;
+        pending_heading_ = req.heading_deg;
+    }
+
+    Status next_heading(double heading_deg) {
+        if (!session_ || session_->state() != SweepState::collecting)
+            return Status::fail(errc::not_running, "no calibration is collecting; start one in mode heading first");
+        Status st = session_->next_heading(heading_deg);
+        if (st) manager_changed_ = true;
+        return st;
+    }
+
+    // AcceptCalibration ends a collecting heading calibration: the start option's heading (when NextHeading
+    // has not recorded a hold yet) is recorded first, then the holds are fitted.
+    Status finish_heading_mode() {
+        if (pending_heading_ && session_->headings_done().empty())
+            if (Status st = session_->next_heading(*pending_heading_); !st) return st;
+        if (session_->headings_done().empty())
+            return Status::fail(errc::not_allowed, "no heading hold was recorded; call NextHeading at each heading first");
+        session_->finish();
+        for (const SweepSensor& s : session_->sensors()) changed_.insert(s.name);
+        manager_changed_ = true;
+        update_active();
+        return {};
+    }
+
+    std::optional<double> pending_heading_;
 
     Status cancel_calibration() {
         if (!session_ || (session_->state() != SweepState::collecting && session_->state() != SweepState::fitted))
@@ -216,6 +289,8 @@ public:
     }
 
     Status accept_calibration(const std::vector<std::string>& names, bool force) {
+        if (session_ && session_->state() == SweepState::collecting && session_->mode() == "heading")
+            if (Status st = finish_heading_mode(); !st) return st;
         if (!session_ || (session_->state() != SweepState::fitted && session_->state() != SweepState::accepted)) {
             if (session_ && session_->state() == SweepState::collecting)
                 return Status::fail(errc::not_running, "the sweep is still collecting; wait until it has finished (or cancel it)");
@@ -367,6 +442,7 @@ public:
         if (!g.allFinite()) return Status::fail(errc::invalid_argument, "the gravity vector must be three finite numbers");
         if (g.isZero()) gravity_.reset();
         else gravity_ = g;
+        if (session_) session_->set_gravity(gravity_);
         manager_changed_ = true;
         return {};
     }
@@ -537,6 +613,9 @@ public:
             const auto now_s = std::chrono::duration_cast<std::chrono::seconds>(options_.clock->wall().time_since_epoch()).count();
             v.calibration_age_s = static_cast<double>(now_s - s.record->provenance.time_unix_s);
             v.alignment_deg = s.record->alignment ? s.record->alignment->angle_deg : kNaN;
+            v.calibration_mode = s.record->provenance.mode;
+            v.determined = s.record->provenance.determined;
+            v.deviation = s.record->provenance.deviation;
         } else {
             v.sigma_uT = kNaN;
             v.calibration_age_s = kNaN;
@@ -555,6 +634,10 @@ public:
                     v.verdict = r.verdict;
                     v.reasons = r.reasons;
                     v.coverage = r.coverage;
+                    v.calibration_mode = r.mode;
+                    v.determined = r.determined;
+                    v.deviation = DeviationCard{};
+                    if (r.deviation) fill_deviation(*r.deviation, v.deviation);
                 }
             }
         }
@@ -577,6 +660,8 @@ public:
             m.calibration_failure = session_->failure_reason();
             m.calibration_progress = session_->progress();
             for (const SweepSensor& s : session_->sensors()) m.calibration_sensors.push_back(s.name);
+            m.calibration_mode = session_->mode();
+            m.calibration_heading_done = session_->headings_done();
         }
         m.field_norm_uT = field_.norm_uT;
         m.declination_deg = field_.declination_deg;
@@ -886,6 +971,9 @@ private:
         p.forced = forced;
         p.software_version = options_.software_version;
         p.sensor = identity_of(s.config);
+        p.mode = r.mode;
+        p.determined = r.determined;
+        if (r.deviation) fill_deviation(*r.deviation, p.deviation);
         rec.alignment = r.alignment;
         rec.covariance = r.covariance;
         // A sweep of this sensor alone cannot align it to the array: the last alignment stays valid
@@ -940,6 +1028,10 @@ Service::~Service() = default;
 std::vector<std::string> Service::start() { return impl_->start(); }
 void Service::stop() { impl_->stop(); }
 Status Service::start_calibration(const std::vector<std::string>& names) { return impl_->start_calibration(names); }
+Status Service::start_calibration(const std::vector<std::string>& names, const CalibrationRequest& request) {
+    return impl_->start_calibration(names, request);
+}
+Status Service::next_heading(double heading_deg) { return impl_->next_heading(heading_deg); }
 Status Service::cancel_calibration() { return impl_->cancel_calibration(); }
 Status Service::accept_calibration(const std::vector<std::string>& names, bool force) { return impl_->accept_calibration(names, force); }
 Status Service::import_calibration(const std::string& name, const magcal::Calibration& c, const std::string& source, bool force) {

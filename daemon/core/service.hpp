@@ -31,6 +31,7 @@
 #include "common/types.hpp"
 #include "config.hpp"
 #include "sensor_counters.hpp"
+#include "store.hpp"
 #include "model/calibration.hpp"
 
 namespace magcald {
@@ -95,6 +96,11 @@ struct SensorView {
     std::string fault;                          // last error text when faulted (or storage problem)
     SensorCounters counters;
     bool realtime = false;                      // its bus worker runs with a real-time priority
+    // The calibration in force: its mode (sphere|level|heading, "" when uncalibrated), the parameters its
+    // data determined and its deviation card (store.hpp). A finished, not yet accepted sweep shows its own.
+    std::string calibration_mode;
+    std::vector<std::string> determined;
+    DeviationCard deviation;
 };
 
 struct ManagerView {
@@ -112,6 +118,17 @@ struct ManagerView {
     std::vector<std::string> sensors;           // names, config order (sorted)
     std::uint64_t dropped_events = 0;           // queue overruns (the loop fell behind)
     std::string field_warning;                  // e.g. outside the model's validity
+    std::string calibration_mode;               // of the running/last sweep ("" before the first)
+    std::vector<double> calibration_heading_done;   // mode heading: the holds recorded so far
+};
+
+// StartCalibrationWithOptions: mode sphere (the full sweep), level (full turns about the vertical) or
+// heading (holds at known headings; heading_deg: the heading held now, recorded by AcceptCalibration
+// unless NextHeading recorded it). timeout_s: instead of [calibration] timeout_s.
+struct CalibrationRequest {
+    std::string mode = "sphere";
+    std::optional<double> heading_deg;
+    std::optional<double> timeout_s;
 };
 
 // One acquisition cycle of one root bus: every sensor read at the same deadline.
@@ -171,6 +188,12 @@ public:
 
     // ---- commands (errors: see errc) ----
     magcal::Status start_calibration(const std::vector<std::string>& names);   // empty = all enabled
+    // invalid_argument: unknown mode, heading_deg outside mode heading or not finite, timeout_s 0, mode
+    // heading without a model field (no [location] or no inclination).
+    magcal::Status start_calibration(const std::vector<std::string>& names, const CalibrationRequest& request);
+    // Mode heading: records the current still period of every sensor at heading_deg. not_running without a
+    // collecting sweep; not_allowed in another mode or when the platform is not still.
+    magcal::Status next_heading(double heading_deg);
     magcal::Status cancel_calibration();
     // Applies and stores the fitted results of `names` (empty = all of the sweep). good: accepted;
     // poor: only with force; rejected: never (not_allowed). Every named result is checked first: if one

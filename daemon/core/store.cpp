@@ -65,6 +65,13 @@ json record_json(const CalibrationRecord& r) {
         {"origin", p.origin},
     };
     if (!p.import_source.empty()) prov["import_source"] = p.import_source;
+    prov["mode"] = p.mode;
+    if (!p.determined.empty()) prov["determined"] = p.determined;
+    if (!p.deviation.after.empty() || !p.deviation.before.empty())
+        prov["deviation"] = {{"after", p.deviation.after},
+                             {"before", p.deviation.before},
+                             {"coefficients", p.deviation.after_coefficients},
+                             {"coefficients_before", p.deviation.before_coefficients}};
     if (p.lat_deg && p.lon_deg) {
         prov["location"] = {{"lat_deg", *p.lat_deg}, {"lon_deg", *p.lon_deg}, {"alt_m", p.alt_m.value_or(0.0)}};
     } else {
@@ -142,6 +149,47 @@ magcal::Mat3 mat(const json& v, const std::string& where) {
     return m;
 }
 
+// The optional keys of the calibration modes: mode, determined, deviation {after, before, coefficients,
+// coefficients_before}.
+void read_mode_keys(const json& pj, const std::string& pw, Provenance& p) {
+    if (pj.contains("mode")) {
+        p.mode = str(pj, "mode", pw);
+        if (p.mode != "sphere" && p.mode != "level" && p.mode != "heading") throw Bad{pw + ".mode is not sphere, level or heading"};
+    }
+    if (auto it = pj.find("determined"); it != pj.end()) {
+        if (!it->is_array()) throw Bad{pw + ".determined is not an array"};
+        for (const json& s : *it) {
+            if (!s.is_string()) throw Bad{pw + ".determined has a non-string"};
+            p.determined.push_back(s.get<std::string>());
+        }
+    }
+    auto it = pj.find("deviation");
+    if (it == pj.end()) return;
+    const std::string dw = pw + ".deviation";
+    auto card = [&](const char* key, std::vector<std::pair<double, double>>& out) {
+        const json& a = member(*it, key, dw);
+        if (!a.is_array() || a.size() > 24) throw Bad{dw + "." + key + " is not an array of at most 24 pairs"};
+        for (const json& e : a) {
+            if (!e.is_array() || e.size() != 2 || !e[0].is_number() || !e[1].is_number() ||
+                !std::isfinite(e[0].get<double>()) || !std::isfinite(e[1].get<double>()))
+                throw Bad{dw + "." + key + " has an entry that is not [heading, deviation]"};
+            out.emplace_back(e[0].get<double>(), e[1].get<double>());
+        }
+    };
+    auto coefficients = [&](const char* key, std::vector<double>& out) {
+        const json& a = member(*it, key, dw);
+        if (!a.is_array() || (a.size() != 0 && a.size() != 5)) throw Bad{dw + "." + key + " is not 0 or 5 numbers"};
+        for (const json& e : a) {
+            if (!e.is_number() || !std::isfinite(e.get<double>())) throw Bad{dw + "." + key + " has a non-finite element"};
+            out.push_back(e.get<double>());
+        }
+    };
+    card("after", p.deviation.after);
+    card("before", p.deviation.before);
+    coefficients("coefficients", p.deviation.after_coefficients);
+    coefficients("coefficients_before", p.deviation.before_coefficients);
+}
+
 CalibrationRecord record_from(const json& j, const std::string& where) {
     CalibrationRecord r;
     r.calibration.bias_uT = vec(member(j, "bias_uT", where), where + ".bias_uT");
@@ -202,6 +250,7 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
         if (p.origin != "sweep" && p.origin != "import") throw Bad{pw + ".origin is not sweep or import"};
     }
     if (pj.contains("import_source")) p.import_source = str(pj, "import_source", pw);
+    read_mode_keys(pj, pw, p);
 
     if (auto it = j.find("alignment"); it != j.end() && !it->is_null()) {
         Alignment a;

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -50,6 +51,18 @@ struct Provenance {
     // ImportCalibration; samples/coverage/conditioning are then 0). Files without the key: "sweep".
     std::string origin = "sweep";
     std::string import_source;       // for origin "import": what the client named (a file name), may be empty
+    // The calibration mode (sphere | level | heading; files without the key: sphere), the parameters the
+    // data determined (empty: all of them, for sphere) and the deviation card (optional keys).
+    std::string mode = "sphere";
+    std::vector<std::string> determined;
+    DeviationCard deviation;
+};
+
+// A compass deviation card: (heading, deviation) in degrees every 15° (bins with data only) and Smith's
+// A–E, after and before the calibration; empty when unknown (heading/deviation.hpp).
+struct DeviationCard {
+    std::vector<std::pair<double, double>> after, before;
+    std::vector<double> after_coefficients, before_coefficients;
 };
 
 // Inter-sensor alignment (Wahba) estimated after a multi-sensor sweep, on top of the configured mounting.

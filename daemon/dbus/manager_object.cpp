@@ -55,6 +55,12 @@ ChangeTracker::Snapshot ManagerObject::snapshot() {
             {"CalibrationState", m.calibration_state},
             {"CalibrationProgress", fp(m.calibration_progress)},
             {"CalibrationSensors", fp(m.calibration_sensors)},
+            {"CalibrationMode", m.calibration_mode},
+            {"CalibrationHeadingDone", [&] {
+                 std::string s;
+                 for (double h : m.calibration_heading_done) s += fp(h) + ',';
+                 return s;
+             }()},
             {"CalibrationMessage", m.calibration_failure},
             {"FieldNorm", fp(m.field_norm_uT)},
             {"Location", [&] {

@@ -37,6 +37,11 @@ private:
     void ImportCalibration(const std::string& sensor, const std::vector<double>& bias, const std::vector<double>& correction,
                            const double& field_norm, const double& sigma, const std::string& source, const bool& force) override;
     void SetAttitude(const double& x, const double& y, const double& z) override;
+    void StartCalibrationWithOptions(const std::vector<std::string>& sensors,
+                                     const std::map<std::string, sdbus::Variant>& options) override;
+    void NextHeading(const double& heading_deg) override;
+    std::string CalibrationMode() override;
+    std::vector<double> CalibrationHeadingDone() override;
     void ClaimStream() override;
     void ReleaseStream() override;
     std::string Version() override;

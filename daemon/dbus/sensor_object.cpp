@@ -40,6 +40,15 @@ const SensorView& SensorObject::view() {
     return v ? *v : gone_;
 }
 
+namespace {
+std::string deviation_fp(const std::vector<std::pair<double, double>>& c, const std::vector<double>& k) {
+    std::string s;
+    for (const auto& [h, d] : c) s += fp(h) + ':' + fp(d) + ';';
+    for (double x : k) s += fp(x) + ',';
+    return s;
+}
+}  // namespace
+
 ChangeTracker::Snapshot SensorObject::snapshot() {
     const SensorView& v = view();
     const SweepReport* r = ctx_.sweep_report(name_);
@@ -65,6 +74,12 @@ ChangeTracker::Snapshot SensorObject::snapshot() {
             {"SampleCount", fp(static_cast<unsigned long long>(v.counters.samples))},
             {"MissedDeadlines", fp(static_cast<unsigned long long>(v.counters.missed_deadlines))},
             {"RealTime", fp(v.realtime)},
+            {"CalibrationMode", v.calibration_mode},
+            {"Determined", fp(v.determined)},
+            {"Deviation", deviation_fp(v.deviation.after, v.deviation.after_coefficients)},
+            {"DeviationCoefficients", deviation_fp({}, v.deviation.after_coefficients)},
+            {"DeviationBefore", deviation_fp(v.deviation.before, {})},
+            {"DeviationCoefficientsBefore", deviation_fp({}, v.deviation.before_coefficients)},
             {"ErrorCounts", fp(static_cast<unsigned long long>(v.counters.errors + v.counters.overflows +
                                                                  v.counters.not_ready + v.counters.stuck +
                                                                  v.counters.faults + v.counters.recoveries))}};
@@ -216,6 +231,39 @@ std::map<std::string, uint64_t> SensorObject::ErrorCounts() {
                                                {"faults", c.faults},
                                                {"recoveries", c.recoveries}};
     });
+}
+
+}  // namespace magcald::dbus
+
+// ---- calibration modes (level, heading) ----
+
+namespace magcald::dbus {
+
+namespace {
+std::vector<sdbus::Struct<double, double>> card(const std::vector<std::pair<double, double>>& c) {
+    std::vector<sdbus::Struct<double, double>> out;
+    for (const auto& [h, d] : c) out.emplace_back(h, d);
+    return out;
+}
+}  // namespace
+
+std::string SensorObject::CalibrationMode() {
+    return guarded("CalibrationMode", [&] { return view().calibration_mode; });
+}
+std::vector<std::string> SensorObject::Determined() {
+    return guarded("Determined", [&] { return view().determined; });
+}
+std::vector<sdbus::Struct<double, double>> SensorObject::Deviation() {
+    return guarded("Deviation", [&] { return card(view().deviation.after); });
+}
+std::vector<double> SensorObject::DeviationCoefficients() {
+    return guarded("DeviationCoefficients", [&] { return view().deviation.after_coefficients; });
+}
+std::vector<sdbus::Struct<double, double>> SensorObject::DeviationBefore() {
+    return guarded("DeviationBefore", [&] { return card(view().deviation.before); });
+}
+std::vector<double> SensorObject::DeviationCoefficientsBefore() {
+    return guarded("DeviationCoefficientsBefore", [&] { return view().deviation.before_coefficients; });
 }
 
 }  // namespace magcald::dbus

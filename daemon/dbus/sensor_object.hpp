@@ -54,6 +54,12 @@ private:
     uint64_t MissedDeadlines() override;
     bool RealTime() override;
     std::map<std::string, uint64_t> ErrorCounts() override;
+    std::string CalibrationMode() override;
+    std::vector<std::string> Determined() override;
+    std::vector<sdbus::Struct<double, double>> Deviation() override;
+    std::vector<double> DeviationCoefficients() override;
+    std::vector<sdbus::Struct<double, double>> DeviationBefore() override;
+    std::vector<double> DeviationCoefficientsBefore() override;
 
     std::string name_;
     Context& ctx_;
