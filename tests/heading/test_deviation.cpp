@@ -28,7 +28,8 @@ TEST(Deviation, SmithCoefficientsRecoveredToFiveHundredths) {
 
 TEST(Deviation, TableEvery15DegreesBeforeAndAfter) {
     // Compass reads ψ + δ(ψ) before, ψ + 0.1° after. Known answers: bins at 0, 15, …, 345; bin 90° holds
-    // δ(90°) within 0.02°; after-table 0.1° everywhere; Smith A after = 0.1; max before = max |δ| of the bins.
+    // δ(90°) within 0.02°; after-table 0.1° everywhere; Smith A after = 0.1; max before = max |δ| within
+    // 0.1° (bin means over ±7.5° shave the peak by ~1%).
     const SmithCoefficients truth{{0.0, 5.0, 2.0, 0.0, 0.0}};
     DeviationAccumulator acc;
     for (double d = 0; d < 360; d += 0.25) acc.add(d, d + truth.evaluate(d), d + 0.1);
@@ -38,7 +39,7 @@ TEST(Deviation, TableEvery15DegreesBeforeAndAfter) {
     for (double v : t.after_deg) EXPECT_NEAR(v, 0.1, 1e-9);
     EXPECT_NEAR(t.after_coefficients.abcde[0], 0.1, 1e-9);
     EXPECT_NEAR(t.before_coefficients.abcde[1], 5.0, 1e-6);
-    EXPECT_NEAR(t.max_before_deg, std::hypot(5.0, 2.0), 0.05);
+    EXPECT_NEAR(t.max_before_deg, std::hypot(5.0, 2.0), 0.1);
 }
 
 TEST(Deviation, PredictedDeviationOfAHardIron) {
