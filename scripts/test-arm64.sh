@@ -9,7 +9,8 @@
 #   3. the arm64 magcald under qemu, with the arm64 preload library, on the emulated paper platform and
 #      a private bus: --check-config passes, the sweep completes, a heading is published
 #      (tests/packaging/emulated_run.sh).
-# Env: ARM64_SKIP_BUILD=1 (use the .deb files in build/deb), MAGCAL_CROSS_ROOT (see build-deb.sh).
+# Env: ARM64_SKIP_BUILD=1 (use the .deb files in build/deb), MAGCAL_CROSS_ROOT (see build-deb.sh),
+# REF_MAGCALCTL (an amd64 magcalctl to compare with instead of the amd64 package's, e.g. build/test's).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SRC=$PWD
@@ -31,7 +32,9 @@ fi
 W=$SRC/build/arm64-test
 rm -rf "$W"
 mkdir -p "$W"
-for a in amd64 arm64; do
+ARCHES="amd64 arm64"
+[ -n "${REF_MAGCALCTL:-}" ] && ARCHES=arm64   # the amd64 reference from a build tree instead of the deb
+for a in $ARCHES; do
     for p in magcald magcald-emulation; do
         f=build/deb/${p}_${VERSION}_$a.deb
         [ -f "$f" ] || fail "missing $f (run without ARM64_SKIP_BUILD)"
@@ -46,13 +49,13 @@ fi
 [ -d "$ROOT/lib/aarch64-linux-gnu" ] || fail "no arm64 libraries in $ROOT (made by build-deb.sh --arch arm64)"
 Q=("$QEMU" -L "$ROOT")
 ARM_CTL=$W/arm64/usr/bin/magcalctl
-AMD_CTL=$W/amd64/usr/bin/magcalctl
+AMD_CTL=${REF_MAGCALCTL:-$W/amd64/usr/bin/magcalctl}
 head -c 20 "$ARM_CTL" | od -A n -t x1 | grep -q '^ 7f 45 4c 46 02 01 01 .* 02 00 b7 00' || fail "$ARM_CTL is not an arm64 ELF executable"
 "${Q[@]}" "$ARM_CTL" --version >/dev/null 2>&1 || "${Q[@]}" "$ARM_CTL" --help >/dev/null || fail "the arm64 magcalctl does not start under qemu"
 
 # ---- 2 ----------------------------------------------------------------------------------------------
 step "arm64 magcalctl fit and field under qemu against amd64"
-MODELS=$W/amd64/usr/share/magcald/magnetic   # one model directory for both: "model_dir" is in the JSON
+MODELS=$W/arm64/usr/share/magcald/magnetic   # one model directory for both: "model_dir" is in the JSON
 REAL=tests/data/real/sunsided_hmc5883l/set-2
 ALS=tests/data/als/als_test_points_N1000_sigma0.39.csv
 cases=(
