@@ -83,7 +83,7 @@ BASE=$(dirname "$ROOT")/bookworm-base.tar
 if [ ! -s "$BASE" ]; then
     command -v mmdebstrap >/dev/null || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends mmdebstrap >/dev/null; }
     mkdir -p "$(dirname "$BASE")"
-    mmdebstrap --quiet --variant=apt --include=dbus-daemon,ca-certificates bookworm "$BASE.partial" \
+    mmdebstrap --quiet --variant=apt --format=tar --include=dbus-daemon,ca-certificates bookworm "$BASE.partial" \
         "deb http://deb.debian.org/debian bookworm main" "deb http://deb.debian.org/debian-security bookworm-security main" ||
         fail "mmdebstrap could not make the base root"
     mv "$BASE.partial" "$BASE"
