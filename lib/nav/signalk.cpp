@@ -82,9 +82,11 @@ std::size_t signalk_delta(const HeadingUpdate& u, char* buf, std::size_t cap) {
     w.printf("{\"updates\":[");
     bool any_update = false;
     if (std::isfinite(u.magnetic_deg) || std::isfinite(u.true_deg) || std::isfinite(variation)) {
-        w.printf("{\"source\":{\"label\":\"");
+        // "$source", not a source object: Signal K server replaces a source object's label by its
+        // provider's id and keys the values by that, but keeps a given $source.
+        w.printf("{\"$source\":\"");
         w.escaped(u.source);
-        w.printf("\"},\"timestamp\":\"%s\",\"values\":[", ts);
+        w.printf("\",\"timestamp\":\"%s\",\"values\":[", ts);
         bool first = true;
         value(w, first, "navigation.headingMagnetic", heading_rad(u.magnetic_deg));
         value(w, first, "navigation.headingTrue", heading_rad(u.true_deg));

@@ -1,10 +1,12 @@
 #pragma once
 // Signal K delta messages (Signal K specification v1, "Delta format") carrying a heading:
-//   {"updates":[{"source":{"label":L},"timestamp":T,"values":[
+//   {"updates":[{"$source":L,"timestamp":T,"values":[
 //       {"path":"navigation.headingMagnetic","value":rad},
 //       {"path":"navigation.headingTrue","value":rad},
 //       {"path":"navigation.magneticVariation","value":rad}]},
 //     {"$source":"L.<sensor>","timestamp":T,"values":[{"path":"navigation.headingMagnetic","value":rad}]}, ...]}
+// The source label L goes in "$source" (a source object's label would be replaced by Signal K server's
+// provider id).
 // Angles in radians (headings wrapped into [0, 2π), variation east positive); a NaN value is left out,
 // and a delta with no value at all is not made. Pure formatting into a caller's fixed buffer.
 #include <cstddef>

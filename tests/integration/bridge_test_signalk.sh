@@ -3,10 +3,11 @@
 # through two providers configured in its settings.json, the way its admin UI writes them
 # ("providers/simple"):
 #   - "magcald-nmea": NMEA 0183 over TCP from the bridge's [nmea.tcp] (HDG + HDT; checksums validated)
-#   - "magcald-sk":   Signal K deltas over UDP from the bridge's [signalk.udp]
+#   - "magcald-sk":   Signal K deltas over UDP from the bridge's [signalk.udp], with per-sensor updates
 # Known answer: the REST API /signalk/v1/api/vessels/self/navigation shows headingMagnetic, headingTrue
 # and magneticVariation equal to magcald's Heading, TrueHeading and Declination within 0.002 rad, for
-# each of the two providers' sources (the per-source "values" of each path).
+# each of the two providers' sources (the per-source "values" of each path: "magcald-nmea.HC" and the
+# bridge's "$source" "magcald"); the per-sensor sources magcald.s00 and magcald.s01 are there too.
 source "$(dirname "$0")/bridge_harness.sh"
 : "${SIGNALK_PREFIX:=/opt/magcald-test/signalk}"
 SK_BIN="$SIGNALK_PREFIX/node_modules/signalk-server/bin/signalk-server"
@@ -26,6 +27,7 @@ sentences = ["HDG", "HDT"]
 listen = "127.0.0.1:$TCP"
 [signalk]
 source = "magcald"
+per_sensor = true
 [signalk.udp]
 send_to = "127.0.0.1:$SKU"
 EOT
@@ -39,7 +41,8 @@ cat >"$SKDIR/settings.json" <<EOT
   "mdns": false,
   "ssl": false,
   "port": $HTTP,
-  "interfaces": { "tcp": false, "nmea-tcp": false, "appstore": false, "plugins": false, "webapps": false },
+  "interfaces": { "tcp": false, "nmea-tcp": false, "appstore": false, "plugins": false, "webapps": false,
+                  "mfd_webapp": false, "playground": false, "logfiles": false, "wasm": false },
   "pipedProviders": [
     { "id": "magcald-nmea", "enabled": true,
       "pipeElements": [ { "type": "providers/simple",
@@ -65,14 +68,15 @@ both() {
     python3 -c 'import json, sys
 n = json.load(open(sys.argv[1]))
 srcs = set(n["headingTrue"].get("values", {n["headingTrue"]["$source"]: 1}).keys())
-sys.exit(0 if any(s.startswith("magcald-nmea") for s in srcs) and any(s.startswith("magcald-sk") or s == "magcald" for s in srcs) else 1)' "$WORK/nav.json"
+sys.exit(0 if any(s.startswith("magcald-nmea") for s in srcs) and "magcald" in srcs else 1)' "$WORK/nav.json"
 }
-for _ in $(seq 150); do
+deadline=$((SECONDS + 40))
+while [ $SECONDS -lt $deadline ]; do
     both && break
     kill -0 "$SKPID" 2>/dev/null || fail "signalk-server exited: $(tail -20 "$WORK/signalk.log")"
     sleep 0.2
 done
-both || fail "signalk-server has no heading from both providers after 30 s: $(head -c 1500 "$WORK/nav.json"); $(tail -20 "$WORK/signalk.log")"
+both || fail "signalk-server has no heading from both providers after 40 s: $(head -c 1500 "$WORK/nav.json"); $(tail -20 "$WORK/signalk.log")"
 log "signalk-server up with both providers' values after $((SECONDS - t0)) s"
 
 read -r mag tru dec <<<"$(magcald_headings 8)"
@@ -93,13 +97,19 @@ for path, w in want.items():
     per_source = node.get("values") or {node["$source"]: {"value": node["value"]}}
     got = {s: v["value"] for s, v in per_source.items()}
     for provider in ("magcald-nmea", "magcald-sk"):
-        hits = {s: v for s, v in got.items() if s.startswith(provider) or (provider == "magcald-sk" and s == "magcald")}
+        hits = {s: v for s, v in got.items() if (s.startswith(provider + ".") if provider == "magcald-nmea" else s == "magcald")}
         if not hits:
             print("FAIL %s: no value from %s (sources %s)" % (path, provider, sorted(got))); ok = False; continue
         for s, v in hits.items():
             good = diff(v, w) <= 0.002
             ok &= good
             print("%s %s: %s = %.5f rad, magcald %.5f rad, |diff| %.5f" % ("ok  " if good else "FAIL", path, s, v, w, diff(v, w)))
+    if path == "headingMagnetic":
+        for s in ("magcald.s00", "magcald.s01"):
+            v = got.get(s)
+            good = v is not None and diff(v, w) <= 0.01
+            ok &= good
+            print("%s headingMagnetic per sensor: %s = %s rad" % ("ok  " if good else "FAIL", s, v))
     top = diff(node["value"], w)
     print("%s %s (top-level, $source %s): %.5f rad" % ("ok  " if top <= 0.002 else "FAIL", path, node.get("$source"), node["value"]))
     ok &= top <= 0.002

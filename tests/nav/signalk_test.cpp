@@ -32,7 +32,7 @@ TEST(SignalK, TimestampIsIso8601Utc) {
 TEST(SignalK, DeltaOfAKnownHeading) {
     HeadingUpdate u{"magcald", kT, 90.0, 103.3, 13.3, {}};
     EXPECT_EQ(delta(u),
-              "{\"updates\":[{\"source\":{\"label\":\"magcald\"},\"timestamp\":\"2026-12-17T07:20:01.234Z\",\"values\":["
+              "{\"updates\":[{\"$source\":\"magcald\",\"timestamp\":\"2026-12-17T07:20:01.234Z\",\"values\":["
               "{\"path\":\"navigation.headingMagnetic\",\"value\":1.570796},"
               "{\"path\":\"navigation.headingTrue\",\"value\":1.802925},"
               "{\"path\":\"navigation.magneticVariation\",\"value\":0.232129}]}]}");
@@ -63,7 +63,7 @@ TEST(SignalK, PerSensorUpdatesCarryTheirSource) {
     HeadingUpdate u{"magcald", kT, 90.0, NAN, NAN, s};
     auto j = nlohmann::json::parse(delta(u));
     ASSERT_EQ(j["updates"].size(), 3u);   // array + s00 + s02 (s01 unknown)
-    EXPECT_EQ(j["updates"][0]["source"]["label"], "magcald");
+    EXPECT_EQ(j["updates"][0]["$source"], "magcald");
     EXPECT_EQ(j["updates"][1]["$source"], "magcald.s00");
     EXPECT_NEAR(j["updates"][1]["values"][0]["value"].get<double>(), 10.0 * M_PI / 180, 1e-6);
     EXPECT_EQ(j["updates"][2]["$source"], "magcald.s02");
@@ -85,5 +85,5 @@ TEST(SignalK, SmallBufferDropsSensorsNotTheDocument) {
 TEST(SignalK, SourceLabelIsEscaped) {
     HeadingUpdate u{"a\"b", kT, 1.0, NAN, NAN, {}};
     auto j = nlohmann::json::parse(delta(u));
-    EXPECT_EQ(j["updates"][0]["source"]["label"], "a\"b");
+    EXPECT_EQ(j["updates"][0]["$source"], "a\"b");
 }
