@@ -17,7 +17,7 @@ namespace {
 
 // The kernel's send buffer of a client: small, so that a client which stops reading is noticed within
 // seconds (its backlog then builds up in our bounded buffer instead of in megabytes of kernel memory).
-constexpr int kClientSndBuf = 16384;
+constexpr int kClientSndBuf = 4096;   // the kernel doubles it; ~8 KiB is seconds of sentences
 
 std::uint16_t bound_port(int fd) {
     sockaddr_storage a{};

@@ -62,6 +62,7 @@ def summary(out, seconds):
         "bad": out["bad"][:5],
         "bad_count": len(out["bad"]),
         "first_s": out.get("first_s"),
+        "first_at": out.get("first_at"),
         "seconds": seconds,
     }
 
@@ -85,6 +86,7 @@ def nmea_tcp(port, seconds):
             break
         if out.get("first_s") is None:
             out["first_s"] = time.monotonic() - t0
+            out["first_at"] = time.time()   # wall clock, to compare with the shell's `date +%s.%N`
         buf += data
         while b"\n" in buf:
             line, buf = buf.split(b"\n", 1)
@@ -169,7 +171,10 @@ def fault(port, seconds):
     t0 = time.monotonic()
     buf = b""
     junk = bytes(range(256)) * 16
+    settled = False
     while time.monotonic() - t0 < seconds:
+        if not settled and time.monotonic() - t0 > 1.0:
+            good, settled = new_out(), True   # count from here: the backlog of the connecting phase is read
         try:
             garbage.send(junk)
         except (BlockingIOError, OSError):

@@ -3,7 +3,8 @@
 #   1. started before magcald exists: it starts anyway, logs the missing magcald once, sends nothing;
 #      once magcald is up, sentences flow within 5 s
 #   2. at once: 100 connections (16 are served, the rest closed at once), 8 clients that never read and one
-#      that sends garbage; a good client meanwhile gets HDT at 10 Hz (9..11) with no malformed line; the
+#      that sends garbage; a good client meanwhile gets HDT at 50 Hz (45..55; the fastest rate, so the
+#      never-reading clients fill their buffers within seconds) with no malformed line; the
 #      never-reading clients are dropped (log "dropped a client that stopped reading"); the bridge's
 #      memory (VmRSS) grows by less than 4 MiB; afterwards a new client is served again
 #   3. magcald killed (SIGKILL) and restarted under the bridge: sentences again within 5 s of its
@@ -20,7 +21,7 @@ cat >"$BRIDGE_CONF" <<EOT
 [dbus]
 bus = "$BUS_ADDR"
 [nmea]
-rate_hz = 10
+rate_hz = 50
 sentences = ["HDG", "HDT", "HDM"]
 [nmea.tcp]
 listen = "127.0.0.1:$TCP"
@@ -32,13 +33,19 @@ start_bridge
 python3 "$CLIENT" nmea-tcp "$TCP" 1.5 >"$WORK/none.json"
 [ "$(j "$WORK/none.json" 'sum(d["count"].values())')" = 0 ] || fail "sentences without magcald: $(cat "$WORK/none.json")"
 kill -0 "$BRIDGE_PID" || fail "the bridge exited without magcald"
+t_start=$(date +%s.%N)
 start_magcald
 import_identity
-t0=$(date +%s.%N)
-python3 "$CLIENT" nmea-tcp "$TCP" 5 >"$WORK/first.json"
-first=$(j "$WORK/first.json" 'd["first_s"]')
-[ "$first" != None ] || fail "no sentence within 5 s of magcald's start: $(cat "$WORK/first.json")"
-log "magcald missing at start: nothing sent; first sentence ${first} s after the client connected (calibrations imported)"
+python3 "$CLIENT" nmea-tcp "$TCP" 3 >"$WORK/first.json"
+python3 - "$WORK/first.json" "$t_start" <<'EOP' || fail "no sentence within 5 s of magcald's start: $(cat "$WORK/first.json")"
+import json, sys
+r = json.load(open(sys.argv[1]))
+if r["first_at"] is None:
+    sys.exit(1)
+d = r["first_at"] - float(sys.argv[2])
+print("magcald missing at start: nothing sent; first sentence %.2f s after magcald was started (calibrations imported)" % d)
+sys.exit(0 if d <= 5.0 else 1)
+EOP
 warns=$(grep -c "no headings are sent until it is back" "$BRIDGE_LOG" || true)
 [ "$warns" -eq 1 ] || fail "the missing magcald was logged $warns times (expected once)"
 
@@ -50,7 +57,7 @@ log "fault: $(cat "$WORK/fault.json")"
 log "bridge VmRSS ${rss0} KiB -> ${rss1} KiB"
 [ "$(j "$WORK/fault.json" 'd["bad_count"]')" = 0 ] || fail "the good client got malformed lines: $(j "$WORK/fault.json" 'd["bad"]')"
 r=$(j "$WORK/fault.json" "d['rate_hz'].get('HDT', 0)")
-python3 -c "import sys; sys.exit(0 if 9 <= $r <= 11 else 1)" || fail "the good client got HDT at $r Hz during the flood (expected 10)"
+python3 -c "import sys; sys.exit(0 if 45 <= $r <= 55 else 1)" || fail "the good client got HDT at $r Hz during the flood (expected 50)"
 [ "$(j "$WORK/fault.json" 'd["flood_connected"]')" = 100 ] || fail "only $(j "$WORK/fault.json" 'd["flood_connected"]') of 100 connections were accepted by the kernel"
 open=$(j "$WORK/fault.json" 'd["flood_still_open"]')
 [ "$open" -le 16 ] || fail "$open flood connections stayed open (at most 16 clients)"
@@ -69,19 +76,24 @@ sleep 1
 python3 "$CLIENT" nmea-tcp "$TCP" 1.5 >"$WORK/dead.json"
 [ "$(j "$WORK/dead.json" 'sum(d["count"].values())')" = 0 ] || fail "sentences while magcald is dead: $(cat "$WORK/dead.json")"
 sleep 2   # a few retries while it is gone: logged once
-python3 "$CLIENT" nmea-tcp "$TCP" 8 >"$WORK/resume.json" &
+python3 "$CLIENT" nmea-tcp "$TCP" 7 >"$WORK/resume.json" &
 C=$!
 EXTRA_PIDS+=("$C")
-sleep 0.3
+sleep 1   # the client is connected (python starts slowly on a loaded machine)
 t_restart=$(date +%s.%N)
 start_magcald   # the state directory still holds both calibrations
 t_up=$(date +%s.%N)
 wait "$C" || fail "client failed"
-first=$(j "$WORK/resume.json" 'd["first_s"]')
-[ "$first" != None ] || fail "no sentence within 8 s of magcald's restart"
-delay=$(python3 -c "print('%.2f' % ($first - 0.3))")
-log "magcald restarted (on the bus after $(python3 -c "print('%.2f' % ($t_up - $t_restart))") s): first sentence $delay s after the restart began"
-python3 -c "import sys; sys.exit(0 if $delay <= 5.0 else 1)" || fail "output resumed only $delay s after magcald's restart (expected within 5 s)"
+python3 - "$WORK/resume.json" "$t_restart" "$t_up" <<'EOP' || fail "output did not resume within 5 s of magcald's restart: $(cat "$WORK/resume.json")"
+import json, sys
+r = json.load(open(sys.argv[1]))
+t_restart, t_up = float(sys.argv[2]), float(sys.argv[3])
+if r["first_at"] is None:
+    sys.exit("no sentence at all")
+delay = r["first_at"] - t_restart
+print("magcald restarted: on the bus after %.2f s, first sentence %.2f s after the restart began" % (t_up - t_restart, delay))
+sys.exit(0 if 0 < delay <= 5.0 else 1)
+EOP
 outages=$(grep -c "no headings are sent until it is back" "$BRIDGE_LOG" || true)
 [ "$outages" -eq 2 ] || fail "expected one outage message per outage (2 in all), got $outages: $(grep -i warn "$BRIDGE_LOG")"
 grep -q "sending headings again" "$BRIDGE_LOG" || fail "no recovery message"
