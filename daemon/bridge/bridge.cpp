@@ -159,9 +159,7 @@ int Bridge::run() {
 
         fds_.clear();
         fds_.push_back({signal_fd_, POLLIN, 0});
-        const std::size_t link_at = fds_.size();
         link_->add_pollfds(fds_);
-        (void)link_at;
         if (nmea_tcp_) nmea_tcp_->add_pollfds(fds_);
         if (signalk_tcp_) signalk_tcp_->add_pollfds(fds_);
 

@@ -6,6 +6,7 @@ fields, "*hh" equal to the XOR of the characters between "$" and "*", CR LF.
   bridge_client.py nmea-tcp PORT SECONDS        read a TCP stream
   bridge_client.py nmea-udp PORT SECONDS        bind 127.0.0.1:PORT, read datagrams
   bridge_client.py signalk-udp PORT SECONDS     bind 127.0.0.1:PORT, read Signal K deltas
+  bridge_client.py signalk-tcp PORT SECONDS     read Signal K deltas, one per CR LF line
   bridge_client.py fault PORT SECONDS           100 connections, never-reading clients and a garbage
                                                 sender at once, while one good client reads
 """
@@ -122,15 +123,44 @@ def nmea_udp(port, seconds):
     return summary(out, seconds)
 
 
-def signalk_udp(port, seconds):
+def udp_messages(port, seconds):
     s = bound_udp(port)
-    values, sources, times, bad = {}, {}, [], []
     t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        try:
+            yield s.recv(65536)
+        except socket.timeout:
+            continue
+
+
+def tcp_lines(port, seconds):
+    s = socket.create_connection(("127.0.0.1", port), timeout=5)
+    s.settimeout(0.2)
+    t0, buf = time.monotonic(), b""
     while time.monotonic() - t0 < seconds:
         try:
             data = s.recv(65536)
         except socket.timeout:
             continue
+        if not data:
+            break
+        buf += data
+        while b"\r\n" in buf:
+            line, buf = buf.split(b"\r\n", 1)
+            yield line
+
+
+def signalk_udp(port, seconds):
+    return signalk(udp_messages(port, seconds))
+
+
+def signalk_tcp(port, seconds):
+    return signalk(tcp_lines(port, seconds))
+
+
+def signalk(messages):
+    values, sources, times, bad = {}, {}, [], []
+    for data in messages:
         times.append(time.monotonic())
         try:
             d = json.loads(data)
@@ -218,7 +248,8 @@ def fault(port, seconds):
 
 def main():
     mode, port, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
-    fn = {"nmea-tcp": nmea_tcp, "nmea-udp": nmea_udp, "signalk-udp": signalk_udp, "fault": fault}[mode]
+    fn = {"nmea-tcp": nmea_tcp, "nmea-udp": nmea_udp, "signalk-udp": signalk_udp, "signalk-tcp": signalk_tcp,
+          "fault": fault}[mode]
     print(json.dumps(fn(port, seconds), sort_keys=True))
 
 

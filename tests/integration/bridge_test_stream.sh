@@ -5,7 +5,7 @@
 #     checksum and CR LF, talker "HC"; HDG heading == magcald's Heading, HDG variation == Declination,
 #     HDT == TrueHeading, HDM == Heading, each within 0.1°
 #   - NMEA over UDP (one sentence per datagram), rate_hz = 20: 18..22 Hz, same checks
-#   - Signal K deltas over UDP: ~10 Hz; navigation.headingMagnetic/headingTrue/magneticVariation of source
+#   - Signal K deltas over UDP and TCP (one per CR LF line): ~10 Hz; navigation.headingMagnetic/headingTrue/magneticVariation of source
 #     "magcald" == magcald's, within 0.002 rad; per-sensor updates with $source magcald.s00 and magcald.s01
 #   - while the stream claim holds, StreamClients is 1; after SIGTERM it is 0 again (claim released)
 #   - headings unknown (both calibrations reset: Heading NaN): no sentence at all for 2 s; they come
@@ -17,6 +17,7 @@ start_world
 TCP=$(free_port tcp)
 UDP=$(free_port udp)
 SKU=$(free_port udp)
+SKT=$(free_port tcp)
 cat >"$BRIDGE_CONF" <<EOT
 [dbus]
 bus = "$BUS_ADDR"
@@ -28,6 +29,8 @@ listen = "127.0.0.1:$TCP"
 per_sensor = true
 [signalk.udp]
 send_to = "127.0.0.1:$SKU"
+[signalk.tcp]
+listen = "127.0.0.1:$SKT"
 EOT
 start_bridge
 wait_heading 10
@@ -35,18 +38,20 @@ python3 "$CLIENT" nmea-tcp "$TCP" 4 >"$WORK/tcp.json" &
 C1=$!
 python3 "$CLIENT" signalk-udp "$SKU" 4 >"$WORK/sk.json" &
 C2=$!
-EXTRA_PIDS+=("$C1" "$C2")
+python3 "$CLIENT" signalk-tcp "$SKT" 4 >"$WORK/skt.json" &
+C4=$!
+EXTRA_PIDS+=("$C1" "$C2" "$C4")
 read -r mag tru dec <<<"$(magcald_headings 8)"
-wait "$C1" "$C2" || fail "a client failed"
+wait "$C1" "$C2" "$C4" || fail "a client failed"
 log "magcald: Heading $mag, TrueHeading $tru, Declination $dec"
 log "tcp: $(cat "$WORK/tcp.json")"
 log "signalk udp: $(cat "$WORK/sk.json")"
 [ "$(mprop StreamClients)" = "u 1" ] || fail "StreamClients is $(mprop StreamClients) while the bridge runs (expected 1)"
 
 j() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2], {"d": d}))' "$@"; }
-python3 - "$WORK/tcp.json" "$WORK/sk.json" "$mag" "$tru" "$dec" <<'EOP' || fail "the bridge's output differs from magcald's"
+python3 - "$WORK/tcp.json" "$WORK/sk.json" "$mag" "$tru" "$dec" "$WORK/skt.json" <<'EOP' || fail "the bridge's output differs from magcald's"
 import json, math, sys
-tcp, sk = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+tcp, sk, skt = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), json.load(open(sys.argv[6]))
 mag, tru, dec = map(float, sys.argv[3:6])
 bad = []
 def near(a, b, tol, m):
@@ -74,9 +79,12 @@ for path, want in (("headingMagnetic", mag), ("headingTrue", tru), ("magneticVar
 for s in ("s00", "s01"):
     v = m.get("magcald.%s navigation.headingMagnetic" % s)
     check(v is not None and near(v, math.radians(mag), 0.01, 2 * math.pi), "per-sensor $source magcald.%s headingMagnetic %s rad" % (s, v))
+check(skt["bad_count"] == 0 and 9 <= skt["rate_hz"] <= 11, "Signal K over TCP: %d deltas at %.2f Hz, %d bad" % (skt["deltas"], skt["rate_hz"], skt["bad_count"]))
+v = skt["median"].get("magcald navigation.headingTrue", float("nan"))
+check(near(v, math.radians(tru), 0.002, 2 * math.pi), "Signal K over TCP headingTrue %.5f rad" % v)
 sys.exit(1 if bad else 0)
 EOP
-log "NMEA TCP at 10 Hz and Signal K UDP: values equal magcald's (0.1°, 0.002 rad), per-sensor sources present"
+log "NMEA TCP at 10 Hz and Signal K UDP and TCP: values equal magcald's (0.1°, 0.002 rad), per-sensor sources present"
 
 # headings unknown: nothing is sent
 for s in s00 s01; do "${BUSCTL[@]}" call $NAME $MPATH/sensors/$s $SIFACE ResetCalibration || fail "ResetCalibration $s"; done
