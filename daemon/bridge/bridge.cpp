@@ -84,6 +84,10 @@ void Bridge::on_timers(std::int64_t now_ns) {
 void Bridge::send_nmea(std::int64_t now_ns, bool fresh_batch) {
     const HeadingState& h = link_->latest();
     const NmeaConfig& n = *config_.nmea;
+    // One write per TCP client for all sentences of a period (a syscall each costs more than the rest);
+    // UDP keeps one sentence per datagram, as instruments expect.
+    char batch[3 * (magcal::nav::kMaxSentence + 1)];
+    std::size_t batch_len = 0;
     bool any = false;
     for (SentenceKind k : n.sentences) {
         magcal::nav::Sentence s;
@@ -93,11 +97,13 @@ void Bridge::send_nmea(std::int64_t now_ns, bool fresh_batch) {
             case SentenceKind::hdm: s = magcal::nav::hdm(n.talker, h.magnetic_deg); break;
         }
         if (s.empty()) continue;   // NaN: no sentence
-        if (nmea_tcp_) nmea_tcp_->send(s.view());
+        std::memcpy(batch + batch_len, s.text.data(), s.size);
+        batch_len += s.size;
         if (nmea_udp_) nmea_udp_->send(s.view());
         any = true;
     }
     if (!any) return;
+    if (nmea_tcp_) nmea_tcp_->send({batch, batch_len});
     ++nmea_sent_;
     if (fresh_batch) nmea_latency_.add(monotonic_ns() - static_cast<std::int64_t>(h.cycle_us) * 1000);
     (void)now_ns;

@@ -8,7 +8,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include "manager1-proxy.h"
 #include "names.hpp"
 
 namespace magcald::bridge {
@@ -41,28 +40,54 @@ std::int64_t monotonic_ns() {
     return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-// The generated Manager1 proxy (dbus/org.magcald.Manager1.xml) plus PropertiesChanged for Declination.
-class MagcaldLink::Manager final : public sdbus::ProxyInterfaces<org::magcald::Manager1_proxy, sdbus::Properties_proxy> {
+// The manager object's signals. Samples (dbus/org.magcald.Manager1.xml: t a(st(ddd)(ddd)du) d d d) is read
+// in place rather than through the generated proxy's typed handler: 50 batches a second of twelve
+// entries each, decoded into a vector of structs and strings, were most of the bridge's CPU time.
+class MagcaldLink::Manager {
 public:
-    Manager(sdbus::IConnection& c, MagcaldLink& link) : ProxyInterfaces(c, dbus::kBusName, dbus::kManagerPath), link_(link) {
-        registerProxy();
+    Manager(sdbus::IConnection& c, MagcaldLink& link) : proxy_(sdbus::createProxy(c, dbus::kBusName, dbus::kManagerPath)), link_(link) {
+        proxy_->registerSignalHandler(dbus::kManagerInterface, "Samples", [this](sdbus::Signal& s) { on_samples(s); });
+        proxy_->uponSignal("PropertiesChanged")
+            .onInterface("org.freedesktop.DBus.Properties")
+            .call([this](const std::string& iface, const std::map<std::string, sdbus::Variant>& changed,
+                         const std::vector<std::string>&) {
+                if (iface != dbus::kManagerInterface) return;
+                auto it = changed.find("Declination");
+                if (it != changed.end() && it->second.containsValueOfType<double>()) link_.on_declination(it->second.get<double>());
+            });
+        proxy_->finishRegistration();
     }
-    ~Manager() { unregisterProxy(); }
-    sdbus::IProxy& proxy() { return getProxy(); }   // for the asynchronous calls
+    sdbus::IProxy& proxy() { return *proxy_; }   // for the asynchronous calls
 
 private:
-    void onSamples(const uint64_t& time_us,
-                   const std::vector<sdbus::Struct<std::string, uint64_t, sdbus::Struct<double, double, double>,
-                                                   sdbus::Struct<double, double, double>, double, uint32_t>>& samples,
-                   const double& heading, const double& true_heading, const double& heading_accuracy) override {
-        link_.on_samples(time_us, samples, heading, true_heading, heading_accuracy);
+    void on_samples(sdbus::Signal& s) {
+        HeadingState& h = link_.latest_;
+        std::uint64_t time_us = 0, t = 0;
+        std::uint32_t flags = 0;
+        double x = 0, heading = 0, true_heading = 0, accuracy = 0;
+        s >> time_us;
+        s.enterContainer("(st(ddd)(ddd)du)");
+        std::size_t n = 0;
+        while (s.enterStruct("st(ddd)(ddd)du")) {
+            if (h.sensors.size() <= n) h.sensors.resize(n + 1);
+            SensorReading& r = h.sensors[n++];
+            s >> r.name >> t;
+            s.enterStruct("ddd");
+            s >> x >> x >> x;
+            s.exitStruct();
+            s.enterStruct("ddd");
+            s >> x >> x >> x;
+            s.exitStruct();
+            s >> r.magnetic_deg >> flags;
+            s.exitStruct();
+        }
+        s.clearFlags();
+        s.exitContainer();
+        s >> heading >> true_heading >> accuracy;
+        if (!s) return;   // not the signature of the contract: ignored
+        link_.on_samples(time_us, n, heading, true_heading, accuracy);
     }
-    void onPropertiesChanged(const std::string& iface, const std::map<std::string, sdbus::Variant>& changed,
-                             const std::vector<std::string>&) override {
-        if (iface != dbus::kManagerInterface) return;
-        auto it = changed.find("Declination");
-        if (it != changed.end() && it->second.containsValueOfType<double>()) link_.on_declination(it->second.get<double>());
-    }
+    std::unique_ptr<sdbus::IProxy> proxy_;
     MagcaldLink& link_;
 };
 
@@ -183,22 +208,15 @@ void MagcaldLink::on_owner_changed(const std::string& new_owner) {
     next_try_ns_ = monotonic_ns();
 }
 
-void MagcaldLink::on_samples(std::uint64_t time_us,
-                             const std::vector<sdbus::Struct<std::string, uint64_t, sdbus::Struct<double, double, double>,
-                                                             sdbus::Struct<double, double, double>, double, uint32_t>>& samples,
-                             double heading, double true_heading, double accuracy) {
+void MagcaldLink::on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy) {
+    // The batch's per-sensor entries are in latest_.sensors already (read in place by Manager).
+    latest_.sensor_count = sensors;
     if (state_ != State::claimed) return;   // a batch for another client's claim, before ours is confirmed
     latest_.magnetic_deg = heading;
     latest_.true_deg = true_heading;
     latest_.accuracy_deg = accuracy;
     latest_.cycle_us = time_us;
     latest_.received_ns = monotonic_ns();
-    if (latest_.sensors.size() < samples.size()) latest_.sensors.resize(samples.size());
-    latest_.sensor_count = samples.size();
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-        latest_.sensors[i].name = std::get<0>(samples[i]);
-        latest_.sensors[i].magnetic_deg = std::get<4>(samples[i]);
-    }
     ++batches_;
     if (on_batch_) on_batch_();
 }
@@ -209,8 +227,8 @@ bool MagcaldLink::fresh(std::int64_t now_ns) const {
 
 void MagcaldLink::add_pollfds(std::vector<pollfd>& fds) {
     if (!conn_) return;
-    auto pd = conn_->getEventLoopPollData();
-    fds.push_back({pd.fd, pd.events, 0});
+    poll_ = conn_->getEventLoopPollData();   // timeout_ms() uses the same (one query per loop turn)
+    fds.push_back({poll_.fd, poll_.events, 0});
 }
 
 int MagcaldLink::timeout_ms(std::int64_t now_ns) const {
@@ -219,13 +237,7 @@ int MagcaldLink::timeout_ms(std::int64_t now_ns) const {
     auto earliest = [&](std::int64_t t) { due = due < 0 ? t : std::min(due, t); };
     if (state_ == State::disconnected || state_ == State::need_claim) earliest(next_try_ns_);
     if (state_ == State::claimed) earliest(std::max(latest_.received_ns, claimed_ns_) + quiet_ns_);
-    if (conn_) {
-        auto pd = conn_->getEventLoopPollData();
-        if (pd.timeout_usec != UINT64_MAX) {
-            const std::int64_t t = static_cast<std::int64_t>(pd.timeout_usec) * 1000;
-            earliest(t);
-        }
-    }
+    if (conn_ && poll_.timeout_usec != UINT64_MAX) earliest(static_cast<std::int64_t>(poll_.timeout_usec) * 1000);
     if (due < 0) return -1;
     return static_cast<int>(std::clamp<std::int64_t>((due - now_ns + 999'999) / 1'000'000, 0, 60'000));
 }

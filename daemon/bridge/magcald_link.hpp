@@ -46,7 +46,7 @@ public:
     MagcaldLink& operator=(const MagcaldLink&) = delete;
 
     void add_pollfds(std::vector<pollfd>& fds);
-    // Milliseconds until this link needs process() again without any event (-1: none).
+    // Milliseconds until this link needs process() again without any event (-1: none); after add_pollfds().
     int timeout_ms(std::int64_t now_ns) const;
     // Dispatches D-Bus traffic and runs the retry timers; call once per loop turn.
     void process(const std::vector<pollfd>& fds, std::int64_t now_ns);
@@ -66,9 +66,7 @@ private:
     void claim(std::int64_t now_ns);
     void on_claim_reply(const sdbus::Error* error);
     void on_owner_changed(const std::string& new_owner);
-    void on_samples(std::uint64_t time_us, const std::vector<sdbus::Struct<std::string, uint64_t, sdbus::Struct<double, double, double>,
-                                                                  sdbus::Struct<double, double, double>, double, uint32_t>>& samples,
-                    double heading, double true_heading, double accuracy);
+    void on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy);
     void on_declination(double deg) { latest_.declination_deg = deg; }
     void problem(const std::string& what);   // logs the first problem of an outage, schedules a retry
     void forget_heading();
@@ -84,7 +82,8 @@ private:
     std::int64_t next_try_ns_ = 0;
     double backoff_s_ = 0.25;
     bool outage_logged_ = false;
-    bool more_ = false;        // the last dispatch stopped at its burst limit
+    bool more_ = false;
+    sdbus::IConnection::PollData poll_{-1, 0, UINT64_MAX};   // from the last add_pollfds()        // the last dispatch stopped at its burst limit
     std::int64_t claimed_ns_ = 0;
     std::uint64_t batches_ = 0;
     HeadingState latest_;
