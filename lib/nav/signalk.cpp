@@ -1,6 +1,7 @@
 #include "nav/signalk.hpp"
 
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <ctime>
 #include <numbers>
@@ -12,10 +13,12 @@ namespace {
 class Writer {
 public:
     Writer(char* buf, std::size_t cap) : buf_(buf), cap_(cap) {}
-    template <typename... Args>
-    void printf(const char* fmt, Args... args) {
+    __attribute__((format(printf, 2, 3))) void printf(const char* fmt, ...) {
         if (failed_) return;
-        int n = std::snprintf(buf_ + len_, cap_ - len_, fmt, args...);
+        va_list ap;
+        va_start(ap, fmt);
+        int n = std::vsnprintf(buf_ + len_, cap_ - len_, fmt, ap);
+        va_end(ap);
         if (n < 0 || static_cast<std::size_t>(n) >= cap_ - len_) {
             failed_ = true;
             return;
