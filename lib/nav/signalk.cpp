@@ -1,6 +1,7 @@
 #include "nav/signalk.hpp"
 
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <ctime>
 #include <numbers>
@@ -12,10 +13,12 @@ namespace {
 class Writer {
 public:
     Writer(char* buf, std::size_t cap) : buf_(buf), cap_(cap) {}
-    template <typename... Args>
-    void printf(const char* fmt, Args... args) {
+    __attribute__((format(printf, 2, 3))) void printf(const char* fmt, ...) {
         if (failed_) return;
-        int n = std::snprintf(buf_ + len_, cap_ - len_, fmt, args...);
+        va_list ap;
+        va_start(ap, fmt);
+        int n = std::vsnprintf(buf_ + len_, cap_ - len_, fmt, ap);
+        va_end(ap);
         if (n < 0 || static_cast<std::size_t>(n) >= cap_ - len_) {
             failed_ = true;
             return;
@@ -82,9 +85,11 @@ std::size_t signalk_delta(const HeadingUpdate& u, char* buf, std::size_t cap) {
     w.printf("{\"updates\":[");
     bool any_update = false;
     if (std::isfinite(u.magnetic_deg) || std::isfinite(u.true_deg) || std::isfinite(variation)) {
-        w.printf("{\"source\":{\"label\":\"");
+        // "$source", not a source object: Signal K server replaces a source object's label by its
+        // provider's id and keys the values by that, but keeps a given $source.
+        w.printf("{\"$source\":\"");
         w.escaped(u.source);
-        w.printf("\"},\"timestamp\":\"%s\",\"values\":[", ts);
+        w.printf("\",\"timestamp\":\"%s\",\"values\":[", ts);
         bool first = true;
         value(w, first, "navigation.headingMagnetic", heading_rad(u.magnetic_deg));
         value(w, first, "navigation.headingTrue", heading_rad(u.true_deg));
