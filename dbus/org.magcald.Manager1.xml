@@ -28,7 +28,10 @@
     org.magcald.Error.UnknownSensor    a sensor name that is not configured
     org.magcald.Error.AlreadyRunning   a calibration sweep is already running
     org.magcald.Error.NotRunning       no calibration sweep is running, no result is waiting, or no stream claim
-    org.magcald.Error.InvalidArgument  NaN/inf, wrong-length arrays, empty or duplicate names, out of range
+    org.magcald.Error.InvalidArgument  NaN/inf, wrong-length arrays, empty or duplicate names, out of range,
+                                       longer than a limit (the message names the limit; the table of
+                                       limits is in RELIABILITY.md: names 32 bytes, 256 names per list,
+                                       ImportCalibration source 1024 bytes)
     org.magcald.Error.NotAllowed       the request is valid but the state forbids it (e.g. accepting a
                                        rejected result, calibrating a disabled sensor)
     org.magcald.Error.StorageFailed    the calibration could not be written to the state directory
@@ -55,10 +58,14 @@
     <!-- Apply and store the sweep results of these sensors (empty = every sensor whose result is good).
          Only a "good" result is accepted here; use ForceAcceptCalibration for a "poor" one. A rejected result is
          never applied. The previous calibration stays in force (and in the history) until this call succeeds.
-         Either every named result is acceptable and all are stored, or nothing changes.
+         Either every named result is acceptable and all are stored, or nothing changes: the files are one store
+         transaction (every new file written beside the old one first, then all put in place, or all rolled back).
+         A result is accepted once; empty = every result of the sweep not accepted yet. A result cannot be accepted
+         when the sensor's chip, bus position or gain changed (a reload) since the sweep started.
          Errors: UnknownSensor, InvalidArgument (a sensor that was not in the sweep; duplicate or empty names),
-         NotRunning (no finished sweep, or it is still collecting), NotAllowed (poor or rejected), StorageFailed,
-         AccessDenied. -->
+         NotRunning (no finished sweep, it is still collecting, or the result is already accepted), NotAllowed
+         (poor or rejected, or measured under another chip/bus/gain configuration), StorageFailed (nothing was
+         stored), AccessDenied. -->
     <method name="AcceptCalibration">
       <arg type="as" name="sensors" direction="in"/>
     </method>
@@ -72,7 +79,9 @@
          sensor: a configured sensor name. bias: 3 values, µT, sensor frame. correction: 9 values, row-major A⁻¹
          (h = correction·(raw − bias)), symmetric positive definite. field_norm: Hm in µT the correction is scaled
          to; 0 = use magcald's FieldNorm. sigma: σ̂ in µT (0 when unknown). source: what the client calls it (a file
-         name; stored in the provenance, may be empty). force: also apply a "poor" calibration.
+         name, at most 1024 bytes; stored in the provenance with control and bidi characters escaped, may be empty).
+         force: also apply a "poor" calibration; it never overrides a range: field_norm outside 1..200 µT (0 = use
+         magcald's), a bias component beyond 10⁴ µT or sigma larger than field_norm are InvalidArgument.
          Rejected, never applied (NotAllowed): an eigenvalue of A outside [0.5, 2] (implausible_scale, wrong units?)
          or ‖bias‖ > 10·Hm (implausible_bias). Poor, applied only with force (NotAllowed otherwise): field_norm more
          than 5 % from FieldNorm (field_norm_mismatch) or sigma > 5 % of Hm (noise_too_high).
@@ -94,7 +103,8 @@
     <!-- Optional tilt input: the gravity vector measured by an accelerometer, platform frame (x forward, y right,
          z down; any unit, only the direction is used; a level platform at rest gives (0, 0, +g)).
          Headings are tilt-compensated with it until the next call. (0, 0, 0) clears it (headings assume a
-         level platform again). Errors: InvalidArgument (NaN/inf), AccessDenied. -->
+         level platform again). Errors: InvalidArgument (NaN/inf, or a norm outside 1e-3..1e6, which overflowed,
+         underflowed or is no gravity reading in g, m/s², mg or counts), AccessDenied. -->
     <method name="SetAttitude">
       <arg type="d" name="gravity_platform_x" direction="in"/>
       <arg type="d" name="gravity_platform_y" direction="in"/>

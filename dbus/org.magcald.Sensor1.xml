@@ -29,7 +29,8 @@
 
     <!-- Put history entry n (1 = the newest entry of History's "history", the previous calibration) back in
          force; the calibration in force takes its place in the history. Errors: InvalidArgument (n = 0 or no such
-         entry), StorageFailed, AccessDenied. -->
+         entry; the message says how many there are), StorageFailed (also when the sensor's file cannot be trusted:
+         see FaultReason), AccessDenied. -->
     <method name="Rollback">
       <arg type="u" name="n" direction="in"/>
     </method>
@@ -55,7 +56,9 @@
     </property>
 
     <!-- Why the sensor is faulted (the last error, a short sentence, e.g. "no acknowledge from 0x1e"), or a
-         storage problem with its calibration file; "" otherwise. -->
+         storage problem with its calibration file (corrupt and moved aside, made for another chip/bus/gain, or a
+         file that is not trusted and so not read: a symbolic link, not a regular file, owned by another user or
+         writable by others); "" otherwise. -->
     <property name="FaultReason" type="s" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>

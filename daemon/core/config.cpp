@@ -2,6 +2,8 @@
 // Strict: unknown keys, wrong types and out-of-range values are errors naming file, line and key.
 #include "config.hpp"
 
+#include "limits.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -18,7 +20,7 @@
 namespace magcald {
 namespace {
 
-constexpr std::size_t kMaxFileBytes = 1 << 20;   // a config file is a few hundred bytes
+constexpr std::size_t kMaxFileBytes = limits::kConfigFileBytes;   // a config file is a few hundred bytes
 
 std::string type_name(const toml::node& n) {
     switch (n.type()) {
@@ -444,17 +446,34 @@ SensorLines lines_of(const toml::table& t) {
     return s;
 }
 
+const char* kind_of(std::filesystem::file_type t) {
+    switch (t) {
+        case std::filesystem::file_type::directory: return "a directory";
+        case std::filesystem::file_type::fifo: return "a FIFO (named pipe)";
+        case std::filesystem::file_type::socket: return "a socket";
+        case std::filesystem::file_type::block: return "a block device";
+        case std::filesystem::file_type::character: return "a character device";
+        default: return "not a regular file";
+    }
+}
+
 std::optional<std::string> read_text(const std::filesystem::path& p, std::string& why) {
     std::error_code ec;
-    auto size = std::filesystem::file_size(p, ec);
+    const auto st = std::filesystem::status(p, ec);   // follows links: a sensors.d entry may link to a file
     if (ec) { why = ec.message(); return std::nullopt; }
-    if (size > kMaxFileBytes) { why = fmt::format("file too large ({} bytes); expected a TOML file under {} bytes", size, kMaxFileBytes); return std::nullopt; }
+    if (st.type() != std::filesystem::file_type::regular) {
+        why = fmt::format("is {}; expected a regular TOML file", kind_of(st.type()));
+        return std::nullopt;
+    }
     std::ifstream in(p, std::ios::binary);
     if (!in) { why = "cannot be opened for reading"; return std::nullopt; }
-    std::ostringstream ss;
-    ss << in.rdbuf();
+    // At most one byte more than allowed, even when the file grows after the check above.
+    std::string text(kMaxFileBytes + 1, '\0');
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
     if (in.bad()) { why = "read error"; return std::nullopt; }
-    return ss.str();
+    text.resize(static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxFileBytes) { why = fmt::format("file too large (more than {} bytes); expected a TOML file under {} bytes", kMaxFileBytes, kMaxFileBytes); return std::nullopt; }
+    return text;
 }
 
 }  // namespace
@@ -532,6 +551,10 @@ ConfigLoad load_config(const std::filesystem::path& dir) {
         out.errors.push_back({"sensors.d", 0, "", fmt::format("missing directory ({}); expected one *.conf file per sensor", sd.string())});
     }
     std::sort(files.begin(), files.end());
+    if (files.size() > limits::kSensors) {
+        out.errors.push_back({"sensors.d", 0, "", fmt::format("{} sensor files; at most {} sensors are supported", files.size(), limits::kSensors)});
+        files.resize(limits::kSensors);
+    }
     for (const auto& p : files) {
         std::string rel = "sensors.d/" + p.filename().string();
         if (auto text = read_text(p, why)) sensors.emplace_back(rel, std::move(*text));

@@ -22,8 +22,10 @@
 #include "geo/magnetic_field.hpp"
 #include "heading/array_heading.hpp"
 #include "heading/heading.hpp"
+#include "limits.hpp"
 #include "sample_queue.hpp"
 #include "store.hpp"
+#include "text_escape.hpp"
 
 namespace magcald {
 
@@ -82,6 +84,17 @@ SensorIdentity identity_of(const SensorConfig& c) {
     id.address = c.address;
     id.gain = c.gain;
     return id;
+}
+
+bool same_identity(const SensorIdentity& a, const SensorIdentity& b) {
+    return a.device == b.device && a.mux_address == b.mux_address && a.mux_channel == b.mux_channel && a.address == b.address &&
+           a.chip == b.chip && a.gain == b.gain;
+}
+
+std::string describe(const SensorIdentity& id) {
+    std::string out = fmt::format("{} {}", id.chip, id.device);
+    if (id.mux_address >= 0) out += fmt::format(" mux {:#04x} ch {}", id.mux_address, id.mux_channel);
+    return out + fmt::format(" addr {:#04x} gain {}", id.address, id.gain);
 }
 
 // The stored calibration belongs to the chip at that bus position, with that gain.
@@ -196,6 +209,8 @@ public:
         opt.field_norm_source = field_.source.empty() ? "given" : field_.source;
         session_ = std::make_unique<CalibrationSession>(std::move(list), opt, options_.clock->monotonic_ns());
         accepted_.clear();
+        swept_identity_.clear();
+        for (const Sensor* s : chosen) swept_identity_[s->config.name] = identity_of(s->config);
         std::vector<std::string> n;
         for (const Sensor* s : chosen) n.push_back(s->config.name);
         spdlog::info("calibration sweep started for {} sensor(s): {}", n.size(), fmt::join(n, ", "));
@@ -222,13 +237,22 @@ public:
             return Status::fail(errc::not_running, "there is no finished calibration sweep to accept; start one first");
         }
         std::vector<std::string> wanted = names;
-        if (wanted.empty())
-            for (const SweepSensor& s : session_->sensors()) wanted.push_back(s.name);
+        if (wanted.empty()) {
+            for (const SweepSensor& s : session_->sensors())
+                if (!accepted_.count(s.name)) wanted.push_back(s.name);
+            if (wanted.empty())
+                return Status::fail(errc::not_running, "every result of the last sweep is already accepted and in force; "
+                                                       "a result is accepted once (start a new sweep to recalibrate)");
+        }
         std::vector<const SweepResult*> results;
         for (const std::string& n : wanted) {
-            if (!find(n)) return unknown(n);
+            const Sensor* sensor = find(n);
+            if (!sensor) return unknown(n);
             auto idx = session_->index_of(n);
             if (!idx) return Status::fail(errc::invalid_argument, fmt::format("sensor {} was not part of the last sweep", n));
+            if (accepted_.count(n))
+                return Status::fail(errc::not_running, fmt::format("the result of {} from the last sweep is already accepted and in force; "
+                                                                   "a result is accepted once (nothing was changed)", n));
             const SweepResult& r = session_->results()[*idx];
             if (!r.fitted || r.verdict == "rejected")
                 return Status::fail(errc::not_allowed, fmt::format("the result of {} is rejected ({}); it cannot be accepted: recalibrate",
@@ -236,31 +260,39 @@ public:
             if (r.verdict == "poor" && !force)
                 return Status::fail(errc::not_allowed, fmt::format("the result of {} is poor ({}); accept it with force, or recalibrate",
                                                                    n, fmt::join(r.reasons, ", ")));
+            // The result belongs to the chip, bus position and gain it was measured with.
+            if (auto it = swept_identity_.find(n); it != swept_identity_.end() && !same_identity(it->second, identity_of(sensor->config)))
+                return Status::fail(errc::not_allowed, fmt::format("the result of {} was measured as {}, but the configuration now says {}; "
+                                                                   "it cannot be accepted: recalibrate, or restore the old configuration",
+                                                                   n, describe(it->second), describe(identity_of(sensor->config))));
             if (std::find(results.begin(), results.end(), &r) == results.end()) results.push_back(&r);
         }
-        // Store first; apply in memory only what was stored.
-        std::vector<std::string> failed;
+        // One store transaction: every file or none; apply in memory only what was stored.
+        std::vector<std::pair<std::string, CalibrationRecord>> records;
         for (const SweepResult* r : results) {
+            const Sensor& s = *find(r->name);
+            records.emplace_back(s.config.name, make_record(s, *r, force && r->verdict == "poor"));
+        }
+        if (Status st = store_->save_all(records); !st) {
+            std::vector<std::string> list;
+            for (const auto& rec : records) list.push_back(rec.first);
+            spdlog::error("accepting {} calibration(s) ({}) failed: {}", records.size(), fmt::join(list, ", "), st.error().message);
+            return Status::fail(errc::storage_failed, fmt::format("none of the {} calibration(s) ({}) is stored or in force: {}", records.size(),
+                                                                  fmt::join(list, ", "), st.error().message));
+        }
+        for (std::size_t k = 0; k < results.size(); ++k) {
+            const SweepResult* r = results[k];
             Sensor& s = *find(r->name);
-            CalibrationRecord rec = make_record(s, *r, force && r->verdict == "poor");
-            if (Status st = store_->save(s.config.name, rec); !st) {
-                spdlog::error("storing the calibration of {} failed: {}", s.config.name, st.error().message);
-                failed.push_back(s.config.name + ": " + st.error().message);
-                continue;
-            }
-            s.record = rec;
+            s.record = records[k].second;
             s.storage_problem.clear();
             accepted_.insert(s.config.name);
             changed_.insert(s.config.name);
             spdlog::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name, r->verdict,
                          r->sigma_uT, r->calibration.bias_uT.x(), r->calibration.bias_uT.y(), r->calibration.bias_uT.z());
         }
-        if (results.size() > failed.size()) session_->mark_accepted();
+        session_->mark_accepted();
         rebuild_estimator();
         manager_changed_ = true;
-        if (!failed.empty())
-            return Status::fail(errc::storage_failed, fmt::format("{} of {} calibration(s) could not be stored and are not in force: {}",
-                                                                  failed.size(), results.size(), fmt::join(failed, "; ")));
         return {};
     }
 
@@ -270,14 +302,31 @@ public:
         if (session_ && session_->state() == SweepState::collecting && session_->index_of(name))
             return Status::fail(errc::already_running, fmt::format("sensor {} is being calibrated by the running sweep; "
                                                                    "cancel it or wait for it to finish before importing", name));
+        if (source.size() > limits::kSourceBytes)
+            return Status::fail(errc::invalid_argument, fmt::format("the source of the calibration for {} is {} bytes; at most {} are accepted",
+                                                                    name, source.size(), limits::kSourceBytes));
         const Mat3& c = cal.correction;
         if (!c.allFinite() || !cal.bias_uT.allFinite() || !std::isfinite(cal.field_norm_uT) || !std::isfinite(cal.sigma_uT))
             return Status::fail(errc::invalid_argument, fmt::format("the calibration for {} has a NaN or infinite number", name));
+        // Physical ranges: refused whatever `force` says (force overrides a verdict, never a range).
+        if (cal.field_norm_uT != 0 && !(cal.field_norm_uT >= limits::kFieldNormMinUT && cal.field_norm_uT <= limits::kFieldNormMaxUT))
+            return Status::fail(errc::invalid_argument, fmt::format("the field norm {:g} µT of the calibration for {} is outside {:g}..{:g} µT "
+                                                                    "(0 = magcald's); no magnetic field on Earth is that",
+                                                                    cal.field_norm_uT, name, limits::kFieldNormMinUT, limits::kFieldNormMaxUT));
+        if (cal.bias_uT.cwiseAbs().maxCoeff() > limits::kBiasMaxUT)
+            return Status::fail(errc::invalid_argument, fmt::format("a bias component of the calibration for {} exceeds {:g} µT, far beyond "
+                                                                    "any magnetometer's range", name, limits::kBiasMaxUT));
+        if (c.cwiseAbs().maxCoeff() > 1e3)
+            return Status::fail(errc::invalid_argument, fmt::format("the correction for {} has an element beyond ±1000; a correction "
+                                                                    "scales by about 1", name));
         if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-6 * std::max(1.0, c.cwiseAbs().maxCoeff()) ||
             Eigen::LLT<Mat3>(c).info() != Eigen::Success)
             return Status::fail(errc::invalid_argument, fmt::format("the correction for {} is not a symmetric positive definite matrix "
                                                                     "(h = correction·(raw − bias), A⁻¹ row-major)", name));
         if (cal.sigma_uT < 0) return Status::fail(errc::invalid_argument, fmt::format("the σ̂ for {} is negative", name));
+        if (cal.field_norm_uT > 0 && cal.sigma_uT > cal.field_norm_uT)
+            return Status::fail(errc::invalid_argument, fmt::format("the σ̂ {:g} µT for {} is larger than the field it measures ({:g} µT)",
+                                                                    cal.sigma_uT, name, cal.field_norm_uT));
         cal.correction = 0.5 * (c + c.transpose());
         const bool have_hm = std::isfinite(field_.norm_uT) && field_.norm_uT > 0;
         if (!(cal.field_norm_uT > 0)) {
@@ -320,7 +369,7 @@ public:
         p.software_version = options_.software_version;
         p.sensor = identity_of(s->config);
         p.origin = "import";
-        p.import_source = source;
+        p.import_source = escape_untrusted(source);   // stored and logged as one line of plain text
         if (s->record && s->record->alignment) rec.alignment = s->record->alignment;
         if (Status st = store_->save(name, rec); !st)
             return Status::fail(errc::storage_failed, fmt::format("the imported calibration of {} could not be stored and is not in force: {}",
@@ -329,7 +378,8 @@ public:
         s->storage_problem.clear();
         changed_.insert(name);
         rebuild_estimator();
-        spdlog::info("calibration of {} imported{} ({}, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", name, source.empty() ? "" : " from " + source,
+        spdlog::info("calibration of {} imported{} ({}, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", name,
+                     source.empty() ? "" : " from \"" + p.import_source + "\"",
                      p.verdict, cal.bias_uT.x(), cal.bias_uT.y(), cal.bias_uT.z());
         return {};
     }
@@ -346,7 +396,7 @@ public:
         return {};
     }
 
-    Status rollback_calibration(const std::string& name, int n) {
+    Status rollback_calibration(const std::string& name, std::int64_t n) {
         Sensor* s = find(name);
         if (!s) return unknown(name);
         auto r = store_->rollback(name, n);
@@ -365,7 +415,17 @@ public:
 
     Status set_attitude(const Vec3& g) {
         if (!g.allFinite()) return Status::fail(errc::invalid_argument, "the gravity vector must be three finite numbers");
-        if (g.isZero()) gravity_.reset();
+        const bool clear = (g.array() == 0.0).all();   // exactly zero: Eigen's isZero() would take 5e-324 for it
+        if (!clear) {
+            // The norm in the caller's units; overflow (inf) and underflow (0 or denormal) are not readings.
+            const double norm = g.norm();
+            if (!std::isfinite(norm) || !(norm >= limits::kGravityNormMin && norm <= limits::kGravityNormMax))
+                return Status::fail(errc::invalid_argument,
+                                    fmt::format("the gravity vector's norm is {:g}; an accelerometer reading of gravity has a norm from {:g} "
+                                                "to {:g} (g, m/s², mg or counts); (0,0,0) clears it",
+                                                norm, limits::kGravityNormMin, limits::kGravityNormMax));
+        }
+        if (clear) gravity_.reset();
         else gravity_ = g;
         manager_changed_ = true;
         return {};
@@ -398,8 +458,8 @@ public:
                 bool touched = std::find(d.changed.begin(), d.changed.end(), s.name) != d.changed.end() ||
                                std::find(d.removed.begin(), d.removed.end(), s.name) != d.removed.end();
                 if (touched)
-                    return Status::fail(errc::invalid_argument, fmt::format("sensor {} is being calibrated and its configuration changed; "
-                                                                            "reload refused, the running configuration stays", s.name));
+                    return Status::fail(errc::invalid_argument, fmt::format("sensor {} is being calibrated and its configuration changed",
+                                                                            s.name));
             }
         }
         const bool store_changed = next.daemon.state_dir != config_.daemon.state_dir || next.calibration.history != config_.calibration.history;
@@ -646,7 +706,9 @@ public:
 
 private:
     static Status unknown(const std::string& n) {
-        return Status::fail(errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"; see the Sensors property for the names", n));
+        const std::string shown = n.size() > limits::kSensorNameBytes ? n.substr(0, limits::kSensorNameBytes) + "..." : n;
+        return Status::fail(errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"; see the Sensors property for the names",
+                                                              escape_untrusted(shown)));
     }
 
     std::int64_t stale_after_ns(const Sensor& s) const {
@@ -921,6 +983,7 @@ private:
     std::vector<std::uint32_t> live_buses_;                            // scratch of complete_before()
     std::unique_ptr<CalibrationSession> session_;
     std::set<std::string> accepted_;
+    std::map<std::string, SensorIdentity> swept_identity_;   // each swept sensor as configured when the sweep started
     std::map<std::string, int> claims_;
     std::optional<Vec3> gravity_;
     Field field_;
@@ -946,7 +1009,7 @@ Status Service::import_calibration(const std::string& name, const magcal::Calibr
     return impl_->import_calibration(name, c, source, force);
 }
 Status Service::reset_calibration(const std::string& name) { return impl_->reset_calibration(name); }
-Status Service::rollback_calibration(const std::string& name, int n) { return impl_->rollback_calibration(name, n); }
+Status Service::rollback_calibration(const std::string& name, std::int64_t n) { return impl_->rollback_calibration(name, n); }
 Status Service::set_attitude(const Vec3& g) { return impl_->set_attitude(g); }
 Status Service::claim_stream(const std::string& c) { return impl_->claim_stream(c); }
 Status Service::release_stream(const std::string& c) { return impl_->release_stream(c); }

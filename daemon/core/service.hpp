@@ -174,11 +174,15 @@ public:
     magcal::Status cancel_calibration();
     // Applies and stores the fitted results of `names` (empty = all of the sweep). good: accepted;
     // poor: only with force; rejected: never (not_allowed). Every named result is checked first: if one
-    // is not acceptable, nothing changes. Storage is per sensor: a sensor whose file cannot be written
-    // keeps its previous calibration and the Status is storage_failed naming it; the others are in force.
+    // is not acceptable, nothing changes. A result is accepted once (a second accept: not_running), and only
+    // while the sensor's chip, bus position and gain are as when the sweep started (else not_allowed).
+    // Storage is one transaction (Store::save_all): every file is stored, or none is and the Status is
+    // storage_failed naming the one that failed; nothing changes in force then.
     // A sensor whose new result has no alignment (a one-sensor sweep) keeps its previous alignment.
     magcal::Status accept_calibration(const std::vector<std::string>& names, bool force = false);
     // Applies and stores a calibration made elsewhere (magcalctl import), judged like a sweep result:
+    // invalid_argument, whatever force says: `source` longer than limits::kSourceBytes, a field norm outside
+    //   limits::kFieldNorm{Min,Max}UT (0 = unknown), a bias component beyond limits::kBiasMaxUT, σ̂ > Hm;
     // invalid_argument: a non-finite number, a correction that is not symmetric positive definite, σ̂ < 0,
     //   no field norm (calibration.field_norm_uT ≤ 0 and the daemon's Hm unknown: then the daemon's is used);
     // rejected (not_allowed, never applied): an eigenvalue of A = correction⁻¹ outside [0.5, 2]
@@ -186,13 +190,15 @@ public:
     // poor (not_allowed unless force): Hm differs from the daemon's by more than 5 % (field_norm_mismatch)
     //   or σ̂/Hm > 0.05 (noise_too_high).
     // already_running while a collecting sweep includes the sensor. Stored atomically, the previous
-    // calibration going to the history, with provenance origin "import" and `source` (e.g. the file name);
+    // calibration going to the history, with provenance origin "import" and `source` (e.g. the file name,
+    // stored with control and bidi characters escaped: text_escape.hpp);
     // the sensor keeps its stored alignment (a property of the mounting, not of the calibration).
     magcal::Status import_calibration(const std::string& name, const magcal::Calibration& calibration,
                                       const std::string& source, bool force = false);
     magcal::Status reset_calibration(const std::string& name);   // back to uncalibrated (kept in history)
-    magcal::Status rollback_calibration(const std::string& name, int n = 1);
-    // Gravity (any scale, platform frame) for tilt compensation; all zero clears it. NaN/inf -> invalid.
+    magcal::Status rollback_calibration(const std::string& name, std::int64_t n = 1);
+    // Gravity (any scale, platform frame) for tilt compensation; all zero clears it. NaN/inf, or a norm
+    // outside limits::kGravityNorm{Min,Max} (overflow, underflow, not gravity) -> invalid_argument.
     magcal::Status set_attitude(const magcal::Vec3& gravity_platform);
     // Stream claims: bookkeeping per client id (the D-Bus unique name). Claims count; release of an
     // unknown claim is not_running. release_client() drops all claims of a vanished client.

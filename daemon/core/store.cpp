@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <fstream>
+#include <sstream>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -15,6 +17,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+
+#include "limits.hpp"
 
 namespace magcald {
 namespace {
@@ -26,7 +30,8 @@ using magcal::Status;
 
 constexpr const char* kFormat = "magcald-calibration";
 constexpr int kFormatVersion = 1;
-constexpr std::size_t kMaxFileBytes = 4 << 20;   // a file with 100 history entries is ~200 kB
+constexpr std::size_t kMaxFileBytes = limits::kCalibrationFileBytes;
+constexpr const char* kJournal = ".transaction";   // a multi-file commit in progress (Store::save_all)
 
 json vec_json(const magcal::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 json mat_json(const magcal::Mat3& m) {
@@ -248,11 +253,32 @@ std::string utc_stamp(std::time_t t) {
     return buf;
 }
 
-// Reads a whole file; nullopt + errno when it cannot be read.
-std::optional<std::string> slurp(const std::filesystem::path& p, int& err) {
-    int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
+// Reads a whole state file; nullopt + errno when it cannot be read. A file is trusted only when it is a
+// regular file (not a link: O_NOFOLLOW, not a FIFO or device), owned by the user the daemon runs as and
+// writable by nobody else: otherwise err = EPERM and `untrusted` says why (the file is not read).
+std::optional<std::string> slurp(const std::filesystem::path& p, int& err, std::string* untrusted = nullptr) {
+    int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK | O_NOCTTY);
     if (fd < 0) {
         err = errno;
+        if (err == ELOOP && untrusted) {
+            *untrusted = "is a symbolic link (state files are never followed through links)";
+            err = EPERM;
+        }
+        return std::nullopt;
+    }
+    struct stat st{};
+    std::string why;
+    if (::fstat(fd, &st) != 0) why = fmt::format("cannot be examined ({})", errno_text(errno));
+    else if (!S_ISREG(st.st_mode)) why = "is not a regular file";
+    else if (st.st_uid != ::geteuid())
+        why = fmt::format("is owned by uid {}, not by uid {} that magcald runs as", st.st_uid, ::geteuid());
+    else if (st.st_mode & (S_IWGRP | S_IWOTH))
+        why = fmt::format("is writable by {} (mode {:04o}); only magcald's user may write it", (st.st_mode & S_IWOTH) ? "every user" : "its group",
+                          st.st_mode & 07777);
+    if (!why.empty() && untrusted) {
+        ::close(fd);
+        *untrusted = why;
+        err = EPERM;
         return std::nullopt;
     }
     std::string out;
@@ -317,22 +343,23 @@ Result<SensorFile> parse_calibration_file(std::string_view text) {
     }
 }
 
-Status write_file_atomically(const std::filesystem::path& path, std::string_view text) {
+namespace {
+
+Status storage_failed(const std::filesystem::path& path, const std::string& what) {
+    return Status::fail("storage_failed", fmt::format("cannot write {}: {}; the previous file is unchanged", path.string(), what));
+}
+
+// Writes `text` to a new temporary file beside `path` and syncs it; its name in `tmp`. Nothing else
+// changes; on failure the temporary file is gone again.
+Status stage_file(const std::filesystem::path& path, std::string_view text, std::filesystem::path& tmp) {
     static std::atomic<unsigned> counter{0};
-    const std::filesystem::path dir = path.parent_path();
-    const std::filesystem::path tmp =
-        dir / fmt::format(".{}.tmp-{}-{}", path.filename().string(), ::getpid(), counter.fetch_add(1));
+    tmp = path.parent_path() / fmt::format(".{}.tmp-{}-{}", path.filename().string(), ::getpid(), counter.fetch_add(1));
     auto fail = [&](const char* step, int e) {
         ::unlink(tmp.c_str());   // our own incomplete temp file, never the data
-        return Status::fail("storage_failed", fmt::format("cannot write {}: {} failed: {}; the previous file is unchanged",
-                                                          path.string(), step, errno_text(e)));
+        return storage_failed(path, fmt::format("{} failed: {}", step, errno_text(e)));
     };
-    int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd < 0) {
-        int e = errno;
-        return Status::fail("storage_failed", fmt::format("cannot write {}: creating a temporary file failed: {}; the previous file is unchanged",
-                                                          path.string(), errno_text(e)));
-    }
+    int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd < 0) return storage_failed(path, fmt::format("creating a temporary file failed: {}", errno_text(errno)));
     const char* p = text.data();
     std::size_t left = text.size();
     while (left > 0) {
@@ -352,17 +379,56 @@ Status write_file_atomically(const std::filesystem::path& path, std::string_view
         return fail("fsync", e);
     }
     if (::close(fd) != 0) return fail("close", errno);
-    if (::rename(tmp.c_str(), path.c_str()) != 0) return fail("rename", errno);
-    // The rename is durable only once the directory entry is on disk.
-    int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (dfd >= 0) {
-        int rc = ::fsync(dfd);
-        int e = errno;
-        ::close(dfd);
-        if (rc != 0 && e != EINVAL)
-            return Status::fail("storage_failed", fmt::format("{} written, but syncing its directory failed: {}", path.string(), errno_text(e)));
-    }
     return {};
+}
+
+// The rename is durable only once the directory entry is on disk.
+Status sync_dir(const std::filesystem::path& dir, const std::string& what) {
+    int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd < 0) return {};
+    int rc = ::fsync(dfd);
+    int e = errno;
+    ::close(dfd);
+    if (rc != 0 && e != EINVAL) return Status::fail("storage_failed", fmt::format("{} written, but syncing its directory failed: {}", what, errno_text(e)));
+    return {};
+}
+
+// Undoes an interrupted Store::save_all: every file it had replaced gets its old version back (the
+// journal lists "FILE EXISTED BACKUP" per line; a file that did not exist before is removed).
+void recover_transaction(const std::filesystem::path& dir) {
+    const std::filesystem::path journal = dir / kJournal;
+    std::ifstream in(journal);
+    if (!in) return;
+    std::string line;
+    int undone = 0;
+    while (std::getline(in, line)) {
+        std::istringstream fields(line);
+        std::string file, backup;
+        int existed = 0;
+        if (!(fields >> file >> existed >> backup) || file.find('/') != std::string::npos || backup.find('/') != std::string::npos) continue;
+        const std::filesystem::path f = dir / file, b = dir / backup;
+        if (existed) {
+            if (::rename(b.c_str(), f.c_str()) == 0) ++undone;   // no backup yet: f is still the old file
+        } else if (::unlink(f.c_str()) == 0) {
+            ++undone;
+        }
+    }
+    (void)sync_dir(dir, dir.string());
+    ::unlink(journal.c_str());
+    spdlog::warn("an interrupted multi-sensor store in {} was rolled back ({} file(s) restored to their previous version)", dir.string(), undone);
+}
+
+}  // namespace
+
+Status write_file_atomically(const std::filesystem::path& path, std::string_view text) {
+    std::filesystem::path tmp;
+    if (Status s = stage_file(path, text, tmp); !s) return s;
+    if (::rename(tmp.c_str(), path.c_str()) != 0) {
+        int e = errno;
+        ::unlink(tmp.c_str());
+        return storage_failed(path, fmt::format("rename failed: {}", errno_text(e)));
+    }
+    return sync_dir(path.parent_path(), path.string());
 }
 
 Store::Store(std::filesystem::path state_dir, int history_length)
@@ -376,10 +442,12 @@ Status Store::prepare() const {
     if (ec) return Status::fail("storage_failed", fmt::format("cannot create the state directory {}: {}", dir_.string(), ec.message()));
     if (!std::filesystem::is_directory(dir_, ec))
         return Status::fail("storage_failed", fmt::format("the state directory {} is not a directory", dir_.string()));
+    if (std::filesystem::exists(dir_ / kJournal, ec)) recover_transaction(dir_);
     // Temporary files left by a crash in the middle of a write: never the data in force, so removed.
     for (auto it = std::filesystem::directory_iterator(dir_, ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
         const std::string n = it->path().filename().string();
-        if (n.size() > 1 && n[0] == '.' && n.find(".json.tmp-") != std::string::npos) {
+        // (and old versions kept by a transaction that was committed or has just been rolled back)
+        if (n.size() > 1 && n[0] == '.' && (n.find(".tmp-") != std::string::npos || n.find(".json.bak-") != std::string::npos)) {
             std::error_code rm;
             std::filesystem::remove(it->path(), rm);
         }
@@ -391,8 +459,15 @@ Result<SensorFile> Store::load(const std::string& sensor) const {
     if (!valid_sensor_name(sensor)) return Error{"invalid_argument", fmt::format("\"{}\" is not a valid sensor name", sensor)};
     const auto path = file_of(sensor);
     int err = 0;
-    auto text = slurp(path, err);
+    std::string untrusted;
+    auto text = slurp(path, err, &untrusted);
     if (!text) {
+        if (!untrusted.empty()) {
+            std::string msg = fmt::format("calibration file {} {}; it is not used and left as it is: remove it, or fix its "
+                                          "owner and mode (chown to magcald's user, chmod 0644)", path.string(), untrusted);
+            spdlog::error("{}", msg);
+            return Error{"untrusted", msg};
+        }
         if (err == ENOENT) {
             SensorFile empty;
             empty.sensor = sensor;
@@ -425,10 +500,25 @@ Result<SensorFile> Store::load(const std::string& sensor) const {
     return Error{"corrupt", msg};
 }
 
+// The text of `file` as it will be stored, refused when the reader would refuse it (too large, or not
+// parsing back to a valid file): the writer never writes what the reader moves aside.
+Result<std::string> Store::text_for(const SensorFile& file) const {
+    if (!valid_sensor_name(file.sensor)) return Error{"invalid_argument", fmt::format("\"{}\" is not a valid sensor name", file.sensor)};
+    std::string text = serialize_calibration_file(file);
+    if (text.size() > kMaxFileBytes)
+        return Error{"storage_failed", fmt::format("not writing {}: it would be {} bytes, more than the {} bytes a calibration file may have; "
+                                                   "the previous file is unchanged", file_of(file.sensor).string(), text.size(), kMaxFileBytes)};
+    if (auto back = parse_calibration_file(text); !back)
+        return Error{"storage_failed", fmt::format("not writing {}: it would not read back ({}); the previous file is unchanged",
+                                                   file_of(file.sensor).string(), back.error().message)};
+    return text;
+}
+
 Status Store::write(const SensorFile& file) const {
-    if (!valid_sensor_name(file.sensor)) return Status::fail("invalid_argument", fmt::format("\"{}\" is not a valid sensor name", file.sensor));
+    auto text = text_for(file);
+    if (!text) return text.error();
     if (Status s = prepare(); !s) return s;
-    return write_file_atomically(file_of(file.sensor), serialize_calibration_file(file));
+    return write_file_atomically(file_of(file.sensor), *text);
 }
 
 namespace {
@@ -442,14 +532,86 @@ Result<SensorFile> load_for_update(const Store& store, const std::string& sensor
 }
 }  // namespace
 
-Status Store::save(const std::string& sensor, const CalibrationRecord& record) const {
+Result<SensorFile> Store::with_new_current(const std::string& sensor, const CalibrationRecord& record) const {
     auto f = load_for_update(*this, sensor);
-    if (!f) return Status::fail(f.error().code == "invalid_argument" ? "invalid_argument" : "storage_failed", f.error().message);
+    if (!f) return Error{f.error().code == "invalid_argument" ? "invalid_argument" : "storage_failed", f.error().message};
     SensorFile file = std::move(f.value());
     if (file.current) file.history.insert(file.history.begin(), *file.current);
     if (static_cast<int>(file.history.size()) > history_length_) file.history.resize(static_cast<std::size_t>(history_length_));
     file.current = record;
-    return write(file);
+    return file;
+}
+
+Status Store::save(const std::string& sensor, const CalibrationRecord& record) const {
+    auto file = with_new_current(sensor, record);
+    if (!file) return file.error();
+    return write(*file);
+}
+
+Status Store::save_all(const std::vector<std::pair<std::string, CalibrationRecord>>& records) const {
+    if (records.empty()) return {};
+    if (records.size() == 1) return save(records.front().first, records.front().second);
+    if (Status s = prepare(); !s) return s;
+    struct Staged {
+        std::string sensor;
+        std::filesystem::path path, tmp, backup;
+        bool existed = false, committed = false;
+    };
+    std::vector<Staged> staged;
+    auto discard = [&] {
+        for (const Staged& st : staged) ::unlink(st.tmp.c_str());
+    };
+    auto nothing_stored = [&](const std::string& sensor, const std::string& why) {
+        discard();
+        return Status::fail("storage_failed", fmt::format("nothing was stored: the calibration of {} could not be written ({}); "
+                                                          "every calibration file and the calibrations in force are unchanged", sensor, why));
+    };
+    // 1. Stage: every new file complete and synced beside the old one.
+    for (const auto& [sensor, record] : records) {
+        auto file = with_new_current(sensor, record);
+        if (!file) return nothing_stored(sensor, file.error().message);
+        auto text = text_for(*file);
+        if (!text) return nothing_stored(sensor, text.error().message);
+        Staged st;
+        st.sensor = sensor;
+        st.path = file_of(sensor);
+        st.existed = std::filesystem::exists(std::filesystem::symlink_status(st.path));
+        if (Status s = stage_file(st.path, *text, st.tmp); !s) return nothing_stored(sensor, s.error().message);
+        st.backup = dir_ / fmt::format(".{}.bak-{}", st.path.filename().string(), st.tmp.filename().string().substr(st.tmp.filename().string().rfind('-') + 1));
+        staged.push_back(std::move(st));
+    }
+    // 2. The journal: a crash from here until it is removed rolls every file back at the next start.
+    std::string journal;
+    for (const Staged& st : staged) journal += fmt::format("{} {} {}\n", st.path.filename().string(), st.existed ? 1 : 0, st.backup.filename().string());
+    if (Status s = write_file_atomically(dir_ / kJournal, journal); !s) return nothing_stored(staged.front().sensor, s.error().message);
+    // 3. Commit: keep each old file as a hard link (no data copied, so no space needed), rename the new over it.
+    auto roll_back = [&](const Staged& failed, const std::string& why) {
+        for (const Staged& st : staged) {
+            if (st.committed) {
+                if (st.existed) ::rename(st.backup.c_str(), st.path.c_str());
+                else ::unlink(st.path.c_str());
+            } else {
+                ::unlink(st.backup.c_str());
+            }
+        }
+        discard();
+        (void)sync_dir(dir_, dir_.string());
+        ::unlink((dir_ / kJournal).c_str());
+        return Status::fail("storage_failed", fmt::format("nothing was stored: replacing the file of {} failed ({}); every calibration file "
+                                                          "was rolled back and the calibrations in force are unchanged", failed.sensor, why));
+    };
+    for (Staged& st : staged) {
+        if (st.existed && ::link(st.path.c_str(), st.backup.c_str()) != 0) return roll_back(st, fmt::format("link: {}", errno_text(errno)));
+        if (::rename(st.tmp.c_str(), st.path.c_str()) != 0) return roll_back(st, fmt::format("rename: {}", errno_text(errno)));
+        st.committed = true;
+    }
+    if (Status s = sync_dir(dir_, dir_.string()); !s) return roll_back(staged.back(), s.error().message);
+    // 4. The commit point: the journal goes; then the old versions.
+    ::unlink((dir_ / kJournal).c_str());
+    for (const Staged& st : staged)
+        if (st.existed) ::unlink(st.backup.c_str());
+    (void)sync_dir(dir_, dir_.string());
+    return {};
 }
 
 Status Store::reset(const std::string& sensor) const {
@@ -463,12 +625,14 @@ Status Store::reset(const std::string& sensor) const {
     return write(file);
 }
 
-Result<CalibrationRecord> Store::rollback(const std::string& sensor, int n) const {
+Result<CalibrationRecord> Store::rollback(const std::string& sensor, std::int64_t n) const {
     auto f = load_for_update(*this, sensor);
     if (!f) return Error{f.error().code == "invalid_argument" ? "invalid_argument" : "storage_failed", f.error().message};
     SensorFile file = std::move(f.value());
-    if (n < 1 || n > static_cast<int>(file.history.size()))
-        return Error{"invalid_argument", fmt::format("sensor {} has {} earlier calibration(s); expected 1..{} (got {})", sensor,
+    if (file.history.empty())
+        return Error{"invalid_argument", fmt::format("sensor {} has no earlier calibration to roll back to (got n = {})", sensor, n)};
+    if (n < 1 || n > static_cast<std::int64_t>(file.history.size()))
+        return Error{"invalid_argument", fmt::format("sensor {} has {} earlier calibration(s); expected n from 1 to {} (got {})", sensor,
                                                      file.history.size(), file.history.size(), n)};
     CalibrationRecord chosen = file.history[static_cast<std::size_t>(n - 1)];
     file.history.erase(file.history.begin() + (n - 1));

@@ -5,6 +5,7 @@
 // any moment leaves the old or the new file, never a mix. A file that cannot be parsed is never used
 // and never deleted: it is renamed to <name>.json.corrupt-<UTC timestamp> and reported.
 #include <filesystem>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -95,18 +96,31 @@ public:
 
     // The sensor's file; an empty SensorFile (no current) when none exists. A corrupt file is moved
     // aside and reported as Error{"corrupt", "...moved to <path>"}; an unreadable one as "storage_failed".
+    // A file that cannot be trusted is never read and left in place: Error{"untrusted", why}: a symbolic
+    // link (opened with O_NOFOLLOW), not a regular file (FIFO, device), owned by another user than the
+    // one magcald runs as, or writable by its group or everyone.
     magcal::Result<SensorFile> load(const std::string& sensor) const;
 
     // Makes `record` current; the previous current goes to the front of the history (trimmed).
     magcal::Status save(const std::string& sensor, const CalibrationRecord& record) const;
     // No calibration in force any more; the previous one goes to history (nothing is deleted here).
     magcal::Status reset(const std::string& sensor) const;
+    // save() of several sensors as one transaction: every new file is written and synced beside the old
+    // one first (staged); only when all are staged are they renamed into place, the old versions kept
+    // as hard links until the last rename. Any failure leaves every file as it was ("storage_failed",
+    // "nothing was stored: ..."). A journal (.transaction) makes it hold across a crash: prepare() rolls an
+    // interrupted commit back, so after a restart all files are old or all new.
+    magcal::Status save_all(const std::vector<std::pair<std::string, CalibrationRecord>>& records) const;
     // Makes history[n-1] current (n >= 1); the current one takes its place at the front of the history.
-    magcal::Result<CalibrationRecord> rollback(const std::string& sensor, int n = 1) const;
-    // Writes the whole file atomically. Errors: "storage_failed" (the old file is intact).
+    magcal::Result<CalibrationRecord> rollback(const std::string& sensor, std::int64_t n = 1) const;
+    // Writes the whole file atomically. Errors: "storage_failed" (the old file is intact), also when the
+    // text would be refused on reading (larger than the reader's limit, or not parsing back).
     magcal::Status write(const SensorFile& file) const;
 
 private:
+    magcal::Result<std::string> text_for(const SensorFile& file) const;
+    magcal::Result<SensorFile> with_new_current(const std::string& sensor, const CalibrationRecord& record) const;
+
     std::filesystem::path dir_;
     int history_length_;
 };

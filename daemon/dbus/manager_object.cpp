@@ -5,6 +5,7 @@
 #include <set>
 
 #include "handler_guard.hpp"
+#include "limits.hpp"
 #include "names.hpp"
 
 namespace magcald::dbus {
@@ -20,10 +21,20 @@ double wrap360(double deg) {
 
 }  // namespace
 
+void check_sensor_name(const std::string& name, const char* method) {
+    if (name.empty()) throw sdbus::Error(error::kInvalidArgument, std::string(method) + ": an empty sensor name");
+    if (name.size() > limits::kSensorNameBytes)
+        throw sdbus::Error(error::kInvalidArgument, std::string(method) + ": a sensor name of " + std::to_string(name.size()) +
+                                                        " bytes; names have at most " + std::to_string(limits::kSensorNameBytes));
+}
+
 void check_sensor_list(const std::vector<std::string>& names, const char* method) {
+    if (names.size() > limits::kSensors)
+        throw sdbus::Error(error::kInvalidArgument, std::string(method) + ": " + std::to_string(names.size()) +
+                                                        " sensor names; at most " + std::to_string(limits::kSensors) + " are accepted");
     std::set<std::string> seen;
     for (const auto& n : names) {
-        if (n.empty()) throw sdbus::Error(error::kInvalidArgument, std::string(method) + ": an empty sensor name");
+        check_sensor_name(n, method);
         if (!seen.insert(n).second)
             throw sdbus::Error(error::kInvalidArgument, std::string(method) + ": sensor '" + n + "' named twice");
     }
@@ -140,7 +151,10 @@ void ManagerObject::ImportCalibration(const std::string& sensor, const std::vect
                                       const std::string& source, const bool& force) {
     guarded("ImportCalibration", [&] {
         ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "ImportCalibration");
-        if (sensor.empty()) throw sdbus::Error(error::kInvalidArgument, "ImportCalibration: an empty sensor name");
+        check_sensor_name(sensor, "ImportCalibration");
+        if (source.size() > limits::kSourceBytes)
+            throw sdbus::Error(error::kInvalidArgument, "ImportCalibration: source is " + std::to_string(source.size()) +
+                                                            " bytes; at most " + std::to_string(limits::kSourceBytes) + " are accepted");
         if (bias.size() != 3 || correction.size() != 9)
             throw sdbus::Error(error::kInvalidArgument,
                                "ImportCalibration: bias needs 3 values (µT) and correction 9 (row-major A⁻¹); got " +

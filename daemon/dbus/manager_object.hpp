@@ -66,6 +66,8 @@ private:
 };
 
 // Checks a list of sensor names from a caller: no empty names, no duplicates (InvalidArgument).
+// A sensor name from a call: not empty, at most limits::kSensorNameBytes (InvalidArgument).
+void check_sensor_name(const std::string& name, const char* method);
 void check_sensor_list(const std::vector<std::string>& names, const char* method);
 
 }  // namespace magcald::dbus

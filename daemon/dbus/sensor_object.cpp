@@ -96,10 +96,11 @@ std::string SensorObject::History() {
 void SensorObject::Rollback(const uint32_t& n) {
     guarded("Rollback", [&] {
         ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "Rollback");
-        if (n == 0 || n > 1000)
+        if (n == 0)
             throw sdbus::Error(error::kInvalidArgument,
-                               "Rollback: n must be 1 (the previous calibration) or more, as numbered by History");
-        throw_if_failed(ctx_.service().rollback_calibration(name_, static_cast<int>(n)));
+                               "Rollback: n = 0; n counts the earlier calibrations as History numbers them, 1 being the previous one");
+        // n beyond the history is refused by the store with the number this sensor has.
+        throw_if_failed(ctx_.service().rollback_calibration(name_, static_cast<std::int64_t>(n)));
         ctx_.state_changed();
     });
 }

@@ -1,5 +1,6 @@
 #include "calibration_json.hpp"
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <Eigen/Eigenvalues>
@@ -147,23 +148,24 @@ magcal::Status validate_calibration(const magcal::SensorCalibration& s) {
     return {};
 }
 
-Result<std::string> read_text_file(const std::string& path) {
+Result<std::string> read_text_file(const std::string& path, std::size_t max_bytes, std::size_t max_line_bytes) {
     std::ifstream in(path, std::ios::binary);
     if (!in) return Error{"unreadable", path + ": " + std::strerror(errno)};
+    // In chunks, whatever the file claims to be: pipes, devices and growing files get the same bounds.
     std::string text;
-    // One read into a string of the file's size (a 100 000-row CSV is a few MB); streams of unknown
-    // size (pipes, /dev/stdin) fall back to reading in chunks.
-    in.seekg(0, std::ios::end);
-    const std::streamoff size = in.tellg();
-    if (size > 0) {
-        text.resize(std::size_t(size));
-        in.seekg(0, std::ios::beg);
-        in.read(text.data(), size);
-        text.resize(std::size_t(in.gcount()));
-    } else {
-        in.clear();  // tellg failed on a pipe: nothing was consumed, read it from where it is
-        char chunk[65536];
-        while (in.read(chunk, sizeof chunk) || in.gcount() > 0) text.append(chunk, std::size_t(in.gcount()));
+    char chunk[65536];
+    std::size_t line_start = 0, line = 1;
+    while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+        const std::size_t from = text.size();
+        text.append(chunk, std::size_t(in.gcount()));
+        if (max_line_bytes > 0) {
+            for (std::size_t i = from; i < text.size(); ++i)
+                if (text[i] == '\n') line_start = i + 1, ++line;
+            if (text.size() - line_start > max_line_bytes)
+                return Error{"unreadable", fmt::format("{}:{}: the line is longer than {} bytes; not a text file of samples", path, line,
+                                                       max_line_bytes)};
+        }
+        if (text.size() > max_bytes) return Error{"unreadable", fmt::format("{}: larger than {} bytes; not read", path, max_bytes)};
     }
     if (in.bad()) return Error{"unreadable", path + ": read error"};
     return text;

@@ -28,7 +28,11 @@ magcal::Result<std::vector<magcal::SensorCalibration>> read_calibrations(std::st
 // Checks a calibration can be used: finite, correction symmetric positive definite, Hm ≥ 0.
 magcal::Status validate_calibration(const magcal::SensorCalibration& c);
 
-// Whole file into a string; error code "unreadable" with "FILE: reason".
-magcal::Result<std::string> read_text_file(const std::string& path);
+// Whole file into a string; error code "unreadable" with "FILE: reason". Reads at most max_bytes (and,
+// when max_line_bytes > 0, no line longer than that): a FIFO, a device (/dev/zero) or a stream without
+// newlines stops at the bound with "FILE: larger than N bytes" / "FILE:LINE: line longer than N bytes".
+inline constexpr std::size_t kMaxTextFileBytes = std::size_t{64} << 20;
+magcal::Result<std::string> read_text_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes,
+                                           std::size_t max_line_bytes = 0);
 
 }  // namespace magcald

@@ -53,7 +53,7 @@ magcal::Result<magcal::CsvSamples> load_samples_uT(const std::string& file, cons
         if (!spec) return spec.error();
         options.columns = *spec;
     }
-    auto text = read_text_file(file);
+    auto text = read_text_file(file, magcal::kCsvMaxBytes, magcal::kCsvMaxLineBytes);
     if (!text) return text.error();
     auto samples = magcal::read_csv_samples(*text, options);
     if (!samples) return samples.error();

@@ -8,22 +8,47 @@
 #include <memory>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "config.hpp"
 #include "event_loop.hpp"
+#include "text_escape.hpp"
 
 namespace {
+
+// Every message is one line whatever it quotes: control and bidi characters in the text (a client's
+// string, a file's content) are escaped before the pattern is applied, so no input can forge a line.
+class EscapingFormatter final : public spdlog::formatter {
+public:
+    explicit EscapingFormatter(std::string pattern) : pattern_(std::move(pattern)), inner_(pattern_) {}
+    void format(const spdlog::details::log_msg& msg, spdlog::memory_buf_t& dest) override {
+        const std::string_view text(msg.payload.data(), msg.payload.size());
+        const std::string escaped = magcald::escape_untrusted(text, true);
+        if (escaped == text) {
+            inner_.format(msg, dest);
+            return;
+        }
+        spdlog::details::log_msg copy = msg;
+        copy.payload = spdlog::string_view_t(escaped.data(), escaped.size());
+        inner_.format(copy, dest);
+        msg.color_range_start = copy.color_range_start;   // where the sink colours the level
+        msg.color_range_end = copy.color_range_end;
+    }
+    std::unique_ptr<spdlog::formatter> clone() const override { return std::make_unique<EscapingFormatter>(pattern_); }
+
+private:
+    std::string pattern_;
+    spdlog::pattern_formatter inner_;
+};
 
 // Logs go to stderr; under systemd (JOURNAL_STREAM set) journald adds its own timestamps.
 void setup_logging() {
     auto sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
     auto logger = std::make_shared<spdlog::logger>("magcald", sink);
-    if (std::getenv("JOURNAL_STREAM"))
-        logger->set_pattern("<%l> %v");
-    else
-        logger->set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ %v");
+    logger->set_formatter(std::make_unique<EscapingFormatter>(std::getenv("JOURNAL_STREAM") ? "<%l> %v"
+                                                                                            : "%Y-%m-%d %H:%M:%S.%e %^%l%$ %v"));
     spdlog::set_default_logger(logger);
 }
 

@@ -244,7 +244,23 @@ Result<ColumnSpec> parse_column_spec(std::string_view text) {
     return spec;
 }
 
+// The size limits, before any parsing: "SOURCE:LINE: line is longer than ..." or "SOURCE:1: ...".
+static Status check_bounds(std::string_view text, std::string_view source) {
+    if (text.size() > kCsvMaxBytes)
+        return csv_error(source, 1, "the file is larger than " + std::to_string(kCsvMaxBytes) + " bytes");
+    int line = 1;
+    for (std::size_t pos = 0; pos < text.size(); ++line) {
+        std::size_t end = text.find('\n', pos);
+        if (end == std::string_view::npos) end = text.size();
+        if (end - pos > kCsvMaxLineBytes)
+            return csv_error(source, line, "the line is longer than " + std::to_string(kCsvMaxLineBytes) + " bytes; not a CSV of samples");
+        pos = end + 1;
+    }
+    return {};
+}
+
 Result<CsvSamples> read_csv_samples(std::string_view text, const CsvOptions& options) {
+    if (Status s = check_bounds(text, options.source); !s) return s.error();
     Lines lines(text);
     std::string_view first;
     if (!lines.next(first)) return csv_error(options.source, std::max(1, lines.line_no()), "no samples in the file");
@@ -292,7 +308,12 @@ Result<CsvSamples> read_csv_samples(std::string_view text, const CsvOptions& opt
 }
 
 Result<CsvSamples> read_csv_samples(std::istream& in, const CsvOptions& options) {
-    std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    std::string text;
+    char chunk[65536];
+    while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+        text.append(chunk, std::size_t(in.gcount()));
+        if (text.size() > kCsvMaxBytes) return csv_error(options.source, 1, "the input is larger than " + std::to_string(kCsvMaxBytes) + " bytes");
+    }
     if (in.bad()) return csv_error(options.source, 1, "read error");
     return read_csv_samples(std::string_view(text), options);
 }
@@ -300,6 +321,7 @@ Result<CsvSamples> read_csv_samples(std::istream& in, const CsvOptions& options)
 Result<CsvColumns> read_csv_columns(std::string_view text, std::span<const CsvColumnRequest> requests,
                                     std::string_view source) {
     if (requests.empty() || requests.size() > 8) return csv_error(source, 1, "between 1 and 8 columns can be read");
+    if (Status s = check_bounds(text, source); !s) return s.error();
     Lines lines(text);
     std::string_view first;
     if (!lines.next(first)) return csv_error(source, std::max(1, lines.line_no()), "empty file");

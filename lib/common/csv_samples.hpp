@@ -20,6 +20,12 @@
 
 namespace magcal {
 
+// The largest CSV accepted (bytes) and its longest line: a sample row is under 100 bytes, so 4 KiB is
+// far beyond any real row, and 64 MiB holds over half a million rows, more than any sweep keeps.
+// Readers of files and streams (FIFOs, devices) stop at these bounds too (RELIABILITY.md, "Limits").
+inline constexpr std::size_t kCsvMaxBytes = std::size_t{64} << 20;
+inline constexpr std::size_t kCsvMaxLineBytes = 4096;
+
 // Three column selectors, each a 1-based column number ("2") or a header name ("mag_x").
 using ColumnSpec = std::array<std::string, 3>;
 

@@ -127,7 +127,9 @@ std::vector<Row> rows() {
         {"symlink loop", [](TempDir& d) { base(d); ::symlink("s03.conf", (d / "sensors.d/s03.conf").c_str()); },
          "sensors.d/s03.conf", 0, "", "symbolic links"},
         {"a directory named .conf", [](TempDir& d) { base(d); std::filesystem::create_directories(d / "sensors.d/s04.conf"); },
-         "sensors.d/s04.conf", 0, "", ""},
+         "sensors.d/s04.conf", 0, "", "is a directory; expected a regular TOML file"},
+        {"a FIFO in sensors.d", [](TempDir& d) { base(d); ::mkfifo((d / "sensors.d/s05.conf").c_str(), 0644); },
+         "sensors.d/s05.conf", 0, "", "is a FIFO (named pipe); expected a regular TOML file"},
         // ---- garbage and size ----
         {"binary garbage global", [](TempDir& d) { base(d, garbage(4096, 1)); },
          "magcald.conf", 0, "", "not a text file"},
@@ -171,7 +173,7 @@ TEST(ProofConfigTable, EveryBrokenDirectoryIsRefusedWithAClearMessage) {
                            << row.fragment << "...; got\n" << c.summary();
         ++checked;
     }
-    EXPECT_EQ(checked, 42);
+    EXPECT_EQ(checked, 43);
 }
 
 // The same texts through parse_config (what the fuzz target drives) agree with load_config for rows

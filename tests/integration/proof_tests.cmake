@@ -22,7 +22,7 @@ if(TARGET magcald AND TARGET magcal_emu_preload AND TARGET daemon_truth_check AN
     "ABUSE_CLIENT=$<TARGET_FILE:proof_dbus_abuse>"
     "STORE_TOOL=$<TARGET_FILE:proof_store_tool>")
   # name:timeout_s
-  foreach(_case faults:150 watchdog:90 sighup:120 dbus_input:150 kill_daemon:1500 load:200 storage:90)
+  foreach(_case faults:150 watchdog:90 sighup:120 dbus_input:150 kill_daemon:1500 load:200 storage:90 hostile:150)
     string(REPLACE ":" ";" _p ${_case})
     list(GET _p 0 _t)
     list(GET _p 1 _timeout)

@@ -189,3 +189,25 @@ TEST(CsvSamples, RandomMutationsNeverBreakTheContract) {
     EXPECT_GT(parsed, 100);  // both outcomes occur: the test exercises both paths
     EXPECT_GT(failed, 100);
 }
+
+// Size bounds (RELIABILITY.md, "Limits"): a line longer than kCsvMaxLineBytes or a text beyond
+// kCsvMaxBytes is refused with its line number, from text and from a stream alike.
+TEST(CsvSamples, ALineLongerThanTheLimitIsRefusedWithItsLineNumber) {
+    const std::string ok_line = "1,2,3\n";
+    std::string text = ok_line + ok_line + std::string(magcal::kCsvMaxLineBytes + 1, '7') + "\n" + ok_line;
+    auto r = magcal::read_csv_samples(text, named("long.csv"));
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, "bad_csv");
+    EXPECT_EQ(r.error().message, "long.csv:3: the line is longer than 4096 bytes; not a CSV of samples");
+    // A line of exactly the limit is a line (here not a number, so refused for that, not its size).
+    std::string at_limit = ok_line + "1,2," + std::string(magcal::kCsvMaxLineBytes - 4, '3') + "\n";
+    auto r2 = magcal::read_csv_samples(at_limit, named("edge.csv"));
+    if (!r2) EXPECT_EQ(r2.error().message.find("longer than"), std::string::npos) << r2.error().message;
+}
+
+TEST(CsvSamples, AStreamBeyondTheFileLimitStopsThere) {
+    std::istringstream in(std::string(magcal::kCsvMaxBytes + 10, '\n'));
+    auto r = magcal::read_csv_samples(in, named("big.csv"));
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("larger than 67108864 bytes"), std::string::npos) << r.error().message;
+}

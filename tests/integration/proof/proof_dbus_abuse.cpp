@@ -1,5 +1,7 @@
 // Bad D-Bus input against magcald, with sd-bus directly (a client library that is not the daemon's).
-//   proof_dbus_abuse ADDRESS bad-input | vanish | shutdown-burst N | authz | read-all
+//   proof_dbus_abuse ADDRESS bad-input | vanish | shutdown-burst N | authz | read-all | hostile
+//   (hostile: the rows of RELIABILITY.md "Hostile and careless use" that need arguments busctl cannot
+//   pass, each answer's name and the words its message must contain)
 // Prints one line per case ("ok <case>: <error name>") and exits 1 if any answer is not the documented one.
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -168,8 +170,8 @@ void bad_input(sd_bus* b) {
     auto t0 = std::chrono::steady_clock::now();
     std::vector<std::string> many;
     for (int i = 0; i < 100000; ++i) many.push_back("x" + std::to_string(i));
-    expect("StartCalibration(100000 names)", b, kPath, kIface, "StartCalibration", strv(many), {kUnknown, kInvalid});
-    expect("StartCalibration(1 MB name)", b, kPath, kIface, "StartCalibration", strv({std::string(1 << 20, 'y')}), {kUnknown, kInvalid});
+    expect("StartCalibration(100000 names)", b, kPath, kIface, "StartCalibration", strv(many), {kInvalid});
+    expect("StartCalibration(1 MB name)", b, kPath, kIface, "StartCalibration", strv({std::string(1 << 20, 'y')}), {kInvalid});
     expect("AcceptCalibration(100000 x s00)", b, kPath, kIface, "AcceptCalibration", strv(std::vector<std::string>(100000, "s00")), {kInvalid});
     std::printf("   huge arrays answered in %.2f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     // NaN, inf, extremes.
@@ -177,8 +179,8 @@ void bad_input(sd_bus* b) {
         expect("SetAttitude(" + std::to_string(v) + ",0,9.8)", b, kPath, kIface, "SetAttitude", ddd(v, 0, 9.8), {kInvalid});
         expect("SetAttitude(0,0," + std::to_string(v) + ")", b, kPath, kIface, "SetAttitude", ddd(0, 0, v), {kInvalid});
     }
-    expect("SetAttitude(1e308 x3)", b, kPath, kIface, "SetAttitude", ddd(1e308, 1e308, 1e308), {kOk, kInvalid});
-    expect("SetAttitude(denormal)", b, kPath, kIface, "SetAttitude", ddd(5e-324, 0, 0), {kOk, kInvalid});
+    expect("SetAttitude(1e308 x3)", b, kPath, kIface, "SetAttitude", ddd(1e308, 1e308, 1e308), {kInvalid});
+    expect("SetAttitude(denormal)", b, kPath, kIface, "SetAttitude", ddd(5e-324, 0, 0), {kInvalid});
     expect("SetAttitude(0,0,0) clears", b, kPath, kIface, "SetAttitude", ddd(0, 0, 0), {kOk});
     // Empty arrays and state errors.
     expect("AcceptCalibration([]) before any sweep", b, kPath, kIface, "AcceptCalibration", strv({}), {kNotRunning, kNotAllowed, kInvalid});
@@ -305,6 +307,48 @@ void authz(sd_bus* b) {
     read_all(b);
 }
 
+// ImportCalibration of a plausible calibration (bias 0, identity correction) for `sensor`.
+Builder import_of(std::string sensor, double field_norm, std::string source, bool force) {
+    return [=](sd_bus_message* m) {
+        const double bias[3] = {0, 0, 0};
+        const double correction[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        int r = sd_bus_message_append(m, "s", sensor.c_str());
+        r = r < 0 ? r : sd_bus_message_append_array(m, 'd', bias, sizeof bias);
+        r = r < 0 ? r : sd_bus_message_append_array(m, 'd', correction, sizeof correction);
+        return r < 0 ? r : sd_bus_message_append(m, "ddsb", field_norm, 0.4, source.c_str(), force ? 1 : 0);
+    };
+}
+
+// Like expect(), and the message must contain every one of `words` (and none of `never`).
+void expect_words(const std::string& what, sd_bus* b, const std::string& path, const char* iface, const char* method,
+                  const Builder& args, const std::string& name, std::vector<std::string> words, std::vector<std::string> never = {}) {
+    Answer a;
+    call(b, path, iface, method, args, a);
+    bool good = a.error == name;
+    for (const auto& w : words) good = good && a.message.find(w) != std::string::npos;
+    for (const auto& w : never) good = good && a.message.find(w) == std::string::npos;
+    good = good && a.message.size() < 2000;   // nothing huge is echoed back
+    std::printf("%s %s: %s: %s\n", good ? "ok" : "FAIL", what.c_str(), a.error.c_str(), a.message.substr(0, 300).c_str());
+    g_failures += !good;
+}
+
+void hostile(sd_bus* b) {
+    const std::string s01 = std::string(kPath) + "/sensors/s01";
+    expect_words("ImportCalibration(10 MB source, force)", b, kPath, kIface, "ImportCalibration",
+                 import_of("s01", 0, std::string(10'000'000, 'x'), true), kInvalid, {"10000000 bytes", "at most 1024"});
+    expect_words("ImportCalibration(field_norm 1e308, force)", b, kPath, kIface, "ImportCalibration", import_of("s01", 1e308, "p", true),
+                 kInvalid, {"field norm", "outside 1..200"});
+    expect_words("ImportCalibration(a 33-byte sensor name)", b, kPath, kIface, "ImportCalibration",
+                 import_of(std::string(33, 's'), 0, "p", false), kInvalid, {"at most 32"});
+    expect_words("SetAttitude(1e308 x3)", b, kPath, kIface, "SetAttitude", ddd(1e308, 1e308, 1e308), kInvalid, {"norm is inf"});
+    expect_words("SetAttitude(5e-324,0,0)", b, kPath, kIface, "SetAttitude", ddd(5e-324, 0, 0), kInvalid, {"norm"});
+    expect_words("Rollback(2^31)", b, s01, kSIface, "Rollback", u32(2147483648u), kInvalid, {"expected n from 1 to", "(got 2147483648)"},
+                 {"or more"});
+    expect_words("StartCalibration(257 names)", b, kPath, kIface, "StartCalibration",
+                 strv([] { std::vector<std::string> v; for (int i = 0; i < 257; ++i) v.push_back("n" + std::to_string(i)); return v; }()),
+                 kInvalid, {"257 sensor names; at most 256"});
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -317,6 +361,7 @@ int main(int argc, char** argv) {
     else if (cmd == "vanish") vanish(b);
     else if (cmd == "authz") authz(b);
     else if (cmd == "read-all") read_all(b);
+    else if (cmd == "hostile") hostile(b);
     else { std::fprintf(stderr, "unknown command %s\n", cmd.c_str()); return 2; }
     sd_bus_flush_close_unref(b);
     return g_failures ? 1 : 0;

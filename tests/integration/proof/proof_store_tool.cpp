@@ -7,6 +7,15 @@
 //        every REF_DIR/<name>.json must exist in STATE_DIR, parse (parse_calibration_file) and be
 //        byte-identical to the REF (old) or the TOGGLED (new) version; no *.corrupt-* file may exist.
 //        Prints "old N new M tmp T" and exits 1 on any other state.
+//   proof_store_tool invariant STATE_DIR BEFORE_DIR HISTORY
+//        the store invariant after an adversarial case: every file that Store::load trusts parses, no
+//        temporary/backup/journal file is left, and each sensor's history is intact against the copy
+//        BEFORE_DIR taken before the case: every record (current and history) is still there, except the
+//        oldest ones pushed out of a full history (HISTORY entries) by as many new ones. Exit 1 otherwise.
+//   proof_store_tool current STATE_DIR
+//        per stored file: "NAME BX BY BZ SIGMA" of the calibration on disk in force, "NAME none" without
+//        one, "NAME untrusted" / "NAME corrupt" when Store::load refuses it (for the in-force check).
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -54,6 +63,72 @@ CalibrationRecord record(const SensorConfig& c, int k) {
     p.software_version = "0.1.0";
     p.sensor = {c.name, c.device, c.chip, c.mux ? c.mux->address : -1, c.mux ? c.mux->channel : -1, c.address, c.gain};
     return r;
+}
+
+std::vector<std::string> records_of(const SensorFile& f) {
+    SensorFile one;
+    one.sensor = f.sensor;
+    std::vector<std::string> out;
+    auto text = [&](const CalibrationRecord& r) {
+        one.current = r;
+        return serialize_calibration_file(one);
+    };
+    if (f.current) out.push_back(text(*f.current));
+    for (const CalibrationRecord& r : f.history) out.push_back(text(r));
+    return out;
+}
+
+int invariant(const fs::path& dir, const fs::path& before_dir, int history) {
+    int bad = 0, files = 0;
+    Store store(dir, history), before_store(before_dir, history);
+    for (auto& e : fs::directory_iterator(dir)) {
+        const std::string n = e.path().filename().string();
+        if (n.find(".tmp-") != std::string::npos || n.find(".bak-") != std::string::npos || n == ".transaction") {
+            std::printf("left behind: %s\n", n.c_str());
+            ++bad;
+        }
+        if (e.path().extension() != ".json" || n[0] == '.') continue;
+        const std::string sensor = e.path().stem().string();
+        auto now = store.load(sensor);
+        if (!now && now.error().code == "untrusted") continue;   // never read; checked to be unchanged by the caller
+        if (!now) { std::printf("%s: %s\n", n.c_str(), now.error().message.c_str()); ++bad; continue; }
+        ++files;
+        if (!fs::exists(before_dir / n)) continue;
+        auto then = before_store.load(sensor);
+        if (!then) continue;
+        const auto was = records_of(*then), is = records_of(*now);
+        std::size_t missing = 0, first_missing = was.size();
+        for (std::size_t i = 0; i < was.size(); ++i)
+            if (std::find(is.begin(), is.end(), was[i]) == is.end()) {
+                ++missing;
+                first_missing = std::min(first_missing, i);
+            }
+        const std::size_t added = is.size() + missing - was.size();
+        const bool trimmed = static_cast<int>(now->history.size()) == history && first_missing + missing == was.size() && missing <= added;
+        if (missing > 0 && !trimmed) {
+            std::printf("%s: %zu of %zu earlier records lost (history %zu -> %zu)\n", n.c_str(), missing, was.size(), then->history.size(),
+                        now->history.size());
+            ++bad;
+        }
+    }
+    std::printf("invariant: %d files parse, history intact%s\n", files, bad ? "; VIOLATED" : "");
+    return bad ? 1 : 0;
+}
+
+int current(const fs::path& dir) {
+    Store store(dir);
+    for (auto& e : fs::directory_iterator(dir)) {
+        const std::string n = e.path().filename().string();
+        if (e.path().extension() != ".json" || n[0] == '.') continue;
+        auto f = store.load(e.path().stem().string());
+        if (!f) std::printf("%s %s\n", e.path().stem().c_str(), f.error().code.c_str());
+        else if (!f->current) std::printf("%s none\n", e.path().stem().c_str());
+        else {
+            const auto& c = f->current->calibration;
+            std::printf("%s %.17g %.17g %.17g %.17g\n", e.path().stem().c_str(), c.bias_uT.x(), c.bias_uT.y(), c.bias_uT.z(), c.sigma_uT);
+        }
+    }
+    return 0;
 }
 
 }  // namespace
@@ -107,6 +182,8 @@ int main(int argc, char** argv) {
         std::printf("old %d new %d tmp %d\n", old_n, new_n, tmp);
         return bad ? 1 : 0;
     }
-    std::fprintf(stderr, "usage: %s seed DIR CONFIG_DIR | toggled REF OUT | check DIR REF TOGGLED\n", argv[0]);
+    if (cmd == "invariant" && argc == 5) return invariant(argv[2], argv[3], std::atoi(argv[4]));
+    if (cmd == "current" && argc == 3) return current(argv[2]);
+    std::fprintf(stderr, "usage: %s seed DIR CONFIG_DIR | toggled REF OUT | check DIR REF TOGGLED | invariant DIR BEFORE HISTORY | current DIR\n", argv[0]);
     return 2;
 }
