@@ -1,6 +1,5 @@
 #include "calibration_json.hpp"
 
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <Eigen/Eigenvalues>
@@ -162,10 +161,11 @@ Result<std::string> read_text_file(const std::string& path, std::size_t max_byte
             for (std::size_t i = from; i < text.size(); ++i)
                 if (text[i] == '\n') line_start = i + 1, ++line;
             if (text.size() - line_start > max_line_bytes)
-                return Error{"unreadable", fmt::format("{}:{}: the line is longer than {} bytes; not a text file of samples", path, line,
-                                                       max_line_bytes)};
+                return Error{"unreadable", path + ":" + std::to_string(line) + ": the line is longer than " +
+                                               std::to_string(max_line_bytes) + " bytes; not a text file of samples"};
         }
-        if (text.size() > max_bytes) return Error{"unreadable", fmt::format("{}: larger than {} bytes; not read", path, max_bytes)};
+        if (text.size() > max_bytes)
+            return Error{"unreadable", path + ": larger than " + std::to_string(max_bytes) + " bytes; not read"};
     }
     if (in.bad()) return Error{"unreadable", path + ": read error"};
     return text;

@@ -202,7 +202,9 @@ TEST(CsvSamples, ALineLongerThanTheLimitIsRefusedWithItsLineNumber) {
     // A line of exactly the limit is a line (here not a number, so refused for that, not its size).
     std::string at_limit = ok_line + "1,2," + std::string(magcal::kCsvMaxLineBytes - 4, '3') + "\n";
     auto r2 = magcal::read_csv_samples(at_limit, named("edge.csv"));
-    if (!r2) EXPECT_EQ(r2.error().message.find("longer than"), std::string::npos) << r2.error().message;
+    if (!r2) {
+        EXPECT_EQ(r2.error().message.find("longer than"), std::string::npos) << r2.error().message;
+    }
 }
 
 TEST(CsvSamples, AStreamBeyondTheFileLimitStopsThere) {

@@ -36,31 +36,34 @@ snap() { rm -rf "$BEFORE"; mkdir -p "$BEFORE"; cp -a "$STATE"/*.json "$BEFORE"/ 
 # file is refused (untrusted, another chip's) is uncalibrated and says why in FaultReason.
 in_force_equals_disk() {
     "$STORE_TOOL" current "$STATE" >"$WORK/current.txt"
-    local s line bias sigma fr
+    local s
     for s in $(sensor_names); do
-        line=$(grep "^$s " "$WORK/current.txt" || echo "$s none")
-        bias=$(sprop "$s" Bias)
-        sigma=$(sprop "$s" Sigma)
-        fr=$(sprop "$s" FaultReason)
-        case "$line" in
-            "$s none") echo "$sigma" | grep -q nan || fail "invariant: $s has a calibration in force, its file none ($bias)" ;;
-            "$s untrusted" | "$s corrupt")
-                echo "$sigma" | grep -q nan || fail "invariant: $s uses a refused file"
-                [ "$fr" != 's ""' ] || fail "invariant: $s's file is refused, FaultReason empty" ;;
-            *)
-                if echo "$sigma" | grep -q nan; then
-                    [ "$fr" != 's ""' ] || fail "invariant: $s has a file ($line) but nothing in force and no FaultReason"
-                    continue
-                fi
-                python3 - "$line" "$bias" "$sigma" <<'EOF' || fail "invariant: $s in force ($bias, $sigma) differs from its file ($line)"
+        printf '%s\t%s\t%s\t%s\n' "$s" "$(sprop "$s" Bias)" "$(sprop "$s" Sigma)" "$(sprop "$s" FaultReason)"
+    done >"$WORK/bus.txt"
+    python3 - "$WORK/current.txt" "$WORK/bus.txt" <<'EOF' || fail "invariant: what is in force differs from what is on disk"
 import sys
-disk = [float(x) for x in sys.argv[1].split()[1:]]
-bus = [float(x) for x in sys.argv[2].split()[2:]] + [float(sys.argv[3].split()[1])]
-sys.exit(0 if all(abs(a - b) <= 1e-9 * max(1.0, abs(a)) for a, b in zip(disk, bus)) else 1)
+disk = {l.split()[0]: l.split()[1:] for l in open(sys.argv[1]) if l.strip()}
+bad = 0
+for line in open(sys.argv[2]):
+    name, bias, sigma, fault = line.rstrip("\n").split("\t")
+    uncalibrated, why = "nan" in sigma, fault != 's ""'
+    d = disk.get(name, ["none"])
+    if d[0] == "none":
+        ok = uncalibrated
+    elif d[0] in ("untrusted", "corrupt"):
+        ok = uncalibrated and why
+    elif uncalibrated:
+        ok = why   # a file for another chip/bus/gain: not used, and FaultReason says so
+    else:
+        on_disk = [float(x) for x in d]
+        on_bus = [float(x) for x in bias.split()[2:]] + [float(sigma.split()[1])]
+        # busctl prints 6 significant digits; different records differ far more than that
+        ok = all(abs(a - b) <= 1e-5 * max(1.0, abs(a)) for a, b in zip(on_disk, on_bus))
+    if not ok:
+        print(f"invariant: {name}: on disk {' '.join(d)}, on the bus {bias} / {sigma} / {fault}")
+        bad += 1
+sys.exit(1 if bad else 0)
 EOF
-                ;;
-        esac
-    done
 }
 check_store() {   # CASE
     alive
@@ -159,7 +162,8 @@ log "sweep of s00 s01 s02 fitted after $((SECONDS - deadline + 100)) s"
 if [ "$TMPFS" = yes ]; then
     snap
     (cd "$STATE" && sha256sum s0[0-2].json) >"$WORK/accept.before"
-    free=$(( $(stat -c %s "$STATE/s00.json") + 12288 ))
+    free=$(( $(stat -c %s "$STATE/s00.json") + 12288 ))   # one new file (the old one + a record with covariance) fits, three do not
+    log "row 2: s00.json is $(stat -c %s "$STATE/s00.json") bytes; leaving $free bytes free"
     dd if=/dev/zero of="$STATE/filler" bs=4k count=100000 2>/dev/null || true
     truncate -s "-$free" "$STATE/filler"
     out=$(mcall ForceAcceptCalibration as 3 s00 s01 s02 2>&1) && fail "row 2: accepted on a full disk"
