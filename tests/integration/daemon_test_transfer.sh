@@ -6,7 +6,8 @@
 #   - export (JSON) -> reset of every sensor (all uncalibrated) -> import of the export: every sensor's
 #     Bias and Correction are the exported numbers again (|Δ| <= 1e-9) and its State is ok; the stored file's
 #     provenance says origin "import"
-#   - import of an implausible calibration (nT taken for µT) is refused with NotAllowed, nothing changes
+#   - import of an implausible calibration (nT taken for µT) is refused with InvalidArgument (its field norm
+#     is out of range), nothing changes
 source "$(dirname "$0")/daemon_harness.sh"
 
 start_bus
@@ -85,7 +86,8 @@ EOF
 rc=0
 "$MAGCALCTL" --bus "$BUS_ADDR" import "$WORK/bad.json" >"$WORK/bad.out" 2>&1 || rc=$?
 [ $rc -ne 0 ] || fail "an implausible calibration was imported"
-grep -q "NotAllowed" "$WORK/bad.out" || fail "implausible import gave: $(cat "$WORK/bad.out")"
+# Hm 0.056 "µT" is outside every field on Earth: a range check, InvalidArgument (force would not help).
+grep -q "InvalidArgument" "$WORK/bad.out" && grep -q "outside 1..200" "$WORK/bad.out" || fail "implausible import gave: $(cat "$WORK/bad.out")"
 [ "$(sprop_json s02 Bias)" = "$(awk '$1 == "s02" {print $2}' "$WORK/after.txt")" ] || fail "s02's bias changed after a refused import"
 stop_magcald
 log "PASS"
