@@ -2,6 +2,8 @@
 // Strict: unknown keys, wrong types and out-of-range values are errors naming file, line and key.
 #include "config.hpp"
 
+#include "limits.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -361,6 +363,10 @@ ConfigLoad load_config(const std::filesystem::path& dir) {
         out.errors.push_back({"sensors.d", 0, "", fmt::format("missing directory ({}); expected one *.conf file per sensor", sd.string())});
     }
     std::sort(files.begin(), files.end());
+    if (files.size() > limits::kSensors) {
+        out.errors.push_back({"sensors.d", 0, "", fmt::format("{} sensor files; at most {} sensors are supported", files.size(), limits::kSensors)});
+        files.resize(limits::kSensors);
+    }
     for (const auto& p : files) {
         std::string rel = "sensors.d/" + p.filename().string();
         if (auto text = read_text(p, why)) sensors.emplace_back(rel, std::move(*text));

@@ -1,7 +1,6 @@
 #include "toml_reader.hpp"
 
 #include <fstream>
-#include <sstream>
 
 namespace magcald {
 
@@ -25,17 +24,38 @@ std::optional<toml::table> parse_toml(const std::string& text, const std::string
     return std::nullopt;
 }
 
+namespace {
+
+const char* kind_of(std::filesystem::file_type t) {
+    switch (t) {
+        case std::filesystem::file_type::directory: return "a directory";
+        case std::filesystem::file_type::fifo: return "a FIFO (named pipe)";
+        case std::filesystem::file_type::socket: return "a socket";
+        case std::filesystem::file_type::block: return "a block device";
+        case std::filesystem::file_type::character: return "a character device";
+        default: return "not a regular file";
+    }
+}
+
+}  // namespace
+
 std::optional<std::string> read_text(const std::filesystem::path& p, std::string& why) {
     std::error_code ec;
-    auto size = std::filesystem::file_size(p, ec);
+    const auto st = std::filesystem::status(p, ec);   // follows links: a sensors.d entry may link to a file
     if (ec) { why = ec.message(); return std::nullopt; }
-    if (size > kMaxFileBytes) { why = fmt::format("file too large ({} bytes); expected a TOML file under {} bytes", size, kMaxFileBytes); return std::nullopt; }
+    if (st.type() != std::filesystem::file_type::regular) {
+        why = fmt::format("is {}; expected a regular TOML file", kind_of(st.type()));
+        return std::nullopt;
+    }
     std::ifstream in(p, std::ios::binary);
     if (!in) { why = "cannot be opened for reading"; return std::nullopt; }
-    std::ostringstream ss;
-    ss << in.rdbuf();
+    // At most one byte more than allowed, even when the file grows after the check above.
+    std::string text(kMaxFileBytes + 1, '\0');
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
     if (in.bad()) { why = "read error"; return std::nullopt; }
-    return ss.str();
+    text.resize(static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxFileBytes) { why = fmt::format("file too large (more than {} bytes); expected a TOML file under {} bytes", kMaxFileBytes, kMaxFileBytes); return std::nullopt; }
+    return text;
 }
 
 }  // namespace magcald

@@ -16,10 +16,11 @@
 #include <toml++/toml.h>
 
 #include "config.hpp"
+#include "limits.hpp"
 
 namespace magcald {
 
-inline constexpr std::size_t kMaxFileBytes = 1 << 20;   // a config file is a few hundred bytes
+inline constexpr std::size_t kMaxFileBytes = limits::kConfigFileBytes;   // a config file is a few hundred bytes
 
 inline std::string type_name(const toml::node& n) {
     switch (n.type()) {
