@@ -67,7 +67,8 @@ struct ModeCollector::Impl {
     // The horizontal angle of a levelled raw sample about the live centre (the raw heading before a fit).
     double angle_of(const Run& r, const magcal::Vec3& raw, const magcal::Vec3& g) const {
         const magcal::Vec3 v = magcal::level_rotation_of(g) * raw;
-        const magcal::Vec2 p = v.head<2>() - (r.have_fit ? r.centre : magcal::Vec2(magcal::level_rotation_of(g) * r.sensor.prior_bias_uT).head<2>());
+        const magcal::Vec3 prior = magcal::level_rotation_of(g) * r.sensor.prior_bias_uT;
+        const magcal::Vec2 p = v.head<2>() - (r.have_fit ? r.centre : magcal::Vec2(prior.head<2>()));
         const magcal::Vec2 h = r.have_fit ? magcal::Vec2(r.map * p) : p;
         return std::atan2(-h.y(), h.x()) / kDeg;
     }

@@ -28,6 +28,13 @@ struct SensorIdentity {
     int gain = 1;
 };
 
+// A compass deviation card: (heading, deviation) in degrees every 15° (bins with data only) and Smith's
+// A–E, after and before the calibration; empty when unknown (heading/deviation.hpp).
+struct DeviationCard {
+    std::vector<std::pair<double, double>> after, before;
+    std::vector<double> after_coefficients, before_coefficients;
+};
+
 struct Provenance {
     std::string time_utc;            // ISO 8601, "2026-12-12T14:03:11Z"
     std::int64_t time_unix_s = 0;
@@ -56,13 +63,6 @@ struct Provenance {
     std::string mode = "sphere";
     std::vector<std::string> determined;
     DeviationCard deviation;
-};
-
-// A compass deviation card: (heading, deviation) in degrees every 15° (bins with data only) and Smith's
-// A–E, after and before the calibration; empty when unknown (heading/deviation.hpp).
-struct DeviationCard {
-    std::vector<std::pair<double, double>> after, before;
-    std::vector<double> after_coefficients, before_coefficients;
 };
 
 // Inter-sensor alignment (Wahba) estimated after a multi-sensor sweep, on top of the configured mounting.
