@@ -9,6 +9,8 @@
 #include "fit/calibrator.hpp"
 #include "fit/coverage.hpp"
 #include "fit/ellipsoid_fit.hpp"
+#include "fit/robust_start.hpp"
+#include "fit/state_change.hpp"
 
 namespace {
 
@@ -74,6 +76,58 @@ void BM_Calibrate(benchmark::State& state) {
     state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_Calibrate)->Arg(1000)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+// 3 % of the samples from a second hard-iron state (+30 µT on x), at every 33rd position: the plain
+// fit is pulled off, so calibrate() takes the robust start.
+std::vector<Vec3> contaminated(int n) {
+    auto x = samples(n, 3);
+    for (int i = 0; i < n; i += 33) x[std::size_t(i)] += Vec3(30, 0, 0);
+    return x;
+}
+
+void BM_CalibrateContaminated(benchmark::State& state) {
+    const auto x = contaminated(int(state.range(0)));
+    magcal::CalibratorOptions o;
+    o.field_norm_uT = 56.0;
+    for (auto _ : state) {
+        auto r = magcal::calibrate(x, o);
+        benchmark::DoNotOptimize(r);
+    }
+    state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_CalibrateContaminated)->Arg(1000)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+// The state-change search alone (one consistent state: the full binary-segmentation cost).
+void BM_StateSegments(benchmark::State& state) {
+    const auto x = samples(int(state.range(0)));
+    for (auto _ : state) {
+        auto s = magcal::find_state_segments(x);
+        benchmark::DoNotOptimize(s);
+    }
+}
+BENCHMARK(BM_StateSegments)->Arg(5000)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+// The daemon's live refit at its worst (calibration_session.cpp): the plain fit of a sweep's 5000
+// retained samples is no ellipsoid (simulated here by always taking the fallback), so the robust start
+// on a 400-sample subsample, the fit of its inliers and the re-binning of the coverage run.
+void BM_LiveRefitRobust(benchmark::State& state) {
+    const auto x = contaminated(int(state.range(0)));
+    magcal::MomentAccumulator acc(Vec3(4, 44, -28), 56.0);
+    for (const auto& p : x) acc.add(p);
+    magcal::RobustStartOptions ro;
+    ro.subsample = 400;
+    magcal::CoverageGrid grid;
+    for (auto _ : state) {
+        auto plain = magcal::fit_ellipsoid(acc, magcal::FitMethod::als, 56.0);
+        benchmark::DoNotOptimize(plain);
+        auto f = magcal::fit_ellipsoid_robust(x, magcal::FitMethod::als, 56.0, ro);
+        grid.clear();
+        if (f)
+            for (const auto& p : x) grid.add(f->correction * (p - f->bias_uT));
+        benchmark::DoNotOptimize(grid);
+    }
+}
+BENCHMARK(BM_LiveRefitRobust)->Arg(1000)->Arg(5000)->Unit(benchmark::kMillisecond);
 
 void BM_CoverageAdd(benchmark::State& state) {
     magcal::CoverageGrid::Options o;

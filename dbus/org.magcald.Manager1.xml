@@ -161,7 +161,9 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
-    <!-- Why the last sweep failed (a sentence a person can act on); empty otherwise. -->
+    <!-- Why the last sweep failed (a sentence a person can act on), or what a person must know about a
+         fitted one: a change of a sensor's distortion during it (state_change), naming the sensor and the
+         time, with what to do; empty otherwise. -->
     <property name="CalibrationMessage" type="s" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include <Eigen/Eigenvalues>
@@ -17,9 +18,11 @@
 #include "fit/coverage.hpp"
 #include "fit/ellipsoid_fit.hpp"
 #include "fit/moment_accumulator.hpp"
+#include "fit/robust_start.hpp"
 #include "fit/uncertainty.hpp"
 #include "heading/alignment.hpp"
 #include "heading/frames.hpp"
+#include "io/hmc58xx_variant.hpp"
 
 namespace magcald {
 
@@ -35,6 +38,13 @@ const char* to_string(SweepState s) {
     return "idle";
 }
 
+void set_chip_limits(SweepSensor& sensor, const std::string& chip, int gain) {
+    const auto v = magcal::io::parse_hmc_variant(chip);
+    if (!v) return;
+    sensor.range_uT = magcal::io::hmc_full_scale_uT(*v, gain);
+    sensor.lsb_uT = magcal::io::hmc_lsb_uT(*v, gain);
+}
+
 namespace {
 
 constexpr int kGridSubdivisions = 1;                  // 80 cells, the calibrator's coverage grid
@@ -43,6 +53,8 @@ constexpr int kFirstFitSamples = 50;
 constexpr std::int64_t kEpochSpacingNs = 100'000'000; // simultaneous samples kept for alignment: 10 Hz
 constexpr std::size_t kMaxEpochs = 3000;
 constexpr std::int64_t kPendingForgetNs = 2'000'000'000;
+constexpr std::size_t kNoiseValues = 4096;            // |second differences| kept for the noise estimate
+constexpr int kLiveRobustSubsample = 400;             // live refit's robust start: bounded cost (< 5 ms)
 
 struct SensorRun {
     SweepSensor sensor;
@@ -59,9 +71,46 @@ struct SensorRun {
     std::int64_t last_fit_ns = 0;
     magcal::Vec3 last_dir = magcal::Vec3::Zero();   // of the last kept sample (spacing)
     bool have_last = false;
+    // Noise: |x_{k+1} − 2x_k + x_{k−1}| per axis of successive offered samples (variance 6σ² for white
+    // noise, plus motion); bounded: when full, every other value goes and the stride doubles.
+    std::vector<double> noise_abs;
+    std::uint64_t noise_seen = 0, noise_stride = 1;
+    magcal::Vec3 prev1 = magcal::Vec3::Zero(), prev2 = magcal::Vec3::Zero();
+    int prev_count = 0;
 
     explicit SensorRun(SweepSensor s)
-        : sensor(std::move(s)), grid(magcal::CoverageGrid::Options{kGridSubdivisions, 1, 0, true}) {}
+        : sensor(std::move(s)), grid(magcal::CoverageGrid::Options{kGridSubdivisions, 1, 0, true}) {
+        noise_abs.reserve(kNoiseValues);
+    }
+
+    void note_noise(const magcal::Vec3& raw) {
+        if (prev_count > 0 && raw == prev1) return;   // a repeated reading (read faster than measured)
+        if (prev_count >= 2) {
+            const magcal::Vec3 e = (raw - 2.0 * prev1 + prev2).cwiseAbs();
+            if (noise_seen++ % noise_stride == 0) {
+                if (noise_abs.size() + 3 > kNoiseValues) {
+                    std::size_t k = 0;
+                    for (std::size_t i = 0; i < noise_abs.size(); i += 6)
+                        for (std::size_t j = i; j < i + 3 && j < noise_abs.size(); ++j) noise_abs[k++] = noise_abs[j];
+                    noise_abs.resize(k);
+                    noise_stride *= 2;
+                }
+                for (int i = 0; i < 3; ++i) noise_abs.push_back(e[i]);
+            }
+        }
+        prev2 = prev1;
+        prev1 = raw;
+        prev_count = std::min(prev_count + 1, 2);
+    }
+
+    // σ = 1.4826·median|e|/√6 (robust; an upper bound when the platform turns fast between samples),
+    // floored at the quantisation noise of one count, q/√12. NaN with fewer than 30 differences.
+    double measured_noise() const {
+        if (noise_abs.size() < 90) return std::numeric_limits<double>::quiet_NaN();
+        std::vector<double> v = noise_abs;
+        std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+        return std::max(1.4826 * v[v.size() / 2] / std::sqrt(6.0), sensor.lsb_uT / std::sqrt(12.0));
+    }
 
     magcal::Vec3 direction(const magcal::Vec3& raw) const {
         const magcal::Vec3 d = raw - (have_fit ? b : sensor.prior_bias_uT);
@@ -103,6 +152,7 @@ public:
         if (state_ != SweepState::collecting || index >= runs_.size() || !raw.allFinite()) return;
         SensorRun& r = runs_[index];
         ++r.seen;
+        r.note_noise(raw);
         collect_epoch(index, t_ns, raw);
         const magcal::Vec3 d = r.direction(raw);
         if (d.isZero()) return;
@@ -155,6 +205,15 @@ public:
             fitted += results_.back().fitted;
         }
         run_alignment();
+        message_.clear();
+        for (const SweepResult& s : results_) {
+            if (s.state_changes_s.empty()) continue;
+            std::string when;
+            for (double t : s.state_changes_s) when += fmt::format("{}{:.1f} s", when.empty() ? "" : ", ", t);
+            message_ += fmt::format("{}{}: the magnetic distortion changed {} into the sweep; only the longest consistent part was "
+                                    "fitted. Keep the platform away from moving iron (doors, tools, magnets, vehicles) and repeat the sweep.",
+                                    message_.empty() ? "" : " ", s.name, when);
+        }
         if (timed_out) {
             state_ = SweepState::failed;
         } else if (fitted == 0) {
@@ -193,6 +252,7 @@ public:
 
     SweepState state_ = SweepState::idle;
     std::string failure_;
+    std::string message_;   // notes on a fitted sweep (state changes)
     SweepOptions options_;
     std::int64_t start_ns_;
     std::vector<SensorRun> runs_;
@@ -207,13 +267,22 @@ private:
         r.last_fit_ns = t_ns;
         std::optional<double> hm;
         if (options_.field_norm_uT > 0) hm = options_.field_norm_uT;
-        auto fit = magcal::fit_ellipsoid(r.acc, magcal::FitMethod::als, hm);
-        if (!fit) return;
         // Accept the estimate only when it is a plausible magnetometer (als.md §7 row 7); early in a
         // sweep the data may support no ellipsoid yet.
-        Eigen::SelfAdjointEigenSolver<magcal::Mat3> es(fit->distortion);
-        const auto ev = es.eigenvalues();
-        if (!(ev.minCoeff() > 0.5 && ev.maxCoeff() < 2.0) || !fit->bias_uT.allFinite() || !(fit->conditioning >= 1e-4)) return;
+        auto plausible = [](const magcal::EllipsoidFit& f) {
+            Eigen::SelfAdjointEigenSolver<magcal::Mat3> es(f.distortion);
+            const auto ev = es.eigenvalues();
+            return ev.minCoeff() > 0.5 && ev.maxCoeff() < 2.0 && f.bias_uT.allFinite() && f.conditioning >= 1e-4;
+        };
+        auto fit = magcal::fit_ellipsoid(r.acc, magcal::FitMethod::als, hm);
+        if (!fit || !plausible(*fit)) {
+            // A few samples of another state (iron moved) can turn the quadric into a hyperboloid: the
+            // consistent majority still gives the directions (bounded subsample, lib/fit/robust_start).
+            magcal::RobustStartOptions ro;
+            ro.subsample = kLiveRobustSubsample;
+            fit = magcal::fit_ellipsoid_robust(r.retained, magcal::FitMethod::als, hm, ro);
+        }
+        if (!fit || !plausible(*fit)) return;
         const double hm_used = fit->field_norm_uT > 0 ? fit->field_norm_uT : 1.0;
         r.P = fit->correction / hm_used;   // directions only: scale does not matter
         r.b = fit->bias_uT;
@@ -235,12 +304,19 @@ private:
             opt.field_norm_source = options_.field_norm_source;
         }
         opt.outlier_sigmas = options_.thresholds.outlier_sigma;
+        if (r.sensor.range_uT > 0) opt.sensor_range_uT = r.sensor.range_uT;
+        out.measured_noise_uT = r.measured_noise();
+        if (std::isfinite(out.measured_noise_uT)) opt.expected_noise_uT = out.measured_noise_uT;
         if (r.retained.empty()) {
             out.reasons = {"too_few_samples"};
             out.explanations = {"no samples arrived from this sensor during the sweep; check that it is connected and not faulted"};
             return out;
         }
-        magcal::CalibrationReport rep = magcal::calibrate(r.acc, r.retained, opt);
+        out.sample_t_s.reserve(r.retained_t_ns.size());
+        for (std::int64_t t : r.retained_t_ns) out.sample_t_s.push_back((t - start_ns_) * 1e-9);
+        magcal::CalibrationReport rep = magcal::calibrate(r.acc, r.retained, opt, out.sample_t_s);
+        if (rep.has_reason("state_change"))
+            for (std::size_t i = 1; i < rep.segments.size(); ++i) out.state_changes_s.push_back(rep.segments[i].start);
         out.fitted = rep.fitted;
         out.method = std::string(magcal::to_string(rep.method));
         out.verdict = std::string(magcal::to_string(rep.verdict));
@@ -256,8 +332,6 @@ private:
         out.field_norm_source = rep.field_norm_source;
         if (rep.fitted) out.calibration = rep.calibration();
         out.samples_uT = r.retained;
-        out.sample_t_s.reserve(r.retained_t_ns.size());
-        for (std::int64_t t : r.retained_t_ns) out.sample_t_s.push_back((t - start_ns_) * 1e-9);
         if (rep.fitted) {
             const magcal::CramerRaoBound crb = magcal::cramer_rao_bound(r.retained, out.calibration.correction, out.calibration.bias_uT,
                                                                         out.calibration.field_norm_uT, out.calibration.sigma_uT);
@@ -356,6 +430,9 @@ void CalibrationSession::mark_accepted() {
 }
 SweepState CalibrationSession::state() const { return impl_->state_; }
 const std::string& CalibrationSession::failure_reason() const { return impl_->failure_; }
+const std::string& CalibrationSession::message() const {
+    return impl_->failure_.empty() ? impl_->message_ : impl_->failure_;
+}
 double CalibrationSession::progress() const {
     double p = impl_->runs_.empty() ? 0.0 : 1.0;
     for (const SensorRun& r : impl_->runs_) p = std::min(p, impl_->progress_of(r));

@@ -28,7 +28,14 @@ struct SweepSensor {
     // Centre for the sample directions until the first live fit: the bias in force, else zero. Never the
     // data's own mean, which on a still platform would turn noise into "directions".
     magcal::Vec3 prior_bias_uT = magcal::Vec3::Zero();
+    // The chip at its gain: per-axis measurement range (full scale) and one count, µT; 0 = unknown.
+    double range_uT = 0.0;
+    double lsb_uT = 0.0;
 };
+
+// Fills range_uT and lsb_uT from the chip ("hmc5843", "hmc5883l", "hmc5983") and its gain GN; an
+// unknown chip leaves them 0 (unknown).
+void set_chip_limits(SweepSensor& sensor, const std::string& chip, int gain);
 
 struct SweepSensorProgress {
     std::string name;
@@ -59,6 +66,11 @@ struct SweepResult {
     std::vector<double> sample_t_s;
     // Cramér–Rao covariance of the fit (lib/fit/uncertainty.hpp), over samples_uT; none when undetermined.
     std::optional<FitCovariance> covariance;
+    // The noise the sweep measured (robust, from second differences of successive raw samples; motion
+    // can only raise it), µT per axis; NaN when too few samples. The fit's expected noise.
+    double measured_noise_uT = 0.0;
+    // Seconds since the sweep started at which the distortion changed (state_change); empty when none.
+    std::vector<double> state_changes_s;
 };
 
 struct SweepOptions {
@@ -86,6 +98,9 @@ public:
 
     SweepState state() const;
     const std::string& failure_reason() const;   // set when failed
+    // What a person must know about the last sweep: the failure, or (fitted) a state change during it
+    // naming the sensor and the time; empty otherwise.
+    const std::string& message() const;
     double progress() const;             // 0..1 over all sensors (the slowest one counts)
     std::vector<SweepSensorProgress> sensor_progress() const;
     const std::vector<SweepResult>& results() const;   // after fitted/failed, one per sensor

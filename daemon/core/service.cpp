@@ -186,10 +186,12 @@ public:
             }
         }
         std::vector<SweepSensor> list;
-        for (const Sensor* s : chosen)
+        for (const Sensor* s : chosen) {
             // The configured mounting only: the sweep re-estimates the alignment on top of it from scratch
             // (the new calibration's symmetric root brings its own small rotation).
             list.push_back({s->config.name, s->config.mounting, s->record ? s->record->calibration.bias_uT : Vec3::Zero()});
+            set_chip_limits(list.back(), s->config.chip, s->config.gain);
+        }
         SweepOptions opt;
         opt.thresholds = config_.calibration;
         opt.field_norm_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
@@ -574,7 +576,7 @@ public:
         ManagerView m;
         if (session_) {
             m.calibration_state = to_string(session_->state());
-            m.calibration_failure = session_->failure_reason();
+            m.calibration_failure = session_->message();
             m.calibration_progress = session_->progress();
             for (const SweepSensor& s : session_->sensors()) m.calibration_sensors.push_back(s.name);
         }

@@ -26,7 +26,7 @@ void run_fit(const FitArgs& args) {
         std::cerr << "magcalctl fit: " << options.error().message << "\n";
         throw CLI::RuntimeError(1);
     }
-    const magcal::CalibrationReport report = magcal::calibrate(samples->xyz, *options);
+    const magcal::CalibrationReport report = magcal::calibrate(samples->xyz, samples->t, *options);
     std::cout << (args.json ? fit_report_json(report, ctx) + "\n" : fit_report_text(report, ctx));
     std::cout.flush();
     if (report.verdict == magcal::Verdict::rejected) throw CLI::RuntimeError(3);
@@ -39,7 +39,8 @@ magcal::Result<double> microtesla_per_unit(const std::string& units) {
     if (units == "nT") return 1e-3;
     if (units == "G") return 100.0;
     if (units == "mG") return 0.1;
-    return magcal::Result<double>::fail("bad_units", "unknown units '" + units + "' (uT, nT, G or mG)");
+    if (units == "counts") return 1.0;
+    return magcal::Result<double>::fail("bad_units", "unknown units '" + units + "' (uT, nT, G, mG or counts)");
 }
 
 magcal::Result<magcal::CsvSamples> load_samples_uT(const std::string& file, const std::string& units,
@@ -67,6 +68,9 @@ magcal::Result<magcal::CalibratorOptions> calibrator_options(const FitArgs& args
     auto method = magcal::fit_method_from_string(args.method);
     if (!method) return magcal::Result<magcal::CalibratorOptions>::fail("bad_method", "unknown method '" + args.method + "' (als, ols or sphere)");
     o.method = *method;
+    o.units_trusted = args.units != "counts";
+    o.sensor_range_uT = args.range_uT;
+    o.expected_noise_uT = args.noise_uT;
     const bool located = args.lat_deg.has_value() || args.lon_deg.has_value();
     if (located && args.field_norm_uT)
         return magcal::Result<magcal::CalibratorOptions>::fail("bad_arguments", "give either --field-norm or --lat/--lon, not both");
@@ -97,8 +101,12 @@ void add_fit_options(CLI::App& cmd, FitArgs& a) {
         ->check(CLI::IsMember({"als", "ols", "sphere"}));
     cmd.add_option("--field-norm", a.field_norm_uT, "reference field magnitude Hm in uT (default: estimated from the data)")
         ->check(CLI::PositiveNumber);
-    cmd.add_option("--units", a.units, "units of the samples in the file: uT (default), nT, G or mG")
-        ->check(CLI::IsMember({"uT", "nT", "G", "mG"}));
+    cmd.add_option("--units", a.units, "units of the samples in the file: uT (default), nT, G, mG, or counts (an arbitrary scale: the field norm is not checked against the data)")
+        ->check(CLI::IsMember({"uT", "nT", "G", "mG", "counts"}));
+    cmd.add_option("--range-uT", a.range_uT, "the sensor's measurement range per axis, uT (+-R): a fit whose field would saturate it is rejected (implausible_bias)")
+        ->check(CLI::PositiveNumber);
+    cmd.add_option("--noise-uT", a.noise_uT, "the sensor's expected noise per axis, uT: noise_too_high beyond 2.5x, and the noise floor of the state-change test")
+        ->check(CLI::PositiveNumber);
     cmd.add_option("--columns", a.columns, "x,y,z columns as I,J,K: 1-based numbers or header names (default: x,y,z or mx,my,mz, else the first three numeric)");
     cmd.add_option("--lat", a.lat_deg, "latitude (degrees) for Hm from the geomagnetic model")->check(CLI::Range(-90.0, 90.0));
     cmd.add_option("--lon", a.lon_deg, "longitude (degrees) for Hm from the geomagnetic model")->check(CLI::Range(-360.0, 360.0));

@@ -44,6 +44,16 @@ std::string fit_report_json(const magcal::CalibrationReport& r, const FitContext
     j["coverage"] = number(r.coverage);
     j["verdict"] = std::string(magcal::to_string(r.verdict));
     j["reasons"] = r.reason_codes();
+    ojson segments = ojson::array();
+    for (const magcal::FitSegment& s : r.segments) {
+        ojson one;
+        if (r.times_given) one["start"] = number(s.start), one["end"] = number(s.end);
+        else one["start"] = s.first, one["end"] = s.last;
+        one["samples"] = s.samples;
+        one["used"] = s.used;
+        segments.push_back(std::move(one));
+    }
+    j["segments"] = segments;
 
     j["file"] = ctx.file;
     j["units"] = ctx.units;
@@ -98,6 +108,15 @@ std::string fit_report_text(const magcal::CalibrationReport& r, const FitContext
         out += line("coverage          %.0f%% of the sphere\n", 100 * r.coverage);
     } else {
         out += "no calibration could be computed\n";
+    }
+    if (r.segments.size() > 1) {
+        out += "segments          (distortion states, in recording order)\n";
+        for (const magcal::FitSegment& s : r.segments) {
+            if (r.times_given) std::snprintf(buf, sizeof buf, "                  %10.3f s to %10.3f s", s.start, s.end);
+            else std::snprintf(buf, sizeof buf, "                  sample %lld to %lld", static_cast<long long>(s.first), static_cast<long long>(s.last));
+            out += buf;
+            out += " (" + std::to_string(s.samples) + " samples)" + (s.used ? " used\n" : "\n");
+        }
     }
     out += "verdict           " + std::string(magcal::to_string(r.verdict)) + "\n";
     for (const magcal::Reason& reason : r.reasons)

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "fit/robust_start.hpp"
+#include "fit/state_change.hpp"
 #include "fit/uncertainty.hpp"
 
 namespace magcal {
@@ -134,11 +136,39 @@ void judge(CalibrationReport& rep, const EllipsoidFit& f, const CalibratorOption
                        ") are outside [" + fmt("%.2g", o.scale_min) + ", " + fmt("%.2g", o.scale_max) +
                        "]: check the units of the samples and the field norm", Severity::fatal);
 
-    const double range = o.sensor_range_uT ? *o.sensor_range_uT : 10.0 * rep.field_norm_uT;
-    if (rep.bias_uT.norm() > range)
+    if (o.sensor_range_uT) {
+        // Axis i reads at most |b_i| + Hm·‖row i of A‖ (the ellipsoid's extent along it).
+        int axis = 0;
+        double peak = -1;
+        for (int i = 0; i < 3; ++i) {
+            const double v = std::abs(rep.bias_uT[i]) + rep.field_norm_uT * rep.distortion.row(i).norm();
+            if (v > peak) peak = v, axis = i;
+        }
+        if (peak > *o.sensor_range_uT) {
+            const char* name[3] = {"x", "y", "z"};
+            add_reason(rep, "implausible_bias",
+                       std::string("the ") + name[axis] + " axis would read up to " + fmt("%.1f", peak) + " µT (bias " +
+                           fmt("%.1f", rep.bias_uT[axis]) + " µT plus the field), beyond the sensor's range of ±" +
+                           fmt("%.1f", *o.sensor_range_uT) + " µT: it saturates. Move the magnet or steel away from the "
+                           "sensor, or choose a gain with a larger range", Severity::fatal);
+        }
+    } else if (rep.bias_uT.norm() > 10.0 * rep.field_norm_uT) {
         add_reason(rep, "implausible_bias",
-                   "the fitted bias (" + fmt("%.1f", rep.bias_uT.norm()) + " µT) exceeds the sensor range (" +
-                       fmt("%.1f", range) + " µT)", Severity::fatal);
+                   "the fitted bias (" + fmt("%.1f", rep.bias_uT.norm()) + " µT) is more than 10× the field (" +
+                       fmt("%.1f", rep.field_norm_uT) + " µT); the sensor's range is not known, so whether it "
+                       "saturates cannot be judged: give it (--range-uT)", Severity::warning);
+    }
+
+    if (o.field_norm_uT && o.units_trusted && f.shape.allFinite() && f.shape.determinant() > 0) {
+        const double radius = std::pow(f.shape.determinant(), -1.0 / 6.0);
+        const double hm = *o.field_norm_uT;
+        if (std::abs(radius - hm) > o.field_norm_tolerance * hm)
+            add_reason(rep, "field_norm_mismatch",
+                       "the samples' mean radius is " + fmt("%.2f", radius) + " µT but the field norm Hm is " +
+                           fmt("%.2f", hm) + " µT (" + fmt("%+.1f", 100 * (radius / hm - 1)) +
+                           "%): the field here is not the model's (indoors, near steel) or the location or units are wrong",
+                       Severity::warning);
+    }
 
     const double rel = rep.sigma_uT / rep.field_norm_uT;
     if (rel > o.relative_noise_reject)
@@ -149,37 +179,62 @@ void judge(CalibrationReport& rep, const EllipsoidFit& f, const CalibratorOption
         add_reason(rep, "noise_too_high",
                    "the scatter about the ellipsoid (" + fmt("%.3g", rep.sigma_uT) + " µT) is high for a magnetometer",
                    Severity::warning);
-    else if (o.expected_noise_uT && rep.sigma_uT > 3.0 * *o.expected_noise_uT)
+    else if (o.expected_noise_uT && rep.sigma_uT > o.expected_noise_factor * *o.expected_noise_uT)
         add_reason(rep, "noise_too_high",
-                   "the estimated noise (" + fmt("%.3g", rep.sigma_uT) + " µT) is more than 3× the expected " +
-                       fmt("%.3g", *o.expected_noise_uT) + " µT: a disturbance or a model mismatch", Severity::warning);
+                   "the estimated noise (" + fmt("%.3g", rep.sigma_uT) + " µT) is more than " +
+                       fmt("%.3g", o.expected_noise_factor) + "× the sensor's " + fmt("%.3g", *o.expected_noise_uT) +
+                       " µT: the field changed during the sweep (moving iron, a second distortion state) or the "
+                       "ellipsoid model does not hold", Severity::warning);
 
     if (f.root_fallback)
         add_reason(rep, "root_not_bracketed",
                    "the ALS noise root was not bracketed; the ordinary least-squares solution is reported", Severity::warning);
 }
 
-CalibrationReport calibrate_core(const MomentAccumulator& acc0, std::span<const Vec3> kept_samples,
-                                 const CalibratorOptions& o, CalibrationReport rep) {
+CalibrationReport calibrate_single(const MomentAccumulator& acc0, std::span<const Vec3> kept_samples,
+                                   const CalibratorOptions& o, CalibrationReport rep) {
     rep.method = o.method;
     const bool have_samples = !kept_samples.empty();
     MomentAccumulator acc = acc0;
     rep.used_samples = acc.count();
 
     auto fit = fit_ellipsoid(acc, o.method, o.field_norm_uT);
-    // Outlier rounds (als.md §7 row 2).
     std::vector<char> keep(kept_samples.size(), 1);
+    // The outlier gate of a fit over the kept samples: k·max(min(σ̂, 1.4826·MAD), 1e-6·Hm).
+    auto gate_of = [&](const EllipsoidFit& f, const std::vector<double>& r) {
+        std::vector<double> a;
+        a.reserve(r.size());
+        for (size_t i = 0; i < r.size(); ++i)
+            if (keep[i]) a.push_back(std::abs(r[i]));
+        const double mad_sigma = 1.4826 * median_in_place(a);
+        const double fit_sigma = o.method == FitMethod::als ? f.sigma_uT : rms_of(r, keep);
+        return o.outlier_sigmas * std::max(std::min(fit_sigma, mad_sigma), 1e-6 * f.field_norm_uT);
+    };
+    // Robust start: the consistent majority begins the outlier rounds. A plain fit pulled off by many
+    // outliers can hide them all inside its own gate, so this does not depend on the first fit; on clean
+    // data the first round takes back every sample within the gate and the result is the plain fit's.
+    std::string plain_failure;
+    if (have_samples && o.robust_start && o.outlier_sigmas > 0 && kept_samples.size() >= 20) {
+        const RobustStart rs = robust_start(kept_samples);
+        if (rs.found && 2 * rs.inliers >= std::int64_t(kept_samples.size())) {
+            MomentAccumulator trial = acc;
+            for (size_t i = 0; i < kept_samples.size(); ++i)
+                if (!rs.inlier[i]) trial.remove(kept_samples[i]);
+            auto refit = fit_ellipsoid(trial, o.method, o.field_norm_uT);
+            if (refit.ok()) {
+                if (!fit.ok()) plain_failure = fit.error().code;
+                acc = trial;
+                keep = rs.inlier;
+                fit = std::move(refit);
+                rep.robust_start_used = true;
+            }
+        }
+    }
+    // Outlier rounds (als.md §7 row 2).
     if (fit.ok() && have_samples && o.outlier_sigmas > 0) {
         for (int round = 0; round < o.outlier_rounds; ++round) {
             const auto r = radial_residuals(kept_samples, *fit);
-            std::vector<double> a;
-            a.reserve(r.size());
-            for (size_t i = 0; i < r.size(); ++i)
-                if (keep[i]) a.push_back(std::abs(r[i]));
-            const double mad_sigma = 1.4826 * median_in_place(a);
-            const double fit_sigma = o.method == FitMethod::als ? fit->sigma_uT : rms_of(r, keep);
-            const double gate = o.outlier_sigmas *
-                                std::max(std::min(fit_sigma, mad_sigma), 1e-6 * fit->field_norm_uT);
+            const double gate = gate_of(*fit, r);
             std::vector<char> next(keep.size());
             std::int64_t n_out = 0;
             for (size_t i = 0; i < r.size(); ++i) {
@@ -267,10 +322,71 @@ CalibrationReport calibrate_core(const MomentAccumulator& acc0, std::span<const 
     judge(rep, *fit, o, have_samples);
     if (rep.outliers_removed > 0) {
         const double frac = double(rep.outliers_removed) / double(kept_samples.size());
+        const bool rescued = !plain_failure.empty();
         add_reason(rep, "outliers_removed",
                    std::to_string(rep.outliers_removed) + " samples (" + fmt("%.1f", 100 * frac) +
-                       "%) far from the ellipsoid were left out", frac > 0.1 ? Severity::warning : Severity::info);
+                       "%) far from the ellipsoid were left out" +
+                       (rescued ? std::string(": with them the samples form no ellipsoid (") + plain_failure +
+                                      "), without them they do; a brief disturbance during the sweep"
+                                : std::string()),
+                   frac > 0.1 || rescued ? Severity::warning : Severity::info);
+        if (frac > o.outlier_fraction_reject)
+            add_reason(rep, "too_many_outliers",
+                       fmt("%.0f", 100 * frac) + "% of the samples had to be removed (more than " +
+                           fmt("%.0f", 100 * o.outlier_fraction_reject) +
+                           "%): they do not come from one ellipsoid. Repeat the sweep away from moving iron",
+                       Severity::fatal);
     }
+    set_verdict(rep);
+    return rep;
+}
+
+std::string where_text(double v, bool seconds) { return seconds ? fmt("%.1f s", v) : "sample " + fmt("%.0f", v); }
+
+// State changes first (state_change.hpp): the longest consistent segment is fitted, the others are
+// reported. index: input index of each kept sample; t: their times (seconds) or empty.
+CalibrationReport calibrate_core(const MomentAccumulator& acc0, std::span<const Vec3> kept, std::span<const double> t,
+                                 std::span<const std::int64_t> index, const CalibratorOptions& o, CalibrationReport rep) {
+    rep.times_given = !t.empty();
+    if (kept.empty()) return calibrate_single(acc0, kept, o, std::move(rep));
+    std::vector<StateSegment> segs;
+    if (o.detect_state_change) {
+        StateChangeOptions so;
+        so.sigma_ratio = o.state_change_sigma_ratio;
+        so.min_segment = o.min_samples;
+        so.expected_noise_uT = o.expected_noise_uT;
+        so.conditioning_min = o.conditioning_reject;
+        segs = find_state_segments(kept, so);
+    }
+    if (segs.empty()) segs.push_back({0, kept.size(), 0.0});
+    std::size_t used = 0;
+    for (std::size_t i = 1; i < segs.size(); ++i)
+        if (segs[i].end - segs[i].begin > segs[used].end - segs[used].begin) used = i;
+    auto at = [&](std::size_t k) { return t.empty() ? double(index[k]) : t[k]; };
+    for (std::size_t i = 0; i < segs.size(); ++i) {
+        FitSegment f;
+        f.first = index[segs[i].begin];
+        f.last = index[segs[i].end - 1];
+        f.start = at(segs[i].begin);
+        f.end = at(segs[i].end - 1);
+        f.samples = std::int64_t(segs[i].end - segs[i].begin);
+        f.used = i == used;
+        rep.segments.push_back(f);
+    }
+    if (segs.size() == 1) return calibrate_single(acc0, kept, o, std::move(rep));
+
+    const StateSegment& u = segs[used];
+    MomentAccumulator acc(acc0.centre_uT(), acc0.scale_uT());
+    for (std::size_t k = u.begin; k < u.end; ++k) acc.add(kept[k]);
+    rep = calibrate_single(acc, kept.subspan(u.begin, u.end - u.begin), o, std::move(rep));
+    std::string changes;
+    for (std::size_t i = 1; i < segs.size(); ++i) changes += (i > 1 ? ", " : "") + where_text(at(segs[i].begin), !t.empty());
+    add_reason(rep, "state_change",
+               "the distortion changed during the recording (at " + changes + "): the fit uses the longest consistent part, " +
+                   where_text(at(u.begin), !t.empty()) + " to " + where_text(at(u.end - 1), !t.empty()) + " (" +
+                   std::to_string(u.end - u.begin) + " of " + std::to_string(kept.size()) +
+                   " samples). Keep the platform away from moving iron (doors, tools, magnets, vehicles) and repeat the sweep",
+               Severity::warning);
     set_verdict(rep);
     return rep;
 }
@@ -334,14 +450,26 @@ Calibration CalibrationReport::calibration() const {
 }
 
 CalibrationReport calibrate(std::span<const Vec3> raw_uT, const CalibratorOptions& options) {
+    return calibrate(raw_uT, std::span<const double>{}, options);
+}
+
+CalibrationReport calibrate(std::span<const Vec3> raw_uT, std::span<const double> t_s, const CalibratorOptions& options) {
     CalibrationReport rep;
     rep.method = options.method;
     rep.samples = std::int64_t(raw_uT.size());
     rep.field_norm_source = options.field_norm_uT ? options.field_norm_source : "estimated";
+    const bool timed = !t_s.empty() && t_s.size() == raw_uT.size();
     std::vector<Vec3> valid;
+    std::vector<double> valid_t;
+    std::vector<std::int64_t> index;
     valid.reserve(raw_uT.size());
-    for (const auto& x : raw_uT)
-        if (x.allFinite()) valid.push_back(x);
+    index.reserve(raw_uT.size());
+    for (size_t i = 0; i < raw_uT.size(); ++i)
+        if (raw_uT[i].allFinite()) {
+            valid.push_back(raw_uT[i]);
+            index.push_back(std::int64_t(i));
+            if (timed) valid_t.push_back(t_s[i]);
+        }
     rep.invalid_samples = rep.samples - std::int64_t(valid.size());
     if (rep.invalid_samples > 0)
         add_reason(rep, "invalid_samples",
@@ -361,20 +489,27 @@ CalibrationReport calibrate(std::span<const Vec3> raw_uT, const CalibratorOption
     const double scale = std::max(rms, 1e-3 * (1.0 + mean.norm()));
     MomentAccumulator acc(mean, scale);
     for (const auto& x : valid) acc.add(x);
-    return calibrate_core(acc, valid, options, std::move(rep));
+    return calibrate_core(acc, valid, valid_t, index, options, std::move(rep));
 }
 
 CalibrationReport calibrate(const MomentAccumulator& acc, std::span<const Vec3> retained_uT,
-                            const CalibratorOptions& options) {
+                            const CalibratorOptions& options, std::span<const double> retained_t_s) {
     CalibrationReport rep;
     rep.method = options.method;
     rep.samples = acc.count();
     rep.field_norm_source = options.field_norm_uT ? options.field_norm_source : "estimated";
+    const bool timed = !retained_t_s.empty() && retained_t_s.size() == retained_uT.size();
     std::vector<Vec3> valid;
+    std::vector<double> valid_t;
+    std::vector<std::int64_t> index;
     valid.reserve(retained_uT.size());
-    for (const auto& x : retained_uT)
-        if (x.allFinite()) valid.push_back(x);
-    return calibrate_core(acc, valid, options, std::move(rep));
+    for (size_t i = 0; i < retained_uT.size(); ++i)
+        if (retained_uT[i].allFinite()) {
+            valid.push_back(retained_uT[i]);
+            index.push_back(std::int64_t(i));
+            if (timed) valid_t.push_back(retained_t_s[i]);
+        }
+    return calibrate_core(acc, valid, valid_t, index, options, std::move(rep));
 }
 
 }  // namespace magcal

@@ -2,12 +2,18 @@
 // The high-level calibration entry used by `magcalctl fit` and the daemon: raw µT samples in, a
 // calibration with its quality, a verdict and machine-readable reasons out.
 //
-// Steps: drop non-finite rows → first fit (fit_ellipsoid) → drop samples with |‖h‖ − Hm| > k·σ_gate
-// (k = outlier_sigmas = 5, via MomentAccumulator::remove) and refit, up to outlier_rounds times until the
-// kept set is stable → quality → verdict. σ_gate = min(σ̂, 1.4826·MAD of ‖h‖ − Hm): the robust MAD
+// Steps: drop non-finite rows → state changes: the time-ordered samples are split where the distortion
+// steps (state_change.hpp) and only the longest consistent segment is fitted → first fit (fit_ellipsoid)
+// → when that fit is not an ellipsoid or has samples beyond the outlier gate, the robust start
+// (robust_start.hpp: LMedS over 9-sample subsets, then C-steps) picks the consistent majority and the
+// fit is redone on it → drop samples with |‖h‖ − Hm| > k·σ_gate (k = outlier_sigmas = 5, via
+// MomentAccumulator::remove) and refit, up to outlier_rounds times until the kept set is stable (a
+// sample the robust start dropped comes back when it is within the gate) → quality → verdict.
+// σ_gate = min(σ̂, 1.4826·MAD of ‖h‖ − Hm): the robust MAD
 // keeps a few gross spikes, which inflate σ̂ (ALS folds them in), from hiding themselves. It is floored
 // at 1e-6·Hm so noise-free data lose nothing. A round that would drop more than half of the samples is
-// not applied (the fit, not the samples, is wrong then).
+// not applied (the fit, not the samples, is wrong then). On clean data the first round takes back every
+// sample the robust start left out (all lie within the gate), so their result is the plain ALS's.
 //
 // Verdict: rejected if any reason is fatal, else poor if any is a warning, else good. Reasons and their
 // thresholds (defaults of CalibratorOptions; h = calibrated sample, N = samples in the final fit):
@@ -21,10 +27,18 @@
 //                       directions of a flat circle): fatal < 0.4 (a flat circle ~0.28, a 60° cap ~0.3),
 //                       warning < 0.7 (a hemisphere ~0.55)
 //   implausible_scale   fatal: an eigenvalue of A outside [0.5, 2] (als.md §7 row 7; wrong units or Hm)
-//   implausible_bias    fatal: ‖b‖ > sensor_range_uT (default, when no range is given: 10·Hm)
-//   noise_too_high      σ̂/Hm: fatal > 0.25, warning > 0.05; and warning σ̂ > 3× expected_noise_uT
+//   implausible_bias    fatal: the field would saturate an axis: max_i |b_i| + Hm·‖row i of A‖ >
+//                       sensor_range_uT (the per-axis measurement range); with no range known: warning
+//                       when ‖b‖ > 10·Hm (a guess, not physics: give the range)
+//   noise_too_high      σ̂/Hm: fatal > 0.25, warning > 0.05; and warning σ̂ > 2.5× expected_noise_uT
 //                       (als.md §7 row 8: model mismatch shows as a large σ̂)
-//   outliers_removed    info; warning when more than 10% of the samples were removed
+//   field_norm_mismatch warning: Hm given (or from the model), units trusted, and the fitted
+//                       ellipsoid's geometric-mean radius det(E_x)^(−1/6) departs from Hm by > 7 %
+//   state_change        warning: the distortion stepped during the recording; the longest consistent
+//                       segment was fitted (segments says where)
+//   outliers_removed    info; warning when more than 10% of the samples were removed, or when the
+//                       samples without them form an ellipsoid and with them do not
+//   too_many_outliers   fatal: more than 25% of the (segment's) samples were removed: no single ellipsoid
 //   invalid_samples     info: NaN/inf rows were ignored; fatal: values so large that the sums overflow
 //   root_not_bracketed  warning: ALS had no sign change in [0, λ_min(C)], the OLS solution was used (§7 row 4)
 //   invalid_field_norm  fatal: the given field norm is not a positive number
@@ -64,8 +78,15 @@ struct CalibratorOptions {
     int outlier_rounds = 3;
     std::int64_t min_samples = 100;
     std::int64_t recommended_samples = 300;
-    std::optional<double> sensor_range_uT;      // largest plausible ‖b‖
-    std::optional<double> expected_noise_uT;    // datasheet/Allan noise per axis
+    std::optional<double> sensor_range_uT;      // per-axis measurement range R (the axis saturates beyond ±R)
+    std::optional<double> expected_noise_uT;    // datasheet/measured noise per axis
+    bool units_trusted = true;                  // false: arbitrary scale (counts), no field_norm_mismatch
+    double field_norm_tolerance = 0.07;         // field_norm_mismatch beyond this relative departure
+    double expected_noise_factor = 2.5;         // noise_too_high when σ̂ exceeds this × expected noise
+    double outlier_fraction_reject = 0.25;      // too_many_outliers beyond this removed fraction
+    bool robust_start = true;                   // robust_start.hpp before the outlier rounds
+    bool detect_state_change = true;            // state_change.hpp on the samples' order
+    double state_change_sigma_ratio = 1.5;      // see StateChangeOptions::sigma_ratio
     CoverageGrid::Options coverage{};
     double coverage_good = 0.7;
     double coverage_min = 0.4;
@@ -76,6 +97,14 @@ struct CalibratorOptions {
     double scale_min = 0.5;
     double scale_max = 2.0;
     bool compute_uncertainty = true;            // the Cramér–Rao pass over the kept samples
+};
+
+// A part of the time-ordered samples with one distortion state (state_change).
+struct FitSegment {
+    std::int64_t first = 0, last = 0;   // indices of its first and last sample in the input (inclusive)
+    double start = 0, end = 0;          // times of those samples when times were given, else = first, last
+    std::int64_t samples = 0;
+    bool used = false;                  // the fit used this segment
 };
 
 // Everything issue 2's `--json` needs, plus diagnostics.
@@ -107,6 +136,10 @@ struct CalibrationReport {
     double correction_rel_rms_bound;    // Cramér–Rao, relative (fraction)
     Verdict verdict = Verdict::rejected;
     std::vector<Reason> reasons;
+    std::vector<FitSegment> segments;   // one (used) segment unless the distortion changed
+    bool times_given = false;           // segments' start/end are seconds, else sample indices
+    bool robust_start_used = false;     // the robust start's inliers started the outlier rounds (the
+                                        // rounds may have taken every sample back: clean data)
 
     CalibrationReport();
     std::vector<std::string> reason_codes() const;
@@ -114,13 +147,17 @@ struct CalibrationReport {
     Calibration calibration() const;    // valid only when fitted
 };
 
-// Calibrates from raw samples (µT, sensor frame). Never throws on bad data; see the verdict.
+// Calibrates from raw samples (µT, sensor frame), in the order recorded. Never throws on bad data; see
+// the verdict. t_s: the samples' times in seconds (same length as raw_uT), or empty.
 CalibrationReport calibrate(std::span<const Vec3> raw_uT, const CalibratorOptions& options = {});
+CalibrationReport calibrate(std::span<const Vec3> raw_uT, std::span<const double> t_s, const CalibratorOptions& options);
 
 // Calibrates from a live accumulator plus the samples retained from it (the daemon's sweep). Every
 // retained sample must have been added to acc (outliers are removed from a copy by subtraction).
 // Residuals, coverage and the Cramér–Rao bound are computed over the retained samples only.
+// retained_t_s: their times (seconds, same length) or empty; with a state change the longest segment
+// is refitted from its retained samples.
 CalibrationReport calibrate(const MomentAccumulator& acc, std::span<const Vec3> retained_uT,
-                            const CalibratorOptions& options = {});
+                            const CalibratorOptions& options = {}, std::span<const double> retained_t_s = {});
 
 }  // namespace magcal

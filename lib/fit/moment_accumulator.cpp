@@ -103,4 +103,13 @@ MomentAccumulator& MomentAccumulator::operator+=(const MomentAccumulator& other)
     return *this;
 }
 
+MomentAccumulator& MomentAccumulator::operator-=(const MomentAccumulator& other) {
+    const MomentAccumulator o = (other.centre_ == centre_ && other.scale_ == scale_)
+                                    ? other
+                                    : other.recentred(centre_, scale_);
+    for (int i = 0; i < kMomentCount; ++i) sums_[i] -= o.sums_[i];
+    count_ -= o.count_;
+    return *this;
+}
+
 }  // namespace magcal

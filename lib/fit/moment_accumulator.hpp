@@ -29,6 +29,9 @@ public:
     bool remove(const Vec3& raw_uT) { return accumulate(raw_uT, -1.0); }
     // Merges another accumulator. Its centre/scale may differ: its moments are re-expressed exactly first.
     MomentAccumulator& operator+=(const MomentAccumulator& other);
+    // Removes the samples of another accumulator that holds a subset of this one's (prefix sums of a
+    // time-ordered stream: segment = prefix(end) − prefix(begin)).
+    MomentAccumulator& operator-=(const MomentAccumulator& other);
     void clear();
 
     std::int64_t count() const { return count_; }

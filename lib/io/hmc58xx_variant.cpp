@@ -44,6 +44,13 @@ std::optional<HmcVariant> parse_hmc_variant(std::string_view name) {
     return std::nullopt;
 }
 
+double hmc_lsb_uT(HmcVariant v, int gain) {
+    const auto& info = hmc_variant_info(v);
+    return kMicroteslaPerGauss / info.counts_per_gauss[std::size_t(gain < 0 ? 0 : gain > 7 ? 7 : gain)];
+}
+
+double hmc_full_scale_uT(HmcVariant v, int gain) { return 2047.0 * hmc_lsb_uT(v, gain); }
+
 std::optional<int> hmc_rate_code_for(HmcVariant v, double rate_hz) {
     const auto& info = hmc_variant_info(v);
     for (int code = 0; code < 8; ++code)

@@ -37,4 +37,12 @@ std::optional<int> hmc_rate_code_for(HmcVariant v, double rate_hz);
 
 inline constexpr double kMicroteslaPerGauss = 100.0;
 
+// One count at gain GN, µT (hardware.md §1.7): 100/(counts per gauss).
+double hmc_lsb_uT(HmcVariant v, int gain);
+// Per-axis measurement range at gain GN, µT: the ADC's full scale, 2047 counts (hardware.md §1.3, §1.7);
+// beyond it the chip reports −4096 (overflow) and the sample is lost. The datasheet's recommended field
+// range (±1.0 G at GN 1 on the HMC5843) is narrower: there its linearity is specified; the chip
+// saturates only at full scale (2047/1300 G = 157 µT at GN 1).
+double hmc_full_scale_uT(HmcVariant v, int gain);
+
 }  // namespace magcal::io

@@ -125,6 +125,30 @@ fit_rejected)
     run 3 "$CTL" fit "$W/cap.csv"
     grep -q '^verdict           rejected' out.txt || fail "cap not rejected (text)"
     ;;
+fit_judgement)
+    # Known answers on the screw sweep (‖b‖ = 52.5 µT, y axis up to 44.15 + 56.6 µT): good within a
+    # ±1200 µT range, rejected (exit 3, implausible_bias) within ±80 µT; Hm 10 % above the data's
+    # (61.1 µT) is a field_norm_mismatch, but not with --units counts (arbitrary scale); one state is
+    # one used segment; the second half shifted by +30 µT on x is a state_change, found at t ≈ 30 s
+    # (sample 1500 of 3000 at 50 Hz), and the JSON names both segments in seconds.
+    run 0 "$CTL" fit --json --field-norm 55.558 --range-uT 1200 --noise-uT 0.39 "$W/good.csv"
+    grep -q '"verdict": "good"' out.txt || fail "range 1200: not good: $(cat out.txt)"
+    grep -q '"segments": \[' out.txt || fail "no segments key"
+    grep -q '"used": true' out.txt || fail "no used segment"
+    run 3 "$CTL" fit --json --field-norm 55.558 --range-uT 80 "$W/good.csv"
+    grep -q '"implausible_bias"' out.txt || fail "range 80: no implausible_bias: $(cat out.txt)"
+    run 0 "$CTL" fit --json --field-norm 61.1 "$W/good.csv"
+    grep -q '"field_norm_mismatch"' out.txt || fail "Hm 10% off: no field_norm_mismatch"
+    run 0 "$CTL" fit --json --field-norm 61.1 --units counts "$W/good.csv"
+    ! grep -q '"field_norm_mismatch"' out.txt || fail "--units counts still judges the field norm"
+    awk -F, 'BEGIN{OFS=","} /^#/ || $1=="t" {print; next} $1 >= 30 {$2 += 30} {print}' "$W/good.csv" > jump.csv
+    run 0 "$CTL" fit --json --field-norm 55.558 jump.csv
+    grep -q '"state_change"' out.txt || fail "no state_change: $(cat out.txt)"
+    end=$(awk '/"segments"/ {on = 1} on && /"end":/ {gsub(/,/, ""); print $2; exit}' out.txt)
+    near "$end" 30 1 || fail "first segment ends at $end s, not 30 +- 1"
+    run 0 "$CTL" fit --field-norm 55.558 jump.csv
+    grep -q '^segments' out.txt || fail "text output has no segments"
+    ;;
 fit_usage)
     # Known answer: usage errors (unknown method, negative Hm, no file) exit 2 with CLI11's message;
     # contradicting sources of Hm exit 1; --help exits 0 for every offline subcommand.
