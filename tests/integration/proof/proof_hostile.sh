@@ -14,8 +14,14 @@
 #      StorageFailed, nothing stored or in force; with space back all three
 #   4  the gain of s01 changed after the sweep + SIGHUP: its result cannot be accepted
 #   3  AcceptCalibration twice after one sweep: the second is NotRunning and writes nothing
+# PROOF_KEEP_GOING=1 reports every failing row instead of stopping at the first (to run the table
+# against an older magcald: MAGCALD=/path/to/old/magcald).
 source "$(dirname "$0")/harness.sh"
 : "${STORE_TOOL:?}" "${ABUSE_CLIENT:?}" "${MAGCALCTL:?}"
+FAILS=0
+if [ -n "${PROOF_KEEP_GOING:-}" ]; then
+    fail() { printf 'FAIL: %s\n' "$*" >&2; FAILS=$((FAILS + 1)); }
+fi
 HISTORY=5
 start_bus
 write_config
@@ -195,4 +201,5 @@ cmp -s "$WORK/untrusted.before" "$WORK/untrusted.after" || fail "row 9: untruste
 [ "$(sha256sum "$target")" = "$shadow_sum" ] || fail "row 9: $target changed"
 stop_magcald
 grep -qiE "AddressSanitizer|runtime error|terminate called|Segmentation" "$LOG" && fail "crash signature in the log"
+[ "$FAILS" = 0 ] || { echo "$FAILS check(s) failed" >&2; exit 1; }
 log "PASS"
