@@ -180,3 +180,53 @@ TEST(CalibrationSession, TwoSensorsGiveTheirRelativeRotation) {
     EXPECT_TRUE(r[0].alignment->applied);
     std::printf("relative rotation found: %.3f° (truth 3°)\n", rel_deg);
 }
+
+TEST(CalibrationSession, StateChangeDuringTheSweepIsNamedInTheMessage) {
+    // Known answer: a smooth sweep at 50 Hz (90°/s); from t = 40 s (sample 2000) the hard iron is +30 µT
+    // on x (a magnet put down next to the sensor). The sweep needs 2000 kept samples, so both states are
+    // in it: the result is poor with state_change, the sweep's message names s03 and the time (40 s ± 1),
+    // and the noise measured from successive samples is the simulated σ = 0.39 µT (± 50 %: the motion
+    // between samples adds ~0.05 µT).
+    const auto truth = magcal::emu::paper_screw();
+    auto samples = magcal::emu::simulate(sim(magcal::emu::Orientations::smooth, 12000), truth);
+    for (std::size_t k = 2000; k < samples.size(); ++k) samples[k].raw_uT += Vec3(30, 0, 0);
+    SweepOptions o = options();
+    o.thresholds.min_samples = 2000;
+    SweepSensor sensor{"s03", Mat3::Identity()};
+    set_chip_limits(sensor, "hmc5843", 1);
+    EXPECT_NEAR(sensor.range_uT, 2047.0 / 13.0, 1e-9);   // full scale at GN 1: 2047 counts / 1300 per G
+    CalibrationSession s({sensor}, o, 0);
+    feed(s, 0, samples);
+    ASSERT_EQ(s.state(), SweepState::fitted) << s.failure_reason();
+    const SweepResult& r = s.results()[0];
+    EXPECT_EQ(r.verdict, "poor") << ::testing::PrintToString(r.reasons);
+    EXPECT_NE(std::find(r.reasons.begin(), r.reasons.end(), "state_change"), r.reasons.end()) << ::testing::PrintToString(r.reasons);
+    ASSERT_EQ(r.state_changes_s.size(), 1u);
+    EXPECT_NEAR(r.state_changes_s[0], 40.0, 1.0);
+    EXPECT_NE(s.message().find("s03"), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("moving iron"), std::string::npos) << s.message();
+    EXPECT_TRUE(std::isfinite(r.measured_noise_uT));
+    EXPECT_NEAR(r.measured_noise_uT, truth.noise_uT, 0.5 * truth.noise_uT);
+    std::printf("state change at %.2f s; measured noise %.3f uT; message: %s\n", r.state_changes_s[0], r.measured_noise_uT, s.message().c_str());
+}
+
+TEST(CalibrationSession, BiasThatSaturatesTheChipIsRejected) {
+    // Known answer: HMC5843 at GN 1 measures ±157.5 µT per axis; 130 µT of hard iron on x plus the
+    // 55.6 µT field reaches 186 µT on x → rejected (implausible_bias). At GN 5 (±445 µT) it is not.
+    auto truth = magcal::emu::paper_screw();
+    truth.b_uT = Vec3(130, 0, 0);
+    auto sim_opt = sim(magcal::emu::Orientations::smooth, 20000);
+    sim_opt.counts_per_gauss = 0;   // no clipping in the simulation: the judgement is the fit's
+    const auto samples = magcal::emu::simulate(sim_opt, truth);
+    for (int gain : {1, 5}) {
+        SweepSensor sensor{"s03", Mat3::Identity()};
+        set_chip_limits(sensor, "hmc5843", gain);
+        CalibrationSession s({sensor}, options(), 0);
+        feed(s, 0, samples);
+        ASSERT_EQ(s.state(), SweepState::fitted) << s.failure_reason();
+        const auto& reasons = s.results()[0].reasons;
+        const bool bias = std::find(reasons.begin(), reasons.end(), "implausible_bias") != reasons.end();
+        EXPECT_EQ(bias, gain == 1) << gain << ::testing::PrintToString(reasons);
+        EXPECT_EQ(s.results()[0].verdict == "rejected", gain == 1) << gain;
+    }
+}
