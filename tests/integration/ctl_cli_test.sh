@@ -259,7 +259,7 @@ completion)
     have=$(complete_words "" | grep -v '^-')
     [ "$want" = "$have" ] || fail "subcommands differ: help [$(echo $want)] completion [$(echo $have)]"
     for sub in $want; do
-        opts=$("$CTL" "$sub" --help | grep -oE '^  (-[a-z],)?--[a-z][a-z-]*' | sed 's/.*--/--/' | sort -u)
+        opts=$("$CTL" "$sub" --help | grep -oE '^  (-[a-z],)?--[a-z][a-zA-Z-]*' | sed 's/.*--/--/' | sort -u)
         offered=$(complete_words "$sub" "--")
         for o in $opts; do
             grep -qx -- "$o" <<<"$offered" || fail "completion of '$sub' lacks $o"
