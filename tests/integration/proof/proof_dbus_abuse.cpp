@@ -100,6 +100,14 @@ Builder ddd(double x, double y, double z) { return [=](sd_bus_message* m) { retu
 Builder u32(std::uint32_t v) { return [=](sd_bus_message* m) { return sd_bus_message_append(m, "u", v); }; }
 Builder str(std::string s) { return [s](sd_bus_message* m) { return sd_bus_message_append(m, "s", s.c_str()); }; }
 Builder none() { return {}; }
+Builder dbl(double v) { return [=](sd_bus_message* m) { return sd_bus_message_append(m, "d", v); }; }
+// StartCalibrationWithOptions(as, a{sv}) with no sensors and one option of type s or u.
+Builder options_s(std::string key, std::string v) {
+    return [=](sd_bus_message* m) { return sd_bus_message_append(m, "asa{sv}", 0, 1, key.c_str(), "s", v.c_str()); };
+}
+Builder options_u(std::string key, std::uint32_t v) {
+    return [=](sd_bus_message* m) { return sd_bus_message_append(m, "asa{sv}", 0, 1, key.c_str(), "u", v); };
+}
 // ImportCalibration(s sensor, ad bias, ad correction, d field_norm, d sigma, s source, b force).
 Builder import_args() {
     return [](sd_bus_message* m) {
@@ -188,6 +196,16 @@ void bad_input(sd_bus* b) {
     expect("Rollback(2^32-1)", b, s00, kSIface, "Rollback", u32(4294967295u), {kInvalid});
     expect("ResetCalibration when uncalibrated", b, s00, kSIface, "ResetCalibration", none(), {kOk, kNotRunning, kInvalid});
     expect("ReleaseStream without a claim", b, kPath, kIface, "ReleaseStream", none(), {kNotRunning, kInvalid});
+    // StartCalibrationWithOptions: unknown keys, wrong types and unknown modes are InvalidArgument.
+    expect("StartCalibrationWithOptions({bogus})", b, kPath, kIface, "StartCalibrationWithOptions", options_s("bogus", "x"), {kInvalid});
+    expect("StartCalibrationWithOptions({mode: u})", b, kPath, kIface, "StartCalibrationWithOptions", options_u("mode", 1), {kInvalid});
+    expect("StartCalibrationWithOptions({mode: upside})", b, kPath, kIface, "StartCalibrationWithOptions", options_s("mode", "upside"),
+           {kInvalid});
+    expect("StartCalibrationWithOptions({timeout_s: s})", b, kPath, kIface, "StartCalibrationWithOptions", options_s("timeout_s", "9"),
+           {kInvalid});
+    expect("StartCalibrationWithOptions({timeout_s: 0})", b, kPath, kIface, "StartCalibrationWithOptions", options_u("timeout_s", 0),
+           {kInvalid});
+    expect("NextHeading(90) with nothing collecting", b, kPath, kIface, "NextHeading", dbl(90), {kNotRunning});
     expect("StartCalibration([])", b, kPath, kIface, "StartCalibration", strv({}), {kOk});
     expect("StartCalibration again", b, kPath, kIface, "StartCalibration", strv({}), {"org.magcald.Error.AlreadyRunning"});
     expect("AcceptCalibration while collecting", b, kPath, kIface, "AcceptCalibration", strv({}),
@@ -291,6 +309,8 @@ void authz(sd_bus* b) {
                 if (sig == "as") build = strv({});
                 else if (sig == "ddd") build = ddd(0, 0, 9.81);
                 else if (sig == "u") build = u32(1);
+                else if (sig == "d") build = dbl(90);
+                else if (sig == "asa{sv}") build = options_s("mode", "level");
                 else if (sig == "sadadddsb") build = import_args();   // ImportCalibration: a valid identity calibration
                 else if (!sig.empty()) { std::printf("FAIL no arguments known for %s(%s)\n", method.c_str(), sig.c_str()); ++g_failures; continue; }
                 std::string what = iface + "." + method + " on " + p.substr(p.rfind('/') + 1) + " as uid " + std::to_string(getuid());
