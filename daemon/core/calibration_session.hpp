@@ -34,7 +34,7 @@ struct SweepSensor {
     // Modes level/heading: the calibration in force (identity when none) and, when it came from a sphere
     // sweep, that one (a level result keeps its z terms).
     magcal::Calibration current = magcal::Calibration::identity();
-    std::optional<magcal::Calibration> previous_sphere;
+    std::optional<magcal::Calibration> previous_sphere{};
     // The chip at its gain: per-axis measurement range (full scale) and one count, µT; 0 = unknown.
     double range_uT = 0.0;
     double lsb_uT = 0.0;
