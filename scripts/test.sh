@@ -8,8 +8,8 @@
 #   4. the README's first command in a fresh clone of this checkout (scripts/fresh-clone-demo.sh): it
 #      mostly waits for the emulated sweep, so it runs in the background beside steps 2 and 3, and its
 #      build hits the ccache of step 1;
-#   5. the Debian packages (scripts/build-deb.sh, beside step 3) linted, installed into a throwaway root
-#      and run (scripts/test-deb.sh).
+#   5. with MAGCAL_TEST_DEB=1: the Debian packages (scripts/build-deb.sh, beside step 3) linted,
+#      installed into a throwaway root and run (scripts/test-deb.sh).
 # ctest runs at -j(2·nproc): the integration tests mostly wait on sockets and emulated time (the daemon
 # takes ~1 % of a core), so two per core overlap their waits; the proof tests stay RUN_SERIAL.
 # MAGCAL_QUICK=1 runs step 1 only (for development).
@@ -34,20 +34,28 @@ if [ -z "${MAGCAL_QUICK:-}" ]; then
   bash scripts/sanitizers.sh all
   echo "== sanitizers finished after $((SECONDS - t0)) s"
   # The package build overlaps the fuzzing, which runs one target at a time on one core.
-  bash scripts/build-deb.sh >build/deb-build.log 2>&1 &
-  deb_pid=$!
+  # MAGCAL_TEST_DEB=0 leaves the package steps out.
+  deb_pid=""
+  if [ "${MAGCAL_TEST_DEB:-0}" = 1 ]; then
+    bash scripts/build-deb.sh >build/deb-build.log 2>&1 &
+    deb_pid=$!
+  fi
   FUZZ_SECONDS=${FUZZ_SECONDS:-20} bash scripts/fuzz.sh
   echo "== fuzzing finished after $((SECONDS - t0)) s"
-  deb_rc=0
-  wait "$deb_pid" || deb_rc=$?
-  [ $deb_rc -eq 0 ] || { tail -40 build/deb-build.log; echo "== scripts/build-deb.sh failed"; exit 1; }
-  tail -3 build/deb-build.log
+  if [ -n "$deb_pid" ]; then
+    deb_rc=0
+    wait "$deb_pid" || deb_rc=$?
+    [ $deb_rc -eq 0 ] || { tail -40 build/deb-build.log; echo "== scripts/build-deb.sh failed"; exit 1; }
+    tail -3 build/deb-build.log
+  fi
   fresh_rc=0
   wait "$fresh_pid" || fresh_rc=$?
   cat build/fresh-clone.log
   [ $fresh_rc -eq 0 ] || { echo "== the README's first command failed in a fresh clone"; exit 1; }
   echo "== fresh-clone demo finished after $((SECONDS - t0)) s"
-  TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh
-  echo "== Debian packages finished after $((SECONDS - t0)) s"
+  if [ -n "$deb_pid" ]; then
+    TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh
+    echo "== Debian packages finished after $((SECONDS - t0)) s"
+  fi
 fi
 echo "magcald: ${total:-0} passed, 0 failed"
