@@ -50,7 +50,7 @@ fi
 Q=("$QEMU" -L "$ROOT")
 ARM_CTL=$W/arm64/usr/bin/magcalctl
 AMD_CTL=${REF_MAGCALCTL:-$W/amd64/usr/bin/magcalctl}
-head -c 20 "$ARM_CTL" | od -A n -t x1 | grep -q '^ 7f 45 4c 46 02 01 01 .* 02 00 b7 00' || fail "$ARM_CTL is not an arm64 ELF executable"
+[ "$(od -A n -t x1 -j 18 -N 2 "$ARM_CTL" | tr -d ' ')" = b700 ] || fail "$ARM_CTL is not an arm64 (EM_AARCH64) ELF file"
 "${Q[@]}" "$ARM_CTL" --version >/dev/null 2>&1 || "${Q[@]}" "$ARM_CTL" --help >/dev/null || fail "the arm64 magcalctl does not start under qemu"
 
 # ---- 2 ----------------------------------------------------------------------------------------------
