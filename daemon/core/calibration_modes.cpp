@@ -282,20 +282,7 @@ SweepResult ModeCollector::fit(std::size_t index, std::int64_t start_ns) const {
             out.deviation = magcal::predicted_deviation(rep.calibration(), r.sensor.current, f.horizontal_field_uT,
                                                         f.vertical_field_uT, f.level_from_sensor);
     }
-    out.fitted = rep.fitted;
-    out.method = std::string(magcal::to_string(rep.method));
-    out.verdict = std::string(magcal::to_string(rep.verdict));
-    for (const magcal::Reason& reason : rep.reasons) {
-        out.reasons.push_back(reason.code);
-        out.explanations.push_back(reason.sentence);
-    }
-    out.used_samples = static_cast<int>(rep.used_samples);
-    out.sigma_uT = rep.sigma_uT;
-    out.residual_rms_uT = rep.residual_rms_uT;
-    out.coverage = rep.coverage;
-    out.conditioning = rep.conditioning;
-    out.field_norm_source = rep.field_norm_source;
-    if (rep.fitted) out.calibration = rep.calibration();
+    copy_report(rep, out);
     return out;
 }
 

@@ -28,6 +28,23 @@
 
 namespace magcald {
 
+void copy_report(const magcal::CalibrationReport& rep, SweepResult& out) {
+    out.fitted = rep.fitted;
+    out.method = std::string(magcal::to_string(rep.method));
+    out.verdict = std::string(magcal::to_string(rep.verdict));
+    for (const magcal::Reason& reason : rep.reasons) {
+        out.reasons.push_back(reason.code);
+        out.explanations.push_back(reason.sentence);
+    }
+    out.used_samples = static_cast<int>(rep.used_samples);
+    out.sigma_uT = rep.sigma_uT;
+    out.residual_rms_uT = rep.residual_rms_uT;
+    out.coverage = rep.coverage;
+    out.conditioning = rep.conditioning;
+    out.field_norm_source = rep.field_norm_source;
+    if (rep.fitted) out.calibration = rep.calibration();
+}
+
 const char* to_string(SweepState s) {
     switch (s) {
         case SweepState::idle: return "idle";
@@ -347,20 +364,7 @@ private:
         magcal::CalibrationReport rep = magcal::calibrate(r.acc, r.retained, opt, out.sample_t_s);
         if (rep.has_reason("state_change"))
             for (std::size_t i = 1; i < rep.segments.size(); ++i) out.state_changes_s.push_back(rep.segments[i].start);
-        out.fitted = rep.fitted;
-        out.method = std::string(magcal::to_string(rep.method));
-        out.verdict = std::string(magcal::to_string(rep.verdict));
-        for (const magcal::Reason& reason : rep.reasons) {
-            out.reasons.push_back(reason.code);
-            out.explanations.push_back(reason.sentence);
-        }
-        out.used_samples = static_cast<int>(rep.used_samples);
-        out.sigma_uT = rep.sigma_uT;
-        out.residual_rms_uT = rep.residual_rms_uT;
-        out.coverage = rep.coverage;
-        out.conditioning = rep.conditioning;
-        out.field_norm_source = rep.field_norm_source;
-        if (rep.fitted) out.calibration = rep.calibration();
+        copy_report(rep, out);
         out.samples_uT = r.retained;
         if (rep.fitted) {
             const magcal::CramerRaoBound crb = magcal::cramer_rao_bound(r.retained, out.calibration.correction, out.calibration.bias_uT,

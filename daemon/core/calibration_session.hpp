@@ -17,6 +17,8 @@
 #include "common/result.hpp"
 #include "config.hpp"
 #include "heading/deviation.hpp"
+
+namespace magcal { struct CalibrationReport; }
 #include "model/calibration.hpp"
 #include "store.hpp"
 
@@ -87,6 +89,9 @@ struct SweepResult {
     // Seconds since the sweep started at which the distortion changed (state_change); empty when none.
     std::vector<double> state_changes_s;
 };
+
+// The fit report's verdict, reasons and figures copied into a sweep result (every mode).
+void copy_report(const magcal::CalibrationReport& rep, SweepResult& out);
 
 struct SweepOptions {
     CalibrationConfig thresholds;

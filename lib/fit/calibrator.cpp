@@ -22,20 +22,6 @@ std::string fmt(const char* f, double v) {
     return buf;
 }
 
-void add_reason(CalibrationReport& r, std::string code, std::string sentence, Severity s) {
-    for (auto& existing : r.reasons)
-        if (existing.code == code) {  // one entry per code: keep the most severe
-            if (s > existing.severity) existing = Reason{std::move(code), std::move(sentence), s};
-            return;
-        }
-    r.reasons.push_back(Reason{std::move(code), std::move(sentence), s});
-}
-
-void set_verdict(CalibrationReport& r) {
-    Severity worst = Severity::info;
-    for (const auto& x : r.reasons) worst = std::max(worst, x.severity);
-    r.verdict = worst == Severity::fatal ? Verdict::rejected : worst == Severity::warning ? Verdict::poor : Verdict::good;
-}
 
 double median_in_place(std::vector<double>& v) {
     if (v.empty()) return kNaN;
@@ -392,6 +378,21 @@ CalibrationReport calibrate_core(const MomentAccumulator& acc0, std::span<const 
 }
 
 }  // namespace
+
+void add_reason(CalibrationReport& r, std::string code, std::string sentence, Severity s) {
+    for (auto& existing : r.reasons)
+        if (existing.code == code) {  // one entry per code: keep the most severe
+            if (s > existing.severity) existing = Reason{std::move(code), std::move(sentence), s};
+            return;
+        }
+    r.reasons.push_back(Reason{std::move(code), std::move(sentence), s});
+}
+
+void set_verdict(CalibrationReport& r) {
+    Severity worst = Severity::info;
+    for (const auto& x : r.reasons) worst = std::max(worst, x.severity);
+    r.verdict = worst == Severity::fatal ? Verdict::rejected : worst == Severity::warning ? Verdict::poor : Verdict::good;
+}
 
 std::string_view to_string(Verdict v) {
     switch (v) {

@@ -147,6 +147,11 @@ struct CalibrationReport {
     Calibration calibration() const;    // valid only when fitted
 };
 
+// Adds a reason, one entry per code (the most severe one is kept).
+void add_reason(CalibrationReport& r, std::string code, std::string sentence, Severity s);
+// The verdict follows the worst severity among the reasons: fatal -> rejected, warning -> poor.
+void set_verdict(CalibrationReport& r);
+
 // Calibrates from raw samples (µT, sensor frame), in the order recorded. Never throws on bad data; see
 // the verdict. t_s: the samples' times in seconds (same length as raw_uT), or empty.
 CalibrationReport calibrate(std::span<const Vec3> raw_uT, const CalibratorOptions& options = {});

@@ -16,15 +16,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-void add_reason(CalibrationReport& r, std::string code, std::string sentence, Severity s) {
-    r.reasons.push_back(Reason{std::move(code), std::move(sentence), s});
-}
-
-void set_verdict(CalibrationReport& r) {
-    Severity worst = Severity::info;
-    for (const auto& x : r.reasons) worst = std::max(worst, x.severity);
-    r.verdict = worst == Severity::fatal ? Verdict::rejected : worst == Severity::warning ? Verdict::poor : Verdict::good;
-}
 
 double angle_between_deg(double a, double b) {
     const double d = std::fmod(std::abs(a - b), 360.0);

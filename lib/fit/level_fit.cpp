@@ -24,20 +24,6 @@ std::string fmt(const char* f, double v) {
     return buf;
 }
 
-void add_reason(CalibrationReport& r, std::string code, std::string sentence, Severity s) {
-    for (auto& e : r.reasons)
-        if (e.code == code) {
-            if (s > e.severity) e = Reason{std::move(code), std::move(sentence), s};
-            return;
-        }
-    r.reasons.push_back(Reason{std::move(code), std::move(sentence), s});
-}
-
-void set_verdict(CalibrationReport& r) {
-    Severity worst = Severity::info;
-    for (const auto& x : r.reasons) worst = std::max(worst, x.severity);
-    r.verdict = worst == Severity::fatal ? Verdict::rejected : worst == Severity::warning ? Verdict::poor : Verdict::good;
-}
 
 // Out-of-plane spread of the points, as an angle of the turn's radius (95th percentile).
 double tilt_variation_deg(std::span<const Vec3> v, double noise_uT) {
