@@ -4,7 +4,8 @@
 #   bash scripts/demo.sh            (fresh Debian 12, as root; no hardware needed)
 #
 # 1. installs the build dependencies (scripts/install-deps.sh) and builds magcald, magcalctl and the
-#    emulation preload library (RelWithDebInfo like scripts/test.sh, so ccache serves both; build/demo);
+#    emulation preload library (with scripts/test.sh's flags, scripts/build-flags.sh, so ccache serves
+#    both; build/demo);
 # 2. starts a private dbus-daemon and magcald on the emulated paper platform (twelve HMC5843 behind two
 #    TCA9548A muxes, the "screw" configuration: config/emulation/paper-platform.toml), with its config,
 #    state and emulation files in a temporary directory; the emulated platform first waves through a
@@ -41,12 +42,14 @@ die() {
 if [ -z "${MAGCAL_DEMO_SKIP_BUILD:-}" ]; then
     step "installing build dependencies"
     bash scripts/install-deps.sh
-    step "building magcald, magcalctl and the emulation library (RelWithDebInfo, $BUILD)"
+    step "building magcald, magcalctl and the emulation library ($BUILD)"
     # The flags of scripts/test.sh's build, and ccache with paths relative to this checkout: a demo built
     # in a second clone (CI's fresh-clone step) compiles almost nothing, it hits the test build's cache.
     export CCACHE_BASEDIR=$ROOT CCACHE_NOHASHDIR=true
     mkdir -p "$BUILD"   # a fresh clone has no build/ yet
-    cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBUILD_TESTING=OFF -DMAGCAL_BENCHMARKS=OFF >"$BUILD/demo.cmake.log" 2>&1 ||
+    source scripts/build-flags.sh
+    magcal_build_flags "$ROOT"
+    cmake -S . -B "$BUILD" -G Ninja "${MAGCAL_BUILD_FLAGS[@]}" -DBUILD_TESTING=OFF -DMAGCAL_BENCHMARKS=OFF >"$BUILD/demo.cmake.log" 2>&1 ||
         { cat "$BUILD/demo.cmake.log" >&2; die "cmake configure failed"; }
     cmake --build "$BUILD" -j"$(nproc)" --target magcald magcalctl magcal_emu_preload || die "build failed"
 fi

@@ -1,6 +1,9 @@
 #!/bin/bash
 # Installs the Debian 12 packages magcald needs to build, test and run its demo.
 # Idempotent and non-interactive; needs root (or sudo) and Debian's package mirrors.
+#   --packaging  also what the Debian package build and its tests use (scripts/build-deb.sh,
+#                scripts/test-deb.sh): debhelper, lintian, mmdebstrap. scripts/test.sh installs them here,
+#                before anything runs in the background, so no two apt-get runs ever overlap.
 set -euo pipefail
 
 PACKAGES=(
@@ -17,6 +20,9 @@ PACKAGES=(
   chromium
   python3
 )
+if [ "${1:-}" = --packaging ]; then
+  PACKAGES+=(dpkg-dev debhelper fakeroot lintian mmdebstrap)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
