@@ -1,4 +1,4 @@
-# Every dependency is a Debian 12 package (scripts/install-deps.sh); see docs/toolchain notes in README.
+# Every dependency is a Debian 12 package (scripts/install-deps.sh); see docs/toolchain.md.
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

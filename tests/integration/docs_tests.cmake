@@ -3,6 +3,8 @@
 #                          (regenerated in memory and compared; a stale file fails with the diff)
 #   docs.demo_blocks       the demo's config/emulation preparation and its heading comparison
 #                          (tests/integration/docs_demo_blocks.sh states the known answers)
+#   docs.references_resolve every `name.md` cited in the sources exists in the repo (docs/ for the
+#                          notes), and every `name.md §N` is a heading of that file (scripts/check-doc-refs.py)
 find_package(Python3 COMPONENTS Interpreter)
 if(NOT Python3_Interpreter_FOUND)
   message(WARNING "python3 not found: the docs tests cannot run (scripts/install-deps.sh installs it)")
@@ -12,6 +14,10 @@ add_test(NAME docs.dbus_api_in_step
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/gen-dbus-doc.py --check
                  --out ${PROJECT_SOURCE_DIR}/docs/dbus-api.md)
 set_tests_properties(docs.dbus_api_in_step PROPERTIES LABELS "docs")
+
+add_test(NAME docs.references_resolve
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-doc-refs.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.references_resolve PROPERTIES LABELS "docs")
 
 find_program(I2CDETECT_EXECUTABLE i2cdetect PATHS /usr/sbin /sbin)
 if(TARGET magcald AND TARGET magcalctl AND TARGET magcal_emu_preload AND I2CDETECT_EXECUTABLE)
