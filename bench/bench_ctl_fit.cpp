@@ -1,4 +1,4 @@
-// `magcalctl fit` on a 100 000-row CSV (issue 2 "Performance"): the whole command as a process, and
+// `magcalctl fit` on a 100 000-row CSV: the whole command as a process, and
 // its two parts in-process (CSV parsing, calibrate()). The CSV is the paper's screw configuration
 // from the simulator, HMC5843-quantised, written once to a temporary file.
 // The magcalctl binary is found next to this bench in the build tree (../daemon/magcalctl/magcalctl)

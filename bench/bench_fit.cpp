@@ -1,4 +1,4 @@
-// Benchmarks of the calibration core (issue 2 goals: one sample into the accumulator ≤ 30 ns; one ALS
+// Benchmarks of the calibration core (goals: one sample into the accumulator ≤ 30 ns; one ALS
 // fit from the accumulator ≤ 50 µs and flat from N = 10² to 10⁶), plus OLS, the sphere fit, the full
 // calibrate() (outlier pass, quality, Cramér–Rao) and the coverage grid for comparison.
 #include <benchmark/benchmark.h>

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Daemon figures (issue 7 benchmark report): the real magcald on the emulated paper platform (12 x
+# Daemon figures for BENCHMARKS.md: the real magcald on the emulated paper platform (12 x
 # HMC5843 at 50 Hz), private bus, measured from outside:
 #   1. streaming: one client holds a stream claim for BENCH_SECONDS (default 30) -> daemon CPU time per
 #      sensor-sample (/proc/PID/stat utime+stime over the summed SampleCount), resident memory (VmRSS),

@@ -1,5 +1,5 @@
 #pragma once
-// `magcalctl export` and `magcalctl import` (issue 6).
+// `magcalctl export` and `magcalctl import`: calibrations out of and into the daemon's store format.
 //
 //   magcalctl export [SENSOR...] [--format json|matlab|ardupilot|px4] [--from FILE] [--out FILE]
 //     Calibrations in magcald's JSON or in another tool's convention (each stated in the output; see

@@ -171,7 +171,7 @@ void register_fit_command(CLI::App& app) {
     CLI::App* cmd = app.add_subcommand("fit", "calibrate recorded samples (CSV) offline: bias, correction, noise, verdict");
     cmd->add_option("file", a->file, "CSV of raw samples: header optional, # comments, columns x,y,z or mx,my,mz")->required();
     add_fit_options(*cmd, *a);
-    cmd->add_flag("--json", a->json, "print one JSON object (issue 2 keys) instead of text");
+    cmd->add_flag("--json", a->json, "print one JSON object (the keys of the fit report) instead of text");
     cmd->add_option("--mode", a->mode,
                     "sphere (default: a full sweep), level (full turns about the vertical) or heading (holds at the "
                     "headings of a heading_deg column)")

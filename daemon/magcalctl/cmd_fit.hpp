@@ -1,5 +1,5 @@
 #pragma once
-// `magcalctl fit` (issue 2, issue 3 for the model field): offline calibration of recorded samples.
+// `magcalctl fit`: offline calibration of recorded samples (the field norm given, estimated or from the model).
 //
 //   magcalctl fit [--method als|ols|sphere] [--field-norm UT] [--units uT|nT|G|mG|counts] [--json]
 //                 [--columns I,J,K] [--lat L --lon L [--alt M] [--date D] [--model NAME]]
@@ -12,7 +12,7 @@
 // per-axis measurement range (implausible_bias when the field would saturate it); --noise-uT: its
 // expected per-axis noise (noise_too_high beyond 2.5×, and the state-change test's noise floor). With
 // --units counts both are in counts. A time column (t, time, t_s, ...) gives the segments in seconds.
-// Output: human text by default; --json one object (issue 2's keys, see fit_output.hpp).
+// Output: human text by default; --json one object (the keys listed in fit_output.hpp).
 // Exit codes: 0 good or poor; 3 rejected (output still printed); 1 bad file or arguments
 // ("FILE:LINE: what" on stderr and nothing on stdout).
 #include <optional>

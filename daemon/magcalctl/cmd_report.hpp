@@ -1,5 +1,5 @@
 #pragma once
-// `magcalctl report` (issue 6): the calibration report as one self-contained HTML file (+ SVG files).
+// `magcalctl report`: the calibration report as one self-contained HTML file (+ SVG files).
 //
 //   magcalctl report --from FILE.csv [--calibration FILE] [--out report.html] [--svg-dir DIR]
 //                    [--headings FILE.csv] [--declination DEG] [--title TEXT] [fit options...]

@@ -3,7 +3,7 @@
 // the app; main.cpp calls every function in kCommands, so adding a subcommand is one line below
 // (plus its cmd_*.cpp, which the CMakeLists globs).
 //
-// Conventions every subcommand keeps (issue 6):
+// Conventions every subcommand keeps:
 //   - it runs from its CLI11 callback; errors are ONE line on stderr ("magcalctl NAME: what"),
 //   - a non-zero exit code is thrown as CLI::RuntimeError(code): main returns it and prints nothing more,
 //   - --json prints one JSON object on stdout for scripts; --help comes from CLI11.

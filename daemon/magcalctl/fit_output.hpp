@@ -1,5 +1,5 @@
 #pragma once
-// What `magcalctl fit` prints (a TU without CLI11). JSON keys (issue 2, "at least" these):
+// What `magcalctl fit` prints (a TU without CLI11). JSON keys (a contract: these at least):
 //   method, samples, used_samples, field_norm_uT, field_norm_source (given|estimated|model), bias_uT [3],
 //   correction [[3x3]] (A⁻¹ row-major: h = correction·(raw − bias)), distortion [[3x3]] (A), sigma_uT,
 //   residual_rms_uT, coverage (0..1), verdict, reasons [codes],

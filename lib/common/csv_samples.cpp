@@ -185,7 +185,7 @@ int find_time_column(const std::vector<std::string_view>& header) {
     return -1;
 }
 
-// Chooses the x,y,z columns (issue 2: override, then x,y,z / mx,my,mz names, then first numeric ones).
+// Chooses the x,y,z columns (an explicit override, then x,y,z / mx,my,mz names, then first numeric ones).
 Result<std::array<int, 3>> choose_xyz(const std::vector<std::string_view>& header, bool has_header,
                                       const std::vector<std::string_view>& first_data, int time_col,
                                       const CsvOptions& options, int header_line) {

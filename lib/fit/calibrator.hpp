@@ -107,7 +107,7 @@ struct FitSegment {
     bool used = false;                  // the fit used this segment
 };
 
-// Everything issue 2's `--json` needs, plus diagnostics.
+// Everything `magcalctl fit --json` prints, plus diagnostics.
 struct CalibrationReport {
     FitMethod method = FitMethod::als;
     std::int64_t samples = 0;           // rows given, including invalid ones

@@ -1,5 +1,5 @@
 #pragma once
-// The calibration report (issue 6): what the seed paper's Figures 12–15 show, as one self-contained
+// The calibration report: what the seed paper's Figures 12–15 show, as one self-contained
 // HTML file with inline SVG (no scripts, no network), and the same figures as standalone SVG files.
 //   projections  raw samples against the reference sphere, calibrated ones on it (x–y, x–z, y–z)
 //   norm_error   histogram of ‖h‖ − Hm before and after calibration

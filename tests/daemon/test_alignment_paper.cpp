@@ -1,4 +1,4 @@
-// Regression (issue: "2 with a wrong mounting" after a 3-sensor sweep whose config mountings match the
+// Regression ("2 with a wrong mounting" reported after a 3-sensor sweep whose config mountings match the
 // emulation): three sensors of the paper platform (config/emulation/paper-platform.toml s00-s02: the
 // screw at azimuth 0, two mild ones at 60 and 120 deg), simulated in lockstep through the sweep state
 // machine. Correct mountings: no sensor is reported with a wrong mounting, every alignment is small and

@@ -1,4 +1,4 @@
-// parse_emulation(): the issue's example file, locations, phases, and bad files with file:line: key messages.
+// parse_emulation(): the reference example file, locations, phases, and bad files with file:line: key messages.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +9,7 @@
 namespace magcal::emu {
 namespace {
 
-// The example of issue 4, verbatim.
+// The reference example of an emulation file (config/emulation.md), verbatim.
 const char* kIssueExample = R"(
 [platform]
 trajectory = "sweep"            # sweep | yaw | still, or [[platform.phase]] entries {trajectory, seconds, rate_dps, attitude_deg}

@@ -1,5 +1,4 @@
-// Known answers for the robust start, the state-change test and the grounded verdicts (issue "robust
-// fits and honest verdicts"):
+// Known answers for the robust start, the state-change test and the grounded verdicts:
 //  * contamination: the paper's three configurations (emu::simulate, HMC5843-quantised, N = 3000) with
 //    3 % or 10 % of the samples from a second hard-iron state (+30 µT on x) or 3 % gross spikes: the
 //    RMS correction error over 4 seeds stays within 1.25× of the clean fits' (same seeds);

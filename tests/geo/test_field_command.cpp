@@ -1,5 +1,5 @@
 // `magcalctl field` (daemon/magcalctl/cmd_field.cpp), driven through CLI11 exactly as magcalctl's main
-// does. Known answers: the Zurich point (toolchain.md §3) and the JSON keys of issue 3.
+// does. Known answers: the Zurich point (toolchain.md §3) and the documented JSON keys.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 

@@ -53,7 +53,7 @@ fit_good_text)
     [ ! -s err.txt ] || fail "stderr not empty: $(cat err.txt)"
     ;;
 fit_good_json)
-    # Known answer: every issue-2 key present; b within 0.3 µT of the truth; exit 0; Hm given.
+    # Known answer: every documented JSON key present; b within 0.3 µT of the truth; exit 0; Hm given.
     run 0 "$CTL" fit --json --field-norm 55.558 "$W/good.csv"
     for k in method samples used_samples field_norm_uT field_norm_source bias_uT correction distortion \
              sigma_uT residual_rms_uT coverage verdict reasons; do

@@ -1,4 +1,4 @@
-# Proof tests of the real magcald (issue 7): faults, watchdog, SIGHUP, D-Bus bad input and authorization,
+# Proof tests of the real magcald: faults, watchdog, SIGHUP, D-Bus bad input and authorization,
 # SIGKILL during storage, load. Each runs the real binary on a private dbus-daemon with the emulated paper
 # platform, through the shared harness tests/integration/daemon_harness.sh (sourced by proof/harness.sh).
 foreach(_c load_client dbus_abuse)
