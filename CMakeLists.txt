@@ -32,10 +32,8 @@ set(MAGCAL_SOURCE_DATA_DIR "${CMAKE_SOURCE_DIR}/data")
 
 add_subdirectory(lib)
 add_subdirectory(daemon)
-foreach(_d data systemd dbus config)
-  if(EXISTS ${CMAKE_SOURCE_DIR}/${_d}/CMakeLists.txt)
-    add_subdirectory(${_d})
-  endif()
+foreach(_d data systemd dbus)
+  add_subdirectory(${_d})
 endforeach()
 
 include(CTest)

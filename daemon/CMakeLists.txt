@@ -5,10 +5,5 @@
 #   daemon/magcalctl/ the command-line client
 #   daemon/bridge/    magcald-bridge: headings as NMEA 0183 and Signal K for navigation software
 foreach(_d core dbus magcald magcalctl bridge)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/CMakeLists.txt)
-    add_subdirectory(${_d})
-  endif()
+  add_subdirectory(${_d})
 endforeach()
-if(NOT TARGET magcald_core)
-  add_library(magcald_core INTERFACE)
-endif()

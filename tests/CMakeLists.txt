@@ -32,9 +32,7 @@ magcal_test(daemon  DEPS magcald_core magcal_emu)
 magcal_test(nav     DEPS magcal_nav nlohmann_json::nlohmann_json)
 
 # Integration tests (shell or C++ driving the real binaries) register themselves here.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
-  add_subdirectory(integration)
-endif()
+add_subdirectory(integration)
 
 # libFuzzer targets (clang build dir, scripts/fuzz.sh).
 if(MAGCAL_FUZZ)

@@ -1,5 +1,3 @@
 magcal_module(magcal_emu DEPS magcal_model magcal_io magcal_geo tomlplusplus::tomlplusplus Threads::Threads)
 # The LD_PRELOAD interposer that answers /dev/i2c-N from these models.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/preload/CMakeLists.txt)
-  add_subdirectory(preload)
-endif()
+add_subdirectory(preload)
