@@ -23,7 +23,7 @@ endfunction()
 
 magcal_test(model   DEPS magcal_model)
 magcal_test(fit     DEPS magcal_fit magcal_emu)
-magcal_test(geo     DEPS magcal_geo)
+magcal_test(geo     DEPS magcal_geo magcalctl_commands)
 magcal_test(heading DEPS magcal_heading magcal_fit magcal_emu)
 magcal_test(io      DEPS magcal_io magcal_emu)
 magcal_test(emu     DEPS magcal_emu magcal_io)

@@ -7,13 +7,6 @@
 
 #include "commands.hpp"
 
-namespace magcald {
-GlobalOptions& global_options() {
-    static GlobalOptions options;
-    return options;
-}
-}  // namespace magcald
-
 int main(int argc, char** argv) {
     CLI::App app{"magcalctl: calibrate HMC5843 magnetometers with magcald, offline or through the daemon"};
     app.require_subcommand(1);

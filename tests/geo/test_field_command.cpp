@@ -7,7 +7,7 @@
 #include <iostream>
 #include <sstream>
 
-#include "../../daemon/magcalctl/cmd_field.cpp"   // the real subcommand, compiled into this test
+#include "cmd_field.hpp"   // the real subcommand, from magcalctl_commands
 #include "geo/decimal_year.hpp"
 #include "geo_test_paths.hpp"
 
