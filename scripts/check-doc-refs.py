@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Every `name.md` a source file cites must exist in the repo, and every `name.md §N` must name a
+"""Every `<name>.md` a source file cites must exist in the repo, and every `<name>.md §N` must name a
 heading of that file.
 
 A reference resolves against the citing file's folder and its parents, then docs/, then any tracked

@@ -3,8 +3,8 @@
 #                          (regenerated in memory and compared; a stale file fails with the diff)
 #   docs.demo_blocks       the demo's config/emulation preparation and its heading comparison
 #                          (tests/integration/docs_demo_blocks.sh states the known answers)
-#   docs.references_resolve every `name.md` cited in the sources exists in the repo (docs/ for the
-#                          notes), and every `name.md §N` is a heading of that file (scripts/check-doc-refs.py)
+#   docs.references_resolve every `<name>.md` cited in the sources exists in the repo (docs/ for the
+#                          notes), and every `<name>.md §N` is a heading of that file (scripts/check-doc-refs.py)
 find_package(Python3 COMPONENTS Interpreter)
 if(NOT Python3_Interpreter_FOUND)
   message(WARNING "python3 not found: the docs tests cannot run (scripts/install-deps.sh installs it)")
