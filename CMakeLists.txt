@@ -31,6 +31,7 @@ set(MAGCAL_DATA_INSTALL_DIR "${CMAKE_INSTALL_FULL_DATADIR}/magcald")
 set(MAGCAL_SOURCE_DATA_DIR "${CMAKE_SOURCE_DIR}/data")
 
 add_subdirectory(lib)
+add_subdirectory(emulation)
 add_subdirectory(daemon)
 foreach(_d data systemd dbus)
   add_subdirectory(${_d})

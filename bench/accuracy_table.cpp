@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "emu/simulator.hpp"
-#include "emu/trajectory.hpp"
+#include "emulation/simulator.hpp"
+#include "emulation/trajectory.hpp"
 #include "fit/calibrator.hpp"
 #include "heading/heading.hpp"
 #include "model/error_model.hpp"

@@ -13,8 +13,8 @@
 #include <sstream>
 #include <memory>
 
-#include "emu/hardware.hpp"
-#include "emu/platform.hpp"
+#include "emulation/hardware.hpp"
+#include "emulation/platform.hpp"
 #include "io/bus_registry.hpp"
 #include "io/hmc58xx.hpp"
 

@@ -20,7 +20,7 @@
 #include <string>
 
 #include "common/csv_samples.hpp"
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 #include "fit/calibrator.hpp"
 
 extern char** environ;

@@ -1,4 +1,4 @@
-#include "emu/emulated_bus.hpp"
+#include "emulation/emulated_bus.hpp"
 
 #include <algorithm>
 #include <array>

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "emu/hmc58xx_model.hpp"
-#include "emu/tca9548a_model.hpp"
+#include "emulation/hmc58xx_model.hpp"
+#include "emulation/tca9548a_model.hpp"
 #include "io/i2c_bus.hpp"
 
 namespace magcal::emu {

@@ -1,6 +1,6 @@
 // parse_emulation(): the emulation file (TOML, config/emulation.md) into EmulationConfig. Strict: every
 // unknown key, wrong type or out-of-range value is an error naming the file, line and key.
-#include "emu/emulation_config.hpp"
+#include "emulation/emulation_config.hpp"
 
 #include <toml++/toml.h>
 

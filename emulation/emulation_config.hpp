@@ -8,7 +8,7 @@
 
 #include "common/result.hpp"
 #include "common/types.hpp"
-#include "emu/trajectory.hpp"
+#include "emulation/trajectory.hpp"
 
 namespace magcal::emu {
 

@@ -1,4 +1,4 @@
-#include "emu/field_resolution.hpp"
+#include "emulation/field_resolution.hpp"
 
 #include "geo/field_request.hpp"
 

@@ -4,7 +4,7 @@
 // the same field the daemon's [location] predicts. `field_ned_uT`, when also given, is the fallback used
 // only if the model cannot be found; with neither a model nor a fallback the file is refused.
 #include "common/result.hpp"
-#include "emu/emulation_config.hpp"
+#include "emulation/emulation_config.hpp"
 
 namespace magcal::emu {
 

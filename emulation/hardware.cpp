@@ -1,6 +1,6 @@
-#include "emu/hardware.hpp"
+#include "emulation/hardware.hpp"
 
-#include "emu/field_resolution.hpp"
+#include "emulation/field_resolution.hpp"
 
 #include <charconv>
 #include <cstdio>

@@ -17,10 +17,10 @@
 #include <vector>
 
 #include "common/result.hpp"
-#include "emu/emulated_bus.hpp"
-#include "emu/emulation_config.hpp"
-#include "emu/platform.hpp"
-#include "emu/shared_state.hpp"
+#include "emulation/emulated_bus.hpp"
+#include "emulation/emulation_config.hpp"
+#include "emulation/platform.hpp"
+#include "emulation/shared_state.hpp"
 #include "io/bus_registry.hpp"
 
 namespace magcal::emu {

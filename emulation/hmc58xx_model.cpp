@@ -1,9 +1,9 @@
-#include "emu/hmc58xx_model.hpp"
+#include "emulation/hmc58xx_model.hpp"
 
 #include <cmath>
 #include <cstring>
 
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 
 namespace magcal::emu {
 namespace r = io::hmc_reg;

@@ -13,7 +13,7 @@
 #include <span>
 
 #include "common/types.hpp"
-#include "emu/emulation_config.hpp"
+#include "emulation/emulation_config.hpp"
 #include "io/hmc58xx_variant.hpp"
 
 namespace magcal::emu {

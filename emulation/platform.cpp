@@ -1,7 +1,7 @@
 // The emulated platform (see platform.hpp).
-#include "emu/platform.hpp"
+#include "emulation/platform.hpp"
 
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 
 namespace magcal::emu {
 namespace {

@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "common/types.hpp"
-#include "emu/emulation_config.hpp"
-#include "emu/trajectory.hpp"
+#include "emulation/emulation_config.hpp"
+#include "emulation/trajectory.hpp"
 
 namespace magcal::emu {
 

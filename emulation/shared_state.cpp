@@ -1,4 +1,4 @@
-#include "emu/shared_state.hpp"
+#include "emulation/shared_state.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>

@@ -17,8 +17,8 @@
 #include <string>
 
 #include "common/result.hpp"
-#include "emu/hmc58xx_model.hpp"
-#include "emu/tca9548a_model.hpp"
+#include "emulation/hmc58xx_model.hpp"
+#include "emulation/tca9548a_model.hpp"
 
 namespace magcal::emu {
 

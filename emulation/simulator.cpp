@@ -1,13 +1,13 @@
 // Offline sample simulator (see simulator.hpp): raw = A·h + b + drift + ε (paper eq. 8), optionally
 // quantised like an HMC5843 (hardware.md §1.3, §1.7).
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
 
-#include "emu/trajectory.hpp"
+#include "emulation/trajectory.hpp"
 
 namespace magcal::emu {
 namespace {

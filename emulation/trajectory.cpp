@@ -1,12 +1,12 @@
 // Orientation trajectories (see trajectory.hpp). Every trajectory is a closed-form function of t, so
 // attitude(t) costs O(1) at any t, is thread-safe, and gives the same value in every process.
-#include "emu/trajectory.hpp"
+#include "emulation/trajectory.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 
 namespace magcal::emu {
 namespace {

@@ -1,5 +1,5 @@
 // Ground-truth CSV rows (see truth_log.hpp).
-#include "emu/truth_log.hpp"
+#include "emulation/truth_log.hpp"
 
 #include <charconv>
 #include <cmath>

@@ -9,7 +9,7 @@
 #include <ostream>
 #include <string>
 
-#include "emu/platform.hpp"
+#include "emulation/platform.hpp"
 
 namespace magcal::emu {
 

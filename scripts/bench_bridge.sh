@@ -15,7 +15,7 @@ cd "$(dirname "$0")/.."
 SRC=$PWD
 B=$(cd "${1:-build/test}" && pwd)
 export MAGCALD=$B/daemon/magcald/magcald BRIDGE=$B/daemon/bridge/magcald-bridge
-export EMU_PRELOAD=$(ls "$B"/lib/emu/preload/*.so | head -1) TRUTH_CHECK=$B/tests/integration/daemon_truth_check
+export EMU_PRELOAD=$(ls "$B"/emulation/preload/*.so | head -1) TRUTH_CHECK=$B/tests/integration/daemon_truth_check
 export EMULATION=$SRC/config/emulation/paper-platform.toml SOURCE_DIR=$SRC WORLD_SENSORS=12
 export BENCH_SECONDS=${BENCH_SECONDS:-60}
 bash <<'EOS'

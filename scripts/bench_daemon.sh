@@ -21,7 +21,7 @@ if [ -z "${MAGCALD:-}" ]; then   # else: MAGCALD, EMU_PRELOAD, TRUTH_CHECK, LOAD
     cmake --build "$B" -j"${BUILD_JOBS:-2}" --target magcald magcalctl magcal_emu_preload daemon_truth_check proof_load_client >/dev/null
     B=$(cd "$B" && pwd)
     export MAGCALD=$B/daemon/magcald/magcald MAGCALCTL=$B/daemon/magcalctl/magcalctl
-    export EMU_PRELOAD=$(ls "$B"/lib/emu/preload/*.so | head -1)
+    export EMU_PRELOAD=$(ls "$B"/emulation/preload/*.so | head -1)
     export TRUTH_CHECK=$B/tests/integration/daemon_truth_check LOAD_CLIENT=$B/tests/integration/proof_load_client
 fi
 B=$(dirname "$(dirname "$(dirname "$MAGCALD")")")

@@ -53,7 +53,7 @@ fi
 case "$BUILD" in /*) B=$BUILD ;; *) B=$ROOT/$BUILD ;; esac
 MAGCALD=$B/daemon/magcald/magcald
 MAGCALCTL=$B/daemon/magcalctl/magcalctl
-PRELOAD=$B/lib/emu/preload/libmagcald-emu-preload.so
+PRELOAD=$B/emulation/preload/libmagcald-emu-preload.so
 for f in "$MAGCALD" "$MAGCALCTL" "$PRELOAD"; do [ -x "$f" ] || [ -f "$f" ] || die "missing $f (build it, or unset MAGCAL_DEMO_SKIP_BUILD)"; done
 for p in dbus-daemon busctl python3 od; do command -v "$p" >/dev/null || die "$p is not installed (scripts/install-deps.sh)"; done
 
@@ -156,7 +156,7 @@ echo "emulated $EMU (truth log $WORK/truth.csv)"
 "${CTL[@]}" status || die "magcalctl status failed"
 
 # Platform time of the emulation = CLOCK_MONOTONIC - epoch; the epoch (int64 ns) is at byte 32 of the
-# shared emulation state (lib/emu/shared_state.cpp, after the magic "magcalem"). It maps the daemon's
+# shared emulation state (emulation/shared_state.cpp, after the magic "magcalem"). It maps the daemon's
 # sample timestamps (CLOCK_MONOTONIC) onto the truth log's time.
 for _ in $(seq 50); do [ -s "$MAGCALD_EMULATION_STATE" ] && break; sleep 0.1; done
 MAGIC=$(od -A n -t x8 -N 8 "$MAGCALD_EMULATION_STATE" | tr -d ' ')

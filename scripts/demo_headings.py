@@ -4,7 +4,7 @@
 Inputs (all written by scripts/demo.sh):
   --watch FILE        `magcalctl watch --json` lines: per sensor the latest raw field (µT, sensor frame), its
                       timestamp (µs of CLOCK_MONOTONIC) and the daemon's heading; the array heading
-  --truth FILE        the emulation truth log (lib/emu/truth_log.hpp: t_s, roll_deg, pitch_deg, yaw_deg, ...)
+  --truth FILE        the emulation truth log (emulation/truth_log.hpp: t_s, roll_deg, pitch_deg, yaw_deg, ...)
   --epoch-ns N        CLOCK_MONOTONIC (ns) at platform time 0, to put samples on the truth log's clock
   --declination D     degrees east; the truth yaw is relative to true north, magnetic headings to magnetic north
   --sensors-dir DIR   magcald's sensors.d (name and mounting of each sensor)

@@ -28,7 +28,7 @@
 namespace magcald {
 
 // Opens a root bus by device path. The default opens /dev/i2c-N with lib/io's LinuxI2cBus; tests
-// inject emulated buses (lib/emu).
+// inject emulated buses (emulation).
 class BusFactory {
 public:
     virtual ~BusFactory() = default;

@@ -9,7 +9,7 @@
 // against --calibration FILE (any format `import` reads). --headings: a CSV with a heading column
 // (heading, heading_deg, yaw, yaw_deg, reference_heading_deg, true_heading_deg; degrees) and optionally a
 // time column (t, time, t_s): matched to the samples by time when both have one, else row by row.
-// The emulation truth log (lib/emu/truth_log.hpp: t_s, yaw_deg, ...) is such a file.
+// The emulation truth log (emulation/truth_log.hpp: t_s, yaw_deg, ...) is such a file.
 // The heading is the level heading of the sensor frame (x forward, y right, z down) plus --declination.
 // Exit codes: 0 written; 1 bad input or unwritable output; 3 the data could not be fitted.
 #include <functional>

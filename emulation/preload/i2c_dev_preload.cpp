@@ -31,8 +31,8 @@
 #include <sstream>
 #include <vector>
 
-#include "emu/hardware.hpp"
-#include "emu/truth_log.hpp"
+#include "emulation/hardware.hpp"
+#include "emulation/truth_log.hpp"
 #include "smbus_translate.hpp"
 
 #define EXPORT extern "C" __attribute__((visibility("default")))

@@ -5,7 +5,7 @@
 
 #include <cstdint>
 
-#include "emu/emulated_bus.hpp"
+#include "emulation/emulated_bus.hpp"
 
 namespace magcal::emu::preload {
 

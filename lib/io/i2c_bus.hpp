@@ -1,6 +1,6 @@
 #pragma once
 // The small bus interface every driver is written against. Implementations: LinuxI2cBus (/dev/i2c-N via
-// libi2c / I2C_RDWR), the TCA9548A channel layer, and the emulated buses in lib/emu. Addresses are 7-bit.
+// libi2c / I2C_RDWR), the TCA9548A channel layer, and the emulated buses in emulation. Addresses are 7-bit.
 #include <cstddef>
 #include <cstdint>
 #include <span>

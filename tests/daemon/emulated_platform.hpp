@@ -1,6 +1,6 @@
 #pragma once
 // Emulated hardware for daemon tests: a rigid platform with sensors behind TCA9548A muxes on emulated
-// root buses (lib/emu), turning along a sweep in real time, and a BusFactory that answers their paths.
+// root buses (emulation), turning along a sweep in real time, and a BusFactory that answers their paths.
 #include <atomic>
 #include <memory>
 #include <string>
@@ -8,10 +8,10 @@
 
 #include "core/acquisition.hpp"
 #include "core/config.hpp"
-#include "emu/emulation_config.hpp"
-#include "emu/hardware.hpp"
-#include "emu/platform.hpp"
-#include "emu/simulator.hpp"
+#include "emulation/emulation_config.hpp"
+#include "emulation/hardware.hpp"
+#include "emulation/platform.hpp"
+#include "emulation/simulator.hpp"
 
 namespace magcald::test {
 

@@ -1,4 +1,4 @@
-// Acquisition on emulated buses (lib/emu register models behind the real lib/io drivers): lockstep
+// Acquisition on emulated buses (emulation register models behind the real lib/io drivers): lockstep
 // deadlines on one grid, a sensor that disconnects is faulted and comes back by itself while the others
 // keep their rate, idle chips when inactive, a bus that cannot be opened affects only its sensors, and a
 // reconfiguration leaves unchanged buses running.

@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "core/calibration_session.hpp"
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 #include "heading/frames.hpp"
 
 using namespace magcald;

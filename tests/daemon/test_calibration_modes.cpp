@@ -1,4 +1,4 @@
-// The calibration session's modes for platforms that cannot tumble, on simulated samples (lib/emu, known
+// The calibration session's modes for platforms that cannot tumble, on simulated samples (emulation, known
 // truth): mode level ends by itself after a full turn and gives headings within 0.5°; after a sphere
 // calibration it keeps the sphere's z terms; a tumbling sweep in mode level is refused with tilt_unknown;
 // mode heading with 4 holds gives the bias within 0.5 µT; NextHeading is refused outside mode heading
@@ -13,7 +13,7 @@
 
 #include "core/calibration_session.hpp"
 #include "core/store.hpp"
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 
 using namespace magcald;
 using magcal::Mat3;

@@ -1,4 +1,4 @@
-// The sweep state machine on simulated samples (lib/emu simulator, known truth): a full sweep ends by
+// The sweep state machine on simulated samples (emulation simulator, known truth): a full sweep ends by
 // itself with a good result matching the truth, a still platform does not flood the accumulator, memory
 // stays bounded, a partial sweep times out with a reason naming what is missing, cancel works, and a
 // two-sensor sweep recovers the relative mounting rotation.
@@ -7,7 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "core/calibration_session.hpp"
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 
 using namespace magcald;
 using magcal::Mat3;

@@ -5,7 +5,7 @@
 #include <algorithm>
 
 #include "core/config.hpp"
-#include "emu/emulation_config.hpp"
+#include "emulation/emulation_config.hpp"
 #include "temp_dir.hpp"
 
 using magcald::ConfigLoad;

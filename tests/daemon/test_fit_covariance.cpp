@@ -10,7 +10,7 @@
 #include "core/calibration_session.hpp"
 #include "core/service.hpp"
 #include "core/store.hpp"
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 #include "emulated_platform.hpp"
 #include "temp_dir.hpp"
 

@@ -6,8 +6,8 @@
 #include <numbers>
 #include <sstream>
 
-#include "emu/emulation_config.hpp"
-#include "emu/platform.hpp"
+#include "emulation/emulation_config.hpp"
+#include "emulation/platform.hpp"
 
 namespace magcal::emu {
 namespace {

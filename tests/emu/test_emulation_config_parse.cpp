@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "emu/emulation_config.hpp"
+#include "emulation/emulation_config.hpp"
 
 namespace magcal::emu {
 namespace {

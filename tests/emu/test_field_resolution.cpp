@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "emu/field_resolution.hpp"
+#include "emulation/field_resolution.hpp"
 
 namespace magcal::emu {
 namespace {

@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "emu/hardware.hpp"
+#include "emulation/hardware.hpp"
 #include "io/emu_rig.hpp"
 
 using namespace magcal;

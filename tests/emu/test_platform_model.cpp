@@ -4,7 +4,7 @@
 #include <cmath>
 #include <thread>
 
-#include "emu/platform.hpp"
+#include "emulation/platform.hpp"
 
 namespace magcal::emu {
 namespace {

@@ -3,7 +3,7 @@
 
 #include <sstream>
 
-#include "emu/truth_log.hpp"
+#include "emulation/truth_log.hpp"
 
 namespace magcal::emu {
 namespace {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 
 namespace magcal::emu {
 namespace {

@@ -5,7 +5,7 @@
 #include <numbers>
 #include <vector>
 
-#include "emu/trajectory.hpp"
+#include "emulation/trajectory.hpp"
 
 namespace magcal::emu {
 namespace {

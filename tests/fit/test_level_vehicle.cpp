@@ -1,4 +1,4 @@
-// Known answers for an emulated vehicle calibrated in mode `level` (lib/emu platform, simulated time):
+// Known answers for an emulated vehicle calibrated in mode `level` (emulation platform, simulated time):
 // four sensors with the paper's hard and soft iron (Tables 2 and 3, symmetric part, each with its own extra bias), the
 // platform only yawing (two turns at 10 °/s, 50 Hz). After fit_level, the median heading error held still
 // at 8 headings is at most 0.5° per sensor, against more than 10° raw; the same with a fixed 3° roll
@@ -11,8 +11,8 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "emu/platform.hpp"
-#include "emu/simulator.hpp"
+#include "emulation/platform.hpp"
+#include "emulation/simulator.hpp"
 #include "fit/level_fit.hpp"
 
 namespace magcal {

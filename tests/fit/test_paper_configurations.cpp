@@ -4,7 +4,7 @@
 // sqrtm((AAᵀ)⁻¹), σ̂ within 5% of σ (quantisation adds q²/12, q = 0.077 µT: +0.1%), verdict good.
 #include <gtest/gtest.h>
 
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 #include "fit/calibrator.hpp"
 #include "fit_test_support.hpp"
 #include "model/error_model.hpp"

@@ -12,7 +12,7 @@
 #include <cmath>
 #include <random>
 
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 #include "fit/calibrator.hpp"
 #include "fit/robust_start.hpp"
 #include "fit/state_change.hpp"

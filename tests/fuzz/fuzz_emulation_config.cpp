@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "emu/emulation_config.hpp"
+#include "emulation/emulation_config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     std::string text(reinterpret_cast<const char*>(data), size);

@@ -1,5 +1,5 @@
 #pragma once
-// Test support: an array of sensors on the simulator (lib/emu) and calibrated by the real fit (lib/fit).
+// Test support: an array of sensors on the simulator (emulation) and calibrated by the real fit (lib/fit).
 //
 // Geometry like the paper's platform (§6: twelve HMC5843 "on two perpendicular circles"): six sensors in
 // the horizontal plane turned by 60° steps about the platform's z, six in the vertical x–z plane, each
@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "common/types.hpp"
-#include "emu/simulator.hpp"
-#include "emu/trajectory.hpp"
+#include "emulation/simulator.hpp"
+#include "emulation/trajectory.hpp"
 #include "fit/calibrator.hpp"
 #include "fit/ellipsoid_fit.hpp"
 #include "fit/moment_accumulator.hpp"

@@ -25,7 +25,7 @@ json_number() { grep -m1 "\"$1\":" "$2" | sed 's/.*: *//; s/,$//'; }
 json_array3() { awk -v key="\"$1\":" '$1 == key {on = 1; next} on && /\]/ {exit} on {gsub(/,/, ""); printf "%s ", $1}' "$2"; }
 near() { awk -v a="$1" -v b="$2" -v tol="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= tol) }'; }
 
-# Known truth of the screw configuration (paper Table 3, lib/emu paper_screw): b = (4.29, 44.15, -27.86) µT.
+# Known truth of the screw configuration (paper Table 3, emulation paper_screw): b = (4.29, 44.15, -27.86) µT.
 TRUE_B=(4.29 44.15 -27.86)
 # The simulator's Earth field is (16.5, 4.0, 52.9) µT: Hm = 55.558 µT.
 

@@ -2,7 +2,7 @@
 //   ctl_sim_csv OUT.csv [--config void|screw|nut] [--samples N] [--seed S] [--orient uniform|smooth|yaw|cap]
 //               [--units uT|nT|G] [--quantise] [--headings OUT_HEADINGS.csv]
 // Columns: t,x,y,z (t in s). --headings also writes the platform's true attitude with the column names
-// of the emulation truth log (lib/emu/truth_log.hpp): t_s, roll_deg, pitch_deg, yaw_deg in (−180, 180];
+// of the emulation truth log (emulation/truth_log.hpp): t_s, roll_deg, pitch_deg, yaw_deg in (−180, 180];
 // the Earth field is the simulator's default (declination atan2(4.0, 16.5) = 13.63°).
 #include <cmath>
 #include <cstdio>
@@ -10,8 +10,8 @@
 #include <numbers>
 #include <string>
 
-#include "emu/simulator.hpp"
-#include "emu/trajectory.hpp"
+#include "emulation/simulator.hpp"
+#include "emulation/trajectory.hpp"
 
 namespace {
 int usage() {

@@ -17,7 +17,7 @@
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
-#include "emu/emulation_config.hpp"
+#include "emulation/emulation_config.hpp"
 
 namespace {
 

@@ -26,7 +26,7 @@ echo "1. demo config valid (magcald --check-config), Hm and declination as expec
 
 # 2
 export MAGCALD_EMULATION="$work/demo/emulation.toml" MAGCALD_EMULATION_STATE="$work/emu-state"
-det=$(LD_PRELOAD="$BINARY_DIR/lib/emu/preload/libmagcald-emu-preload.so" i2cdetect -y 1 2>&1) || fail "i2cdetect: $det"
+det=$(LD_PRELOAD="$BINARY_DIR/emulation/preload/libmagcald-emu-preload.so" i2cdetect -y 1 2>&1) || fail "i2cdetect: $det"
 grep -q '^70: 70 71' <<<"$det" || fail "muxes not found: $det"
 head -1 "$work/demo/truth.csv" | grep -q '^t_s,roll_deg,pitch_deg,yaw_deg,' || fail "truth log header missing"
 echo "2. emulation file parsed: muxes 70 71 answer, truth log written"

@@ -16,7 +16,7 @@
 #include <sstream>
 #include <thread>
 
-#include "emu/platform.hpp"
+#include "emulation/platform.hpp"
 #include "io/bus_registry.hpp"
 #include "io/hmc58xx.hpp"
 #include "io/linux_i2c_bus.hpp"

@@ -7,7 +7,7 @@ add_test(NAME packaging.version_in_step
 set_tests_properties(packaging.version_in_step PROPERTIES LABELS "packaging")
 if(TARGET magcal_emu_preload AND NOT MAGCAL_INSTALL_EMULATION)
   add_test(NAME packaging.no_emulation_default
-           COMMAND sh -c "d=$(mktemp -d) && DESTDIR=\"$d\" \"$1\" -DCMAKE_INSTALL_PREFIX=/usr -P \"$2\" >/dev/null && n=$(find \"$d\" -type f | wc -l) && rm -rf \"$d\" && [ \"$n\" = 0 ] && echo 'default install: no emulation files' || { echo \"the default install of lib/emu/preload installed $n file(s)\"; exit 1; }"
-                   noemu ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}/lib/emu/preload/cmake_install.cmake)
+           COMMAND sh -c "d=$(mktemp -d) && DESTDIR=\"$d\" \"$1\" -DCMAKE_INSTALL_PREFIX=/usr -P \"$2\" >/dev/null && n=$(find \"$d\" -type f | wc -l) && rm -rf \"$d\" && [ \"$n\" = 0 ] && echo 'default install: no emulation files' || { echo \"the default install of emulation/preload installed $n file(s)\"; exit 1; }"
+                   noemu ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}/emulation/preload/cmake_install.cmake)
   set_tests_properties(packaging.no_emulation_default PROPERTIES LABELS "packaging")
 endif()

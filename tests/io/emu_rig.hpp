@@ -4,7 +4,7 @@
 // (s08..s11); bus 2: one HMC5883L directly on the bus (d00).
 #include <memory>
 
-#include "emu/hardware.hpp"
+#include "emulation/hardware.hpp"
 #include "io/bus_registry.hpp"
 #include "io/clock.hpp"
 

@@ -6,7 +6,7 @@
 #include <numbers>
 #include <regex>
 
-#include "emu/simulator.hpp"
+#include "emulation/simulator.hpp"
 #include "report/report.hpp"
 #include "report/svg.hpp"
 
