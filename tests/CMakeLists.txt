@@ -23,7 +23,7 @@ endfunction()
 
 magcal_test(model   DEPS magcal_model)
 magcal_test(fit     DEPS magcal_fit magcal_emu)
-magcal_test(geo     DEPS magcal_geo)
+magcal_test(geo     DEPS magcal_geo magcalctl_commands)
 magcal_test(heading DEPS magcal_heading magcal_fit magcal_emu)
 magcal_test(io      DEPS magcal_io magcal_emu)
 magcal_test(emu     DEPS magcal_emu magcal_io)
@@ -32,9 +32,7 @@ magcal_test(daemon  DEPS magcald_core magcal_emu)
 magcal_test(nav     DEPS magcal_nav nlohmann_json::nlohmann_json)
 
 # Integration tests (shell or C++ driving the real binaries) register themselves here.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
-  add_subdirectory(integration)
-endif()
+add_subdirectory(integration)
 
 # libFuzzer targets (clang build dir, scripts/fuzz.sh).
 if(MAGCAL_FUZZ)

@@ -25,7 +25,7 @@ json_number() { grep -m1 "\"$1\":" "$2" | sed 's/.*: *//; s/,$//'; }
 json_array3() { awk -v key="\"$1\":" '$1 == key {on = 1; next} on && /\]/ {exit} on {gsub(/,/, ""); printf "%s ", $1}' "$2"; }
 near() { awk -v a="$1" -v b="$2" -v tol="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= tol) }'; }
 
-# Known truth of the screw configuration (paper Table 3, lib/emu paper_screw): b = (4.29, 44.15, -27.86) µT.
+# Known truth of the screw configuration (paper Table 3, emulation paper_screw): b = (4.29, 44.15, -27.86) µT.
 TRUE_B=(4.29 44.15 -27.86)
 # The simulator's Earth field is (16.5, 4.0, 52.9) µT: Hm = 55.558 µT.
 
@@ -53,7 +53,7 @@ fit_good_text)
     [ ! -s err.txt ] || fail "stderr not empty: $(cat err.txt)"
     ;;
 fit_good_json)
-    # Known answer: every issue-2 key present; b within 0.3 µT of the truth; exit 0; Hm given.
+    # Known answer: every documented JSON key present; b within 0.3 µT of the truth; exit 0; Hm given.
     run 0 "$CTL" fit --json --field-norm 55.558 "$W/good.csv"
     for k in method samples used_samples field_norm_uT field_norm_source bias_uT correction distortion \
              sigma_uT residual_rms_uT coverage verdict reasons; do
