@@ -21,7 +21,6 @@
 #include "fit/ellipsoid_fit.hpp"
 #include "fit/moment_accumulator.hpp"
 #include "fit/robust_start.hpp"
-#include "fit/uncertainty.hpp"
 #include "heading/alignment.hpp"
 #include "heading/frames.hpp"
 #include "io/hmc58xx_variant.hpp"
@@ -366,11 +365,8 @@ private:
             for (std::size_t i = 1; i < rep.segments.size(); ++i) out.state_changes_s.push_back(rep.segments[i].start);
         copy_report(rep, out);
         out.samples_uT = r.retained;
-        if (rep.fitted) {
-            const magcal::CramerRaoBound crb = magcal::cramer_rao_bound(r.retained, out.calibration.correction, out.calibration.bias_uT,
-                                                                        out.calibration.field_norm_uT, out.calibration.sigma_uT);
-            if (crb.determined && crb.covariance.allFinite()) out.covariance = crb.covariance;
-        }
+        // The fit's own bound, over the samples it used (outliers and other segments left out).
+        if (rep.fitted) out.covariance = rep.covariance;
         return out;
     }
 

@@ -76,7 +76,8 @@ struct SweepResult {
     // their times in seconds since the sweep started: kept until the next sweep for the report.
     std::vector<magcal::Vec3> samples_uT;
     std::vector<double> sample_t_s;
-    // Cramér–Rao covariance of the fit (lib/fit/uncertainty.hpp), over samples_uT; none when undetermined.
+    // Cramér–Rao covariance of the fit (lib/fit/uncertainty.hpp), the calibrator's own: over the samples the
+    // fit used (samples_uT without the outliers it removed); none when undetermined.
     std::optional<FitCovariance> covariance;
     // The calibration mode (sphere | level | heading), the parameters the data determined, those kept
     // from the previous sphere calibration, and the deviation card (modes level and heading).

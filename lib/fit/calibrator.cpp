@@ -299,6 +299,7 @@ CalibrationReport calibrate_single(const MomentAccumulator& acc0, std::span<cons
             const auto crb = cramer_rao_bound(used, rep.correction, rep.bias_uT, rep.field_norm_uT, rep.sigma_uT);
             rep.bias_rms_bound_uT = crb.bias_rms_uT;
             rep.correction_rel_rms_bound = crb.correction_rel_rms;
+            if (crb.determined && crb.covariance.allFinite()) rep.covariance = crb.covariance;
         }
     } else {
         add_reason(rep, "no_retained_samples",

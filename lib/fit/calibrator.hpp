@@ -134,6 +134,9 @@ struct CalibrationReport {
     double lambda_min_psi0;
     double bias_rms_bound_uT;           // Cramér–Rao, uncertainty.md §1
     double correction_rel_rms_bound;    // Cramér–Rao, relative (fraction)
+    // The Cramér–Rao covariance itself (uncertainty.hpp's θ order), over exactly the samples of the final
+    // fit; none when not computed or not determined. The one copy every consumer uses.
+    std::optional<Eigen::Matrix<double, 9, 9>> covariance;
     Verdict verdict = Verdict::rejected;
     std::vector<Reason> reasons;
     std::vector<FitSegment> segments;   // one (used) segment unless the distortion changed

@@ -1,15 +1,19 @@
 // The fit's Cramér–Rao covariance travels from the sweep to the heading accuracy: a sweep result carries
-// it (over its retained samples), the calibration file stores it (9×9, optional key) and reads it back
-// bit-exact, and the Service's HeadingAccuracy uses it instead of the full-sphere approximation.
+// it (the calibrator's own, over the samples the fit used), the calibration file stores it (9×9, optional
+// key) and reads it back bit-exact, and the Service's HeadingAccuracy uses it instead of the full-sphere
+// approximation.
 #include <gtest/gtest.h>
 #include <poll.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
 #include "core/calibration_session.hpp"
 #include "core/service.hpp"
 #include "core/store.hpp"
+#include "fit/calibrator.hpp"
+#include "fit/uncertainty.hpp"
 #include "emu/simulator.hpp"
 #include "emulated_platform.hpp"
 #include "temp_dir.hpp"
@@ -50,6 +54,51 @@ TEST(FitCovariance, ASweepResultCarriesTheCramerRaoCovariance) {
     EXPECT_EQ(r.samples_uT.size(), r.sample_t_s.size());
     EXPECT_EQ(static_cast<int>(r.samples_uT.size()), r.samples);
     std::printf("bias RMS bound %.4f µT (full-sphere approximation %.4f µT) over %zu samples\n", rms_b, sphere, r.samples_uT.size());
+}
+
+// One Cramér–Rao computation: the sweep result carries the calibrator's covariance, over the samples the
+// fit used. Known answer: spikes of 20 µT on every 40th sample are removed as outliers by the fit, so
+// the stored covariance equals that of calibrate() on the same samples with the same options, and
+// differs from the bound over all retained samples (outliers included, the old second computation).
+TEST(FitCovariance, TheStoredCovarianceIsTheFitsOwn) {
+    magcal::emu::SimOptions o;
+    o.samples = 20000;
+    o.seed = 5;
+    o.orientations = magcal::emu::Orientations::smooth;
+    o.rate_dps = 90;
+    o.counts_per_gauss = 1300;
+    const auto samples = magcal::emu::simulate(o, magcal::emu::paper_screw());
+    SweepOptions opt;
+    opt.field_norm_uT = o.field_ned_uT.norm();
+    opt.thresholds.timeout_s = 600;
+    CalibrationSession s({{"s00", Mat3::Identity()}}, opt, 0);
+    for (std::size_t k = 0; k < samples.size() && s.state() == SweepState::collecting; ++k) {
+        Vec3 raw = samples[k].raw_uT;
+        if (k % 40 == 7) raw.x() += 20.0;
+        if (!samples[k].overflow) s.add(0, static_cast<std::int64_t>(k) * 20'000'000, raw);
+        if (k % 25 == 0) s.tick(static_cast<std::int64_t>(k) * 20'000'000);
+    }
+    ASSERT_EQ(s.state(), SweepState::fitted);
+    const SweepResult& r = s.results()[0];
+    ASSERT_TRUE(r.covariance);
+    ASSERT_NE(std::find(r.reasons.begin(), r.reasons.end(), "outliers_removed"), r.reasons.end());
+    ASSERT_LT(r.used_samples, static_cast<int>(r.samples_uT.size()));
+
+    magcal::CalibratorOptions co;   // as the sweep's final fit sets them
+    co.field_norm_uT = opt.field_norm_uT;
+    co.field_norm_source = opt.field_norm_source;
+    co.outlier_sigmas = opt.thresholds.outlier_sigma;
+    if (std::isfinite(r.measured_noise_uT)) co.expected_noise_uT = r.measured_noise_uT;
+    const magcal::CalibrationReport fit = magcal::calibrate(r.samples_uT, r.sample_t_s, co);
+    ASSERT_TRUE(fit.covariance);
+    EXPECT_EQ(fit.used_samples, r.used_samples);
+    const double scale = fit.covariance->cwiseAbs().maxCoeff();
+    EXPECT_LT((*r.covariance - *fit.covariance).cwiseAbs().maxCoeff(), 1e-9 * scale);
+
+    const magcal::CramerRaoBound all = magcal::cramer_rao_bound(r.samples_uT, r.calibration.correction, r.calibration.bias_uT,
+                                                                r.calibration.field_norm_uT, r.calibration.sigma_uT);
+    ASSERT_TRUE(all.determined);
+    EXPECT_GT((*r.covariance - all.covariance).cwiseAbs().maxCoeff(), 1e-3 * scale);
 }
 
 TEST(FitCovariance, TheCalibrationFileStoresItExactly) {
