@@ -18,6 +18,7 @@
 
 #include "acquisition.hpp"
 #include "calibration_session.hpp"
+#include "fit/calibrator.hpp"
 #include "geo/decimal_year.hpp"
 #include "geo/magnetic_field.hpp"
 #include "heading/array_heading.hpp"
@@ -373,6 +374,27 @@ public:
         return {};
     }
 
+    // An imported calibration as the fit would judge its numbers: the same function, the same limits, the
+    // daemon's Hm (when known) as the reference and the chip's range at its gain.
+    magcal::CalibrationReport judge_import(const magcal::Calibration& cal, const SensorConfig& sensor, bool have_hm) const {
+        magcal::CalibrationReport rep;
+        rep.fitted = true;
+        rep.bias_uT = cal.bias_uT;
+        rep.correction = cal.correction;
+        rep.distortion = cal.distortion();
+        rep.distortion_eigenvalues = Eigen::SelfAdjointEigenSolver<Mat3>(rep.distortion, Eigen::EigenvaluesOnly).eigenvalues();
+        rep.field_norm_uT = cal.field_norm_uT;
+        rep.sigma_uT = cal.sigma_uT;
+        magcal::CalibratorOptions o;
+        if (have_hm) o.field_norm_uT = field_.norm_uT;
+        SweepSensor limits{sensor.name};
+        set_chip_limits(limits, sensor.chip, sensor.gain);
+        if (limits.range_uT > 0) o.sensor_range_uT = limits.range_uT;
+        magcal::judge_calibration(rep, o, cal.field_norm_uT);
+        magcal::set_verdict(rep);
+        return rep;
+    }
+
     Status import_calibration(const std::string& name, magcal::Calibration cal, const std::string& source, bool force) {
         Sensor* s = find(name);
         if (!s) return unknown(name);
@@ -412,23 +434,17 @@ public:
                                                                         "configured; give field_norm_uT", name));
             cal.field_norm_uT = field_.norm_uT;
         }
-        // Plausibility as for a fit (lib/fit/calibrator.hpp): fatal -> rejected, warning -> poor.
+        // Judged by the fit's own rules and limits (lib/fit/calibrator.hpp): fatal -> rejected, warning -> poor.
+        const magcal::CalibrationReport judged = judge_import(cal, s->config, have_hm);
         std::vector<std::string> fatal, warning;
-        Eigen::SelfAdjointEigenSolver<Mat3> es(cal.distortion());
-        if (es.eigenvalues().minCoeff() < 0.5 || es.eigenvalues().maxCoeff() > 2.0)
-            fatal.push_back(fmt::format("implausible_scale (eigenvalues of A {:.3f}..{:.3f}, outside [0.5, 2]: wrong units?)",
-                                        es.eigenvalues().minCoeff(), es.eigenvalues().maxCoeff()));
-        if (cal.bias_uT.norm() > 10.0 * cal.field_norm_uT)
-            fatal.push_back(fmt::format("implausible_bias (‖b‖ = {:.1f} µT > 10·Hm)", cal.bias_uT.norm()));
-        if (have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) > 0.05 * field_.norm_uT)
-            warning.push_back(fmt::format("field_norm_mismatch (the calibration's Hm {:.2f} µT, magcald's {:.2f} µT)", cal.field_norm_uT,
-                                          field_.norm_uT));
-        if (cal.sigma_uT > 0.05 * cal.field_norm_uT)
-            warning.push_back(fmt::format("noise_too_high (σ̂ = {:.2f} µT > 5% of Hm)", cal.sigma_uT));
-        if (!fatal.empty())
+        for (const magcal::Reason& r : judged.reasons) {
+            if (r.severity == magcal::Severity::fatal) fatal.push_back(r.code + " (" + r.sentence + ")");
+            else if (r.severity == magcal::Severity::warning) warning.push_back(r.code + " (" + r.sentence + ")");
+        }
+        if (judged.verdict == magcal::Verdict::rejected)
             return Status::fail(errc::not_allowed, fmt::format("the calibration for {} is rejected: {}; it is not applied", name,
                                                                fmt::join(fatal, "; ")));
-        if (!warning.empty() && !force)
+        if (judged.verdict == magcal::Verdict::poor && !force)
             return Status::fail(errc::not_allowed, fmt::format("the calibration for {} is poor: {}; import it with force, or recalibrate",
                                                                name, fmt::join(warning, "; ")));
         CalibrationRecord rec;
@@ -439,10 +455,11 @@ public:
                                                                                               : "given";
         p.field_norm_uT = cal.field_norm_uT;
         p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
-        p.verdict = warning.empty() ? "good" : "poor";
-        for (const std::string& w : warning) p.reasons.push_back(w.substr(0, w.find(' ')));
+        p.verdict = std::string(magcal::to_string(judged.verdict));
+        for (const magcal::Reason& r : judged.reasons)
+            if (r.severity != magcal::Severity::info) p.reasons.push_back(r.code);
         p.sigma_uT = cal.sigma_uT;
-        p.forced = !warning.empty();
+        p.forced = judged.verdict == magcal::Verdict::poor;
         p.software_version = options_.software_version;
         p.sensor = identity_of(s->config);
         p.origin = "import";

@@ -208,10 +208,10 @@ public:
     //   limits::kFieldNorm{Min,Max}UT (0 = unknown), a bias component beyond limits::kBiasMaxUT, σ̂ > Hm;
     // invalid_argument: a non-finite number, a correction that is not symmetric positive definite, σ̂ < 0,
     //   no field norm (calibration.field_norm_uT ≤ 0 and the daemon's Hm unknown: then the daemon's is used);
-    // rejected (not_allowed, never applied): an eigenvalue of A = correction⁻¹ outside [0.5, 2]
-    //   (implausible_scale) or ‖b‖ > 10·Hm (implausible_bias);
-    // poor (not_allowed unless force): Hm differs from the daemon's by more than 5 % (field_norm_mismatch)
-    //   or σ̂/Hm > 0.05 (noise_too_high).
+    // then its numbers are judged by the fit's rules and limits (magcal::judge_calibration, the chip's range
+    // at its gain, the daemon's Hm as the reference): rejected (not_allowed, never applied) on a fatal
+    // reason (implausible_scale, implausible_bias, noise_too_high); poor (not_allowed unless force) on a
+    // warning (field_norm_mismatch: Hm departs from the daemon's; noise_too_high).
     // already_running while a collecting sweep includes the sensor. Stored atomically, the previous
     // calibration going to the history, with provenance origin "import" and `source` (e.g. the file name,
     // stored with control and bidi characters escaped: text_escape.hpp);

@@ -80,6 +80,69 @@ void fill_fit(CalibrationReport& rep, const EllipsoidFit& f, const CalibratorOpt
     rep.used_samples = f.samples;
 }
 
+}  // namespace
+
+void judge_calibration(CalibrationReport& rep, const CalibratorOptions& o, double data_radius_uT) {
+    const Vec3& ev = rep.distortion_eigenvalues;
+    if (ev.minCoeff() < o.scale_min || ev.maxCoeff() > o.scale_max)
+        add_reason(rep, "implausible_scale",
+                   "the fitted scale factors (" + fmt("%.3g", ev.minCoeff()) + " to " + fmt("%.3g", ev.maxCoeff()) +
+                       ") are outside [" + fmt("%.2g", o.scale_min) + ", " + fmt("%.2g", o.scale_max) +
+                       "]: check the units of the samples and the field norm", Severity::fatal);
+
+    if (o.sensor_range_uT) {
+        // Axis i reads at most |b_i| + Hm·‖row i of A‖ (the ellipsoid's extent along it).
+        int axis = 0;
+        double peak = -1;
+        for (int i = 0; i < 3; ++i) {
+            const double v = std::abs(rep.bias_uT[i]) + rep.field_norm_uT * rep.distortion.row(i).norm();
+            if (v > peak) peak = v, axis = i;
+        }
+        if (peak > *o.sensor_range_uT) {
+            const char* name[3] = {"x", "y", "z"};
+            add_reason(rep, "implausible_bias",
+                       std::string("the ") + name[axis] + " axis would read up to " + fmt("%.1f", peak) + " µT (bias " +
+                           fmt("%.1f", rep.bias_uT[axis]) + " µT plus the field), beyond the sensor's range of ±" +
+                           fmt("%.1f", *o.sensor_range_uT) + " µT: it saturates. Move the magnet or steel away from the "
+                           "sensor, or choose a gain with a larger range", Severity::fatal);
+        }
+    } else if (rep.bias_uT.norm() > 10.0 * rep.field_norm_uT) {
+        add_reason(rep, "implausible_bias",
+                   "the fitted bias (" + fmt("%.1f", rep.bias_uT.norm()) + " µT) is more than 10× the field (" +
+                       fmt("%.1f", rep.field_norm_uT) + " µT); the sensor's range is not known, so whether it "
+                       "saturates cannot be judged: give it (--range-uT)", Severity::warning);
+    }
+
+    if (o.field_norm_uT && o.units_trusted && std::isfinite(data_radius_uT)) {
+        const double radius = data_radius_uT;
+        const double hm = *o.field_norm_uT;
+        if (std::abs(radius - hm) > o.field_norm_tolerance * hm)
+            add_reason(rep, "field_norm_mismatch",
+                       "the samples' mean radius is " + fmt("%.2f", radius) + " µT but the field norm Hm is " +
+                           fmt("%.2f", hm) + " µT (" + fmt("%+.1f", 100 * (radius / hm - 1)) +
+                           "%): the field here is not the model's (indoors, near steel) or the location or units are wrong",
+                       Severity::warning);
+    }
+
+    const double rel = rep.sigma_uT / rep.field_norm_uT;
+    if (rel > o.relative_noise_reject)
+        add_reason(rep, "noise_too_high",
+                   "the scatter about the ellipsoid (" + fmt("%.3g", rep.sigma_uT) + " µT) is too large for a calibration: "
+                   "the field changed during the sweep, or iron moved near the sensor", Severity::fatal);
+    else if (rel > o.relative_noise_warn)
+        add_reason(rep, "noise_too_high",
+                   "the scatter about the ellipsoid (" + fmt("%.3g", rep.sigma_uT) + " µT) is high for a magnetometer",
+                   Severity::warning);
+    else if (o.expected_noise_uT && rep.sigma_uT > o.expected_noise_factor * *o.expected_noise_uT)
+        add_reason(rep, "noise_too_high",
+                   "the estimated noise (" + fmt("%.3g", rep.sigma_uT) + " µT) is more than " +
+                       fmt("%.3g", o.expected_noise_factor) + "× the sensor's " + fmt("%.3g", *o.expected_noise_uT) +
+                       " µT: the field changed during the sweep (moving iron, a second distortion state) or the "
+                       "ellipsoid model does not hold", Severity::warning);
+}
+
+namespace {
+
 void judge(CalibrationReport& rep, const EllipsoidFit& f, const CalibratorOptions& o, bool have_samples) {
     const std::int64_t n = rep.used_samples;
     if (n < o.min_samples)
@@ -115,62 +178,9 @@ void judge(CalibrationReport& rep, const EllipsoidFit& f, const CalibratorOption
                        Severity::warning);
     }
 
-    const Vec3& ev = rep.distortion_eigenvalues;
-    if (ev.minCoeff() < o.scale_min || ev.maxCoeff() > o.scale_max)
-        add_reason(rep, "implausible_scale",
-                   "the fitted scale factors (" + fmt("%.3g", ev.minCoeff()) + " to " + fmt("%.3g", ev.maxCoeff()) +
-                       ") are outside [" + fmt("%.2g", o.scale_min) + ", " + fmt("%.2g", o.scale_max) +
-                       "]: check the units of the samples and the field norm", Severity::fatal);
-
-    if (o.sensor_range_uT) {
-        // Axis i reads at most |b_i| + Hm·‖row i of A‖ (the ellipsoid's extent along it).
-        int axis = 0;
-        double peak = -1;
-        for (int i = 0; i < 3; ++i) {
-            const double v = std::abs(rep.bias_uT[i]) + rep.field_norm_uT * rep.distortion.row(i).norm();
-            if (v > peak) peak = v, axis = i;
-        }
-        if (peak > *o.sensor_range_uT) {
-            const char* name[3] = {"x", "y", "z"};
-            add_reason(rep, "implausible_bias",
-                       std::string("the ") + name[axis] + " axis would read up to " + fmt("%.1f", peak) + " µT (bias " +
-                           fmt("%.1f", rep.bias_uT[axis]) + " µT plus the field), beyond the sensor's range of ±" +
-                           fmt("%.1f", *o.sensor_range_uT) + " µT: it saturates. Move the magnet or steel away from the "
-                           "sensor, or choose a gain with a larger range", Severity::fatal);
-        }
-    } else if (rep.bias_uT.norm() > 10.0 * rep.field_norm_uT) {
-        add_reason(rep, "implausible_bias",
-                   "the fitted bias (" + fmt("%.1f", rep.bias_uT.norm()) + " µT) is more than 10× the field (" +
-                       fmt("%.1f", rep.field_norm_uT) + " µT); the sensor's range is not known, so whether it "
-                       "saturates cannot be judged: give it (--range-uT)", Severity::warning);
-    }
-
-    if (o.field_norm_uT && o.units_trusted && f.shape.allFinite() && f.shape.determinant() > 0) {
-        const double radius = std::pow(f.shape.determinant(), -1.0 / 6.0);
-        const double hm = *o.field_norm_uT;
-        if (std::abs(radius - hm) > o.field_norm_tolerance * hm)
-            add_reason(rep, "field_norm_mismatch",
-                       "the samples' mean radius is " + fmt("%.2f", radius) + " µT but the field norm Hm is " +
-                           fmt("%.2f", hm) + " µT (" + fmt("%+.1f", 100 * (radius / hm - 1)) +
-                           "%): the field here is not the model's (indoors, near steel) or the location or units are wrong",
-                       Severity::warning);
-    }
-
-    const double rel = rep.sigma_uT / rep.field_norm_uT;
-    if (rel > o.relative_noise_reject)
-        add_reason(rep, "noise_too_high",
-                   "the scatter about the ellipsoid (" + fmt("%.3g", rep.sigma_uT) + " µT) is too large for a calibration: "
-                   "the field changed during the sweep, or iron moved near the sensor", Severity::fatal);
-    else if (rel > o.relative_noise_warn)
-        add_reason(rep, "noise_too_high",
-                   "the scatter about the ellipsoid (" + fmt("%.3g", rep.sigma_uT) + " µT) is high for a magnetometer",
-                   Severity::warning);
-    else if (o.expected_noise_uT && rep.sigma_uT > o.expected_noise_factor * *o.expected_noise_uT)
-        add_reason(rep, "noise_too_high",
-                   "the estimated noise (" + fmt("%.3g", rep.sigma_uT) + " µT) is more than " +
-                       fmt("%.3g", o.expected_noise_factor) + "× the sensor's " + fmt("%.3g", *o.expected_noise_uT) +
-                       " µT: the field changed during the sweep (moving iron, a second distortion state) or the "
-                       "ellipsoid model does not hold", Severity::warning);
+    // The field norm the data show: the fitted ellipsoid's geometric-mean radius det(E_x)^(−1/6).
+    const double radius = f.shape.allFinite() && f.shape.determinant() > 0 ? std::pow(f.shape.determinant(), -1.0 / 6.0) : kNaN;
+    judge_calibration(rep, o, radius);
 
     if (f.root_fallback)
         add_reason(rep, "root_not_bracketed",

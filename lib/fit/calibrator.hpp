@@ -155,6 +155,15 @@ void add_reason(CalibrationReport& r, std::string code, std::string sentence, Se
 // The verdict follows the worst severity among the reasons: fatal -> rejected, warning -> poor.
 void set_verdict(CalibrationReport& r);
 
+// The verdict rules on a calibration's numbers alone, no samples needed: implausible_scale,
+// implausible_bias, field_norm_mismatch and noise_too_high, with the limits of `options`. The fit applies
+// them to its result; magcald's import applies them, with the same limits, to a calibration made
+// elsewhere. rep holds bias_uT, distortion, distortion_eigenvalues, field_norm_uT and sigma_uT;
+// data_radius_uT is the field norm the data showed (the fit: its ellipsoid's geometric-mean radius; an
+// import: the Hm it was made for), compared with options.field_norm_uT; NaN: not judged. Adds reasons
+// only: set_verdict() afterwards.
+void judge_calibration(CalibrationReport& rep, const CalibratorOptions& options, double data_radius_uT);
+
 // Calibrates from raw samples (µT, sensor frame), in the order recorded. Never throws on bad data; see
 // the verdict. t_s: the samples' times in seconds (same length as raw_uT), or empty.
 CalibrationReport calibrate(std::span<const Vec3> raw_uT, const CalibratorOptions& options = {});

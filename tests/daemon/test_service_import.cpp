@@ -4,8 +4,11 @@
 
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 #include "core/service.hpp"
 #include "core/store.hpp"
+#include "fit/calibrator.hpp"
 #include "emulated_platform.hpp"
 #include "temp_dir.hpp"
 
@@ -86,6 +89,65 @@ TEST(ServiceImport, AGoodCalibrationIsInForceStoredAndSurvivesARestart) {
     Service again(c, no_acquisition(*rig));
     EXPECT_TRUE(again.start().empty());
     EXPECT_LT((again.sensor("s01")->bias_uT - cal.bias_uT).norm(), 1e-12);
+}
+
+// Import and fit judge with one function and one set of limits (CalibratorOptions' defaults, the ones the
+// sweep uses): the known answers sit just inside and just outside each limit, read from the options, not
+// repeated here as numbers. A calibration's verdict and reasons on import are those of judge_calibration.
+TEST(ServiceImport, ImportAndFitJudgeWithTheSameLimits) {
+    const magcal::CalibratorOptions limits;
+    auto rig = EmulatedRig::paper_like(2);
+    TempDir d;
+    Service s(config_for(*rig, d), no_acquisition(*rig));
+    s.start();
+    auto verdict_of = [&](const magcal::Calibration& c) -> std::string {
+        const magcal::Status st = s.import_calibration("s00", c, "", true);
+        if (!st) return st.error().code;
+        return s.sensor("s00")->verdict;
+    };
+    magcal::Calibration near = plausible();
+    near.field_norm_uT = (1 + 0.9 * limits.field_norm_tolerance) * kHm;
+    EXPECT_EQ(verdict_of(near), "good");
+    magcal::Calibration off = plausible();
+    off.field_norm_uT = (1 + 1.1 * limits.field_norm_tolerance) * kHm;
+    EXPECT_EQ(verdict_of(off), "poor");
+    EXPECT_EQ(s.sensor("s00")->reasons, std::vector<std::string>{"field_norm_mismatch"});
+
+    magcal::Calibration noisy = plausible();
+    noisy.sigma_uT = 1.1 * limits.relative_noise_warn * kHm;
+    EXPECT_EQ(verdict_of(noisy), "poor");
+    EXPECT_EQ(s.sensor("s00")->reasons, std::vector<std::string>{"noise_too_high"});
+    noisy.sigma_uT = 1.1 * limits.relative_noise_reject * kHm;
+    EXPECT_EQ(verdict_of(noisy), "not_allowed");   // rejected, force or not
+
+    // The chip's range at its gain (hmc5843, GN 1: 2047 counts of 1/1300 G = 157 µT): a bias that would
+    // saturate an axis is rejected, one just inside is not.
+    const double range = 2047.0 / 1300.0 * 100.0;
+    magcal::Calibration inside = plausible();
+    inside.correction = Mat3::Identity();
+    inside.bias_uT = Vec3(0.95 * range - kHm, 0, 0);
+    EXPECT_EQ(verdict_of(inside), "good");
+    magcal::Calibration saturates = inside;
+    saturates.bias_uT = Vec3(1.05 * range - kHm, 0, 0);
+    const magcal::Status st = s.import_calibration("s00", saturates, "", true);
+    EXPECT_EQ(code(st), "not_allowed");
+    EXPECT_NE(st.error().message.find("implausible_bias"), std::string::npos);
+    EXPECT_NE(st.error().message.find("saturates"), std::string::npos);   // the fit's own sentence
+
+    // The same verdict as judge_calibration gives the numbers directly.
+    magcal::CalibrationReport rep;
+    rep.bias_uT = off.bias_uT;
+    rep.distortion = off.distortion();
+    rep.distortion_eigenvalues = Eigen::SelfAdjointEigenSolver<Mat3>(rep.distortion).eigenvalues();
+    rep.field_norm_uT = off.field_norm_uT;
+    rep.sigma_uT = off.sigma_uT;
+    magcal::CalibratorOptions o;
+    o.field_norm_uT = kHm;
+    o.sensor_range_uT = range;
+    magcal::judge_calibration(rep, o, off.field_norm_uT);
+    magcal::set_verdict(rep);
+    EXPECT_EQ(rep.verdict, magcal::Verdict::poor);
+    EXPECT_EQ(rep.reason_codes(), std::vector<std::string>{"field_norm_mismatch"});
 }
 
 TEST(ServiceImport, TheAcceptRulesApply) {
