@@ -18,6 +18,17 @@ foreach(_iface Manager1 Sensor1)
     VERBATIM)
   list(APPEND _gen_headers ${_gen}/${_lower}-adaptor.h ${_gen}/${_lower}-proxy.h)
 endforeach()
+# The properties that emit PropertiesChanged, read from the same XML (the adaptors' trackers check
+# their snapshots against it).
+set(_xmls ${PROJECT_SOURCE_DIR}/dbus/org.magcald.Manager1.xml ${PROJECT_SOURCE_DIR}/dbus/org.magcald.Sensor1.xml)
+add_custom_command(
+  OUTPUT ${_gen}/emitting-properties.h
+  COMMAND ${CMAKE_COMMAND} -DOUT=${_gen}/emitting-properties.h "-DXML_FILES=${_xmls}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/emitting_properties.cmake
+  DEPENDS ${_xmls} ${CMAKE_CURRENT_SOURCE_DIR}/emitting_properties.cmake
+  COMMENT "emitting properties from dbus/*.xml"
+  VERBATIM)
+list(APPEND _gen_headers ${_gen}/emitting-properties.h)
 add_custom_target(magcald_dbus_codegen DEPENDS ${_gen_headers})
 
 add_library(magcald_client INTERFACE)

@@ -4,7 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <span>
+#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "common/types.hpp"
@@ -37,10 +40,36 @@ inline std::string fp(unsigned long v) { return std::to_string(v); }
 inline std::string fp(unsigned v) { return std::to_string(v); }
 
 // Remembers the last emitted fingerprint per property; changed() lists those that differ (and records them).
+// Given the interface's emitting properties (emitting-properties.h, generated from the XML), the first
+// snapshot must name exactly those: one forgotten would silently never change for clients.
 class ChangeTracker {
 public:
     using Snapshot = std::vector<std::pair<const char*, std::string>>;
+    ChangeTracker() = default;
+    explicit ChangeTracker(std::span<const std::string_view> emitting) : emitting_(emitting) {}
+
+    // What a snapshot's names and the emitting list disagree on, as a sentence; empty when they agree.
+    static std::string mismatch(const Snapshot& snapshot, std::span<const std::string_view> emitting) {
+        std::string missing, extra;
+        for (std::string_view e : emitting) {
+            bool found = false;
+            for (const auto& [name, value] : snapshot) found = found || e == name;
+            if (!found) missing += (missing.empty() ? "" : ", ") + std::string(e);
+        }
+        for (const auto& [name, value] : snapshot) {
+            bool found = false;
+            for (std::string_view e : emitting) found = found || e == name;
+            if (!found) extra += (extra.empty() ? "" : ", ") + std::string(name);
+        }
+        std::string out;
+        if (!missing.empty()) out = "not tracked although the XML says they emit PropertiesChanged: " + missing;
+        if (!extra.empty()) out += (out.empty() ? "" : "; ") + std::string("tracked although the XML says they do not emit: ") + extra;
+        return out;
+    }
+
     std::vector<std::string> changed(const Snapshot& now) {
+        if (last_.empty() && !emitting_.empty())
+            if (std::string why = mismatch(now, emitting_); !why.empty()) throw std::logic_error("PropertiesChanged: " + why);
         std::vector<std::string> out;
         for (const auto& [name, value] : now) {
             auto it = last_.find(name);
@@ -57,6 +86,7 @@ public:
     }
 
 private:
+    std::span<const std::string_view> emitting_;
     std::map<std::string, std::string> last_;
 };
 

@@ -19,6 +19,17 @@ double wrap360(double deg) {
     return r < 0 ? r + 360.0 : r;
 }
 
+sdbus::Struct<double, double, double> location_of(const Config& c) {
+    if (!c.location) return {kNaN, kNaN, kNaN};
+    return {c.location->lat_deg, c.location->lon_deg, c.location->alt_m};
+}
+
+std::string field_norm_source_of(const Config& c) {
+    if (c.field_norm_uT) return "config";
+    if (c.location) return "model";
+    return "estimated";
+}
+
 }  // namespace
 
 void check_sensor_name(const std::string& name, const char* method) {
@@ -61,7 +72,11 @@ std::string ManagerObject::disturbance() {
 }
 
 ChangeTracker::Snapshot ManagerObject::snapshot() {
-    const ManagerView& m = ctx_.manager_view();
+    return properties(ctx_.manager_view(), ctx_.service().config(), disturbance(), ctx_.stream_clients());
+}
+
+ChangeTracker::Snapshot ManagerObject::properties(const ManagerView& m, const Config& config, const std::string& disturbance,
+                                                  unsigned stream_clients) {
     return {{"Sensors", fp(m.sensors)},
             {"CalibrationState", m.calibration_state},
             {"CalibrationProgress", fp(m.calibration_progress)},
@@ -75,18 +90,18 @@ ChangeTracker::Snapshot ManagerObject::snapshot() {
             {"CalibrationMessage", m.calibration_failure},
             {"FieldNorm", fp(m.field_norm_uT)},
             {"Location", [&] {
-                 auto l = Location();
+                 auto l = location_of(config);
                  return fp(magcal::Vec3(std::get<0>(l), std::get<1>(l), std::get<2>(l)));
              }()},
-            {"FieldNormSource", FieldNormSource()},
+            {"FieldNormSource", field_norm_source_of(config)},
             {"Declination", fp(m.declination_deg)},
             {"FieldWarning", m.field_warning},
             {"Inclination", fp(m.inclination_deg)},
             {"Heading", fp(m.heading_deg)},
             {"TrueHeading", fp(m.true_heading_deg)},
             {"HeadingAccuracy", fp(m.heading_accuracy_deg)},
-            {"Disturbance", disturbance()},
-            {"StreamClients", fp(ctx_.stream_clients())},
+            {"Disturbance", disturbance},
+            {"StreamClients", fp(stream_clients)},
             {"DroppedEvents", fp(static_cast<unsigned long long>(m.dropped_events))}};
 }
 
@@ -226,22 +241,13 @@ std::string ManagerObject::CalibrationMessage() {
     return guarded("CalibrationMessage", [&] { return ctx_.manager_view().calibration_failure; });
 }
 sdbus::Struct<double, double, double> ManagerObject::Location() {
-    return guarded("Location", [&] {
-        const auto& loc = ctx_.service().config().location;
-        if (!loc) return sdbus::Struct<double, double, double>{kNaN, kNaN, kNaN};
-        return sdbus::Struct<double, double, double>{loc->lat_deg, loc->lon_deg, loc->alt_m};
-    });
+    return guarded("Location", [&] { return location_of(ctx_.service().config()); });
 }
 double ManagerObject::FieldNorm() {
     return guarded("FieldNorm", [&] { return ctx_.manager_view().field_norm_uT; });
 }
 std::string ManagerObject::FieldNormSource() {
-    return guarded("FieldNormSource", [&] {
-        const Config& c = ctx_.service().config();
-        if (c.field_norm_uT) return std::string("config");
-        if (c.location) return std::string("model");
-        return std::string("estimated");
-    });
+    return guarded("FieldNormSource", [&] { return field_norm_source_of(ctx_.service().config()); });
 }
 double ManagerObject::Declination() {
     return guarded("Declination", [&] { return ctx_.manager_view().declination_deg; });

@@ -7,6 +7,7 @@
 #include <sdbus-c++/sdbus-c++.h>
 
 #include "context.hpp"
+#include "emitting-properties.h"
 #include "fingerprint.hpp"
 #include "manager1-adaptor.h"
 
@@ -24,6 +25,9 @@ public:
     void emit_batch(const SampleBatch& batch);
     // PropertiesChanged for what changed since the last call. Loop thread.
     void emit_changes();
+    // The fingerprint of every emitting property (xml::kManagerEmitting).
+    static ChangeTracker::Snapshot properties(const ManagerView& view, const Config& config, const std::string& disturbance,
+                                              unsigned stream_clients);
 
 private:
     ChangeTracker::Snapshot snapshot();
@@ -64,7 +68,7 @@ private:
     uint64_t DroppedEvents() override;
 
     Context& ctx_;
-    ChangeTracker tracker_;
+    ChangeTracker tracker_{xml::kManagerEmitting};
     std::vector<sdbus::Struct<std::string, uint64_t, sdbus::Struct<double, double, double>,
                               sdbus::Struct<double, double, double>, double, uint32_t>>
         batch_;   // reused between signals

@@ -49,9 +49,9 @@ std::string deviation_fp(const std::vector<std::pair<double, double>>& c, const 
 }
 }  // namespace
 
-ChangeTracker::Snapshot SensorObject::snapshot() {
-    const SensorView& v = view();
-    const SweepReport* r = ctx_.sweep_report(name_);
+ChangeTracker::Snapshot SensorObject::snapshot() { return properties(view(), ctx_.sweep_report(name_)); }
+
+ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const SweepReport* r) {
     std::string pending = r ? (r->verdict + fp(r->bias_uT) + fp(r->accepted) + fp(r->sigma_uT)) : "";
     return {{"State", to_string(v.state)},
             {"FaultReason", v.fault},

@@ -5,6 +5,7 @@
 #include <sdbus-c++/sdbus-c++.h>
 
 #include "context.hpp"
+#include "emitting-properties.h"
 #include "fingerprint.hpp"
 #include "sensor1-adaptor.h"
 
@@ -21,6 +22,8 @@ public:
     const std::string& name() const { return name_; }
     // Emits PropertiesChanged for the properties whose value changed since the last call. Loop thread.
     void emit_changes();
+    // The fingerprint of every emitting property (xml::kSensorEmitting) of one sensor's view.
+    static ChangeTracker::Snapshot properties(const SensorView& view, const SweepReport* pending);
 
 private:
     const SensorView& view();
@@ -63,7 +66,7 @@ private:
 
     std::string name_;
     Context& ctx_;
-    ChangeTracker tracker_;
+    ChangeTracker tracker_{xml::kSensorEmitting};
     SensorView gone_;   // returned once the sensor left the configuration (until the object is removed)
 };
 

@@ -1,18 +1,24 @@
 // Unit tests of the daemon's D-Bus glue that need no bus: the authorization decision, the
-// PropertiesChanged change tracker, argument checks and the errc -> D-Bus error name mapping.
+// PropertiesChanged change tracker and its property lists against the XML, argument checks and the errc -> D-Bus error name mapping.
 #include <gtest/gtest.h>
 
 #include <grp.h>
 
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <regex>
+#include <set>
+#include <sstream>
 
 #include <sdbus-c++/Error.h>
 
 #include "authorization.hpp"
+#include "emitting-properties.h"
 #include "fingerprint.hpp"
 #include "manager_object.hpp"
 #include "names.hpp"
+#include "sensor_object.hpp"
 
 namespace magcald::dbus {
 namespace {
@@ -79,6 +85,62 @@ TEST(SensorList, EmptyAndDuplicateNamesAreInvalidArguments) {
         EXPECT_NE(e.getMessage().find("s00"), std::string::npos);
     }
     EXPECT_THROW(check_sensor_list({"s00", ""}, "M"), sdbus::Error);
+}
+
+// The XML read here independently of the build's generator: every <property> whose EmitsChangedSignal
+// annotation is "true" (or absent: the D-Bus default).
+std::set<std::string> emitting_in_xml(const char* file) {
+    std::ifstream in(std::string(MAGCAL_SOURCE_DIR) + "/dbus/" + file);
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::string xml = text.str();
+    std::set<std::string> out;
+    const std::regex property(R"(<property\s+name="(\w+)"[^>]*?(/?)>)");
+    for (auto it = std::sregex_iterator(xml.begin(), xml.end(), property); it != std::sregex_iterator(); ++it) {
+        std::string body;
+        if ((*it)[2].str().empty()) {
+            const auto from = static_cast<std::size_t>(it->position() + it->length());
+            body = xml.substr(from, xml.find("</property>", from) - from);
+        }
+        std::smatch m;
+        const bool annotated = std::regex_search(body, m, std::regex(R"(EmitsChangedSignal"\s+value="(\w+)")"));
+        if (!annotated || m[1] == "true") out.insert((*it)[1].str());
+    }
+    return out;
+}
+
+template <std::size_t N>
+std::set<std::string> as_set(const std::array<std::string_view, N>& list) {
+    return {list.begin(), list.end()};
+}
+
+TEST(EmittingProperties, TheGeneratedListsAreTheXmls) {
+    EXPECT_EQ(as_set(xml::kManagerEmitting), emitting_in_xml("org.magcald.Manager1.xml"));
+    EXPECT_EQ(as_set(xml::kSensorEmitting), emitting_in_xml("org.magcald.Sensor1.xml"));
+    // Known answers: Version and Name are const, HeadingAccuracy and ErrorCounts change.
+    EXPECT_EQ(as_set(xml::kManagerEmitting).count("Version"), 0u);
+    EXPECT_EQ(as_set(xml::kManagerEmitting).count("HeadingAccuracy"), 1u);
+    EXPECT_EQ(as_set(xml::kSensorEmitting).count("Name"), 0u);
+    EXPECT_EQ(as_set(xml::kSensorEmitting).count("ErrorCounts"), 1u);
+}
+
+TEST(EmittingProperties, EachAdaptorTracksExactlyTheXmlsList) {
+    EXPECT_EQ(ChangeTracker::mismatch(SensorObject::properties(SensorView{}, nullptr), xml::kSensorEmitting), "");
+    EXPECT_EQ(ChangeTracker::mismatch(ManagerObject::properties(ManagerView{}, Config{}, "none", 0), xml::kManagerEmitting), "");
+}
+
+TEST(EmittingProperties, AForgottenPropertyStopsTheTracker) {
+    ChangeTracker::Snapshot snapshot = SensorObject::properties(SensorView{}, nullptr);
+    std::erase_if(snapshot, [](const auto& p) { return std::string_view(p.first) == "Coverage"; });
+    ChangeTracker tracker{xml::kSensorEmitting};
+    try {
+        tracker.changed(snapshot);
+        ADD_FAILURE() << "a snapshot without Coverage was accepted";
+    } catch (const std::logic_error& e) {
+        EXPECT_NE(std::string(e.what()).find("Coverage"), std::string::npos) << e.what();
+    }
+    snapshot.emplace_back("Name", "s00");   // const in the XML: never announced
+    EXPECT_NE(ChangeTracker::mismatch(snapshot, xml::kSensorEmitting).find("do not emit: Name"), std::string::npos);
 }
 
 TEST(ErrorNames, EveryServiceCodeMapsToItsDbusName) {

@@ -10,6 +10,7 @@ target_link_libraries(daemon_notify_listen PRIVATE magcal_warnings)
 if(TARGET magcald_dbus)
   add_executable(daemon_dbus_units ${CMAKE_CURRENT_LIST_DIR}/daemon_dbus_units.cpp)
   target_link_libraries(daemon_dbus_units PRIVATE magcald_dbus GTest::gtest_main magcal_warnings)
+  target_compile_definitions(daemon_dbus_units PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(daemon_dbus_units DISCOVERY_TIMEOUT 60 TEST_PREFIX "daemon.unit.")
 endif()
 
