@@ -110,9 +110,12 @@
          name, at most 1024 bytes; stored in the provenance with control and bidi characters escaped, may be empty).
          force: also apply a "poor" calibration; it never overrides a range: field_norm outside 1..200 µT (0 = use
          magcald's), a bias component beyond 10⁴ µT or sigma larger than field_norm are InvalidArgument.
-         Rejected, never applied (NotAllowed): an eigenvalue of A outside [0.5, 2] (implausible_scale, wrong units?)
-         or ‖bias‖ > 10·Hm (implausible_bias). Poor, applied only with force (NotAllowed otherwise): field_norm more
-         than 5 % from FieldNorm (field_norm_mismatch) or sigma > 5 % of Hm (noise_too_high).
+         Its numbers are judged by the fit's own rules with the same limits (README, verdict reasons): rejected,
+         never applied (NotAllowed): an eigenvalue of A outside [0.5, 2] (implausible_scale, wrong units?), bias
+         plus field beyond the chip's range at its gain (implausible_bias), or sigma > 25 % of Hm (noise_too_high).
+         Poor, applied only with force (NotAllowed otherwise): field_norm more than 7 % from FieldNorm
+         (field_norm_mismatch), sigma > 5 % of Hm (noise_too_high), or ‖bias‖ > 10·Hm for a chip whose range is
+         not known (implausible_bias).
          Stored atomically with provenance origin "import"; the previous calibration goes to the history (Rollback);
          the sensor keeps its stored alignment.
          Errors: UnknownSensor, InvalidArgument (NaN/inf, wrong lengths, a correction that is not symmetric positive
@@ -228,7 +231,9 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
-    <!-- Where FieldNorm comes from: "model" (magnetic model at [location]) or "config" ([field] norm_uT). -->
+    <!-- Where FieldNorm comes from: "config" ([field] norm_uT, which wins over a location), "model" (the
+         magnetic model at [location]) or "estimated" (neither, or the model could not be loaded: FieldNorm
+         is NaN and each fit estimates Hm). -->
     <property name="FieldNormSource" type="s" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>

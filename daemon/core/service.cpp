@@ -44,6 +44,15 @@ std::int64_t Clock::monotonic_ns() const {
 }
 std::chrono::system_clock::time_point Clock::wall() const { return std::chrono::system_clock::now(); }
 
+const char* to_string(FieldNormSource s) {
+    switch (s) {
+        case FieldNormSource::given: return "given";
+        case FieldNormSource::model: return "model";
+        case FieldNormSource::estimated: return "estimated";
+    }
+    return "estimated";
+}
+
 const char* to_string(SensorState s) {
     switch (s) {
         case SensorState::ok: return "ok";
@@ -130,7 +139,7 @@ struct Field {
     double declination_deg = kNaN;
     double inclination_deg = kNaN;
     double horizontal_uT = kNaN;
-    std::string source;   // given | model | "" (estimate)
+    FieldNormSource source = FieldNormSource::estimated;
     std::string warning;
     bool valid = false;
 };
@@ -226,7 +235,7 @@ public:
         opt.thresholds = config_.calibration;
         apply_request(req, opt);
         opt.field_norm_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
-        opt.field_norm_source = field_.source.empty() ? "given" : field_.source;
+        opt.field_norm_source = field_.source == FieldNormSource::model ? "model" : "given";
         session_ = std::make_unique<CalibrationSession>(std::move(list), opt, options_.clock->monotonic_ns());
         session_->set_gravity(gravity_);
         accepted_.clear();
@@ -451,8 +460,9 @@ public:
         rec.calibration = cal;
         Provenance& p = rec.provenance;
         stamp_time_and_place(p);
-        p.field_norm_source = have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) < 1e-9 ? (field_.source.empty() ? "given" : field_.source)
-                                                                                              : "given";
+        p.field_norm_source = have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) < 1e-9 && field_.source == FieldNormSource::model
+                                  ? "model"
+                                  : "given";
         p.field_norm_uT = cal.field_norm_uT;
         p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
         p.verdict = std::string(magcal::to_string(judged.verdict));
@@ -743,6 +753,7 @@ public:
             m.calibration_heading_done = session_->headings_done();
         }
         m.field_norm_uT = field_.norm_uT;
+        m.field_norm_source = field_.source;
         m.declination_deg = field_.declination_deg;
         m.inclination_deg = field_.inclination_deg;
         m.field_warning = field_.warning;
@@ -884,14 +895,14 @@ private:
                     field_.horizontal_uT = f->horizontal_nT * 1e-3;
                     field_.valid = f->valid;
                     field_.warning = f->warning;
-                    field_.source = "model";
+                    field_.source = FieldNormSource::model;
                     if (!f->valid) spdlog::warn("geomagnetic model: {}", f->warning);
                 }
             }
         }
         if (config_.field_norm_uT) {
             field_.norm_uT = *config_.field_norm_uT;
-            field_.source = "given";
+            field_.source = FieldNormSource::given;
         }
     }
 

@@ -68,6 +68,11 @@ struct ServiceOptions {
     std::string software_version;               // empty: the project version magcald_core was built with
 };
 
+// Where the field norm Hm in use comes from: [field] norm_uT, the magnetic model at [location], or nowhere
+// (each fit estimates it). D-Bus names the first "config" (dbus/org.magcald.Manager1.xml).
+enum class FieldNormSource { given, model, estimated };
+const char* to_string(FieldNormSource source);   // "given", "model", "estimated" (as provenance stores it)
+
 enum class SensorState { ok, faulted, uncalibrated, calibrating, disabled };
 const char* to_string(SensorState state);      // "ok", "faulted", "uncalibrated", "calibrating", "disabled"
 
@@ -109,6 +114,7 @@ struct ManagerView {
     double calibration_progress = 0.0;          // 0..1
     std::vector<std::string> calibration_sensors;   // selected by the running/last sweep
     double field_norm_uT = 0.0;                 // Hm in use; NaN when unknown (to be estimated)
+    FieldNormSource field_norm_source = FieldNormSource::estimated;   // of field_norm_uT
     double declination_deg = 0.0;               // NaN when no location
     double inclination_deg = 0.0;               // NaN when no location
     double heading_deg = 0.0;                   // array magnetic heading; NaN when unknown

@@ -24,13 +24,16 @@ sdbus::Struct<double, double, double> location_of(const Config& c) {
     return {c.location->lat_deg, c.location->lon_deg, c.location->alt_m};
 }
 
-std::string field_norm_source_of(const Config& c) {
-    if (c.field_norm_uT) return "config";
-    if (c.location) return "model";
+}  // namespace
+
+const char* field_norm_source_name(FieldNormSource source) {
+    switch (source) {
+        case FieldNormSource::given: return "config";
+        case FieldNormSource::model: return "model";
+        case FieldNormSource::estimated: return "estimated";
+    }
     return "estimated";
 }
-
-}  // namespace
 
 void check_sensor_name(const std::string& name, const char* method) {
     if (name.empty()) throw sdbus::Error(error::kInvalidArgument, std::string(method) + ": an empty sensor name");
@@ -93,7 +96,7 @@ ChangeTracker::Snapshot ManagerObject::properties(const ManagerView& m, const Co
                  auto l = location_of(config);
                  return fp(magcal::Vec3(std::get<0>(l), std::get<1>(l), std::get<2>(l)));
              }()},
-            {"FieldNormSource", field_norm_source_of(config)},
+            {"FieldNormSource", field_norm_source_name(m.field_norm_source)},
             {"Declination", fp(m.declination_deg)},
             {"FieldWarning", m.field_warning},
             {"Inclination", fp(m.inclination_deg)},
@@ -247,7 +250,7 @@ double ManagerObject::FieldNorm() {
     return guarded("FieldNorm", [&] { return ctx_.manager_view().field_norm_uT; });
 }
 std::string ManagerObject::FieldNormSource() {
-    return guarded("FieldNormSource", [&] { return field_norm_source_of(ctx_.service().config()); });
+    return guarded("FieldNormSource", [&] { return std::string(field_norm_source_name(ctx_.manager_view().field_norm_source)); });
 }
 double ManagerObject::Declination() {
     return guarded("Declination", [&] { return ctx_.manager_view().declination_deg; });

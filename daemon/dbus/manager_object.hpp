@@ -74,6 +74,10 @@ private:
         batch_;   // reused between signals
 };
 
+// FieldNormSource on D-Bus: "config" ([field] norm_uT), "model" (the magnetic model at [location]) or
+// "estimated" (no Hm known: each fit estimates it).
+const char* field_norm_source_name(FieldNormSource source);
+
 // Checks a list of sensor names from a caller: no empty names, no duplicates (InvalidArgument).
 // A sensor name from a call: not empty, at most limits::kSensorNameBytes (InvalidArgument).
 void check_sensor_name(const std::string& name, const char* method);

@@ -81,7 +81,9 @@ int run_status(bool json) {
     if (std::isfinite(loc[0]))
         std::printf("location: %.5f°, %.5f°, %.0f m\n", loc[0], loc[1], loc[2]);
     else
-        std::printf("location: not configured (field norm from config)\n");
+        std::printf("location: not configured (%s)\n", get_string(m, "FieldNormSource") == "config"
+                                                             ? "field norm from config"
+                                                             : "no field norm: each fit estimates it");
     std::printf("field:    %s µT (%s), declination %s°, inclination %s°\n", num(get_double(m, "FieldNorm")).c_str(),
                 get_string(m, "FieldNormSource").c_str(), num(get_double(m, "Declination")).c_str(),
                 num(get_double(m, "Inclination")).c_str());

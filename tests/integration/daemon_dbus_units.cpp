@@ -143,6 +143,18 @@ TEST(EmittingProperties, AForgottenPropertyStopsTheTracker) {
     EXPECT_NE(ChangeTracker::mismatch(snapshot, xml::kSensorEmitting).find("do not emit: Name"), std::string::npos);
 }
 
+// The documented FieldNormSource names: "config" for a norm given in the configuration.
+TEST(FieldNormSourceName, TheDocumentedNames) {
+    EXPECT_STREQ(field_norm_source_name(FieldNormSource::given), "config");
+    EXPECT_STREQ(field_norm_source_name(FieldNormSource::model), "model");
+    EXPECT_STREQ(field_norm_source_name(FieldNormSource::estimated), "estimated");
+    ManagerView m;
+    m.field_norm_source = FieldNormSource::model;
+    const auto snapshot = ManagerObject::properties(m, Config{}, "none", 0);
+    for (const auto& [name, value] : snapshot)
+        if (std::string_view(name) == "FieldNormSource") EXPECT_EQ(value, "model");
+}
+
 TEST(ErrorNames, EveryServiceCodeMapsToItsDbusName) {
     EXPECT_STREQ(error_name_for("unknown_sensor"), "org.magcald.Error.UnknownSensor");
     EXPECT_STREQ(error_name_for("already_running"), "org.magcald.Error.AlreadyRunning");
