@@ -30,7 +30,7 @@ namespace magcald {
 void copy_report(const magcal::CalibrationReport& rep, SweepResult& out) {
     out.fitted = rep.fitted;
     out.method = std::string(magcal::to_string(rep.method));
-    out.verdict = std::string(magcal::to_string(rep.verdict));
+    out.verdict = rep.verdict;
     for (const magcal::Reason& reason : rep.reasons) {
         out.reasons.push_back(reason.code);
         out.explanations.push_back(reason.sentence);
@@ -399,7 +399,7 @@ private:
     void run_alignment() {
         std::vector<std::size_t> usable;
         for (std::size_t i = 0; i < results_.size(); ++i)
-            if (results_[i].fitted && results_[i].verdict != "rejected") usable.push_back(i);
+            if (results_[i].fitted && results_[i].verdict != magcal::Verdict::rejected) usable.push_back(i);
         if (usable.size() < 2 || epochs_.size() < 10) return;
         std::vector<std::vector<magcal::Vec3>> samples;
         std::vector<std::vector<char>> valid;

@@ -64,7 +64,7 @@ struct SweepResult {
     bool fitted = false;                 // false: no fit possible (the reasons say why)
     magcal::Calibration calibration;
     std::string method;                  // "als" | "sphere"
-    std::string verdict = "rejected";    // good | poor | rejected
+    magcal::Verdict verdict = magcal::Verdict::rejected;
     std::vector<std::string> reasons;    // machine-readable codes
     std::vector<std::string> explanations;   // one human sentence per reason
     int samples = 0, used_samples = 0;

@@ -341,10 +341,10 @@ public:
                 return Status::fail(errc::not_running, fmt::format("the result of {} from the last sweep is already accepted and in force; "
                                                                    "a result is accepted once (nothing was changed)", n));
             const SweepResult& r = session_->results()[*idx];
-            if (!r.fitted || r.verdict == "rejected")
+            if (!r.fitted || r.verdict == magcal::Verdict::rejected)
                 return Status::fail(errc::not_allowed, fmt::format("the result of {} is rejected ({}); it cannot be accepted: recalibrate",
                                                                    n, fmt::join(r.reasons, ", ")));
-            if (r.verdict == "poor" && !force)
+            if (r.verdict == magcal::Verdict::poor && !force)
                 return Status::fail(errc::not_allowed, fmt::format("the result of {} is poor ({}); accept it with force, or recalibrate",
                                                                    n, fmt::join(r.reasons, ", ")));
             // The result belongs to the chip, bus position and gain it was measured with.
@@ -358,7 +358,7 @@ public:
         std::vector<std::pair<std::string, CalibrationRecord>> records;
         for (const SweepResult* r : results) {
             const Sensor& s = *find(r->name);
-            records.emplace_back(s.config.name, make_record(s, *r, force && r->verdict == "poor"));
+            records.emplace_back(s.config.name, make_record(s, *r, force && r->verdict == magcal::Verdict::poor));
         }
         if (Status st = store_->save_all(records); !st) {
             std::vector<std::string> list;
@@ -374,7 +374,8 @@ public:
             s.storage_problem.clear();
             accepted_.insert(s.config.name);
             changed_.insert(s.config.name);
-            spdlog::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name, r->verdict,
+            spdlog::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name,
+                         magcal::to_string(r->verdict),
                          r->sigma_uT, r->calibration.bias_uT.x(), r->calibration.bias_uT.y(), r->calibration.bias_uT.z());
         }
         session_->mark_accepted();
@@ -465,7 +466,7 @@ public:
                                   : "given";
         p.field_norm_uT = cal.field_norm_uT;
         p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
-        p.verdict = std::string(magcal::to_string(judged.verdict));
+        p.verdict = judged.verdict;
         for (const magcal::Reason& r : judged.reasons)
             if (r.severity != magcal::Severity::info) p.reasons.push_back(r.code);
         p.sigma_uT = cal.sigma_uT;
@@ -484,7 +485,7 @@ public:
         rebuild_estimator();
         spdlog::info("calibration of {} imported{} ({}, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", name,
                      source.empty() ? "" : " from \"" + p.import_source + "\"",
-                     p.verdict, cal.bias_uT.x(), cal.bias_uT.y(), cal.bias_uT.z());
+                     magcal::to_string(p.verdict), cal.bias_uT.x(), cal.bias_uT.y(), cal.bias_uT.z());
         return {};
     }
 
@@ -1083,12 +1084,13 @@ private:
             spdlog::warn("calibration sweep failed: {}", session_->failure_reason());
         } else {
             for (const SweepResult& r : session_->results())
-                spdlog::info("sweep result {}: {} ({}) σ̂ = {:.3f} µT, {} samples, coverage {:.0f}%", r.name, r.verdict,
+                spdlog::info("sweep result {}: {} ({}) σ̂ = {:.3f} µT, {} samples, coverage {:.0f}%", r.name,
+                             magcal::to_string(r.verdict),
                              fmt::join(r.reasons, ", "), r.sigma_uT, r.used_samples, 100 * r.coverage);
             if (config_.calibration.auto_accept) {
                 std::vector<std::string> good;
                 for (const SweepResult& r : session_->results())
-                    if (r.fitted && r.verdict == "good") good.push_back(r.name);
+                    if (r.fitted && r.verdict == magcal::Verdict::good) good.push_back(r.name);
                 if (!good.empty())
                     if (Status st = accept_calibration(good, false); !st) spdlog::error("auto-accept: {}", st.error().message);
             }

@@ -32,6 +32,7 @@
 #include "config.hpp"
 #include "sensor_counters.hpp"
 #include "store.hpp"
+#include "fit/calibrator.hpp"
 #include "model/calibration.hpp"
 
 namespace magcald {
@@ -92,7 +93,7 @@ struct SensorView {
     magcal::Mat3 correction = magcal::Mat3::Identity();  // A⁻¹ in force, row-major when flattened
     double sigma_uT = 0.0;                      // of the calibration in force; NaN when uncalibrated
     double coverage = 0.0;                      // live during a sweep, else of the calibration in force
-    std::string verdict;                        // of the last sweep result / calibration: good|poor|rejected|""
+    std::optional<magcal::Verdict> verdict;     // of the last sweep result / calibration; none: neither
     std::vector<std::string> reasons;
     std::vector<std::string> missing_regions;   // during a sweep
     double calibration_age_s = 0.0;             // NaN when uncalibrated
@@ -164,7 +165,7 @@ struct ProcessResult {
 // The per-sensor result of the last sweep, for magcalctl's result table.
 struct SweepReport {
     std::string name;
-    std::string verdict;
+    magcal::Verdict verdict = magcal::Verdict::rejected;
     std::vector<std::string> reasons, explanations;
     magcal::Vec3 bias_uT = magcal::Vec3::Zero();
     magcal::Mat3 correction = magcal::Mat3::Identity();

@@ -51,7 +51,7 @@ json record_json(const CalibrationRecord& r) {
         {"declination_deg", p.declination_deg},
         {"samples", p.samples},
         {"used_samples", p.used_samples},
-        {"verdict", p.verdict},
+        {"verdict", std::string(magcal::to_string(p.verdict))},
         {"reasons", p.reasons},
         {"sigma_uT", p.sigma_uT},
         {"residual_rms_uT", p.residual_rms_uT},
@@ -221,8 +221,11 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     p.declination_deg = num(pj, "declination_deg", pw);
     p.samples = static_cast<int>(integer(pj, "samples", pw));
     p.used_samples = static_cast<int>(integer(pj, "used_samples", pw));
-    p.verdict = str(pj, "verdict", pw);
-    if (p.verdict != "good" && p.verdict != "poor" && p.verdict != "rejected") throw Bad{pw + ".verdict is not good, poor or rejected"};
+    const std::string verdict = str(pj, "verdict", pw);
+    if (verdict == "good") p.verdict = magcal::Verdict::good;
+    else if (verdict == "poor") p.verdict = magcal::Verdict::poor;
+    else if (verdict == "rejected") p.verdict = magcal::Verdict::rejected;
+    else throw Bad{pw + ".verdict is not good, poor or rejected"};
     const json& reasons = member(pj, "reasons", pw);
     if (!reasons.is_array()) throw Bad{pw + ".reasons is not an array"};
     for (const json& s : reasons) {

@@ -16,6 +16,7 @@
 
 #include "common/result.hpp"
 #include "common/types.hpp"
+#include "fit/calibrator.hpp"
 #include "model/calibration.hpp"
 
 namespace magcald {
@@ -46,7 +47,7 @@ struct Provenance {
     double declination_deg = 0.0;
     int samples = 0;                 // kept by the sweep
     int used_samples = 0;            // after outlier removal
-    std::string verdict;             // good | poor | rejected
+    magcal::Verdict verdict = magcal::Verdict::good;   // "good" | "poor" | "rejected" in the file
     std::vector<std::string> reasons;
     double sigma_uT = 0.0;
     double residual_rms_uT = 0.0;

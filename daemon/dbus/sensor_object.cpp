@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "handler_guard.hpp"
 #include "names.hpp"
@@ -21,6 +22,8 @@ std::vector<double> flat(const magcal::Mat3& m) {
     return out;
 }
 double nan_unless_calibrated(const SensorView& v, double x) { return v.calibrated ? x : kNaN; }
+// Verdict on D-Bus: "good", "poor", "rejected", or "" when there is none.
+std::string verdict_name(const std::optional<magcal::Verdict>& v) { return v ? std::string(magcal::to_string(*v)) : std::string(); }
 
 }  // namespace
 
@@ -52,7 +55,7 @@ std::string deviation_fp(const std::vector<std::pair<double, double>>& c, const 
 ChangeTracker::Snapshot SensorObject::snapshot() { return properties(view(), ctx_.sweep_report(name_)); }
 
 ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const SweepReport* r) {
-    std::string pending = r ? (r->verdict + fp(r->bias_uT) + fp(r->accepted) + fp(r->sigma_uT)) : "";
+    std::string pending = r ? (verdict_name(r->verdict) + fp(r->bias_uT) + fp(r->accepted) + fp(r->sigma_uT)) : "";
     return {{"State", to_string(v.state)},
             {"FaultReason", v.fault},
             {"Device", v.location},
@@ -65,7 +68,7 @@ ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const Swee
             {"Sigma", fp(nan_unless_calibrated(v, v.sigma_uT))},
             {"Coverage", fp(v.coverage)},
             {"MissingDirections", fp(v.missing_regions)},
-            {"Verdict", v.verdict},
+            {"Verdict", verdict_name(v.verdict)},
             {"Reasons", fp(v.reasons)},
             {"CalibrationAge", fp(v.calibrated ? std::floor(v.calibration_age_s / 60.0) : kNaN)},   // minute steps
             {"AlignmentAngle", fp(v.alignment_deg)},
@@ -174,7 +177,7 @@ std::vector<std::string> SensorObject::MissingDirections() {
     return guarded("MissingDirections", [&] { return view().missing_regions; });
 }
 std::string SensorObject::Verdict() {
-    return guarded("Verdict", [&] { return view().verdict; });
+    return guarded("Verdict", [&] { return verdict_name(view().verdict); });
 }
 std::vector<std::string> SensorObject::Reasons() {
     return guarded("Reasons", [&] { return view().reasons; });
@@ -190,7 +193,7 @@ std::map<std::string, sdbus::Variant> SensorObject::PendingResult() {
         std::map<std::string, sdbus::Variant> out;
         const SweepReport* r = ctx_.sweep_report(name_);
         if (!r) return out;
-        out["verdict"] = sdbus::Variant(r->verdict);
+        out["verdict"] = sdbus::Variant(verdict_name(r->verdict));
         out["reasons"] = sdbus::Variant(r->reasons);
         out["explanations"] = sdbus::Variant(r->explanations);
         out["bias_uT"] = sdbus::Variant(flat(r->bias_uT));

@@ -82,7 +82,7 @@ TEST(CalibrationModes, LevelEndsAfterAFullTurnWithHeadingsWithinHalfADegree) {
     EXPECT_LT(fed, 3600u);
     const SweepResult& r = s.results()[0];
     EXPECT_EQ(r.mode, "level");
-    EXPECT_NE(r.verdict, "rejected") << ::testing::PrintToString(r.reasons);
+    EXPECT_NE(r.verdict, magcal::Verdict::rejected) << ::testing::PrintToString(r.reasons);
     for (const char* p : {"bx", "by", "bz", "a_xx", "a_xy", "a_yy"}) EXPECT_TRUE(has(r.determined, p)) << p;
     ASSERT_TRUE(r.deviation.has_value());
     EXPECT_GT(r.deviation->max_before_deg, 10.0);   // the raw compass is far off
@@ -138,7 +138,7 @@ TEST(CalibrationModes, TumblingSweepInLevelModeIsRefusedWithTiltUnknown) {
     feed(s, samples);
     ASSERT_NE(s.state(), SweepState::collecting);
     ASSERT_EQ(s.results().size(), 1u);
-    EXPECT_EQ(s.results()[0].verdict, "rejected");
+    EXPECT_EQ(s.results()[0].verdict, magcal::Verdict::rejected);
     EXPECT_TRUE(has(s.results()[0].reasons, "tilt_unknown")) << ::testing::PrintToString(s.results()[0].reasons);
 }
 
@@ -191,7 +191,7 @@ TEST(CalibrationModes, StoredModeDeterminedAndDeviationSurviveTheFile) {
     f.sensor = "s00";
     CalibrationRecord rec;
     rec.calibration.field_norm_uT = 50;
-    rec.provenance.verdict = "good";
+    rec.provenance.verdict = magcal::Verdict::good;
     rec.provenance.mode = "level";
     rec.provenance.determined = {"bx", "by", "a_xx"};
     rec.provenance.deviation.before = {{0, 1.5}, {15, -2.25}};

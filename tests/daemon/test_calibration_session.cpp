@@ -67,7 +67,7 @@ TEST(CalibrationSession, FullSweepEndsByItselfAndMatchesTheTruth) {
     ASSERT_EQ(s.results().size(), 1u);
     const SweepResult& r = s.results()[0];
     EXPECT_TRUE(r.fitted);
-    EXPECT_EQ(r.verdict, "good") << ::testing::PrintToString(r.reasons);
+    EXPECT_EQ(r.verdict, magcal::Verdict::good) << ::testing::PrintToString(r.reasons);
     EXPECT_GE(r.samples, 300);
     EXPECT_GE(r.coverage, 0.8);
     // Known answer (paper Table 3 truth): b within 0.3 µT, correction within 0.5% (Frobenius).
@@ -112,7 +112,7 @@ TEST(CalibrationSession, MemoryIsBoundedByMaxSamples) {
     s.finish();
     ASSERT_EQ(s.state(), SweepState::fitted);
     EXPECT_TRUE(s.results()[0].fitted);   // a sweep's own threshold is not the fit's: 800 samples fit fine
-    EXPECT_EQ(s.results()[0].verdict, "good") << ::testing::PrintToString(s.results()[0].reasons);
+    EXPECT_EQ(s.results()[0].verdict, magcal::Verdict::good) << ::testing::PrintToString(s.results()[0].reasons);
 }
 
 TEST(CalibrationSession, LevelTurnsTimeOutWithAReason) {
@@ -128,7 +128,7 @@ TEST(CalibrationSession, LevelTurnsTimeOutWithAReason) {
     EXPECT_NE(why.find("missing:"), std::string::npos) << why;
     EXPECT_LT(s.progress(), 1.0);
     ASSERT_EQ(s.results().size(), 1u);   // the result of what was collected is still shown
-    EXPECT_NE(s.results()[0].verdict, "good");
+    EXPECT_NE(s.results()[0].verdict, magcal::Verdict::good);
 }
 
 TEST(CalibrationSession, CancelStopsCollecting) {
@@ -199,7 +199,7 @@ TEST(CalibrationSession, StateChangeDuringTheSweepIsNamedInTheMessage) {
     feed(s, 0, samples);
     ASSERT_EQ(s.state(), SweepState::fitted) << s.failure_reason();
     const SweepResult& r = s.results()[0];
-    EXPECT_EQ(r.verdict, "poor") << ::testing::PrintToString(r.reasons);
+    EXPECT_EQ(r.verdict, magcal::Verdict::poor) << ::testing::PrintToString(r.reasons);
     EXPECT_NE(std::find(r.reasons.begin(), r.reasons.end(), "state_change"), r.reasons.end()) << ::testing::PrintToString(r.reasons);
     ASSERT_EQ(r.state_changes_s.size(), 1u);
     EXPECT_NEAR(r.state_changes_s[0], 40.0, 1.0);
@@ -227,6 +227,6 @@ TEST(CalibrationSession, BiasThatSaturatesTheChipIsRejected) {
         const auto& reasons = s.results()[0].reasons;
         const bool bias = std::find(reasons.begin(), reasons.end(), "implausible_bias") != reasons.end();
         EXPECT_EQ(bias, gain == 1) << gain << ::testing::PrintToString(reasons);
-        EXPECT_EQ(s.results()[0].verdict == "rejected", gain == 1) << gain;
+        EXPECT_EQ(s.results()[0].verdict == magcal::Verdict::rejected, gain == 1) << gain;
     }
 }

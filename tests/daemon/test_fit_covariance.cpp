@@ -106,7 +106,7 @@ TEST(FitCovariance, TheCalibrationFileStoresItExactly) {
     rec.calibration.field_norm_uT = 55.0;
     rec.calibration.sigma_uT = 0.39;
     rec.provenance.time_utc = "2026-12-12T12:00:00Z";
-    rec.provenance.verdict = "good";
+    rec.provenance.verdict = magcal::Verdict::good;
     FitCovariance c = FitCovariance::Identity() * 1e-4;
     c(0, 7) = c(7, 0) = 1.0 / 3.0;
     rec.covariance = c;
@@ -156,7 +156,7 @@ double accuracy_with(const std::optional<FitCovariance>& covariance) {
         p.field_norm_source = "given";
         p.field_norm_uT = *c.field_norm_uT;
         p.samples = p.used_samples = 700;
-        p.verdict = "good";
+        p.verdict = magcal::Verdict::good;
         p.sigma_uT = 0.39;
         p.sensor = {rig->sensors[i].name, "/dev/i2c-1", "hmc5843", 0x70, static_cast<int>(i), 0x1e, 1};
         rec.covariance = covariance;

@@ -41,7 +41,7 @@ CalibrationRecord record(int k, const std::string& sensor) {
     p.field_norm_uT = 56.3;
     p.samples = 1000 + k;
     p.used_samples = 990;
-    p.verdict = "good";
+    p.verdict = magcal::Verdict::good;
     p.reasons = {"none_really_but_a_long_reason_to_make_the_file_bigger_" + std::to_string(k)};
     p.software_version = "0.1.0";
     p.sensor = {sensor, "/dev/i2c-1", "hmc5843", 0x70, 0, 0x1e, 1};

@@ -38,7 +38,7 @@ CalibrationRecord record(int k, const std::string& sensor) {
     p.time_unix_s = 1796990400 + k;
     p.field_norm_source = "given";
     p.field_norm_uT = 56.3;
-    p.verdict = "good";
+    p.verdict = magcal::Verdict::good;
     p.software_version = "0.1.0";
     p.sensor = {sensor, "/dev/i2c-1", "hmc5843", 0x70, 0, 0x1e, 1};
     return r;

@@ -143,7 +143,7 @@ TEST(Service, SweepCalibratesAcceptsStoresAndSurvivesARestart) {
             std::string reasons;
             for (auto& x : r.reasons) reasons += x + " ";
             std::printf("%s: %s (%s), %d samples, |Δb| = %.3f µT, correction error %.3f%%, alignment %.2f°\n", r.name.c_str(),
-                        r.verdict.c_str(), reasons.c_str(), r.used_samples, (r.bias_uT - truth.b_uT).norm(),
+                        magcal::to_string(r.verdict).data(), reasons.c_str(), r.used_samples, (r.bias_uT - truth.b_uT).norm(),
                         100 * (r.correction - c).norm() / c.norm(), r.alignment_deg);
         }
         EXPECT_EQ(s.sensor("s00")->state, SensorState::uncalibrated);   // not in force before acceptance
@@ -200,8 +200,8 @@ TEST(Service, LevelTurnsGiveAResultThatCannotBeAccepted) {
     ASSERT_EQ(s.manager().calibration_state, "fitted") << s.manager().calibration_failure;
     auto rep = s.sweep_report();
     ASSERT_EQ(rep.size(), 1u);
-    EXPECT_NE(rep[0].verdict, "good");
-    auto st = s.accept_calibration({}, rep[0].verdict == "poor" ? false : true);
+    EXPECT_NE(rep[0].verdict, magcal::Verdict::good);
+    auto st = s.accept_calibration({}, rep[0].verdict == magcal::Verdict::poor ? false : true);
     ASSERT_FALSE(st);
     EXPECT_EQ(st.error().code, "not_allowed");
     EXPECT_FALSE(s.sensor("s00")->calibrated);   // the previous state (uncalibrated) stays in force
@@ -324,7 +324,7 @@ TEST(Service, StoredCalibrationOfAnotherBusPositionIsNotUsed) {
     Store store(d / "state");
     CalibrationRecord rec;
     rec.calibration.field_norm_uT = 56;
-    rec.provenance.verdict = "good";
+    rec.provenance.verdict = magcal::Verdict::good;
     rec.provenance.sensor = {"s00", "/dev/i2c-1", "hmc5843", 0x70, 5, 0x1e, 1};   // config says channel 0
     ASSERT_TRUE(store.save("s00", rec));
     ServiceOptions o = options_for(*rig);

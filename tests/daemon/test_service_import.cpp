@@ -66,7 +66,7 @@ TEST(ServiceImport, AGoodCalibrationIsInForceStoredAndSurvivesARestart) {
         EXPECT_LT((v->bias_uT - cal.bias_uT).norm(), 1e-12);
         EXPECT_LT((v->correction - cal.correction).norm(), 1e-12);
         EXPECT_DOUBLE_EQ(v->sigma_uT, 0.39);
-        EXPECT_EQ(v->verdict, "good");
+        EXPECT_EQ(v->verdict, magcal::Verdict::good);
         EXPECT_FALSE(s.sensor("s00")->calibrated);
         // A second import pushes the first into the history (rollback brings it back).
         magcal::Calibration cal2 = cal;
@@ -103,7 +103,7 @@ TEST(ServiceImport, ImportAndFitJudgeWithTheSameLimits) {
     auto verdict_of = [&](const magcal::Calibration& c) -> std::string {
         const magcal::Status st = s.import_calibration("s00", c, "", true);
         if (!st) return st.error().code;
-        return s.sensor("s00")->verdict;
+        return std::string(magcal::to_string(s.sensor("s00")->verdict.value()));
     };
     magcal::Calibration near = plausible();
     near.field_norm_uT = (1 + 0.9 * limits.field_norm_tolerance) * kHm;
@@ -184,7 +184,7 @@ TEST(ServiceImport, TheAcceptRulesApply) {
     EXPECT_NE(st.error().message.find("field_norm_mismatch"), std::string::npos);
     EXPECT_FALSE(s.sensor("s00")->calibrated);
     EXPECT_EQ(code(s.import_calibration("s00", other_place, "", true)), "ok");
-    EXPECT_EQ(s.sensor("s00")->verdict, "poor");
+    EXPECT_EQ(s.sensor("s00")->verdict, magcal::Verdict::poor);
     EXPECT_EQ(s.sensor("s00")->reasons, std::vector<std::string>{"field_norm_mismatch"});
 
     // No field norm given: the daemon's Hm is used.

@@ -65,7 +65,7 @@ TEST(ServiceModes, LevelRequestCalibratesStoresItsModeAndRefusesBadRequests) {
         EXPECT_TRUE(std::find(v->determined.begin(), v->determined.end(), "a_xy") != v->determined.end());
         EXPECT_TRUE(std::find(v->determined.begin(), v->determined.end(), "bz") == v->determined.end());
         EXPECT_FALSE(v->deviation.before.empty());
-        EXPECT_NE(v->verdict, "rejected") << ::testing::PrintToString(v->reasons);
+        EXPECT_NE(v->verdict, magcal::Verdict::rejected) << ::testing::PrintToString(v->reasons);
         ASSERT_TRUE(s.accept_calibration({}, true));
         s.stop();
     }

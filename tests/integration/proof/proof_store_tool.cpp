@@ -55,7 +55,7 @@ CalibrationRecord record(const SensorConfig& c, int k) {
     p.declination_deg = 13.3;
     p.samples = 1000;
     p.used_samples = 990;
-    p.verdict = "good";
+    p.verdict = magcal::Verdict::good;
     p.sigma_uT = 0.39;
     p.residual_rms_uT = 0.4;
     p.coverage = 0.9;
