@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <span>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -18,9 +19,9 @@
 
 #include "acquisition.hpp"
 #include "calibration_session.hpp"
+#include "cycle_assembly.hpp"
 #include "fit/calibrator.hpp"
-#include "geo/decimal_year.hpp"
-#include "geo/magnetic_field.hpp"
+#include "field_reference.hpp"
 #include "heading/array_heading.hpp"
 #include "heading/heading.hpp"
 #include "limits.hpp"
@@ -43,15 +44,6 @@ std::int64_t Clock::monotonic_ns() const {
     return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 std::chrono::system_clock::time_point Clock::wall() const { return std::chrono::system_clock::now(); }
-
-const char* to_string(FieldNormSource s) {
-    switch (s) {
-        case FieldNormSource::given: return "given";
-        case FieldNormSource::model: return "model";
-        case FieldNormSource::estimated: return "estimated";
-    }
-    return "estimated";
-}
 
 const char* to_string(SensorState s) {
     switch (s) {
@@ -92,13 +84,6 @@ std::string iso_utc(std::chrono::system_clock::time_point t) {
     return buf;
 }
 
-double decimal_year_of(std::chrono::system_clock::time_point t) {
-    std::time_t tt = std::chrono::system_clock::to_time_t(t);
-    std::tm tm{};
-    gmtime_r(&tt, &tm);
-    return magcal::geo::decimal_year(tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday);
-}
-
 SensorIdentity identity_of(const SensorConfig& c) {
     SensorIdentity id;
     id.name = c.name;
@@ -133,16 +118,6 @@ std::string identity_mismatch(const SensorIdentity& stored, const SensorConfig& 
                            c.location() + " gain " + std::to_string(c.gain));
     return {};
 }
-
-struct Field {
-    double norm_uT = kNaN;
-    double declination_deg = kNaN;
-    double inclination_deg = kNaN;
-    double horizontal_uT = kNaN;
-    FieldNormSource source = FieldNormSource::estimated;
-    std::string warning;
-    bool valid = false;
-};
 
 }  // namespace
 
@@ -612,29 +587,13 @@ public:
     // ---- loop ----
     ProcessResult process() {
         ProcessResult out;
-        events_.clear();
-        queue_.drain(events_);
         const bool stream = !claims_.empty();
-        // One acquisition cycle = the events with one cycle stamp (the workers read a bus's sensors together).
-        std::size_t i = 0;
-        while (i < events_.size()) {
-            if (events_[i].kind == AcqEventKind::watermark) {
-                note_watermark(events_[i++]);
-                continue;
-            }
-            std::size_t j = i;
-            const std::int64_t t = events_[i].t_ns;
-            bool any_sample = false;
-            for (; j < events_.size() && (events_[j].t_ns == t || events_[j].kind == AcqEventKind::watermark); ++j) {
-                if (events_[j].kind == AcqEventKind::watermark) note_watermark(events_[j]);
-                else any_sample |= handle(events_[j], out);
-            }
-            if (any_sample) {
+        cycles_.drain(
+            queue_, [&](const AcqEvent& e) { return handle(e); },
+            [&](std::int64_t t, std::span<const AcqEvent> cycle) {
                 estimate_heading();
-                if (stream) out.batches.push_back(make_batch(t, i, j));
-            }
-            i = j;
-        }
+                if (stream) out.batches.push_back(make_batch(t, cycle));
+            });
         if (session_) {
             const SweepState before = session_->state();
             if (session_->tick(options_.clock->monotonic_ns())) on_sweep_end(before, out);
@@ -656,7 +615,7 @@ public:
                 changed_.insert(s.config.name);
             }
         }
-        out.complete_before_ns = complete_before();
+        out.complete_before_ns = cycles_.complete_before(acquisition_.get());
         out.changed_sensors.insert(changed_.begin(), changed_.end());
         changed_.clear();
         out.manager_changed = manager_changed_ || out.manager_changed;
@@ -876,36 +835,7 @@ private:
         return SensorState::ok;
     }
 
-    void resolve_field() {
-        field_ = Field{};
-        if (config_.location) {
-            std::string dir = options_.magnetic_model_dir ? options_.magnetic_model_dir->string() : config_.magnetic_model.path;
-            auto model = magcal::geo::GeomagneticModel::load(config_.magnetic_model.name, dir);
-            if (!model) {
-                field_.warning = fmt::format("magnetic model {} could not be loaded: {}", config_.magnetic_model.name, model.error().message);
-                spdlog::error("{}", field_.warning);
-            } else {
-                const LocationConfig& l = *config_.location;
-                auto f = model->field(l.lat_deg, l.lon_deg, l.alt_m, decimal_year_of(options_.clock->wall()));
-                if (!f) {
-                    field_.warning = f.error().message;
-                } else {
-                    field_.norm_uT = f->total_uT();
-                    field_.declination_deg = f->declination_deg;
-                    field_.inclination_deg = f->inclination_deg;
-                    field_.horizontal_uT = f->horizontal_nT * 1e-3;
-                    field_.valid = f->valid;
-                    field_.warning = f->warning;
-                    field_.source = FieldNormSource::model;
-                    if (!f->valid) spdlog::warn("geomagnetic model: {}", f->warning);
-                }
-            }
-        }
-        if (config_.field_norm_uT) {
-            field_.norm_uT = *config_.field_norm_uT;
-            field_.source = FieldNormSource::given;
-        }
-    }
+    void resolve_field() { field_ = magcald::resolve_field(config_, options_.magnetic_model_dir, options_.clock->wall()); }
 
     void rebuild_estimator() {
         std::vector<magcal::ArraySensor> list;
@@ -922,40 +852,12 @@ private:
             a.alignment = s.alignment();
             list.push_back(a);
         }
-        magcal::FieldReference ref;
-        ref.total_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
-        ref.horizontal_uT = std::isfinite(field_.horizontal_uT) ? field_.horizontal_uT : 0.0;
-        ref.inclination_deg = std::isfinite(field_.inclination_deg) ? field_.inclination_deg : 0.0;
-        ref.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
-        ref.valid = field_.valid;
-        estimator_ = std::make_unique<magcal::ArrayHeadingEstimator>(std::move(list), ref);
+        estimator_ = std::make_unique<magcal::ArrayHeadingEstimator>(std::move(list), field_.for_heading());
         readings_.assign(sensors_.size(), magcal::SensorReading{Vec3::Zero(), false});
     }
 
-    void note_watermark(const AcqEvent& e) {
-        for (auto& [bus, t] : watermarks_)
-            if (bus == e.sensor_id) {
-                t = e.t_ns;
-                return;
-            }
-        watermarks_.emplace_back(e.sensor_id, e.t_ns);
-    }
-
-    // The earliest watermark of the running bus workers (a worker not heard from yet holds everything).
-    std::int64_t complete_before() {
-        if (!acquisition_) return std::numeric_limits<std::int64_t>::max();
-        acquisition_->bus_ids(live_buses_);
-        std::erase_if(watermarks_, [&](const auto& w) { return std::find(live_buses_.begin(), live_buses_.end(), w.first) == live_buses_.end(); });
-        std::int64_t before = std::numeric_limits<std::int64_t>::max();
-        for (std::uint32_t bus : live_buses_) {
-            auto w = std::find_if(watermarks_.begin(), watermarks_.end(), [&](const auto& x) { return x.first == bus; });
-            before = std::min(before, w == watermarks_.end() ? std::int64_t{0} : w->second);
-        }
-        return before;
-    }
-
     // Returns true for a usable sample.
-    bool handle(const AcqEvent& e, ProcessResult& out) {
+    bool handle(const AcqEvent& e) {
         Sensor* s = nullptr;
         std::size_t index = 0;
         for (std::size_t k = 0; k < sensors_.size(); ++k)
@@ -989,7 +891,6 @@ private:
         if (index < readings_.size()) readings_[index] = magcal::SensorReading{cal.apply(e.raw_uT), s->record.has_value()};
         if (session_ && session_->state() == SweepState::collecting)
             if (auto idx = session_->index_of(s->config.name)) session_->add(*idx, e.t_ns, e.raw_uT);
-        (void)out;
         return true;
     }
 
@@ -1016,11 +917,10 @@ private:
         }
     }
 
-    SampleBatch make_batch(std::int64_t t, std::size_t from, std::size_t to) const {
+    SampleBatch make_batch(std::int64_t t, std::span<const AcqEvent> cycle) const {
         SampleBatch b;
         b.t_ns = t;
-        for (std::size_t k = from; k < to; ++k) {
-            const AcqEvent& e = events_[k];
+        for (const AcqEvent& e : cycle) {
             if (e.kind != AcqEventKind::sample) continue;
             for (const Sensor& s : sensors_)
                 if (s.id == e.sensor_id) {
@@ -1099,19 +999,17 @@ private:
     }
 
     std::unique_ptr<Acquisition> acquisition_;
-    std::vector<std::pair<std::uint32_t, std::int64_t>> watermarks_;   // bus worker id -> its latest watermark
-    std::vector<std::uint32_t> live_buses_;                            // scratch of complete_before()
+    CycleAssembly cycles_;
     std::unique_ptr<CalibrationSession> session_;
     std::set<std::string> accepted_;
     std::map<std::string, SensorIdentity> swept_identity_;   // each swept sensor as configured when the sweep started
     std::map<std::string, int> claims_;
     std::optional<Vec3> gravity_;
-    Field field_;
+    EarthField field_;
     std::unique_ptr<magcal::ArrayHeadingEstimator> estimator_;
     std::vector<magcal::SensorReading> readings_;
     magcal::ArrayHeading heading_;
     std::int64_t last_heading_ns_ = 0;
-    std::vector<AcqEvent> events_;
     std::set<std::string> changed_;
     bool manager_changed_ = false;
     std::uint32_t next_id_ = 1;

@@ -30,6 +30,7 @@
 #include "common/result.hpp"
 #include "common/types.hpp"
 #include "config.hpp"
+#include "field_reference.hpp"
 #include "sensor_counters.hpp"
 #include "store.hpp"
 #include "fit/calibrator.hpp"
@@ -68,11 +69,6 @@ struct ServiceOptions {
     bool acquire = true;                        // false: no worker threads (command tests)
     std::string software_version;               // empty: the project version magcald_core was built with
 };
-
-// Where the field norm Hm in use comes from: [field] norm_uT, the magnetic model at [location], or nowhere
-// (each fit estimates it). D-Bus names the first "config" (dbus/org.magcald.Manager1.xml).
-enum class FieldNormSource { given, model, estimated };
-const char* to_string(FieldNormSource source);   // "given", "model", "estimated" (as provenance stores it)
 
 enum class SensorState { ok, faulted, uncalibrated, calibrating, disabled };
 const char* to_string(SensorState state);      // "ok", "faulted", "uncalibrated", "calibrating", "disabled"
