@@ -22,8 +22,7 @@
 #include "cycle_assembly.hpp"
 #include "fit/calibrator.hpp"
 #include "field_reference.hpp"
-#include "heading/array_heading.hpp"
-#include "heading/heading.hpp"
+#include "heading_pipeline.hpp"
 #include "limits.hpp"
 #include "sample_queue.hpp"
 #include "store.hpp"
@@ -717,12 +716,10 @@ public:
         m.declination_deg = field_.declination_deg;
         m.inclination_deg = field_.inclination_deg;
         m.field_warning = field_.warning;
-        const bool fresh = last_heading_ns_ > 0 && options_.clock->monotonic_ns() - last_heading_ns_ < 1'000'000'000;
-        m.heading_deg = fresh && heading_.valid ? heading_.magnetic_deg : kNaN;
-        m.true_heading_deg = fresh && heading_.valid && std::isfinite(field_.declination_deg)
-                                 ? magcal::true_heading(heading_.magnetic_deg, field_.declination_deg)
-                                 : kNaN;
-        m.heading_accuracy_deg = fresh && heading_.valid ? heading_.sigma_deg : kNaN;
+        const HeadingNow h = headings_.now(field_.declination_deg, options_.clock->monotonic_ns());
+        m.heading_deg = h.magnetic_deg;
+        m.true_heading_deg = h.true_deg;
+        m.heading_accuracy_deg = h.accuracy_deg;
         m.gravity_platform = gravity_;
         for (const Sensor& s : sensors_) m.sensors.push_back(s.config.name);
         m.dropped_events = queue_.dropped();
@@ -852,8 +849,7 @@ private:
             a.alignment = s.alignment();
             list.push_back(a);
         }
-        estimator_ = std::make_unique<magcal::ArrayHeadingEstimator>(std::move(list), field_.for_heading());
-        readings_.assign(sensors_.size(), magcal::SensorReading{Vec3::Zero(), false});
+        headings_.rebuild(std::move(list), field_.for_heading());
     }
 
     // Returns true for a usable sample.
@@ -888,7 +884,7 @@ private:
         s->last_ns = e.read_ns;
         const magcal::Calibration cal = s->record ? s->record->calibration : magcal::Calibration::identity();
         s->field_platform = s->to_platform() * cal.apply(e.raw_uT);
-        if (index < readings_.size()) readings_[index] = magcal::SensorReading{cal.apply(e.raw_uT), s->record.has_value()};
+        headings_.set_reading(index, cal.apply(e.raw_uT), s->record.has_value());
         if (session_ && session_->state() == SweepState::collecting)
             if (auto idx = session_->index_of(s->config.name)) session_->add(*idx, e.t_ns, e.raw_uT);
         return true;
@@ -897,16 +893,15 @@ private:
     void estimate_heading() {
         const std::int64_t now = options_.clock->monotonic_ns();
         // Readings older than their staleness limit do not vote.
-        for (std::size_t k = 0; k < sensors_.size() && k < readings_.size(); ++k) {
+        for (std::size_t k = 0; k < sensors_.size() && k < headings_.size(); ++k) {
             const Sensor& s = sensors_[k];
-            if (s.faulted || !s.record || now - s.last_ns > stale_after_ns(s)) readings_[k].healthy = false;
+            if (s.faulted || !s.record || now - s.last_ns > stale_after_ns(s)) headings_.exclude(k);
         }
-        const Vec3* g = gravity_ ? &*gravity_ : nullptr;
-        estimator_->estimate(readings_, g, heading_);
-        last_heading_ns_ = now;
-        for (std::size_t k = 0; k < sensors_.size() && k < heading_.sensors.size(); ++k) {
+        headings_.estimate(gravity_, now);
+        const magcal::ArrayHeading& heading = headings_.result();
+        for (std::size_t k = 0; k < sensors_.size() && k < heading.sensors.size(); ++k) {
             Sensor& s = sensors_[k];
-            const magcal::SensorHeadingResult& r = heading_.sensors[k];
+            const magcal::SensorHeadingResult& r = heading.sensors[k];
             if (!s.record) {
                 s.heading_deg = kNaN;
                 s.disturbed = false;
@@ -928,7 +923,7 @@ private:
                     break;
                 }
         }
-        b.array_heading_deg = heading_.valid ? heading_.magnetic_deg : kNaN;
+        b.array_heading_deg = headings_.array_heading_deg();
         return b;
     }
 
@@ -1006,10 +1001,7 @@ private:
     std::map<std::string, int> claims_;
     std::optional<Vec3> gravity_;
     EarthField field_;
-    std::unique_ptr<magcal::ArrayHeadingEstimator> estimator_;
-    std::vector<magcal::SensorReading> readings_;
-    magcal::ArrayHeading heading_;
-    std::int64_t last_heading_ns_ = 0;
+    HeadingPipeline headings_;
     std::set<std::string> changed_;
     bool manager_changed_ = false;
     std::uint32_t next_id_ = 1;
