@@ -18,6 +18,7 @@
 #include <spdlog/spdlog.h>
 
 #include "acquisition.hpp"
+#include "calibration_controller.hpp"
 #include "calibration_session.hpp"
 #include "cycle_assembly.hpp"
 #include "fit/calibrator.hpp"
@@ -81,29 +82,6 @@ std::string iso_utc(std::chrono::system_clock::time_point t) {
     char buf[32];
     std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
     return buf;
-}
-
-SensorIdentity identity_of(const SensorConfig& c) {
-    SensorIdentity id;
-    id.name = c.name;
-    id.device = c.device;
-    id.chip = c.chip;
-    id.mux_address = c.mux ? c.mux->address : -1;
-    id.mux_channel = c.mux ? c.mux->channel : -1;
-    id.address = c.address;
-    id.gain = c.gain;
-    return id;
-}
-
-bool same_identity(const SensorIdentity& a, const SensorIdentity& b) {
-    return a.device == b.device && a.mux_address == b.mux_address && a.mux_channel == b.mux_channel && a.address == b.address &&
-           a.chip == b.chip && a.gain == b.gain;
-}
-
-std::string describe(const SensorIdentity& id) {
-    std::string out = fmt::format("{} {}", id.chip, id.device);
-    if (id.mux_address >= 0) out += fmt::format(" mux {:#04x} ch {}", id.mux_address, id.mux_channel);
-    return out + fmt::format(" addr {:#04x} gain {}", id.address, id.gain);
 }
 
 // The stored calibration belongs to the chip at that bus position, with that gain.
@@ -180,10 +158,8 @@ public:
 
     // ---- commands ----
     Status start_calibration(const std::vector<std::string>& names, const CalibrationRequest& req = {}) {
-        if (Status st = check_request(req); !st) return st;
-        if (session_ && session_->state() == SweepState::collecting)
-            return Status::fail(errc::already_running, fmt::format("a calibration sweep is already running ({:.0f}% done); cancel it first",
-                                                                   100 * session_->progress()));
+        if (Status st = CalibrationController::check_request(req, field_); !st) return st;
+        if (Status st = calibration_.allow(CalibrationController::Command::start); !st) return st;
         std::vector<const Sensor*> chosen;
         if (names.empty()) {
             for (const Sensor& s : sensors_)
@@ -192,48 +168,27 @@ public:
         } else {
             for (const std::string& n : names) {
                 const Sensor* s = find(n);
-                if (!s) return unknown(n);
+                if (!s) return unknown_sensor(n);
                 if (!s->config.enabled)
                     return Status::fail(errc::not_allowed, fmt::format("sensor {} is disabled in {}; enable it to calibrate it", n, s->config.source));
                 if (std::find(chosen.begin(), chosen.end(), s) == chosen.end()) chosen.push_back(s);
             }
         }
         std::vector<SweepSensor> list;
+        std::map<std::string, SensorIdentity> identities;
         for (const Sensor* s : chosen) {
             // The configured mounting only: the sweep re-estimates the alignment on top of it from scratch
             // (the new calibration's symmetric root brings its own small rotation).
             list.push_back(sweep_sensor(*s));
             set_chip_limits(list.back(), s->config.chip, s->config.gain);
+            identities[s->config.name] = identity_of(s->config);
         }
-        SweepOptions opt;
-        opt.thresholds = config_.calibration;
-        apply_request(req, opt);
-        opt.field_norm_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
-        opt.field_norm_source = field_.source == FieldNormSource::model ? "model" : "given";
-        session_ = std::make_unique<CalibrationSession>(std::move(list), opt, options_.clock->monotonic_ns());
-        session_->set_gravity(gravity_);
-        accepted_.clear();
-        swept_identity_.clear();
-        for (const Sensor* s : chosen) swept_identity_[s->config.name] = identity_of(s->config);
-        std::vector<std::string> n;
-        for (const Sensor* s : chosen) n.push_back(s->config.name);
+        calibration_.start(std::move(list), CalibrationController::options_for(req, config_.calibration, field_), std::move(identities),
+                           req.heading_deg, gravity_, options_.clock->monotonic_ns());
+        const std::vector<std::string> n = calibration_.swept_sensors();
         spdlog::info("calibration sweep started for {} sensor(s): {}", n.size(), fmt::join(n, ", "));
         manager_changed_ = true;
         update_active();
-        return {};
-    }
-
-    // ---- modes level and heading ----
-    Status check_request(const CalibrationRequest& req) const {
-        if (req.mode != "sphere" && req.mode != "level" && req.mode != "heading")
-            return Status::fail(errc::invalid_argument, fmt::format("unknown calibration mode '{}' (sphere, level or heading)", req.mode));
-        if (req.heading_deg && (req.mode != "heading" || !std::isfinite(*req.heading_deg)))
-            return Status::fail(errc::invalid_argument, "heading_deg is a finite number of degrees and belongs to mode heading");
-        if (req.timeout_s && !(*req.timeout_s > 0))
-            return Status::fail(errc::invalid_argument, "timeout_s must be at least 1 second");
-        if (req.mode == "heading" && !(std::isfinite(field_.norm_uT) && std::isfinite(field_.inclination_deg)))
-            return Status::fail(errc::invalid_argument, "mode heading needs the model field: configure [location] so magcald knows "
-                                                        "the field's direction");
         return {};
     }
 
@@ -246,88 +201,37 @@ public:
         return out;
     }
 
-    void apply_request(const CalibrationRequest& req, SweepOptions& opt) {
-        opt.mode = req.mode;
-        if (req.timeout_s) opt.thresholds.timeout_s = *req.timeout_s;
-        opt.inclination_deg = field_.inclination_deg;
-        opt.declination_deg = field_.declination_deg;
-        pending_heading_ = req.heading_deg;
-    }
-
     Status next_heading(double heading_deg) {
-        if (!session_ || session_->state() != SweepState::collecting)
-            return Status::fail(errc::not_running, "no calibration is collecting; start one in mode heading first");
-        Status st = session_->next_heading(heading_deg);
+        Status st = calibration_.next_heading(heading_deg);
         if (st) manager_changed_ = true;
         return st;
     }
 
-    // AcceptCalibration ends a collecting heading calibration: the start option's heading (when NextHeading
-    // has not recorded a hold yet) is recorded first, then the holds are fitted.
-    Status finish_heading_mode() {
-        if (pending_heading_ && session_->headings_done().empty())
-            if (Status st = session_->next_heading(*pending_heading_); !st) return st;
-        if (session_->headings_done().empty())
-            return Status::fail(errc::not_allowed, "no heading hold was recorded; call NextHeading at each heading first");
-        session_->finish();
-        for (const SweepSensor& s : session_->sensors()) changed_.insert(s.name);
+    // The swept sensors' views and the manager's change with every transition of the sweep.
+    void sweep_changed() {
+        for (const std::string& n : calibration_.swept_sensors()) changed_.insert(n);
         manager_changed_ = true;
         update_active();
-        return {};
     }
 
-    std::optional<double> pending_heading_;
-
     Status cancel_calibration() {
-        if (!session_ || (session_->state() != SweepState::collecting && session_->state() != SweepState::fitted))
-            return Status::fail(errc::not_running, "no calibration sweep is running or waiting for acceptance");
-        session_->cancel();
-        spdlog::info("calibration sweep cancelled; the calibrations in force are unchanged");
-        manager_changed_ = true;
-        for (const SweepSensor& s : session_->sensors()) changed_.insert(s.name);
-        update_active();
+        if (Status st = calibration_.cancel(); !st) return st;
+        sweep_changed();
         return {};
     }
 
     Status accept_calibration(const std::vector<std::string>& names, bool force) {
-        if (session_ && session_->state() == SweepState::collecting && session_->mode() == "heading")
-            if (Status st = finish_heading_mode(); !st) return st;
-        if (!session_ || (session_->state() != SweepState::fitted && session_->state() != SweepState::accepted)) {
-            if (session_ && session_->state() == SweepState::collecting)
-                return Status::fail(errc::not_running, "the sweep is still collecting; wait until it has finished (or cancel it)");
-            return Status::fail(errc::not_running, "there is no finished calibration sweep to accept; start one first");
+        // AcceptCalibration ends a collecting heading calibration: its holds are fitted first.
+        if (calibration_.heading_mode_collecting()) {
+            if (Status st = calibration_.finish_holds(); !st) return st;
+            sweep_changed();
         }
-        std::vector<std::string> wanted = names;
-        if (wanted.empty()) {
-            for (const SweepSensor& s : session_->sensors())
-                if (!accepted_.count(s.name)) wanted.push_back(s.name);
-            if (wanted.empty())
-                return Status::fail(errc::not_running, "every result of the last sweep is already accepted and in force; "
-                                                       "a result is accepted once (start a new sweep to recalibrate)");
-        }
-        std::vector<const SweepResult*> results;
-        for (const std::string& n : wanted) {
-            const Sensor* sensor = find(n);
-            if (!sensor) return unknown(n);
-            auto idx = session_->index_of(n);
-            if (!idx) return Status::fail(errc::invalid_argument, fmt::format("sensor {} was not part of the last sweep", n));
-            if (accepted_.count(n))
-                return Status::fail(errc::not_running, fmt::format("the result of {} from the last sweep is already accepted and in force; "
-                                                                   "a result is accepted once (nothing was changed)", n));
-            const SweepResult& r = session_->results()[*idx];
-            if (!r.fitted || r.verdict == magcal::Verdict::rejected)
-                return Status::fail(errc::not_allowed, fmt::format("the result of {} is rejected ({}); it cannot be accepted: recalibrate",
-                                                                   n, fmt::join(r.reasons, ", ")));
-            if (r.verdict == magcal::Verdict::poor && !force)
-                return Status::fail(errc::not_allowed, fmt::format("the result of {} is poor ({}); accept it with force, or recalibrate",
-                                                                   n, fmt::join(r.reasons, ", ")));
-            // The result belongs to the chip, bus position and gain it was measured with.
-            if (auto it = swept_identity_.find(n); it != swept_identity_.end() && !same_identity(it->second, identity_of(sensor->config)))
-                return Status::fail(errc::not_allowed, fmt::format("the result of {} was measured as {}, but the configuration now says {}; "
-                                                                   "it cannot be accepted: recalibrate, or restore the old configuration",
-                                                                   n, describe(it->second), describe(identity_of(sensor->config))));
-            if (std::find(results.begin(), results.end(), &r) == results.end()) results.push_back(&r);
-        }
+        auto acceptable = calibration_.acceptable(names, force, [&](const std::string& n) -> const SensorConfig* {
+            const Sensor* s = find(n);
+            return s ? &s->config : nullptr;
+        });
+        if (!acceptable) return acceptable.error();
+        const std::vector<const SweepResult*>& results = *acceptable;
         // One store transaction: every file or none; apply in memory only what was stored.
         std::vector<std::pair<std::string, CalibrationRecord>> records;
         for (const SweepResult* r : results) {
@@ -346,13 +250,12 @@ public:
             Sensor& s = *find(r->name);
             s.record = records[k].second;
             s.storage_problem.clear();
-            accepted_.insert(s.config.name);
             changed_.insert(s.config.name);
             spdlog::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name,
                          magcal::to_string(r->verdict),
                          r->sigma_uT, r->calibration.bias_uT.x(), r->calibration.bias_uT.y(), r->calibration.bias_uT.z());
         }
-        session_->mark_accepted();
+        calibration_.mark_accepted(results);
         rebuild_estimator();
         manager_changed_ = true;
         return {};
@@ -381,10 +284,8 @@ public:
 
     Status import_calibration(const std::string& name, magcal::Calibration cal, const std::string& source, bool force) {
         Sensor* s = find(name);
-        if (!s) return unknown(name);
-        if (session_ && session_->state() == SweepState::collecting && session_->index_of(name))
-            return Status::fail(errc::already_running, fmt::format("sensor {} is being calibrated by the running sweep; "
-                                                                   "cancel it or wait for it to finish before importing", name));
+        if (!s) return unknown_sensor(name);
+        if (Status st = calibration_.allow(CalibrationController::Command::import, name); !st) return st;
         if (source.size() > limits::kSourceBytes)
             return Status::fail(errc::invalid_argument, fmt::format("the source of the calibration for {} is {} bytes; at most {} are accepted",
                                                                     name, source.size(), limits::kSourceBytes));
@@ -465,7 +366,7 @@ public:
 
     Status reset_calibration(const std::string& name) {
         Sensor* s = find(name);
-        if (!s) return unknown(name);
+        if (!s) return unknown_sensor(name);
         if (Status st = store_->reset(name); !st) return Status::fail(errc::storage_failed, st.error().message);
         s->record.reset();
         s->storage_problem.clear();
@@ -477,7 +378,7 @@ public:
 
     Status rollback_calibration(const std::string& name, std::int64_t n) {
         Sensor* s = find(name);
-        if (!s) return unknown(name);
+        if (!s) return unknown_sensor(name);
         auto r = store_->rollback(name, n);
         if (!r) return Status::fail(r.error().code == "invalid_argument" ? errc::invalid_argument : errc::storage_failed, r.error().message);
         if (std::string why = identity_mismatch(r->provenance.sensor, s->config); !why.empty()) {
@@ -506,7 +407,7 @@ public:
         }
         if (clear) gravity_.reset();
         else gravity_ = g;
-        if (session_) session_->set_gravity(gravity_);
+        calibration_.set_gravity(gravity_);
         manager_changed_ = true;
         return {};
     }
@@ -533,14 +434,11 @@ public:
         ConfigDiff d = diff(config_, next);
         if (d.bus_changed) spdlog::warn("dbus.bus changed from {} to {}: this needs a restart of magcald, not applied", config_.dbus.bus, next.dbus.bus);
         next.dbus.bus = config_.dbus.bus;
-        if (session_ && session_->state() == SweepState::collecting) {
-            for (const SweepSensor& s : session_->sensors()) {
-                bool touched = std::find(d.changed.begin(), d.changed.end(), s.name) != d.changed.end() ||
-                               std::find(d.removed.begin(), d.removed.end(), s.name) != d.removed.end();
-                if (touched)
-                    return Status::fail(errc::invalid_argument, fmt::format("sensor {} is being calibrated and its configuration changed",
-                                                                            s.name));
-            }
+        for (const std::string& n : calibration_.swept_sensors()) {
+            const bool touched = std::find(d.changed.begin(), d.changed.end(), n) != d.changed.end() ||
+                                 std::find(d.removed.begin(), d.removed.end(), n) != d.removed.end();
+            if (touched)
+                if (Status st = calibration_.allow(CalibrationController::Command::reconfigure, n); !st) return st;
         }
         const bool store_changed = next.daemon.state_dir != config_.daemon.state_dir || next.calibration.history != config_.calibration.history;
         const bool acquisition_changed = next.acquisition != config_.acquisition;
@@ -593,18 +491,13 @@ public:
                 estimate_heading();
                 if (stream) out.batches.push_back(make_batch(t, cycle));
             });
-        if (session_) {
-            const SweepState before = session_->state();
-            if (session_->tick(options_.clock->monotonic_ns())) on_sweep_end(before, out);
-            if (session_->state() == SweepState::collecting) {
-                for (const SweepSensorProgress& p : session_->sensor_progress()) {
-                    Sensor* s = find(p.name);
-                    if (s && std::abs(p.coverage - s->reported_coverage) >= 0.01) {
-                        s->reported_coverage = p.coverage;
-                        changed_.insert(p.name);
-                        manager_changed_ = true;
-                    }
-                }
+        if (calibration_.tick(options_.clock->monotonic_ns())) on_sweep_end(out);
+        for (const SweepSensorProgress& p : calibration_.sensor_progress()) {
+            Sensor* s = find(p.name);
+            if (s && std::abs(p.coverage - s->reported_coverage) >= 0.01) {
+                s->reported_coverage = p.coverage;
+                changed_.insert(p.name);
+                manager_changed_ = true;
             }
         }
         for (Sensor& s : sensors_) {
@@ -623,7 +516,7 @@ public:
     }
 
     bool streaming() const { return !claims_.empty(); }
-    const CalibrationSession* session() const { return session_.get(); }
+    const CalibrationController& calibration() const { return calibration_; }
 
     bool sensors_probed() const {
         if (!options_.acquire) return true;
@@ -670,24 +563,17 @@ public:
             v.alignment_deg = kNaN;
         }
         // A sweep that includes this sensor shows its live or final numbers until the next one.
-        if (session_) {
-            if (auto idx = session_->index_of(s.config.name)) {
-                if (session_->state() == SweepState::collecting) {
-                    auto p = session_->sensor_progress()[*idx];
-                    v.coverage = p.coverage;
-                    v.missing_regions = p.missing_regions;
-                } else if (session_->state() != SweepState::cancelled && *idx < session_->results().size() &&
-                           !accepted_.count(s.config.name)) {
-                    const SweepResult& r = session_->results()[*idx];
-                    v.verdict = r.verdict;
-                    v.reasons = r.reasons;
-                    v.coverage = r.coverage;
-                    v.calibration_mode = r.mode;
-                    v.determined = r.determined;
-                    v.deviation = DeviationCard{};
-                    if (r.deviation) fill_deviation(*r.deviation, v.deviation);
-                }
-            }
+        if (auto p = calibration_.progress_of(s.config.name)) {
+            v.coverage = p->coverage;
+            v.missing_regions = p->missing_regions;
+        } else if (const SweepResult* r = calibration_.pending_result(s.config.name)) {
+            v.verdict = r->verdict;
+            v.reasons = r->reasons;
+            v.coverage = r->coverage;
+            v.calibration_mode = r->mode;
+            v.determined = r->determined;
+            v.deviation = DeviationCard{};
+            if (r->deviation) fill_deviation(*r->deviation, v.deviation);
         }
         if (s.faulted) v.fault = s.fault;
         else if (!s.storage_problem.empty()) v.fault = s.storage_problem;
@@ -703,14 +589,7 @@ public:
 
     ManagerView manager() const {
         ManagerView m;
-        if (session_) {
-            m.calibration_state = to_string(session_->state());
-            m.calibration_failure = session_->message();
-            m.calibration_progress = session_->progress();
-            for (const SweepSensor& s : session_->sensors()) m.calibration_sensors.push_back(s.name);
-            m.calibration_mode = session_->mode();
-            m.calibration_heading_done = session_->headings_done();
-        }
+        calibration_.fill(m);
         m.field_norm_uT = field_.norm_uT;
         m.field_norm_source = field_.source;
         m.declination_deg = field_.declination_deg;
@@ -726,29 +605,7 @@ public:
         return m;
     }
 
-    std::vector<SweepReport> sweep_report() const {
-        std::vector<SweepReport> out;
-        if (!session_) return out;
-        for (const SweepResult& r : session_->results()) {
-            SweepReport rep;
-            rep.name = r.name;
-            rep.verdict = r.verdict;
-            rep.reasons = r.reasons;
-            rep.explanations = r.explanations;
-            rep.explanations.insert(rep.explanations.end(), r.alignment_warnings.begin(), r.alignment_warnings.end());
-            rep.bias_uT = r.calibration.bias_uT;
-            rep.correction = r.calibration.correction;
-            rep.sigma_uT = r.sigma_uT;
-            rep.residual_rms_uT = r.residual_rms_uT;
-            rep.coverage = r.coverage;
-            rep.samples = r.samples;
-            rep.used_samples = r.used_samples;
-            rep.alignment_deg = r.alignment ? r.alignment->angle_deg : kNaN;
-            rep.accepted = accepted_.count(r.name) > 0;
-            out.push_back(std::move(rep));
-        }
-        return out;
-    }
+    std::vector<SweepReport> sweep_report() const { return calibration_.report(); }
 
     std::string summary() const {
         std::map<std::string, int> by;
@@ -759,7 +616,7 @@ public:
             out += fmt::format("{} {} {}", first ? "" : ",", n, k);
             first = false;
         }
-        if (session_ && session_->state() == SweepState::collecting) out += fmt::format("; calibrating {:.0f}%", 100 * session_->progress());
+        if (calibration_.collecting()) out += fmt::format("; calibrating {:.0f}%", 100 * calibration_.progress());
         return out;
     }
 
@@ -777,12 +634,6 @@ public:
     SampleQueue queue_;
 
 private:
-    static Status unknown(const std::string& n) {
-        const std::string shown = n.size() > limits::kSensorNameBytes ? n.substr(0, limits::kSensorNameBytes) + "..." : n;
-        return Status::fail(errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"; see the Sensors property for the names",
-                                                              escape_untrusted(shown)));
-    }
-
     std::int64_t stale_after_ns(const Sensor& s) const {
         return std::max<std::int64_t>(1'000'000'000, static_cast<std::int64_t>(3e9 / s.config.rate_hz));
     }
@@ -820,14 +671,14 @@ private:
     }
 
     void update_active() {
-        const bool active = !claims_.empty() || (session_ && session_->state() == SweepState::collecting);
+        const bool active = !claims_.empty() || calibration_.collecting();
         if (acquisition_) acquisition_->set_active(active);
     }
 
     SensorState state_of(const Sensor& s) const {
         if (!s.config.enabled) return SensorState::disabled;
         if (s.faulted) return SensorState::faulted;
-        if (session_ && session_->state() == SweepState::collecting && session_->index_of(s.config.name)) return SensorState::calibrating;
+        if (calibration_.collecting(s.config.name)) return SensorState::calibrating;
         if (!s.record) return SensorState::uncalibrated;
         return SensorState::ok;
     }
@@ -885,8 +736,7 @@ private:
         const magcal::Calibration cal = s->record ? s->record->calibration : magcal::Calibration::identity();
         s->field_platform = s->to_platform() * cal.apply(e.raw_uT);
         headings_.set_reading(index, cal.apply(e.raw_uT), s->record.has_value());
-        if (session_ && session_->state() == SweepState::collecting)
-            if (auto idx = session_->index_of(s->config.name)) session_->add(*idx, e.t_ns, e.raw_uT);
+        calibration_.add(s->config.name, e.t_ns, e.raw_uT);
         return true;
     }
 
@@ -970,21 +820,21 @@ private:
         return rec;
     }
 
-    void on_sweep_end(SweepState before, ProcessResult& out) {
-        (void)before;
+    void on_sweep_end(ProcessResult& out) {
+        const CalibrationSession& session = *calibration_.session();
         out.calibration_finished = true;
         manager_changed_ = true;
-        for (const SweepSensor& s : session_->sensors()) changed_.insert(s.name);
-        if (session_->state() == SweepState::failed) {
-            spdlog::warn("calibration sweep failed: {}", session_->failure_reason());
+        for (const SweepSensor& s : session.sensors()) changed_.insert(s.name);
+        if (session.state() == SweepState::failed) {
+            spdlog::warn("calibration sweep failed: {}", session.failure_reason());
         } else {
-            for (const SweepResult& r : session_->results())
+            for (const SweepResult& r : session.results())
                 spdlog::info("sweep result {}: {} ({}) σ̂ = {:.3f} µT, {} samples, coverage {:.0f}%", r.name,
                              magcal::to_string(r.verdict),
                              fmt::join(r.reasons, ", "), r.sigma_uT, r.used_samples, 100 * r.coverage);
             if (config_.calibration.auto_accept) {
                 std::vector<std::string> good;
-                for (const SweepResult& r : session_->results())
+                for (const SweepResult& r : session.results())
                     if (r.fitted && r.verdict == magcal::Verdict::good) good.push_back(r.name);
                 if (!good.empty())
                     if (Status st = accept_calibration(good, false); !st) spdlog::error("auto-accept: {}", st.error().message);
@@ -995,9 +845,7 @@ private:
 
     std::unique_ptr<Acquisition> acquisition_;
     CycleAssembly cycles_;
-    std::unique_ptr<CalibrationSession> session_;
-    std::set<std::string> accepted_;
-    std::map<std::string, SensorIdentity> swept_identity_;   // each swept sensor as configured when the sweep started
+    CalibrationController calibration_;
     std::map<std::string, int> claims_;
     std::optional<Vec3> gravity_;
     EarthField field_;
@@ -1053,16 +901,7 @@ ManagerView Service::manager() const { return impl_->manager(); }
 std::vector<SweepReport> Service::sweep_report() const { return impl_->sweep_report(); }
 magcal::Result<SweepSamples> Service::sweep_samples(const std::string& name) const {
     if (!impl_->find(name)) return Error{errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name)};
-    const CalibrationSession* session = impl_->session();
-    const auto idx = session ? session->index_of(name) : std::nullopt;
-    if (!idx || *idx >= session->results().size())
-        return Error{errc::not_running, fmt::format("no finished calibration sweep of this daemon run included {}; "
-                                                    "run one (magcalctl calibrate {}) or report from a CSV", name, name)};
-    const SweepResult& r = session->results()[*idx];
-    SweepSamples out;
-    out.t_s = r.sample_t_s;
-    out.raw_uT = r.samples_uT;
-    return out;
+    return impl_->calibration().samples(name);
 }
 magcal::Result<std::string> Service::calibration_file_json(const std::string& name) const {
     if (!impl_->find(name)) return Error{errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name)};

@@ -1,0 +1,278 @@
+// The calibration controller: which command the sweep's state allows, the sweep's transitions and the
+// acceptance rules of its results.
+#include "calibration_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+
+#include "limits.hpp"
+#include "text_escape.hpp"
+
+namespace magcald {
+
+using magcal::Error;
+using magcal::Status;
+
+SensorIdentity identity_of(const SensorConfig& c) {
+    SensorIdentity id;
+    id.name = c.name;
+    id.device = c.device;
+    id.chip = c.chip;
+    id.mux_address = c.mux ? c.mux->address : -1;
+    id.mux_channel = c.mux ? c.mux->channel : -1;
+    id.address = c.address;
+    id.gain = c.gain;
+    return id;
+}
+
+bool same_identity(const SensorIdentity& a, const SensorIdentity& b) {
+    return a.device == b.device && a.mux_address == b.mux_address && a.mux_channel == b.mux_channel && a.address == b.address &&
+           a.chip == b.chip && a.gain == b.gain;
+}
+
+std::string describe(const SensorIdentity& id) {
+    std::string out = fmt::format("{} {}", id.chip, id.device);
+    if (id.mux_address >= 0) out += fmt::format(" mux {:#04x} ch {}", id.mux_address, id.mux_channel);
+    return out + fmt::format(" addr {:#04x} gain {}", id.address, id.gain);
+}
+
+Status unknown_sensor(const std::string& n) {
+    const std::string shown = n.size() > limits::kSensorNameBytes ? n.substr(0, limits::kSensorNameBytes) + "..." : n;
+    return Status::fail(errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"; see the Sensors property for the names",
+                                                          escape_untrusted(shown)));
+}
+
+Status CalibrationController::allow(Command command, const std::string& sensor) const {
+    const SweepState st = state();
+    switch (command) {
+        case Command::start:
+            if (st == SweepState::collecting)
+                return Status::fail(errc::already_running, fmt::format("a calibration sweep is already running ({:.0f}% done); cancel it first",
+                                                                       100 * session_->progress()));
+            return {};
+        case Command::next_heading:
+            if (st != SweepState::collecting)
+                return Status::fail(errc::not_running, "no calibration is collecting; start one in mode heading first");
+            return {};
+        case Command::cancel:
+            if (st != SweepState::collecting && st != SweepState::fitted)
+                return Status::fail(errc::not_running, "no calibration sweep is running or waiting for acceptance");
+            return {};
+        case Command::accept:
+            if (st == SweepState::fitted || st == SweepState::accepted) return {};
+            if (st == SweepState::collecting)
+                return Status::fail(errc::not_running, "the sweep is still collecting; wait until it has finished (or cancel it)");
+            return Status::fail(errc::not_running, "there is no finished calibration sweep to accept; start one first");
+        case Command::import:
+            if (collecting(sensor))
+                return Status::fail(errc::already_running, fmt::format("sensor {} is being calibrated by the running sweep; "
+                                                                       "cancel it or wait for it to finish before importing", sensor));
+            return {};
+        case Command::reconfigure:
+            if (collecting(sensor))
+                return Status::fail(errc::invalid_argument, fmt::format("sensor {} is being calibrated and its configuration changed",
+                                                                        sensor));
+            return {};
+    }
+    return {};
+}
+
+Status CalibrationController::check_request(const CalibrationRequest& req, const EarthField& field) {
+    if (req.mode != "sphere" && req.mode != "level" && req.mode != "heading")
+        return Status::fail(errc::invalid_argument, fmt::format("unknown calibration mode '{}' (sphere, level or heading)", req.mode));
+    if (req.heading_deg && (req.mode != "heading" || !std::isfinite(*req.heading_deg)))
+        return Status::fail(errc::invalid_argument, "heading_deg is a finite number of degrees and belongs to mode heading");
+    if (req.timeout_s && !(*req.timeout_s > 0))
+        return Status::fail(errc::invalid_argument, "timeout_s must be at least 1 second");
+    if (req.mode == "heading" && !(std::isfinite(field.norm_uT) && std::isfinite(field.inclination_deg)))
+        return Status::fail(errc::invalid_argument, "mode heading needs the model field: configure [location] so magcald knows "
+                                                    "the field's direction");
+    return {};
+}
+
+SweepOptions CalibrationController::options_for(const CalibrationRequest& req, const CalibrationConfig& thresholds,
+                                                const EarthField& field) {
+    SweepOptions opt;
+    opt.thresholds = thresholds;
+    opt.mode = req.mode;
+    if (req.timeout_s) opt.thresholds.timeout_s = *req.timeout_s;
+    opt.inclination_deg = field.inclination_deg;
+    opt.declination_deg = field.declination_deg;
+    opt.field_norm_uT = std::isfinite(field.norm_uT) ? field.norm_uT : 0.0;
+    opt.field_norm_source = field.source == FieldNormSource::model ? "model" : "given";
+    return opt;
+}
+
+void CalibrationController::start(std::vector<SweepSensor> sensors, const SweepOptions& options,
+                                  std::map<std::string, SensorIdentity> identities, std::optional<double> held_heading_deg,
+                                  const std::optional<magcal::Vec3>& gravity_platform, std::int64_t now_ns) {
+    held_heading_ = held_heading_deg;
+    session_ = std::make_unique<CalibrationSession>(std::move(sensors), options, now_ns);
+    session_->set_gravity(gravity_platform);
+    accepted_.clear();
+    swept_identity_ = std::move(identities);
+}
+
+Status CalibrationController::next_heading(double heading_deg) {
+    if (Status st = allow(Command::next_heading); !st) return st;
+    return session_->next_heading(heading_deg);
+}
+
+Status CalibrationController::finish_holds() {
+    if (Status st = allow(Command::next_heading); !st) return st;
+    if (held_heading_ && session_->headings_done().empty())
+        if (Status st = session_->next_heading(*held_heading_); !st) return st;
+    if (session_->headings_done().empty())
+        return Status::fail(errc::not_allowed, "no heading hold was recorded; call NextHeading at each heading first");
+    session_->finish();
+    return {};
+}
+
+Status CalibrationController::cancel() {
+    if (Status st = allow(Command::cancel); !st) return st;
+    session_->cancel();
+    spdlog::info("calibration sweep cancelled; the calibrations in force are unchanged");
+    return {};
+}
+
+magcal::Result<std::vector<const SweepResult*>> CalibrationController::acceptable(
+    const std::vector<std::string>& names, bool force, const std::function<const SensorConfig*(const std::string&)>& configured) const {
+    if (Status st = allow(Command::accept); !st) return st.error();
+    std::vector<std::string> wanted = names;
+    if (wanted.empty()) {
+        for (const SweepSensor& s : session_->sensors())
+            if (!accepted_.count(s.name)) wanted.push_back(s.name);
+        if (wanted.empty())
+            return Error{errc::not_running, "every result of the last sweep is already accepted and in force; "
+                                            "a result is accepted once (start a new sweep to recalibrate)"};
+    }
+    std::vector<const SweepResult*> results;
+    for (const std::string& n : wanted) {
+        const SensorConfig* config = configured(n);
+        if (!config) return unknown_sensor(n).error();
+        auto idx = session_->index_of(n);
+        if (!idx) return Error{errc::invalid_argument, fmt::format("sensor {} was not part of the last sweep", n)};
+        if (accepted_.count(n))
+            return Error{errc::not_running, fmt::format("the result of {} from the last sweep is already accepted and in force; "
+                                                        "a result is accepted once (nothing was changed)", n)};
+        const SweepResult& r = session_->results()[*idx];
+        if (!r.fitted || r.verdict == magcal::Verdict::rejected)
+            return Error{errc::not_allowed, fmt::format("the result of {} is rejected ({}); it cannot be accepted: recalibrate", n,
+                                                        fmt::join(r.reasons, ", "))};
+        if (r.verdict == magcal::Verdict::poor && !force)
+            return Error{errc::not_allowed, fmt::format("the result of {} is poor ({}); accept it with force, or recalibrate", n,
+                                                        fmt::join(r.reasons, ", "))};
+        // The result belongs to the chip, bus position and gain it was measured with.
+        if (auto it = swept_identity_.find(n); it != swept_identity_.end() && !same_identity(it->second, identity_of(*config)))
+            return Error{errc::not_allowed, fmt::format("the result of {} was measured as {}, but the configuration now says {}; "
+                                                        "it cannot be accepted: recalibrate, or restore the old configuration",
+                                                        n, describe(it->second), describe(identity_of(*config)))};
+        if (std::find(results.begin(), results.end(), &r) == results.end()) results.push_back(&r);
+    }
+    return results;
+}
+
+void CalibrationController::mark_accepted(const std::vector<const SweepResult*>& results) {
+    for (const SweepResult* r : results) accepted_.insert(r->name);
+    session_->mark_accepted();
+}
+
+void CalibrationController::add(const std::string& sensor, std::int64_t t_ns, const magcal::Vec3& raw_uT) {
+    if (!collecting()) return;
+    if (auto idx = session_->index_of(sensor)) session_->add(*idx, t_ns, raw_uT);
+}
+
+bool CalibrationController::tick(std::int64_t now_ns) { return session_ && session_->tick(now_ns); }
+
+void CalibrationController::set_gravity(const std::optional<magcal::Vec3>& gravity_platform) {
+    if (session_) session_->set_gravity(gravity_platform);
+}
+
+bool CalibrationController::collecting() const { return state() == SweepState::collecting; }
+
+bool CalibrationController::collecting(const std::string& sensor) const {
+    return collecting() && session_->index_of(sensor).has_value();
+}
+
+bool CalibrationController::heading_mode_collecting() const { return collecting() && session_->mode() == "heading"; }
+
+double CalibrationController::progress() const { return session_ ? session_->progress() : 0.0; }
+
+std::vector<std::string> CalibrationController::swept_sensors() const {
+    std::vector<std::string> out;
+    if (session_)
+        for (const SweepSensor& s : session_->sensors()) out.push_back(s.name);
+    return out;
+}
+
+std::vector<SweepSensorProgress> CalibrationController::sensor_progress() const {
+    return collecting() ? session_->sensor_progress() : std::vector<SweepSensorProgress>{};
+}
+
+std::optional<SweepSensorProgress> CalibrationController::progress_of(const std::string& sensor) const {
+    if (!collecting()) return std::nullopt;
+    auto idx = session_->index_of(sensor);
+    if (!idx) return std::nullopt;
+    return session_->sensor_progress()[*idx];
+}
+
+const SweepResult* CalibrationController::pending_result(const std::string& sensor) const {
+    const SweepState st = state();
+    if (!session_ || st == SweepState::collecting || st == SweepState::cancelled || accepted_.count(sensor)) return nullptr;
+    auto idx = session_->index_of(sensor);
+    if (!idx || *idx >= session_->results().size()) return nullptr;
+    return &session_->results()[*idx];
+}
+
+void CalibrationController::fill(ManagerView& m) const {
+    if (!session_) return;
+    m.calibration_state = to_string(session_->state());
+    m.calibration_failure = session_->message();
+    m.calibration_progress = session_->progress();
+    m.calibration_sensors = swept_sensors();
+    m.calibration_mode = session_->mode();
+    m.calibration_heading_done = session_->headings_done();
+}
+
+std::vector<SweepReport> CalibrationController::report() const {
+    std::vector<SweepReport> out;
+    if (!session_) return out;
+    for (const SweepResult& r : session_->results()) {
+        SweepReport rep;
+        rep.name = r.name;
+        rep.verdict = r.verdict;
+        rep.reasons = r.reasons;
+        rep.explanations = r.explanations;
+        rep.explanations.insert(rep.explanations.end(), r.alignment_warnings.begin(), r.alignment_warnings.end());
+        rep.bias_uT = r.calibration.bias_uT;
+        rep.correction = r.calibration.correction;
+        rep.sigma_uT = r.sigma_uT;
+        rep.residual_rms_uT = r.residual_rms_uT;
+        rep.coverage = r.coverage;
+        rep.samples = r.samples;
+        rep.used_samples = r.used_samples;
+        rep.alignment_deg = r.alignment ? r.alignment->angle_deg : std::numeric_limits<double>::quiet_NaN();
+        rep.accepted = accepted_.count(r.name) > 0;
+        out.push_back(std::move(rep));
+    }
+    return out;
+}
+
+magcal::Result<SweepSamples> CalibrationController::samples(const std::string& name) const {
+    const auto idx = session_ ? session_->index_of(name) : std::nullopt;
+    if (!idx || *idx >= session_->results().size())
+        return Error{errc::not_running, fmt::format("no finished calibration sweep of this daemon run included {}; "
+                                                    "run one (magcalctl calibrate {}) or report from a CSV", name, name)};
+    const SweepResult& r = session_->results()[*idx];
+    SweepSamples out;
+    out.t_s = r.sample_t_s;
+    out.raw_uT = r.samples_uT;
+    return out;
+}
+
+}  // namespace magcald
