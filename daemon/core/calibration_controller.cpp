@@ -68,7 +68,7 @@ Status CalibrationController::allow(Command command, const std::string& sensor) 
             if (st == SweepState::collecting)
                 return Status::fail(errc::not_running, "the sweep is still collecting; wait until it has finished (or cancel it)");
             return Status::fail(errc::not_running, "there is no finished calibration sweep to accept; start one first");
-        case Command::import:
+        case Command::import_calibration:
             if (collecting(sensor))
                 return Status::fail(errc::already_running, fmt::format("sensor {} is being calibrated by the running sweep; "
                                                                        "cancel it or wait for it to finish before importing", sensor));

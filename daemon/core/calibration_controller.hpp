@@ -29,12 +29,12 @@ magcal::Status unknown_sensor(const std::string& name);
 class CalibrationController {
 public:
     enum class Command {
-        start,          // a new sweep: refused while one collects
-        next_heading,   // a hold of mode heading: only while collecting
-        cancel,         // while collecting or waiting for acceptance
-        accept,         // a finished sweep (fitted, or partly accepted)
-        import,         // a calibration made elsewhere for `sensor`: not while a collecting sweep includes it
-        reconfigure,    // a reload changes `sensor`: not while a collecting sweep includes it
+        start,                // a new sweep: refused while one collects
+        next_heading,         // a hold of mode heading: only while collecting
+        cancel,               // while collecting or waiting for acceptance
+        accept,               // a finished sweep (fitted, or partly accepted)
+        import_calibration,   // a calibration made elsewhere for `sensor`: not while a collecting sweep includes it
+        reconfigure,          // a reload changes `sensor`: not while a collecting sweep includes it
     };
     magcal::Status allow(Command command, const std::string& sensor = {}) const;
 

@@ -285,7 +285,7 @@ public:
     Status import_calibration(const std::string& name, magcal::Calibration cal, const std::string& source, bool force) {
         Sensor* s = find(name);
         if (!s) return unknown_sensor(name);
-        if (Status st = calibration_.allow(CalibrationController::Command::import, name); !st) return st;
+        if (Status st = calibration_.allow(CalibrationController::Command::import_calibration, name); !st) return st;
         if (source.size() > limits::kSourceBytes)
             return Status::fail(errc::invalid_argument, fmt::format("the source of the calibration for {} is {} bytes; at most {} are accepted",
                                                                     name, source.size(), limits::kSourceBytes));
