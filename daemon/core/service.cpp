@@ -1,5 +1,6 @@
-// magcald::Service: sensor runtime state, commands, the sweep, storage and headings, driven from the
-// loop thread; acquisition threads only push into the SampleQueue.
+// magcald::Service: the sensor registry (runtime state of every configured sensor), the commands, storage
+// and reload, in front of the calibration controller, the field reference, the heading pipeline and cycle
+// assembly. Driven from the loop thread; acquisition threads only push into the SampleQueue.
 #include "service.hpp"
 
 #include <time.h>

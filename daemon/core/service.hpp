@@ -1,5 +1,9 @@
 #pragma once
-// magcald::Service — everything the daemon does except D-Bus and the main loop.
+// magcald::Service — everything the daemon does except D-Bus and the main loop. It is the façade the
+// D-Bus layer calls; the concerns behind it have their own files: the sweep and its acceptance
+// (calibration_controller.hpp), the field reference (field_reference.hpp), the heading pipeline
+// (heading_pipeline.hpp) and cycle assembly (cycle_assembly.hpp). The sensor registry, storage, reload
+// and stream claims stay in service.cpp.
 //
 // Threading: every method is called from the loop thread only. Acquisition runs in worker threads
 // (one per root bus) and hands samples over through a bounded queue whose eventfd is wake_fd().
