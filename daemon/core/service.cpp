@@ -1,5 +1,6 @@
-// magcald::Service: sensor runtime state, commands, the sweep, storage and headings, driven from the
-// loop thread; acquisition threads only push into the SampleQueue.
+// magcald::Service: the sensor registry (runtime state of every configured sensor), the commands, storage
+// and reload, in front of the calibration controller, the field reference, the heading pipeline and cycle
+// assembly. Driven from the loop thread; acquisition threads only push into the SampleQueue.
 #include "service.hpp"
 
 #include <time.h>
@@ -8,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <span>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -17,11 +19,12 @@
 #include <spdlog/spdlog.h>
 
 #include "acquisition.hpp"
+#include "calibration_controller.hpp"
 #include "calibration_session.hpp"
-#include "geo/decimal_year.hpp"
-#include "geo/magnetic_field.hpp"
-#include "heading/array_heading.hpp"
-#include "heading/heading.hpp"
+#include "cycle_assembly.hpp"
+#include "fit/calibrator.hpp"
+#include "field_reference.hpp"
+#include "heading_pipeline.hpp"
 #include "limits.hpp"
 #include "sample_queue.hpp"
 #include "store.hpp"
@@ -82,36 +85,6 @@ std::string iso_utc(std::chrono::system_clock::time_point t) {
     return buf;
 }
 
-double decimal_year_of(std::chrono::system_clock::time_point t) {
-    std::time_t tt = std::chrono::system_clock::to_time_t(t);
-    std::tm tm{};
-    gmtime_r(&tt, &tm);
-    return magcal::geo::decimal_year(tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday);
-}
-
-SensorIdentity identity_of(const SensorConfig& c) {
-    SensorIdentity id;
-    id.name = c.name;
-    id.device = c.device;
-    id.chip = c.chip;
-    id.mux_address = c.mux ? c.mux->address : -1;
-    id.mux_channel = c.mux ? c.mux->channel : -1;
-    id.address = c.address;
-    id.gain = c.gain;
-    return id;
-}
-
-bool same_identity(const SensorIdentity& a, const SensorIdentity& b) {
-    return a.device == b.device && a.mux_address == b.mux_address && a.mux_channel == b.mux_channel && a.address == b.address &&
-           a.chip == b.chip && a.gain == b.gain;
-}
-
-std::string describe(const SensorIdentity& id) {
-    std::string out = fmt::format("{} {}", id.chip, id.device);
-    if (id.mux_address >= 0) out += fmt::format(" mux {:#04x} ch {}", id.mux_address, id.mux_channel);
-    return out + fmt::format(" addr {:#04x} gain {}", id.address, id.gain);
-}
-
 // The stored calibration belongs to the chip at that bus position, with that gain.
 std::string identity_mismatch(const SensorIdentity& stored, const SensorConfig& c) {
     const SensorIdentity now = identity_of(c);
@@ -123,16 +96,6 @@ std::string identity_mismatch(const SensorIdentity& stored, const SensorConfig& 
                            c.location() + " gain " + std::to_string(c.gain));
     return {};
 }
-
-struct Field {
-    double norm_uT = kNaN;
-    double declination_deg = kNaN;
-    double inclination_deg = kNaN;
-    double horizontal_uT = kNaN;
-    std::string source;   // given | model | "" (estimate)
-    std::string warning;
-    bool valid = false;
-};
 
 }  // namespace
 
@@ -196,10 +159,8 @@ public:
 
     // ---- commands ----
     Status start_calibration(const std::vector<std::string>& names, const CalibrationRequest& req = {}) {
-        if (Status st = check_request(req); !st) return st;
-        if (session_ && session_->state() == SweepState::collecting)
-            return Status::fail(errc::already_running, fmt::format("a calibration sweep is already running ({:.0f}% done); cancel it first",
-                                                                   100 * session_->progress()));
+        if (Status st = CalibrationController::check_request(req, field_); !st) return st;
+        if (Status st = calibration_.allow(CalibrationController::Command::start); !st) return st;
         std::vector<const Sensor*> chosen;
         if (names.empty()) {
             for (const Sensor& s : sensors_)
@@ -208,48 +169,27 @@ public:
         } else {
             for (const std::string& n : names) {
                 const Sensor* s = find(n);
-                if (!s) return unknown(n);
+                if (!s) return unknown_sensor(n);
                 if (!s->config.enabled)
                     return Status::fail(errc::not_allowed, fmt::format("sensor {} is disabled in {}; enable it to calibrate it", n, s->config.source));
                 if (std::find(chosen.begin(), chosen.end(), s) == chosen.end()) chosen.push_back(s);
             }
         }
         std::vector<SweepSensor> list;
+        std::map<std::string, SensorIdentity> identities;
         for (const Sensor* s : chosen) {
             // The configured mounting only: the sweep re-estimates the alignment on top of it from scratch
             // (the new calibration's symmetric root brings its own small rotation).
             list.push_back(sweep_sensor(*s));
             set_chip_limits(list.back(), s->config.chip, s->config.gain);
+            identities[s->config.name] = identity_of(s->config);
         }
-        SweepOptions opt;
-        opt.thresholds = config_.calibration;
-        apply_request(req, opt);
-        opt.field_norm_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
-        opt.field_norm_source = field_.source.empty() ? "given" : field_.source;
-        session_ = std::make_unique<CalibrationSession>(std::move(list), opt, options_.clock->monotonic_ns());
-        session_->set_gravity(gravity_);
-        accepted_.clear();
-        swept_identity_.clear();
-        for (const Sensor* s : chosen) swept_identity_[s->config.name] = identity_of(s->config);
-        std::vector<std::string> n;
-        for (const Sensor* s : chosen) n.push_back(s->config.name);
+        calibration_.start(std::move(list), CalibrationController::options_for(req, config_.calibration, field_), std::move(identities),
+                           req.heading_deg, gravity_, options_.clock->monotonic_ns());
+        const std::vector<std::string> n = calibration_.swept_sensors();
         spdlog::info("calibration sweep started for {} sensor(s): {}", n.size(), fmt::join(n, ", "));
         manager_changed_ = true;
         update_active();
-        return {};
-    }
-
-    // ---- modes level and heading ----
-    Status check_request(const CalibrationRequest& req) const {
-        if (req.mode != "sphere" && req.mode != "level" && req.mode != "heading")
-            return Status::fail(errc::invalid_argument, fmt::format("unknown calibration mode '{}' (sphere, level or heading)", req.mode));
-        if (req.heading_deg && (req.mode != "heading" || !std::isfinite(*req.heading_deg)))
-            return Status::fail(errc::invalid_argument, "heading_deg is a finite number of degrees and belongs to mode heading");
-        if (req.timeout_s && !(*req.timeout_s > 0))
-            return Status::fail(errc::invalid_argument, "timeout_s must be at least 1 second");
-        if (req.mode == "heading" && !(std::isfinite(field_.norm_uT) && std::isfinite(field_.inclination_deg)))
-            return Status::fail(errc::invalid_argument, "mode heading needs the model field: configure [location] so magcald knows "
-                                                        "the field's direction");
         return {};
     }
 
@@ -262,93 +202,42 @@ public:
         return out;
     }
 
-    void apply_request(const CalibrationRequest& req, SweepOptions& opt) {
-        opt.mode = req.mode;
-        if (req.timeout_s) opt.thresholds.timeout_s = *req.timeout_s;
-        opt.inclination_deg = field_.inclination_deg;
-        opt.declination_deg = field_.declination_deg;
-        pending_heading_ = req.heading_deg;
-    }
-
     Status next_heading(double heading_deg) {
-        if (!session_ || session_->state() != SweepState::collecting)
-            return Status::fail(errc::not_running, "no calibration is collecting; start one in mode heading first");
-        Status st = session_->next_heading(heading_deg);
+        Status st = calibration_.next_heading(heading_deg);
         if (st) manager_changed_ = true;
         return st;
     }
 
-    // AcceptCalibration ends a collecting heading calibration: the start option's heading (when NextHeading
-    // has not recorded a hold yet) is recorded first, then the holds are fitted.
-    Status finish_heading_mode() {
-        if (pending_heading_ && session_->headings_done().empty())
-            if (Status st = session_->next_heading(*pending_heading_); !st) return st;
-        if (session_->headings_done().empty())
-            return Status::fail(errc::not_allowed, "no heading hold was recorded; call NextHeading at each heading first");
-        session_->finish();
-        for (const SweepSensor& s : session_->sensors()) changed_.insert(s.name);
+    // The swept sensors' views and the manager's change with every transition of the sweep.
+    void sweep_changed() {
+        for (const std::string& n : calibration_.swept_sensors()) changed_.insert(n);
         manager_changed_ = true;
         update_active();
-        return {};
     }
 
-    std::optional<double> pending_heading_;
-
     Status cancel_calibration() {
-        if (!session_ || (session_->state() != SweepState::collecting && session_->state() != SweepState::fitted))
-            return Status::fail(errc::not_running, "no calibration sweep is running or waiting for acceptance");
-        session_->cancel();
-        spdlog::info("calibration sweep cancelled; the calibrations in force are unchanged");
-        manager_changed_ = true;
-        for (const SweepSensor& s : session_->sensors()) changed_.insert(s.name);
-        update_active();
+        if (Status st = calibration_.cancel(); !st) return st;
+        sweep_changed();
         return {};
     }
 
     Status accept_calibration(const std::vector<std::string>& names, bool force) {
-        if (session_ && session_->state() == SweepState::collecting && session_->mode() == "heading")
-            if (Status st = finish_heading_mode(); !st) return st;
-        if (!session_ || (session_->state() != SweepState::fitted && session_->state() != SweepState::accepted)) {
-            if (session_ && session_->state() == SweepState::collecting)
-                return Status::fail(errc::not_running, "the sweep is still collecting; wait until it has finished (or cancel it)");
-            return Status::fail(errc::not_running, "there is no finished calibration sweep to accept; start one first");
+        // AcceptCalibration ends a collecting heading calibration: its holds are fitted first.
+        if (calibration_.heading_mode_collecting()) {
+            if (Status st = calibration_.finish_holds(); !st) return st;
+            sweep_changed();
         }
-        std::vector<std::string> wanted = names;
-        if (wanted.empty()) {
-            for (const SweepSensor& s : session_->sensors())
-                if (!accepted_.count(s.name)) wanted.push_back(s.name);
-            if (wanted.empty())
-                return Status::fail(errc::not_running, "every result of the last sweep is already accepted and in force; "
-                                                       "a result is accepted once (start a new sweep to recalibrate)");
-        }
-        std::vector<const SweepResult*> results;
-        for (const std::string& n : wanted) {
-            const Sensor* sensor = find(n);
-            if (!sensor) return unknown(n);
-            auto idx = session_->index_of(n);
-            if (!idx) return Status::fail(errc::invalid_argument, fmt::format("sensor {} was not part of the last sweep", n));
-            if (accepted_.count(n))
-                return Status::fail(errc::not_running, fmt::format("the result of {} from the last sweep is already accepted and in force; "
-                                                                   "a result is accepted once (nothing was changed)", n));
-            const SweepResult& r = session_->results()[*idx];
-            if (!r.fitted || r.verdict == "rejected")
-                return Status::fail(errc::not_allowed, fmt::format("the result of {} is rejected ({}); it cannot be accepted: recalibrate",
-                                                                   n, fmt::join(r.reasons, ", ")));
-            if (r.verdict == "poor" && !force)
-                return Status::fail(errc::not_allowed, fmt::format("the result of {} is poor ({}); accept it with force, or recalibrate",
-                                                                   n, fmt::join(r.reasons, ", ")));
-            // The result belongs to the chip, bus position and gain it was measured with.
-            if (auto it = swept_identity_.find(n); it != swept_identity_.end() && !same_identity(it->second, identity_of(sensor->config)))
-                return Status::fail(errc::not_allowed, fmt::format("the result of {} was measured as {}, but the configuration now says {}; "
-                                                                   "it cannot be accepted: recalibrate, or restore the old configuration",
-                                                                   n, describe(it->second), describe(identity_of(sensor->config))));
-            if (std::find(results.begin(), results.end(), &r) == results.end()) results.push_back(&r);
-        }
+        auto acceptable = calibration_.acceptable(names, force, [&](const std::string& n) -> const SensorConfig* {
+            const Sensor* s = find(n);
+            return s ? &s->config : nullptr;
+        });
+        if (!acceptable) return acceptable.error();
+        const std::vector<const SweepResult*>& results = *acceptable;
         // One store transaction: every file or none; apply in memory only what was stored.
         std::vector<std::pair<std::string, CalibrationRecord>> records;
         for (const SweepResult* r : results) {
             const Sensor& s = *find(r->name);
-            records.emplace_back(s.config.name, make_record(s, *r, force && r->verdict == "poor"));
+            records.emplace_back(s.config.name, make_record(s, *r, force && r->verdict == magcal::Verdict::poor));
         }
         if (Status st = store_->save_all(records); !st) {
             std::vector<std::string> list;
@@ -362,23 +251,42 @@ public:
             Sensor& s = *find(r->name);
             s.record = records[k].second;
             s.storage_problem.clear();
-            accepted_.insert(s.config.name);
             changed_.insert(s.config.name);
-            spdlog::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name, r->verdict,
+            spdlog::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name,
+                         magcal::to_string(r->verdict),
                          r->sigma_uT, r->calibration.bias_uT.x(), r->calibration.bias_uT.y(), r->calibration.bias_uT.z());
         }
-        session_->mark_accepted();
+        calibration_.mark_accepted(results);
         rebuild_estimator();
         manager_changed_ = true;
         return {};
     }
 
+    // An imported calibration as the fit would judge its numbers: the same function, the same limits, the
+    // daemon's Hm (when known) as the reference and the chip's range at its gain.
+    magcal::CalibrationReport judge_import(const magcal::Calibration& cal, const SensorConfig& sensor, bool have_hm) const {
+        magcal::CalibrationReport rep;
+        rep.fitted = true;
+        rep.bias_uT = cal.bias_uT;
+        rep.correction = cal.correction;
+        rep.distortion = cal.distortion();
+        rep.distortion_eigenvalues = Eigen::SelfAdjointEigenSolver<Mat3>(rep.distortion, Eigen::EigenvaluesOnly).eigenvalues();
+        rep.field_norm_uT = cal.field_norm_uT;
+        rep.sigma_uT = cal.sigma_uT;
+        magcal::CalibratorOptions o;
+        if (have_hm) o.field_norm_uT = field_.norm_uT;
+        SweepSensor limits{sensor.name};
+        set_chip_limits(limits, sensor.chip, sensor.gain);
+        if (limits.range_uT > 0) o.sensor_range_uT = limits.range_uT;
+        magcal::judge_calibration(rep, o, cal.field_norm_uT);
+        magcal::set_verdict(rep);
+        return rep;
+    }
+
     Status import_calibration(const std::string& name, magcal::Calibration cal, const std::string& source, bool force) {
         Sensor* s = find(name);
-        if (!s) return unknown(name);
-        if (session_ && session_->state() == SweepState::collecting && session_->index_of(name))
-            return Status::fail(errc::already_running, fmt::format("sensor {} is being calibrated by the running sweep; "
-                                                                   "cancel it or wait for it to finish before importing", name));
+        if (!s) return unknown_sensor(name);
+        if (Status st = calibration_.allow(CalibrationController::Command::import_calibration, name); !st) return st;
         if (source.size() > limits::kSourceBytes)
             return Status::fail(errc::invalid_argument, fmt::format("the source of the calibration for {} is {} bytes; at most {} are accepted",
                                                                     name, source.size(), limits::kSourceBytes));
@@ -412,37 +320,33 @@ public:
                                                                         "configured; give field_norm_uT", name));
             cal.field_norm_uT = field_.norm_uT;
         }
-        // Plausibility as for a fit (lib/fit/calibrator.hpp): fatal -> rejected, warning -> poor.
+        // Judged by the fit's own rules and limits (lib/fit/calibrator.hpp): fatal -> rejected, warning -> poor.
+        const magcal::CalibrationReport judged = judge_import(cal, s->config, have_hm);
         std::vector<std::string> fatal, warning;
-        Eigen::SelfAdjointEigenSolver<Mat3> es(cal.distortion());
-        if (es.eigenvalues().minCoeff() < 0.5 || es.eigenvalues().maxCoeff() > 2.0)
-            fatal.push_back(fmt::format("implausible_scale (eigenvalues of A {:.3f}..{:.3f}, outside [0.5, 2]: wrong units?)",
-                                        es.eigenvalues().minCoeff(), es.eigenvalues().maxCoeff()));
-        if (cal.bias_uT.norm() > 10.0 * cal.field_norm_uT)
-            fatal.push_back(fmt::format("implausible_bias (‖b‖ = {:.1f} µT > 10·Hm)", cal.bias_uT.norm()));
-        if (have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) > 0.05 * field_.norm_uT)
-            warning.push_back(fmt::format("field_norm_mismatch (the calibration's Hm {:.2f} µT, magcald's {:.2f} µT)", cal.field_norm_uT,
-                                          field_.norm_uT));
-        if (cal.sigma_uT > 0.05 * cal.field_norm_uT)
-            warning.push_back(fmt::format("noise_too_high (σ̂ = {:.2f} µT > 5% of Hm)", cal.sigma_uT));
-        if (!fatal.empty())
+        for (const magcal::Reason& r : judged.reasons) {
+            if (r.severity == magcal::Severity::fatal) fatal.push_back(r.code + " (" + r.sentence + ")");
+            else if (r.severity == magcal::Severity::warning) warning.push_back(r.code + " (" + r.sentence + ")");
+        }
+        if (judged.verdict == magcal::Verdict::rejected)
             return Status::fail(errc::not_allowed, fmt::format("the calibration for {} is rejected: {}; it is not applied", name,
                                                                fmt::join(fatal, "; ")));
-        if (!warning.empty() && !force)
+        if (judged.verdict == magcal::Verdict::poor && !force)
             return Status::fail(errc::not_allowed, fmt::format("the calibration for {} is poor: {}; import it with force, or recalibrate",
                                                                name, fmt::join(warning, "; ")));
         CalibrationRecord rec;
         rec.calibration = cal;
         Provenance& p = rec.provenance;
         stamp_time_and_place(p);
-        p.field_norm_source = have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) < 1e-9 ? (field_.source.empty() ? "given" : field_.source)
-                                                                                              : "given";
+        p.field_norm_source = have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) < 1e-9 && field_.source == FieldNormSource::model
+                                  ? "model"
+                                  : "given";
         p.field_norm_uT = cal.field_norm_uT;
         p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
-        p.verdict = warning.empty() ? "good" : "poor";
-        for (const std::string& w : warning) p.reasons.push_back(w.substr(0, w.find(' ')));
+        p.verdict = judged.verdict;
+        for (const magcal::Reason& r : judged.reasons)
+            if (r.severity != magcal::Severity::info) p.reasons.push_back(r.code);
         p.sigma_uT = cal.sigma_uT;
-        p.forced = !warning.empty();
+        p.forced = judged.verdict == magcal::Verdict::poor;
         p.software_version = options_.software_version;
         p.sensor = identity_of(s->config);
         p.origin = "import";
@@ -457,13 +361,13 @@ public:
         rebuild_estimator();
         spdlog::info("calibration of {} imported{} ({}, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", name,
                      source.empty() ? "" : " from \"" + p.import_source + "\"",
-                     p.verdict, cal.bias_uT.x(), cal.bias_uT.y(), cal.bias_uT.z());
+                     magcal::to_string(p.verdict), cal.bias_uT.x(), cal.bias_uT.y(), cal.bias_uT.z());
         return {};
     }
 
     Status reset_calibration(const std::string& name) {
         Sensor* s = find(name);
-        if (!s) return unknown(name);
+        if (!s) return unknown_sensor(name);
         if (Status st = store_->reset(name); !st) return Status::fail(errc::storage_failed, st.error().message);
         s->record.reset();
         s->storage_problem.clear();
@@ -475,7 +379,7 @@ public:
 
     Status rollback_calibration(const std::string& name, std::int64_t n) {
         Sensor* s = find(name);
-        if (!s) return unknown(name);
+        if (!s) return unknown_sensor(name);
         auto r = store_->rollback(name, n);
         if (!r) return Status::fail(r.error().code == "invalid_argument" ? errc::invalid_argument : errc::storage_failed, r.error().message);
         if (std::string why = identity_mismatch(r->provenance.sensor, s->config); !why.empty()) {
@@ -504,7 +408,7 @@ public:
         }
         if (clear) gravity_.reset();
         else gravity_ = g;
-        if (session_) session_->set_gravity(gravity_);
+        calibration_.set_gravity(gravity_);
         manager_changed_ = true;
         return {};
     }
@@ -531,14 +435,11 @@ public:
         ConfigDiff d = diff(config_, next);
         if (d.bus_changed) spdlog::warn("dbus.bus changed from {} to {}: this needs a restart of magcald, not applied", config_.dbus.bus, next.dbus.bus);
         next.dbus.bus = config_.dbus.bus;
-        if (session_ && session_->state() == SweepState::collecting) {
-            for (const SweepSensor& s : session_->sensors()) {
-                bool touched = std::find(d.changed.begin(), d.changed.end(), s.name) != d.changed.end() ||
-                               std::find(d.removed.begin(), d.removed.end(), s.name) != d.removed.end();
-                if (touched)
-                    return Status::fail(errc::invalid_argument, fmt::format("sensor {} is being calibrated and its configuration changed",
-                                                                            s.name));
-            }
+        for (const std::string& n : calibration_.swept_sensors()) {
+            const bool touched = std::find(d.changed.begin(), d.changed.end(), n) != d.changed.end() ||
+                                 std::find(d.removed.begin(), d.removed.end(), n) != d.removed.end();
+            if (touched)
+                if (Status st = calibration_.allow(CalibrationController::Command::reconfigure, n); !st) return st;
         }
         const bool store_changed = next.daemon.state_dir != config_.daemon.state_dir || next.calibration.history != config_.calibration.history;
         const bool acquisition_changed = next.acquisition != config_.acquisition;
@@ -584,41 +485,20 @@ public:
     // ---- loop ----
     ProcessResult process() {
         ProcessResult out;
-        events_.clear();
-        queue_.drain(events_);
         const bool stream = !claims_.empty();
-        // One acquisition cycle = the events with one cycle stamp (the workers read a bus's sensors together).
-        std::size_t i = 0;
-        while (i < events_.size()) {
-            if (events_[i].kind == AcqEventKind::watermark) {
-                note_watermark(events_[i++]);
-                continue;
-            }
-            std::size_t j = i;
-            const std::int64_t t = events_[i].t_ns;
-            bool any_sample = false;
-            for (; j < events_.size() && (events_[j].t_ns == t || events_[j].kind == AcqEventKind::watermark); ++j) {
-                if (events_[j].kind == AcqEventKind::watermark) note_watermark(events_[j]);
-                else any_sample |= handle(events_[j], out);
-            }
-            if (any_sample) {
+        cycles_.drain(
+            queue_, [&](const AcqEvent& e) { return handle(e); },
+            [&](std::int64_t t, std::span<const AcqEvent> cycle) {
                 estimate_heading();
-                if (stream) out.batches.push_back(make_batch(t, i, j));
-            }
-            i = j;
-        }
-        if (session_) {
-            const SweepState before = session_->state();
-            if (session_->tick(options_.clock->monotonic_ns())) on_sweep_end(before, out);
-            if (session_->state() == SweepState::collecting) {
-                for (const SweepSensorProgress& p : session_->sensor_progress()) {
-                    Sensor* s = find(p.name);
-                    if (s && std::abs(p.coverage - s->reported_coverage) >= 0.01) {
-                        s->reported_coverage = p.coverage;
-                        changed_.insert(p.name);
-                        manager_changed_ = true;
-                    }
-                }
+                if (stream) out.batches.push_back(make_batch(t, cycle));
+            });
+        if (calibration_.tick(options_.clock->monotonic_ns())) on_sweep_end(out);
+        for (const SweepSensorProgress& p : calibration_.sensor_progress()) {
+            Sensor* s = find(p.name);
+            if (s && std::abs(p.coverage - s->reported_coverage) >= 0.01) {
+                s->reported_coverage = p.coverage;
+                changed_.insert(p.name);
+                manager_changed_ = true;
             }
         }
         for (Sensor& s : sensors_) {
@@ -628,7 +508,7 @@ public:
                 changed_.insert(s.config.name);
             }
         }
-        out.complete_before_ns = complete_before();
+        out.complete_before_ns = cycles_.complete_before(acquisition_.get());
         out.changed_sensors.insert(changed_.begin(), changed_.end());
         changed_.clear();
         out.manager_changed = manager_changed_ || out.manager_changed;
@@ -637,7 +517,7 @@ public:
     }
 
     bool streaming() const { return !claims_.empty(); }
-    const CalibrationSession* session() const { return session_.get(); }
+    const CalibrationController& calibration() const { return calibration_; }
 
     bool sensors_probed() const {
         if (!options_.acquire) return true;
@@ -684,24 +564,17 @@ public:
             v.alignment_deg = kNaN;
         }
         // A sweep that includes this sensor shows its live or final numbers until the next one.
-        if (session_) {
-            if (auto idx = session_->index_of(s.config.name)) {
-                if (session_->state() == SweepState::collecting) {
-                    auto p = session_->sensor_progress()[*idx];
-                    v.coverage = p.coverage;
-                    v.missing_regions = p.missing_regions;
-                } else if (session_->state() != SweepState::cancelled && *idx < session_->results().size() &&
-                           !accepted_.count(s.config.name)) {
-                    const SweepResult& r = session_->results()[*idx];
-                    v.verdict = r.verdict;
-                    v.reasons = r.reasons;
-                    v.coverage = r.coverage;
-                    v.calibration_mode = r.mode;
-                    v.determined = r.determined;
-                    v.deviation = DeviationCard{};
-                    if (r.deviation) fill_deviation(*r.deviation, v.deviation);
-                }
-            }
+        if (auto p = calibration_.progress_of(s.config.name)) {
+            v.coverage = p->coverage;
+            v.missing_regions = p->missing_regions;
+        } else if (const SweepResult* r = calibration_.pending_result(s.config.name)) {
+            v.verdict = r->verdict;
+            v.reasons = r->reasons;
+            v.coverage = r->coverage;
+            v.calibration_mode = r->mode;
+            v.determined = r->determined;
+            v.deviation = DeviationCard{};
+            if (r->deviation) fill_deviation(*r->deviation, v.deviation);
         }
         if (s.faulted) v.fault = s.fault;
         else if (!s.storage_problem.empty()) v.fault = s.storage_problem;
@@ -717,53 +590,23 @@ public:
 
     ManagerView manager() const {
         ManagerView m;
-        if (session_) {
-            m.calibration_state = to_string(session_->state());
-            m.calibration_failure = session_->message();
-            m.calibration_progress = session_->progress();
-            for (const SweepSensor& s : session_->sensors()) m.calibration_sensors.push_back(s.name);
-            m.calibration_mode = session_->mode();
-            m.calibration_heading_done = session_->headings_done();
-        }
+        calibration_.fill(m);
         m.field_norm_uT = field_.norm_uT;
+        m.field_norm_source = field_.source;
         m.declination_deg = field_.declination_deg;
         m.inclination_deg = field_.inclination_deg;
         m.field_warning = field_.warning;
-        const bool fresh = last_heading_ns_ > 0 && options_.clock->monotonic_ns() - last_heading_ns_ < 1'000'000'000;
-        m.heading_deg = fresh && heading_.valid ? heading_.magnetic_deg : kNaN;
-        m.true_heading_deg = fresh && heading_.valid && std::isfinite(field_.declination_deg)
-                                 ? magcal::true_heading(heading_.magnetic_deg, field_.declination_deg)
-                                 : kNaN;
-        m.heading_accuracy_deg = fresh && heading_.valid ? heading_.sigma_deg : kNaN;
+        const HeadingNow h = headings_.now(field_.declination_deg, options_.clock->monotonic_ns());
+        m.heading_deg = h.magnetic_deg;
+        m.true_heading_deg = h.true_deg;
+        m.heading_accuracy_deg = h.accuracy_deg;
         m.gravity_platform = gravity_;
         for (const Sensor& s : sensors_) m.sensors.push_back(s.config.name);
         m.dropped_events = queue_.dropped();
         return m;
     }
 
-    std::vector<SweepReport> sweep_report() const {
-        std::vector<SweepReport> out;
-        if (!session_) return out;
-        for (const SweepResult& r : session_->results()) {
-            SweepReport rep;
-            rep.name = r.name;
-            rep.verdict = r.verdict;
-            rep.reasons = r.reasons;
-            rep.explanations = r.explanations;
-            rep.explanations.insert(rep.explanations.end(), r.alignment_warnings.begin(), r.alignment_warnings.end());
-            rep.bias_uT = r.calibration.bias_uT;
-            rep.correction = r.calibration.correction;
-            rep.sigma_uT = r.sigma_uT;
-            rep.residual_rms_uT = r.residual_rms_uT;
-            rep.coverage = r.coverage;
-            rep.samples = r.samples;
-            rep.used_samples = r.used_samples;
-            rep.alignment_deg = r.alignment ? r.alignment->angle_deg : kNaN;
-            rep.accepted = accepted_.count(r.name) > 0;
-            out.push_back(std::move(rep));
-        }
-        return out;
-    }
+    std::vector<SweepReport> sweep_report() const { return calibration_.report(); }
 
     std::string summary() const {
         std::map<std::string, int> by;
@@ -774,7 +617,7 @@ public:
             out += fmt::format("{} {} {}", first ? "" : ",", n, k);
             first = false;
         }
-        if (session_ && session_->state() == SweepState::collecting) out += fmt::format("; calibrating {:.0f}%", 100 * session_->progress());
+        if (calibration_.collecting()) out += fmt::format("; calibrating {:.0f}%", 100 * calibration_.progress());
         return out;
     }
 
@@ -792,12 +635,6 @@ public:
     SampleQueue queue_;
 
 private:
-    static Status unknown(const std::string& n) {
-        const std::string shown = n.size() > limits::kSensorNameBytes ? n.substr(0, limits::kSensorNameBytes) + "..." : n;
-        return Status::fail(errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"; see the Sensors property for the names",
-                                                              escape_untrusted(shown)));
-    }
-
     std::int64_t stale_after_ns(const Sensor& s) const {
         return std::max<std::int64_t>(1'000'000'000, static_cast<std::int64_t>(3e9 / s.config.rate_hz));
     }
@@ -835,48 +672,19 @@ private:
     }
 
     void update_active() {
-        const bool active = !claims_.empty() || (session_ && session_->state() == SweepState::collecting);
+        const bool active = !claims_.empty() || calibration_.collecting();
         if (acquisition_) acquisition_->set_active(active);
     }
 
     SensorState state_of(const Sensor& s) const {
         if (!s.config.enabled) return SensorState::disabled;
         if (s.faulted) return SensorState::faulted;
-        if (session_ && session_->state() == SweepState::collecting && session_->index_of(s.config.name)) return SensorState::calibrating;
+        if (calibration_.collecting(s.config.name)) return SensorState::calibrating;
         if (!s.record) return SensorState::uncalibrated;
         return SensorState::ok;
     }
 
-    void resolve_field() {
-        field_ = Field{};
-        if (config_.location) {
-            std::string dir = options_.magnetic_model_dir ? options_.magnetic_model_dir->string() : config_.magnetic_model.path;
-            auto model = magcal::geo::GeomagneticModel::load(config_.magnetic_model.name, dir);
-            if (!model) {
-                field_.warning = fmt::format("magnetic model {} could not be loaded: {}", config_.magnetic_model.name, model.error().message);
-                spdlog::error("{}", field_.warning);
-            } else {
-                const LocationConfig& l = *config_.location;
-                auto f = model->field(l.lat_deg, l.lon_deg, l.alt_m, decimal_year_of(options_.clock->wall()));
-                if (!f) {
-                    field_.warning = f.error().message;
-                } else {
-                    field_.norm_uT = f->total_uT();
-                    field_.declination_deg = f->declination_deg;
-                    field_.inclination_deg = f->inclination_deg;
-                    field_.horizontal_uT = f->horizontal_nT * 1e-3;
-                    field_.valid = f->valid;
-                    field_.warning = f->warning;
-                    field_.source = "model";
-                    if (!f->valid) spdlog::warn("geomagnetic model: {}", f->warning);
-                }
-            }
-        }
-        if (config_.field_norm_uT) {
-            field_.norm_uT = *config_.field_norm_uT;
-            field_.source = "given";
-        }
-    }
+    void resolve_field() { field_ = magcald::resolve_field(config_, options_.magnetic_model_dir, options_.clock->wall()); }
 
     void rebuild_estimator() {
         std::vector<magcal::ArraySensor> list;
@@ -893,40 +701,11 @@ private:
             a.alignment = s.alignment();
             list.push_back(a);
         }
-        magcal::FieldReference ref;
-        ref.total_uT = std::isfinite(field_.norm_uT) ? field_.norm_uT : 0.0;
-        ref.horizontal_uT = std::isfinite(field_.horizontal_uT) ? field_.horizontal_uT : 0.0;
-        ref.inclination_deg = std::isfinite(field_.inclination_deg) ? field_.inclination_deg : 0.0;
-        ref.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
-        ref.valid = field_.valid;
-        estimator_ = std::make_unique<magcal::ArrayHeadingEstimator>(std::move(list), ref);
-        readings_.assign(sensors_.size(), magcal::SensorReading{Vec3::Zero(), false});
-    }
-
-    void note_watermark(const AcqEvent& e) {
-        for (auto& [bus, t] : watermarks_)
-            if (bus == e.sensor_id) {
-                t = e.t_ns;
-                return;
-            }
-        watermarks_.emplace_back(e.sensor_id, e.t_ns);
-    }
-
-    // The earliest watermark of the running bus workers (a worker not heard from yet holds everything).
-    std::int64_t complete_before() {
-        if (!acquisition_) return std::numeric_limits<std::int64_t>::max();
-        acquisition_->bus_ids(live_buses_);
-        std::erase_if(watermarks_, [&](const auto& w) { return std::find(live_buses_.begin(), live_buses_.end(), w.first) == live_buses_.end(); });
-        std::int64_t before = std::numeric_limits<std::int64_t>::max();
-        for (std::uint32_t bus : live_buses_) {
-            auto w = std::find_if(watermarks_.begin(), watermarks_.end(), [&](const auto& x) { return x.first == bus; });
-            before = std::min(before, w == watermarks_.end() ? std::int64_t{0} : w->second);
-        }
-        return before;
+        headings_.rebuild(std::move(list), field_.for_heading());
     }
 
     // Returns true for a usable sample.
-    bool handle(const AcqEvent& e, ProcessResult& out) {
+    bool handle(const AcqEvent& e) {
         Sensor* s = nullptr;
         std::size_t index = 0;
         for (std::size_t k = 0; k < sensors_.size(); ++k)
@@ -957,26 +736,23 @@ private:
         s->last_ns = e.read_ns;
         const magcal::Calibration cal = s->record ? s->record->calibration : magcal::Calibration::identity();
         s->field_platform = s->to_platform() * cal.apply(e.raw_uT);
-        if (index < readings_.size()) readings_[index] = magcal::SensorReading{cal.apply(e.raw_uT), s->record.has_value()};
-        if (session_ && session_->state() == SweepState::collecting)
-            if (auto idx = session_->index_of(s->config.name)) session_->add(*idx, e.t_ns, e.raw_uT);
-        (void)out;
+        headings_.set_reading(index, cal.apply(e.raw_uT), s->record.has_value());
+        calibration_.add(s->config.name, e.t_ns, e.raw_uT);
         return true;
     }
 
     void estimate_heading() {
         const std::int64_t now = options_.clock->monotonic_ns();
         // Readings older than their staleness limit do not vote.
-        for (std::size_t k = 0; k < sensors_.size() && k < readings_.size(); ++k) {
+        for (std::size_t k = 0; k < sensors_.size() && k < headings_.size(); ++k) {
             const Sensor& s = sensors_[k];
-            if (s.faulted || !s.record || now - s.last_ns > stale_after_ns(s)) readings_[k].healthy = false;
+            if (s.faulted || !s.record || now - s.last_ns > stale_after_ns(s)) headings_.exclude(k);
         }
-        const Vec3* g = gravity_ ? &*gravity_ : nullptr;
-        estimator_->estimate(readings_, g, heading_);
-        last_heading_ns_ = now;
-        for (std::size_t k = 0; k < sensors_.size() && k < heading_.sensors.size(); ++k) {
+        headings_.estimate(gravity_, now);
+        const magcal::ArrayHeading& heading = headings_.result();
+        for (std::size_t k = 0; k < sensors_.size() && k < heading.sensors.size(); ++k) {
             Sensor& s = sensors_[k];
-            const magcal::SensorHeadingResult& r = heading_.sensors[k];
+            const magcal::SensorHeadingResult& r = heading.sensors[k];
             if (!s.record) {
                 s.heading_deg = kNaN;
                 s.disturbed = false;
@@ -987,11 +763,10 @@ private:
         }
     }
 
-    SampleBatch make_batch(std::int64_t t, std::size_t from, std::size_t to) const {
+    SampleBatch make_batch(std::int64_t t, std::span<const AcqEvent> cycle) const {
         SampleBatch b;
         b.t_ns = t;
-        for (std::size_t k = from; k < to; ++k) {
-            const AcqEvent& e = events_[k];
+        for (const AcqEvent& e : cycle) {
             if (e.kind != AcqEventKind::sample) continue;
             for (const Sensor& s : sensors_)
                 if (s.id == e.sensor_id) {
@@ -999,7 +774,7 @@ private:
                     break;
                 }
         }
-        b.array_heading_deg = heading_.valid ? heading_.magnetic_deg : kNaN;
+        b.array_heading_deg = headings_.array_heading_deg();
         return b;
     }
 
@@ -1046,21 +821,22 @@ private:
         return rec;
     }
 
-    void on_sweep_end(SweepState before, ProcessResult& out) {
-        (void)before;
+    void on_sweep_end(ProcessResult& out) {
+        const CalibrationSession& session = *calibration_.session();
         out.calibration_finished = true;
         manager_changed_ = true;
-        for (const SweepSensor& s : session_->sensors()) changed_.insert(s.name);
-        if (session_->state() == SweepState::failed) {
-            spdlog::warn("calibration sweep failed: {}", session_->failure_reason());
+        for (const SweepSensor& s : session.sensors()) changed_.insert(s.name);
+        if (session.state() == SweepState::failed) {
+            spdlog::warn("calibration sweep failed: {}", session.failure_reason());
         } else {
-            for (const SweepResult& r : session_->results())
-                spdlog::info("sweep result {}: {} ({}) σ̂ = {:.3f} µT, {} samples, coverage {:.0f}%", r.name, r.verdict,
+            for (const SweepResult& r : session.results())
+                spdlog::info("sweep result {}: {} ({}) σ̂ = {:.3f} µT, {} samples, coverage {:.0f}%", r.name,
+                             magcal::to_string(r.verdict),
                              fmt::join(r.reasons, ", "), r.sigma_uT, r.used_samples, 100 * r.coverage);
             if (config_.calibration.auto_accept) {
                 std::vector<std::string> good;
-                for (const SweepResult& r : session_->results())
-                    if (r.fitted && r.verdict == "good") good.push_back(r.name);
+                for (const SweepResult& r : session.results())
+                    if (r.fitted && r.verdict == magcal::Verdict::good) good.push_back(r.name);
                 if (!good.empty())
                     if (Status st = accept_calibration(good, false); !st) spdlog::error("auto-accept: {}", st.error().message);
             }
@@ -1069,19 +845,12 @@ private:
     }
 
     std::unique_ptr<Acquisition> acquisition_;
-    std::vector<std::pair<std::uint32_t, std::int64_t>> watermarks_;   // bus worker id -> its latest watermark
-    std::vector<std::uint32_t> live_buses_;                            // scratch of complete_before()
-    std::unique_ptr<CalibrationSession> session_;
-    std::set<std::string> accepted_;
-    std::map<std::string, SensorIdentity> swept_identity_;   // each swept sensor as configured when the sweep started
+    CycleAssembly cycles_;
+    CalibrationController calibration_;
     std::map<std::string, int> claims_;
     std::optional<Vec3> gravity_;
-    Field field_;
-    std::unique_ptr<magcal::ArrayHeadingEstimator> estimator_;
-    std::vector<magcal::SensorReading> readings_;
-    magcal::ArrayHeading heading_;
-    std::int64_t last_heading_ns_ = 0;
-    std::vector<AcqEvent> events_;
+    EarthField field_;
+    HeadingPipeline headings_;
     std::set<std::string> changed_;
     bool manager_changed_ = false;
     std::uint32_t next_id_ = 1;
@@ -1133,16 +902,7 @@ ManagerView Service::manager() const { return impl_->manager(); }
 std::vector<SweepReport> Service::sweep_report() const { return impl_->sweep_report(); }
 magcal::Result<SweepSamples> Service::sweep_samples(const std::string& name) const {
     if (!impl_->find(name)) return Error{errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name)};
-    const CalibrationSession* session = impl_->session();
-    const auto idx = session ? session->index_of(name) : std::nullopt;
-    if (!idx || *idx >= session->results().size())
-        return Error{errc::not_running, fmt::format("no finished calibration sweep of this daemon run included {}; "
-                                                    "run one (magcalctl calibrate {}) or report from a CSV", name, name)};
-    const SweepResult& r = session->results()[*idx];
-    SweepSamples out;
-    out.t_s = r.sample_t_s;
-    out.raw_uT = r.samples_uT;
-    return out;
+    return impl_->calibration().samples(name);
 }
 magcal::Result<std::string> Service::calibration_file_json(const std::string& name) const {
     if (!impl_->find(name)) return Error{errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name)};

@@ -1,5 +1,9 @@
 #pragma once
-// magcald::Service — everything the daemon does except D-Bus and the main loop.
+// magcald::Service — everything the daemon does except D-Bus and the main loop. It is the façade the
+// D-Bus layer calls; the concerns behind it have their own files: the sweep and its acceptance
+// (calibration_controller.hpp), the field reference (field_reference.hpp), the heading pipeline
+// (heading_pipeline.hpp) and cycle assembly (cycle_assembly.hpp). The sensor registry, storage, reload
+// and stream claims stay in service.cpp.
 //
 // Threading: every method is called from the loop thread only. Acquisition runs in worker threads
 // (one per root bus) and hands samples over through a bounded queue whose eventfd is wake_fd().
@@ -30,8 +34,10 @@
 #include "common/result.hpp"
 #include "common/types.hpp"
 #include "config.hpp"
+#include "field_reference.hpp"
 #include "sensor_counters.hpp"
 #include "store.hpp"
+#include "fit/calibrator.hpp"
 #include "model/calibration.hpp"
 
 namespace magcald {
@@ -87,7 +93,7 @@ struct SensorView {
     magcal::Mat3 correction = magcal::Mat3::Identity();  // A⁻¹ in force, row-major when flattened
     double sigma_uT = 0.0;                      // of the calibration in force; NaN when uncalibrated
     double coverage = 0.0;                      // live during a sweep, else of the calibration in force
-    std::string verdict;                        // of the last sweep result / calibration: good|poor|rejected|""
+    std::optional<magcal::Verdict> verdict;     // of the last sweep result / calibration; none: neither
     std::vector<std::string> reasons;
     std::vector<std::string> missing_regions;   // during a sweep
     double calibration_age_s = 0.0;             // NaN when uncalibrated
@@ -109,6 +115,7 @@ struct ManagerView {
     double calibration_progress = 0.0;          // 0..1
     std::vector<std::string> calibration_sensors;   // selected by the running/last sweep
     double field_norm_uT = 0.0;                 // Hm in use; NaN when unknown (to be estimated)
+    FieldNormSource field_norm_source = FieldNormSource::estimated;   // of field_norm_uT
     double declination_deg = 0.0;               // NaN when no location
     double inclination_deg = 0.0;               // NaN when no location
     double heading_deg = 0.0;                   // array magnetic heading; NaN when unknown
@@ -158,7 +165,7 @@ struct ProcessResult {
 // The per-sensor result of the last sweep, for magcalctl's result table.
 struct SweepReport {
     std::string name;
-    std::string verdict;
+    magcal::Verdict verdict = magcal::Verdict::rejected;
     std::vector<std::string> reasons, explanations;
     magcal::Vec3 bias_uT = magcal::Vec3::Zero();
     magcal::Mat3 correction = magcal::Mat3::Identity();
@@ -208,10 +215,10 @@ public:
     //   limits::kFieldNorm{Min,Max}UT (0 = unknown), a bias component beyond limits::kBiasMaxUT, σ̂ > Hm;
     // invalid_argument: a non-finite number, a correction that is not symmetric positive definite, σ̂ < 0,
     //   no field norm (calibration.field_norm_uT ≤ 0 and the daemon's Hm unknown: then the daemon's is used);
-    // rejected (not_allowed, never applied): an eigenvalue of A = correction⁻¹ outside [0.5, 2]
-    //   (implausible_scale) or ‖b‖ > 10·Hm (implausible_bias);
-    // poor (not_allowed unless force): Hm differs from the daemon's by more than 5 % (field_norm_mismatch)
-    //   or σ̂/Hm > 0.05 (noise_too_high).
+    // then its numbers are judged by the fit's rules and limits (magcal::judge_calibration, the chip's range
+    // at its gain, the daemon's Hm as the reference): rejected (not_allowed, never applied) on a fatal
+    // reason (implausible_scale, implausible_bias, noise_too_high); poor (not_allowed unless force) on a
+    // warning (field_norm_mismatch: Hm departs from the daemon's; noise_too_high).
     // already_running while a collecting sweep includes the sensor. Stored atomically, the previous
     // calibration going to the history, with provenance origin "import" and `source` (e.g. the file name,
     // stored with control and bidi characters escaped: text_escape.hpp);

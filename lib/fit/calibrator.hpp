@@ -134,6 +134,9 @@ struct CalibrationReport {
     double lambda_min_psi0;
     double bias_rms_bound_uT;           // Cramér–Rao, uncertainty.md §1
     double correction_rel_rms_bound;    // Cramér–Rao, relative (fraction)
+    // The Cramér–Rao covariance itself (uncertainty.hpp's θ order), over exactly the samples of the final
+    // fit; none when not computed or not determined. The one copy every consumer uses.
+    std::optional<Eigen::Matrix<double, 9, 9>> covariance;
     Verdict verdict = Verdict::rejected;
     std::vector<Reason> reasons;
     std::vector<FitSegment> segments;   // one (used) segment unless the distortion changed
@@ -151,6 +154,15 @@ struct CalibrationReport {
 void add_reason(CalibrationReport& r, std::string code, std::string sentence, Severity s);
 // The verdict follows the worst severity among the reasons: fatal -> rejected, warning -> poor.
 void set_verdict(CalibrationReport& r);
+
+// The verdict rules on a calibration's numbers alone, no samples needed: implausible_scale,
+// implausible_bias, field_norm_mismatch and noise_too_high, with the limits of `options`. The fit applies
+// them to its result; magcald's import applies them, with the same limits, to a calibration made
+// elsewhere. rep holds bias_uT, distortion, distortion_eigenvalues, field_norm_uT and sigma_uT;
+// data_radius_uT is the field norm the data showed (the fit: its ellipsoid's geometric-mean radius; an
+// import: the Hm it was made for), compared with options.field_norm_uT; NaN: not judged. Adds reasons
+// only: set_verdict() afterwards.
+void judge_calibration(CalibrationReport& rep, const CalibratorOptions& options, double data_radius_uT);
 
 // Calibrates from raw samples (µT, sensor frame), in the order recorded. Never throws on bad data; see
 // the verdict. t_s: the samples' times in seconds (same length as raw_uT), or empty.
