@@ -163,8 +163,9 @@
     </property>
 
     <!-- The compass deviation after calibration, (heading, deviation) in degrees every 15° of the reference
-         heading (bins without data left out): compass heading − reference. Known only against reference
-         headings (mode "heading"); empty when unknown. -->
+         heading (bins without data left out): compass heading − reference. Mode "heading": against the
+         headings given; mode "level": against the turn's own fit (so near zero: a turn cannot see a rotation
+         of the whole card, Smith's A); empty when unknown (mode "sphere"). -->
     <property name="Deviation" type="a(dd)" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
@@ -175,8 +176,9 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
-    <!-- The deviation before the calibration (through the calibration in force before it; for mode "level"
-         as the fitted model predicts it), as Deviation; empty when unknown. -->
+    <!-- The deviation before the calibration: the calibration in force before it (raw when none), read on the
+         same headings as Deviation; for mode "level" this checks that calibration (of any mode) on the turn.
+         Empty when unknown. -->
     <property name="DeviationBefore" type="a(dd)" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>

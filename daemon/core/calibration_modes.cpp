@@ -278,9 +278,9 @@ SweepResult ModeCollector::fit(std::size_t index, std::int64_t start_ns) const {
                                    "the z terms (" + fmt::format("{}", fmt::join(f.kept, ", ")) +
                                        ") were kept from the previous sphere calibration; the turn determined the rest",
                                    magcal::Severity::info});
+        // The turn is its own reference: "before" is the calibration in force checked on this turn.
         if (rep.fitted)
-            out.deviation = magcal::predicted_deviation(rep.calibration(), r.sensor.current, f.horizontal_field_uT,
-                                                        f.vertical_field_uT, f.level_from_sensor);
+            out.deviation = magcal::turn_deviation(r.raw, r.gravity_sensor, rep.calibration(), r.sensor.current, rep.calibration(), mount);
     }
     copy_report(rep, out);
     return out;

@@ -59,8 +59,8 @@ namespace {
 const Vec3 kNaN3 = Vec3::Constant(kNaN);
 
 // The deviation card as the D-Bus properties and the store carry it: (heading, deviation) for every 15°
-// bin with data and Smith's A–E, after calibration (known only against reference headings: mode heading)
-// and before (for mode level predicted by the fitted model). Empty when unknown.
+// bin with data and Smith's A–E, after and before calibration (mode heading: against the given headings;
+// mode level: against the turn's own fit). Empty when unknown.
 void fill_deviation(const magcal::DeviationTable& t, DeviationCard& c) {
     c = DeviationCard{};
     for (int i = 0; i < magcal::kDeviationBins; ++i) {
@@ -257,7 +257,11 @@ public:
         SweepSensor out{s.config.name, s.config.mounting, s.record ? s.record->calibration.bias_uT : Vec3::Zero()};
         if (s.record) {
             out.current = s.record->calibration;
-            if (s.record->provenance.mode == "sphere") out.previous_sphere = s.record->calibration;
+            // Sphere results stay preferred: a level result that kept a sphere's z terms still carries them.
+            const auto& why = s.record->provenance.reasons;
+            if (s.record->provenance.mode == "sphere" ||
+                (s.record->provenance.mode == "level" && std::find(why.begin(), why.end(), "kept_sphere_terms") != why.end()))
+                out.previous_sphere = s.record->calibration;
         }
         return out;
     }

@@ -1,7 +1,10 @@
 // The daemon side of `magcalctl report SENSOR...|--all` (cmd_report.cpp): per sensor, the raw samples of the
 // last sweep (Sensor1.GetSweepSamples) and the calibration in force (Bias, Correction, Sigma; Manager1
 // FieldNorm), or the sweep's pending result (PendingResult) when none was accepted.
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 #include "cmd_online_client.hpp"
 #include "cmd_online_commands.hpp"
@@ -27,6 +30,36 @@ std::vector<double> doubles_of(const Props& p, const std::string& key) {
     } catch (const sdbus::Error&) {
         return {};
     }
+}
+
+// Sensor1's deviation card (Deviation, DeviationBefore, their coefficients); none when both are empty.
+std::optional<magcal::DeviationTable> deviation_of(const Props& p) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    magcal::DeviationTable t;
+    t.before_deg.fill(nan);
+    t.after_deg.fill(nan);
+    t.max_before_deg = t.max_after_deg = nan;
+    bool any = false;
+    for (int which = 0; which < 2; ++which) {
+        auto it = p.find(which == 0 ? "DeviationBefore" : "Deviation");
+        if (it == p.end() || !it->second.containsValueOfType<std::vector<sdbus::Struct<double, double>>>()) continue;
+        for (const auto& e : it->second.get<std::vector<sdbus::Struct<double, double>>>()) {
+            const long i = std::lround(std::get<0>(e) / 15.0);
+            if (i < 0 || i >= magcal::kDeviationBins || !std::isfinite(std::get<1>(e))) continue;
+            (which == 0 ? t.before_deg : t.after_deg)[std::size_t(i)] = std::get<1>(e);
+            double& m = which == 0 ? t.max_before_deg : t.max_after_deg;
+            if (!(std::abs(std::get<1>(e)) <= m)) m = std::abs(std::get<1>(e));
+            any = true;
+        }
+    }
+    for (int i = 0; i < magcal::kDeviationBins; ++i) t.heading_deg[std::size_t(i)] = 15.0 * i;
+    for (int which = 0; which < 2; ++which) {
+        const auto c = doubles_of(p, which == 0 ? "DeviationCoefficientsBefore" : "DeviationCoefficients");
+        auto& out = which == 0 ? t.before_coefficients : t.after_coefficients;
+        out.abcde.fill(nan);
+        if (c.size() == 5) std::copy(c.begin(), c.end(), out.abcde.begin());
+    }
+    return any ? std::optional<magcal::DeviationTable>(t) : std::nullopt;
 }
 
 magcal::Result<Reports> reports_from_daemon(const std::vector<std::string>& wanted, bool all) {
@@ -77,6 +110,8 @@ magcal::Result<Reports> reports_from_daemon(const std::vector<std::string>& want
             r.facts.push_back({"samples", std::to_string(r.raw_uT.size()) + " raw samples of the last sweep (magcald)"});
             r.facts.push_back({"calibration", origin});
             r.facts.push_back({"device", get_string(p, "Device")});
+            r.deviation = deviation_of(p);
+            if (r.deviation) r.deviation_note = "Mode " + get_string(p, "CalibrationMode") + " (magcald's Deviation and DeviationBefore).";
             out.push_back(std::move(r));
         }
         if (!all && !missing.empty())

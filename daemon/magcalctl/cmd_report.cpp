@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 
 #include "calibration_json.hpp"
@@ -41,6 +42,39 @@ struct ReportArgs {
     throw CLI::RuntimeError(code);
 }
 
+// The deviation card of a `fit --mode level|heading --json` file ("deviation": table, coefficients,
+// maxima; null numbers are unknown); none for other files.
+std::optional<magcal::DeviationTable> deviation_of(const std::string& json_text) {
+    const auto j = nlohmann::json::parse(json_text, nullptr, false);
+    if (!j.is_object() || !j.contains("deviation") || !j["deviation"].is_object()) return std::nullopt;
+    const auto& d = j["deviation"];
+    auto num = [](const nlohmann::json& v) { return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN(); };
+    magcal::DeviationTable t;
+    t.before_deg.fill(std::numeric_limits<double>::quiet_NaN());
+    t.after_deg.fill(std::numeric_limits<double>::quiet_NaN());
+    for (int i = 0; i < magcal::kDeviationBins; ++i) t.heading_deg[std::size_t(i)] = 15.0 * i;
+    if (!d.contains("table") || !d["table"].is_array()) return std::nullopt;
+    for (const auto& row : d["table"]) {
+        if (!row.is_object() || !row.contains("heading_deg")) continue;
+        const int i = int(std::lround(num(row["heading_deg"]) / 15.0));
+        if (i < 0 || i >= magcal::kDeviationBins) continue;
+        if (row.contains("before_deg")) t.before_deg[std::size_t(i)] = num(row["before_deg"]);
+        if (row.contains("after_deg")) t.after_deg[std::size_t(i)] = num(row["after_deg"]);
+    }
+    auto smith = [&](const char* key, magcal::SmithCoefficients& c) {
+        c.abcde.fill(std::numeric_limits<double>::quiet_NaN());
+        if (!d.contains(key) || !d[key].is_object()) return;
+        const char* names[] = {"A", "B", "C", "D", "E"};
+        for (int k = 0; k < 5; ++k)
+            if (d[key].contains(names[k])) c.abcde[std::size_t(k)] = num(d[key][names[k]]);
+    };
+    smith("coefficients", t.after_coefficients);
+    smith("coefficients_before", t.before_coefficients);
+    t.max_after_deg = d.contains("max_deviation_deg") ? num(d["max_deviation_deg"]) : std::numeric_limits<double>::quiet_NaN();
+    t.max_before_deg = d.contains("max_deviation_before_deg") ? num(d["max_deviation_before_deg"]) : std::numeric_limits<double>::quiet_NaN();
+    return t;
+}
+
 void write_file(const std::string& path, const std::string& text) {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     out << text;
@@ -70,6 +104,15 @@ magcal::report::SensorReport offline_report(const ReportArgs& a) {
         r.field_norm_uT = a.fit.field_norm_uT.value_or(r.calibration.field_norm_uT);
         if (!(r.field_norm_uT > 0)) fail(a.calibration + " gives no field norm; add --field-norm UT");
         r.facts.push_back({"calibration from", a.calibration + (it->sensor.empty() ? "" : " (sensor " + it->sensor + ")")});
+        r.deviation = deviation_of(*text);
+        if (r.deviation) {
+            const auto j = nlohmann::json::parse(*text, nullptr, false);
+            const std::string ref = j["deviation"].value("reference", "");
+            r.deviation_note = ref == "given" ? "Reference: the file's heading_deg column."
+                               : ref == "fit" ? "Reference: the turn's own fit, so the after-card is zero by construction (a turn "
+                                                "cannot see a rotation of the whole card, Smith's A)."
+                                              : "";
+        }
     } else {
         std::string warning;
         auto options = calibrator_options(a.fit, &warning);

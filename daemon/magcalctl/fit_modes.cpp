@@ -133,9 +133,9 @@ ModeFitOutput fit_mode(const std::string& mode, const magcal::CsvSamples& s, con
                 acc.add(cols.heading_deg[i], heading_of(s.xyz[i], gravity(i), decl), heading_of(cal.apply(s.xyz[i]), gravity(i), decl));
             dev = acc.table();
         } else if (rep.fitted) {
-            dev = magcal::predicted_deviation(rep.calibration(), magcal::Calibration::identity(), r.horizontal_field_uT,
-                                              r.vertical_field_uT, r.level_from_sensor);
-            reference = "model";
+            // No reference headings: the turn's own fit is the reference (the after-card is then zero).
+            dev = magcal::turn_deviation(s.xyz, cols.gravity, rep.calibration(), magcal::Calibration::identity(), rep.calibration());
+            reference = "fit";
         }
     } else {
         std::vector<magcal::HeadingObservation> obs;

@@ -9,9 +9,10 @@
 // The model field: --lat/--lon (total, inclination, declination; headings are true), or --field-norm with
 // --inclination (declination 0: headings are magnetic).
 // Extra JSON keys: mode, determined, kept, assumed, tilt_source, tilt_variation_deg, heading_max_gap_deg,
-// heading_turned_deg, heading_spread_deg, deviation {reference (given|model), table [{heading_deg,
-// before_deg, after_deg}], coefficients {A..E} (after; null without reference headings),
-// coefficients_before {A..E}, max_deviation_deg, max_deviation_before_deg}.
+// heading_turned_deg, heading_spread_deg, deviation {reference (given: the heading_deg column | fit: a
+// level turn without one, its own fit, so the after-card is zero), table [{heading_deg, before_deg,
+// after_deg}], coefficients {A..E} (after), coefficients_before {A..E}, max_deviation_deg,
+// max_deviation_before_deg}.
 #include <optional>
 #include <string>
 #include <vector>

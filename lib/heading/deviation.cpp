@@ -102,4 +102,19 @@ DeviationTable predicted_deviation(const Calibration& fitted, const Calibration&
     return acc.table();
 }
 
+DeviationTable turn_deviation(std::span<const Vec3> raw_uT, std::span<const Vec3> gravity_sensor,
+                              const Calibration& reference, const Calibration& before, const Calibration& after,
+                              const Mat3& mounting) {
+    DeviationAccumulator acc;
+    const Vec3 level = mounting.transpose() * Vec3::UnitZ();
+    for (size_t i = 0; i < raw_uT.size(); ++i) {
+        const Vec3 g = gravity_sensor.size() == raw_uT.size() ? gravity_sensor[i] : gravity_sensor.empty() ? level : gravity_sensor[0];
+        if (!raw_uT[i].allFinite() || !g.allFinite()) continue;
+        const Vec3 gp = mounting * g;
+        auto heading = [&](const Calibration& c) { return magnetic_heading_tilted(mounting * c.apply(raw_uT[i]), gp); };
+        acc.add(heading(reference), heading(before), heading(after));
+    }
+    return acc.table();
+}
+
 }  // namespace magcal

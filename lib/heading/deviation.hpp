@@ -61,4 +61,15 @@ private:
 DeviationTable predicted_deviation(const Calibration& fitted, const Calibration& before, double horizontal_uT,
                                    double vertical_uT, const Mat3& level_from_sensor);
 
+// The deviation card of a level turn that is its own reference: the reference heading of each sample is
+// the one `reference` (the turn's fit) gives it, tilt-compensated with the sample's gravity (sensor frame,
+// down; empty: the mounting's level, one vector: fixed, else one per sample); headings are the platform's
+// (mounting: sensor -> platform). "before" reads the samples through `before` (the calibration in force:
+// this is the check of any calibration on a level turn), "after" through `after`. With after = reference
+// (a level result) the after-card is zero by construction: a turn does not see a rotation of the whole
+// card (Smith's A); only reference headings (mode heading, a heading column) do.
+DeviationTable turn_deviation(std::span<const Vec3> raw_uT, std::span<const Vec3> gravity_sensor,
+                              const Calibration& reference, const Calibration& before, const Calibration& after,
+                              const Mat3& mounting = Mat3::Identity());
+
 }  // namespace magcal

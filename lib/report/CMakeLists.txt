@@ -1,1 +1,1 @@
-magcal_module(magcal_report DEPS magcal_model magcal_fit)
+magcal_module(magcal_report DEPS magcal_model magcal_fit magcal_heading)

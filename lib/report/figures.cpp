@@ -256,6 +256,52 @@ Figure heading(const HeadingTrace& tr, std::size_t max_points) {
     return f;
 }
 
+// The deviation card: the 15° bins before (red) and after (green), each with its Smith curve dashed.
+Figure deviation(const DeviationTable& t, const std::string& note) {
+    double ymax = 1;
+    for (int i = 0; i < kDeviationBins; ++i)
+        for (double v : {t.before_deg[size_t(i)], t.after_deg[size_t(i)]})
+            if (std::isfinite(v)) ymax = std::max(ymax, std::abs(v));
+    ymax = std::min(180.0, ymax * 1.1);
+    const double w = 800, h = 280, left = 70, top = 40;
+    Svg svg(left + w + 30, top + h + 70);
+    Axes ax{left, top, w, h, 0, 360, -ymax, ymax};
+    auto max_text = [](double m) { return std::isfinite(m) ? fmt(m, 2) + "°" : std::string("unknown"); };
+    ax.draw(svg, "heading (degrees)", "deviation (degrees)",
+            "deviation: before max " + max_text(t.max_before_deg) + ", after max " + max_text(t.max_after_deg));
+    for (int which = 0; which < 2; ++which) {
+        const auto& bins = which == 0 ? t.before_deg : t.after_deg;
+        const SmithCoefficients& c = which == 0 ? t.before_coefficients : t.after_coefficients;
+        const std::string colour = which == 0 ? "#c0392b" : kCalColour;
+        if (c.valid()) {
+            std::vector<double> xy;
+            for (int d = 0; d <= 360; d += 3) {
+                const double v = std::clamp(c.evaluate(d), -ymax, ymax);
+                xy.push_back(ax.px(d));
+                xy.push_back(ax.py(v));
+            }
+            svg.polyline(xy, "fill:none;stroke-width:1;stroke-dasharray:4 3;stroke:" + colour);
+        }
+        std::vector<double> xy;
+        for (int i = 0; i < kDeviationBins; ++i) {
+            const double v = bins[size_t(i)];
+            if (!std::isfinite(v)) continue;
+            xy.push_back(ax.px(t.heading_deg[size_t(i)]));
+            xy.push_back(ax.py(std::clamp(v, -ymax, ymax)));
+        }
+        svg.polyline(xy, "fill:none;stroke-width:1.5;stroke:" + colour);
+        svg.dots(xy, 3, colour);
+    }
+    svg.text(left, top + h + 50, "red: before calibration; green: after; dashed: Smith's A + B sinψ + C cosψ + D sin2ψ + E cos2ψ",
+             "start", 12);
+    Figure f;
+    f.name = "deviation";
+    f.title = "Compass deviation against heading";
+    f.caption = "Compass heading minus the reference heading, the mean of every 15° bin (the table below). " + note;
+    f.svg = svg.finish(f.title);
+    return f;
+}
+
 }  // namespace
 
 NormStats norm_error_stats(std::span<const Vec3> vectors, double field_norm_uT) {
@@ -329,6 +375,7 @@ std::vector<Figure> make_figures(const SensorReport& sensor, std::size_t max_poi
     out.push_back(norm_error(sensor));
     out.push_back(coverage(sensor, max_points));
     if (sensor.heading && !sensor.heading->t_s.empty()) out.push_back(heading(*sensor.heading, max_points));
+    if (sensor.deviation) out.push_back(deviation(*sensor.deviation, sensor.deviation_note));
     return out;
 }
 

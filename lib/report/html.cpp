@@ -1,4 +1,5 @@
 // The report's HTML page: a summary table per sensor and its figures inline. No scripts, no links out.
+#include <cmath>
 #include <cstdio>
 
 #include "report/report.hpp"
@@ -30,6 +31,27 @@ std::string matrix_html(const Mat3& m) {
 
 std::string row(std::string_view key, std::string_view value_html) {
     return "<tr><th>" + xml_escape(key) + "</th><td>" + std::string(value_html) + "</td></tr>\n";
+}
+
+std::string degrees(double v) { return std::isfinite(v) ? fmt(v, 2) : "–"; }
+
+// The deviation card as a marine user files it: every 15°, before and after; Smith's A–E; the maximum.
+std::string deviation_table(const DeviationTable& t) {
+    std::string html = "<table class=\"deviation\">\n<tr><th>heading (°)</th><th>deviation before (°)</th><th>deviation after (°)</th></tr>\n";
+    for (int i = 0; i < kDeviationBins; ++i) {
+        char h[8];
+        std::snprintf(h, sizeof h, "%03.0f", t.heading_deg[size_t(i)]);
+        html += "<tr><td class=\"num\">" + std::string(h) + "</td><td class=\"num\">" + degrees(t.before_deg[size_t(i)]) +
+                "</td><td class=\"num\">" + degrees(t.after_deg[size_t(i)]) + "</td></tr>\n";
+    }
+    html += "</table>\n<table class=\"deviation-coefficients\">\n<tr><th></th><th>A</th><th>B</th><th>C</th><th>D</th><th>E</th><th>max</th></tr>\n";
+    for (int which = 0; which < 2; ++which) {
+        const auto& c = which == 0 ? t.before_coefficients : t.after_coefficients;
+        html += std::string("<tr><th>") + (which == 0 ? "before" : "after") + "</th>";
+        for (double v : c.abcde) html += "<td class=\"num\">" + degrees(v) + "</td>";
+        html += "<td class=\"num\">" + degrees(which == 0 ? t.max_before_deg : t.max_after_deg) + "</td></tr>\n";
+    }
+    return html + "</table>\n";
 }
 
 std::string sensor_section(const SensorReport& s) {
@@ -68,6 +90,7 @@ std::string sensor_section(const SensorReport& s) {
         // The standalone SVG document inlines as it is (HTML5 accepts the xmlns attribute).
         html += f.svg;
         html += "<figcaption>" + xml_escape(f.caption) + "</figcaption>\n</figure>\n";
+        if (f.name == "deviation") html += deviation_table(*s.deviation);
     }
     return html;
 }

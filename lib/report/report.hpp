@@ -5,6 +5,8 @@
 //   norm_error   histogram of ‖h‖ − Hm before and after calibration
 //   coverage     calibrated directions on an equal-area (Lambert cylindrical) map of the sphere
 //   heading      heading error before and after over time (only when a reference heading is given)
+//   deviation    the compass deviation card against heading, before and after, with its table every 15°
+//                and Smith's A–E (only when the calibration has one: modes level and heading)
 // The caller hands over samples, the calibration and Hm; lib/report reads no files.
 #include <optional>
 #include <string_view>
@@ -14,6 +16,7 @@
 #include <vector>
 
 #include "common/types.hpp"
+#include "heading/deviation.hpp"
 #include "model/calibration.hpp"
 
 namespace magcal::report {
@@ -35,10 +38,12 @@ struct SensorReport {
     std::vector<std::string> reasons;       // human sentences
     std::vector<std::pair<std::string, std::string>> facts;  // extra rows for the summary table
     std::optional<HeadingTrace> heading;
+    std::optional<DeviationTable> deviation;  // the deviation card (modes level and heading)
+    std::string deviation_note;               // what the reference heading was (shown under the figure)
 };
 
 struct Figure {
-    std::string name;     // file stem: "projections", "norm_error", "coverage", "heading"
+    std::string name;     // file stem: "projections", "norm_error", "coverage", "heading", "deviation"
     std::string title;
     std::string caption;
     std::string svg;      // a complete <svg> document

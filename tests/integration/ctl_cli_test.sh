@@ -184,6 +184,48 @@ export_roundtrip)
     run 1 "$CTL" import not_spd.m
     grep -q "symmetric" err.txt || fail "non-symmetric import accepted: $(cat err.txt)"
     ;;
+fit_mode_level_json)
+    # Known answers for `fit --mode level --json` on a level turn of the screw configuration (simulator
+    # field: Hm 55.558 µT, inclination 72.18°, declination 13.62°):
+    #  - without reference headings the card is against the turn's own fit: reference "fit", 24 rows every
+    #    15°, before max > 10° (b_xy = 44 µT on H = 17 µT), after max < 0.01°, A–E before and after numbers;
+    #  - with a heading_deg column (the true magnetic heading, yaw − 13.62°) reference "given", and the
+    #    after-card shows what no field-only fit sees: the screw's 1.116° rotation (paper Table 3's
+    #    antisymmetric A12) as a nearly constant deviation, |Smith A| within 0.3° of it, B–E below 0.3°;
+    #  - the report drawn from that file has the deviation figure and its table (24 rows).
+    run 0 "$CTL" fit --mode level --json --field-norm 55.558 --inclination 72.18 "$W/level.csv"
+    cp out.txt fit.json
+    python3 - fit.json fit <<'PY' || fail "deviation block of fit --mode level --json: $(cat out.txt)"
+import json, sys
+j = json.load(open(sys.argv[1])); d = j["deviation"]
+assert d["reference"] == sys.argv[2], d["reference"]
+assert [r["heading_deg"] for r in d["table"]] == [15.0 * i for i in range(24)]
+assert d["max_deviation_before_deg"] > 10, d["max_deviation_before_deg"]
+assert d["max_deviation_deg"] < 0.01, d["max_deviation_deg"]
+for k in ("coefficients", "coefficients_before"):
+    assert all(isinstance(d[k][c], float) for c in "ABCDE"), d[k]
+print("fit: before max %.2f°, after max %.4f°" % (d["max_deviation_before_deg"], d["max_deviation_deg"]))
+PY
+    awk -F, 'NR == FNR { if (FNR > 1) yaw[FNR - 1] = $4; next }
+             /^#/ { print; next } $1 == "t" { print $0 ",heading_deg"; n = 0; next }
+             { n++; h = yaw[n] - 13.62; if (h < 0) h += 360; print $0 "," h }' "$W/level_headings.csv" "$W/level.csv" > level_ref.csv
+    run 0 "$CTL" fit --mode level --json --field-norm 55.558 --inclination 72.18 level_ref.csv
+    python3 - out.txt <<'PY' || fail "deviation against given headings: $(cat out.txt)"
+import json, sys
+d = json.load(open(sys.argv[1]))["deviation"]
+assert d["reference"] == "given", d["reference"]
+c = d["coefficients"]
+print("given headings: after max %.2f°, A-E %s" % (d["max_deviation_deg"], [round(c[k], 3) for k in "ABCDE"]))
+assert abs(abs(c["A"]) - 1.116) < 0.3, c
+assert all(abs(c[k]) < 0.3 for k in "BCDE"), c
+assert d["max_deviation_before_deg"] > 10
+PY
+    run 0 "$CTL" report --from "$W/level.csv" --calibration fit.json --out level.html --svg-dir svg
+    [ -s svg/deviation.svg ] || fail "no svg/deviation.svg"
+    grep -q '<figure id="level.csv-deviation">' level.html || fail "no deviation figure in the report"
+    [ "$(grep -c '^<tr><td class="num">[0-9][0-9][0-9]</td>' level.html)" -eq 24 ] || fail "the deviation table has not 24 rows"
+    grep -q '<table class="deviation-coefficients">' level.html || fail "no Smith coefficients in the report"
+    ;;
 report_render)
     # Known answer: a report of the level turn judged against the sweep's calibration has the four
     # figures (also as SVG files), no script and no link out, a heading error after calibration below

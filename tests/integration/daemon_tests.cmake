@@ -36,6 +36,11 @@ if(TARGET magcald AND _preload_target AND BUSCTL_EXECUTABLE AND DBUS_DAEMON_EXEC
     add_test(NAME daemon.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_${_t}.sh)
     set_tests_properties(daemon.${_t} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 170 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
   endforeach()
+  # Mode level on an emulated vehicle that only yaws: level, 3° roll given with SetAttitude, 3° roll not given.
+  foreach(_s level roll_given roll_assumed)
+    add_test(NAME daemon.level_${_s} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_level.sh ${_s})
+    set_tests_properties(daemon.level_${_s} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 200 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
+  endforeach()
 else()
   message(STATUS "daemon integration tests skipped: needs magcald, the emulation preload library, busctl, dbus-daemon")
 endif()

@@ -7,6 +7,8 @@
 #include <regex>
 
 #include "emu/simulator.hpp"
+#include "fit/level_fit.hpp"
+#include "heading/deviation.hpp"
 #include "report/report.hpp"
 #include "report/svg.hpp"
 
@@ -190,4 +192,43 @@ TEST(ReportFigures, DegenerateInputsGiveEmptyButValidFigures) {
         const std::vector<SensorReport> one{r};
         EXPECT_NE(make_html("t", one).find("</html>"), std::string::npos);
     }
+}
+
+// Known answers for the deviation card of a level result: a level turn of the screw configuration fitted
+// in mode level (lib/fit/level_fit.hpp), its card against the turn's own fit (turn_deviation). The report
+// then has a fifth figure, "deviation", inline in the HTML, followed by the table every 15° (000 … 345,
+// before and after with two decimals exactly as the card holds them) and Smith's A–E before and after.
+TEST(ReportFigures, LevelResultHasTheDeviationFigureAndTableEvery15Degrees) {
+    SensorReport r = screw_report(1500, emu::Orientations::yaw_only);
+    LevelFitOptions lo;
+    lo.field_norm_uT = Vec3(16.5, 4.0, 52.9).norm();
+    lo.inclination_deg = std::atan2(52.9, std::hypot(16.5, 4.0)) * 180 / std::numbers::pi;
+    const LevelFitReport level = fit_level(r.raw_uT, {}, lo);
+    ASSERT_TRUE(level.report.fitted);
+    r.calibration = level.report.calibration();
+    r.deviation = turn_deviation(r.raw_uT, {}, r.calibration, Calibration::identity(), r.calibration);
+    r.deviation_note = "test";
+    const DeviationTable& t = *r.deviation;
+    EXPECT_GT(t.max_before_deg, 10.0);    // b = (4.3, 44, −28) µT on H = 17 µT: the raw compass is useless
+    EXPECT_LT(t.max_after_deg, 1e-9);     // the turn is its own reference
+    const auto figs = make_figures(r);
+    ASSERT_EQ(figs.size(), 4u);
+    EXPECT_EQ(figs[3].name, "deviation");
+    EXPECT_NE(figs[3].svg.find("deviation: before max " + fmt(t.max_before_deg, 2) + "°"), std::string::npos);
+    const std::string html = make_html("level", std::vector<SensorReport>{r});
+    const std::size_t fig = html.find("<figure id=\"s&lt;00&gt;-deviation\">");
+    ASSERT_NE(fig, std::string::npos);
+    const std::size_t table = html.find("<table class=\"deviation\">", fig);
+    ASSERT_NE(table, std::string::npos);
+    for (int i = 0; i < kDeviationBins; ++i) {
+        char h[8];
+        std::snprintf(h, sizeof h, "%03d", 15 * i);
+        const std::string row = std::string("<tr><td class=\"num\">") + h + "</td><td class=\"num\">" + fmt(t.before_deg[size_t(i)], 2) +
+                                "</td><td class=\"num\">" + fmt(t.after_deg[size_t(i)], 2) + "</td></tr>";
+        EXPECT_NE(html.find(row, table), std::string::npos) << row;
+    }
+    const std::size_t coef = html.find("<table class=\"deviation-coefficients\">", table);
+    ASSERT_NE(coef, std::string::npos);
+    EXPECT_NE(html.find("<tr><th>before</th><td class=\"num\">" + fmt(t.before_coefficients.abcde[0], 2) + "</td>", coef), std::string::npos);
+    EXPECT_NE(html.find("<tr><th>after</th><td class=\"num\">" + fmt(t.after_coefficients.abcde[0], 2) + "</td>", coef), std::string::npos);
 }

@@ -1,0 +1,140 @@
+#!/bin/bash
+# Mode level through the real daemon: an emulated vehicle (tests/data/emulation/vehicle-level.toml, four
+# HMC5843 with hard and soft iron) that only yaws, two turns at 10 °/s, then stands still at eight headings
+# (0, 45, ..., 315°, 6 s each). `magcalctl calibrate --level --accept` calibrates all four during the turns.
+# Scenario (first argument):
+#   level        the platform is level.
+#   roll_given   a fixed 3° roll, given to the daemon with SetAttitude before the calibration.
+#   roll_assumed the same roll, no SetAttitude: the result must say it assumed level (level_assumed) or
+#                tilt_unknown, and its headings may be wrong by no more than the tilt predicts.
+# Known answers, per sensor, from Sensor1.Heading read in the middle of every still period against the
+# emulated yaw minus the model's declination: median error ≤ 0.5° after the calibration, while the raw
+# field (RawField through the mounting, tilt-compensated with the true roll) is off by more than 10°.
+# Also: CalibrationMode "level", Determined holds bx by bz a_xx a_xy a_yy, Deviation/DeviationBefore hold
+# 24 entries (every 15°), DeviationCoefficients 5 values, DeviationBefore's largest |entry| > 10°, the
+# after-card's ≤ 0.5°.
+source "$(dirname "$0")/daemon_harness.sh"
+: "${TRUTH_CHECK:?}" "${MAGCALCTL:?}"
+SCENARIO=${1:-level}
+case "$SCENARIO" in
+    level) ROLL=0 ;;
+    roll_given | roll_assumed) ROLL=3 ;;
+    *) fail "unknown scenario $SCENARIO" ;;
+esac
+HEADINGS=(0 45 90 135 180 225 270 315)
+STILL_FROM=80    # s of platform time: the still periods begin (vehicle-level.toml)
+STILL_EACH=6
+
+# The scenario's emulation: the template with its roll.
+sed "s/ROLL_DEG/$ROLL/" "$SOURCE_DIR/tests/data/emulation/vehicle-level.toml" >"$WORK/vehicle.toml"
+EMULATION="$WORK/vehicle.toml"
+
+start_bus
+write_config
+rm -f "$CONF"/sensors.d/*.conf
+for k in 0 1 2 3; do
+    cat >"$CONF/sensors.d/v0$k.conf" <<CONF
+name = "v0$k"
+device = "/dev/i2c-1"
+mux = { address = 0x70, channel = $k }
+chip = "hmc5843"
+address = 0x1e
+gain = 1
+rate_hz = 50
+mounting_rpy_deg = [0, 0, $((k * 90))]
+always_on = true
+CONF
+done
+
+T0=$(date +%s.%N)   # the emulated world starts (t = 0) when magcald first opens the bus, just after this
+start_magcald
+platform_t() { echo "$(date +%s.%N) - $T0" | bc -l; }
+
+GRAVITY="0 0.052335956 0.998629535"   # platform frame, down: (0, sin 3°, cos 3°)
+if [ "$SCENARIO" = roll_given ]; then
+    mcall SetAttitude ddd $GRAVITY || fail "SetAttitude refused"
+    log "SetAttitude $GRAVITY"
+fi
+
+rc=0
+start_s=$SECONDS
+"$MAGCALCTL" --bus "$BUS_ADDR" calibrate --level --accept --json --timeout 75 >"$WORK/calibrate.json" 2>"$WORK/calibrate.err" || rc=$?
+log "magcalctl calibrate --level: exit $rc after $((SECONDS - start_s)) s (platform time $(platform_t | cut -c1-5) s)"
+[ $rc -eq 0 ] || fail "magcalctl calibrate --level --accept exited $rc: $(cat "$WORK/calibrate.err") $(head -c 3000 "$WORK/calibrate.json")"
+grep -q '"outcome": "accepted 4 of 4 sensor(s)"' "$WORK/calibrate.json" || fail "not all 4 accepted: $(grep outcome "$WORK/calibrate.json")"
+
+for s in v00 v01 v02 v03; do
+    [ "$(sprop $s CalibrationMode)" = 's "level"' ] || fail "$s: CalibrationMode $(sprop $s CalibrationMode)"
+    det=$(sprop $s Determined)
+    for p in bx by bz a_xx a_xy a_yy; do grep -q "\"$p\"" <<<"$det" || fail "$s: Determined lacks $p: $det"; done
+    reasons=$(sprop $s Reasons)
+    log "$s: verdict $(sprop $s Verdict), reasons $reasons"
+    if [ "$SCENARIO" = roll_assumed ]; then
+        grep -Eq '"(level_assumed|tilt_unknown)"' <<<"$reasons" || fail "$s: no level_assumed/tilt_unknown without SetAttitude: $reasons"
+    elif [ "$SCENARIO" = roll_given ]; then
+        grep -q '"level_assumed"' <<<"$reasons" && fail "$s: level_assumed although SetAttitude gave the tilt: $reasons"
+    fi
+    sprop_json $s Deviation >"$WORK/$s.dev.json"
+    sprop_json $s DeviationBefore >"$WORK/$s.devb.json"
+    sprop_json $s DeviationCoefficients >"$WORK/$s.coef.json"
+done
+DECL=$(mprop Declination | awk '{print $2}')
+
+# Headings held still: three readings in the middle of each still period.
+: >"$WORK/headings.txt"
+for i in "${!HEADINGS[@]}"; do
+    from=$((STILL_FROM + i * STILL_EACH))
+    now=$(platform_t)
+    wait_s=$(echo "$from + 2 - $now" | bc -l)
+    if [ "$(echo "$wait_s > 0" | bc)" = 1 ]; then sleep "$wait_s"; fi
+    now=$(platform_t)
+    [ "$(echo "$now < $from + 4.5" | bc)" = 1 ] || fail "too late for the still period at ${HEADINGS[$i]}° (platform time $now s)"
+    for _ in 1 2 3; do
+        for s in v00 v01 v02 v03; do
+            printf '%s %s %s %s\n' "${HEADINGS[$i]}" "$s" "$(sprop $s Heading | awk '{print $2}')" \
+                "$(sprop $s RawField | awk '{print $2, $3, $4}')" >>"$WORK/headings.txt"
+        done
+        sleep 0.4
+    done
+done
+log "headings read up to platform time $(platform_t | cut -c1-5) s"
+
+python3 - "$WORK" "$DECL" "$ROLL" <<'PY' || fail "heading or deviation check failed (above)"
+import json, math, statistics, sys
+work, decl, roll = sys.argv[1], float(sys.argv[2]), math.radians(float(sys.argv[3]))
+mount = {"v00": 0, "v01": 90, "v02": 180, "v03": 270}
+def wrap(a): return (a + 180.0) % 360.0 - 180.0
+err, raw = {s: {} for s in mount}, {s: {} for s in mount}
+for line in open(work + "/headings.txt"):
+    psi, s, h, rx, ry, rz = line.split()
+    psi = float(psi)
+    want = psi - decl
+    err[s].setdefault(psi, []).append(wrap(float(h) - want))
+    a = math.radians(mount[s])
+    px = math.cos(a) * float(rx) - math.sin(a) * float(ry)     # platform = Rz(a)·sensor
+    py = math.sin(a) * float(rx) + math.cos(a) * float(ry)
+    pz = float(rz)
+    ly = math.cos(roll) * py - math.sin(roll) * pz              # level = Rx(roll)·platform
+    raw[s].setdefault(psi, []).append(wrap(math.degrees(math.atan2(-ly, px)) - want))
+ok = True
+for s in sorted(mount):
+    e = [abs(statistics.median(v)) for v in err[s].values()]
+    r = [abs(statistics.median(v)) for v in raw[s].values()]
+    dev = json.load(open(f"{work}/{s}.dev.json"))["data"]
+    devb = json.load(open(f"{work}/{s}.devb.json"))["data"]
+    coef = json.load(open(f"{work}/{s}.coef.json"))["data"]
+    max_after = max(abs(d[1]) for d in dev) if dev else float("nan")
+    max_before = max(abs(d[1]) for d in devb) if devb else float("nan")
+    print(f"{s}: heading error at 8 headings median {statistics.median(e):.3f}° (max {max(e):.3f}°), raw median "
+          f"{statistics.median(r):.2f}° (max {max(r):.2f}°); deviation card before max {max_before:.2f}°, after max "
+          f"{max_after:.3f}° ({len(dev)} entries), A-E {[round(c, 3) for c in coef]}")
+    if len(e) != 8 or not statistics.median(e) <= 0.5: ok = False; print(f"  FAIL {s}: median heading error above 0.5°")
+    if not statistics.median(r) > 10: ok = False; print(f"  FAIL {s}: raw median error not above 10°")
+    if len(dev) != 24 or len(devb) != 24: ok = False; print(f"  FAIL {s}: the deviation cards need 24 entries")
+    if len(coef) != 5: ok = False; print(f"  FAIL {s}: DeviationCoefficients needs A-E")
+    if not max_before > 10: ok = False; print(f"  FAIL {s}: deviation before max not above 10°")
+    if not max_after <= 0.5: ok = False; print(f"  FAIL {s}: deviation after max above 0.5°")
+sys.exit(0 if ok else 1)
+PY
+stop_magcald
+log "PASS ($SCENARIO)"
