@@ -7,8 +7,8 @@
 #   roll_given   a fixed 3° roll, given to the daemon with SetAttitude before the calibration.
 #   roll_assumed the same roll, no SetAttitude: the result must say it assumed level (level_assumed) or
 #                tilt_unknown, and its headings may be wrong by no more than the tilt predicts.
-# Known answers, per sensor, from Sensor1.Heading read in the middle of every still period against the
-# emulated yaw minus the model's declination: median error ≤ 0.5° after the calibration, while the raw
+# Known answers, per sensor, from its heading (Samples stream, as Sensor1.Heading) in the middle of every
+# still period against the emulated yaw minus the model's declination: median error ≤ 0.5° after the calibration, while the raw
 # field (RawField through the mounting, tilt-compensated with the true roll) is off by more than 10°.
 # Also: CalibrationMode "level", Determined holds bx by bz a_xx a_xy a_yy, Deviation/DeviationBefore hold
 # 24 entries (every 15°), DeviationCoefficients 5 values, DeviationBefore's largest |entry| > 10°, the
@@ -80,22 +80,18 @@ for s in v00 v01 v02 v03; do
 done
 DECL=$(mprop Declination | awk '{print $2}')
 
-# Headings held still: three readings in the middle of each still period.
-: >"$WORK/headings.txt"
+# Headings held still: `magcalctl watch` (the Samples stream: each sensor's Heading and raw field) at
+# 20 Hz for 3 s in the middle of each still period; one sample's heading scatters by σ/H ≈ 1.4°, the
+# median of ~60 by ≈ 0.2°.
 for i in "${!HEADINGS[@]}"; do
     from=$((STILL_FROM + i * STILL_EACH))
     now=$(platform_t)
-    wait_s=$(echo "$from + 2 - $now" | bc -l)
+    wait_s=$(echo "$from + 1.5 - $now" | bc -l)
     if [ "$(echo "$wait_s > 0" | bc)" = 1 ]; then sleep "$wait_s"; fi
     now=$(platform_t)
-    [ "$(echo "$now < $from + 4.5" | bc)" = 1 ] || fail "too late for the still period at ${HEADINGS[$i]}° (platform time $now s)"
-    for _ in 1 2 3; do
-        for s in v00 v01 v02 v03; do
-            printf '%s %s %s %s\n' "${HEADINGS[$i]}" "$s" "$(sprop $s Heading | awk '{print $2}')" \
-                "$(sprop $s RawField | awk '{print $2, $3, $4}')" >>"$WORK/headings.txt"
-        done
-        sleep 0.4
-    done
+    [ "$(echo "$now < $from + 2.5" | bc)" = 1 ] || fail "too late for the still period at ${HEADINGS[$i]}° (platform time $now s)"
+    "$MAGCALCTL" --bus "$BUS_ADDR" watch --rate 20 --seconds 3 --json >"$WORK/watch-${HEADINGS[$i]}.json" ||
+        fail "magcalctl watch failed at ${HEADINGS[$i]}°"
 done
 log "headings read up to platform time $(platform_t | cut -c1-5) s"
 
@@ -105,17 +101,19 @@ work, decl, roll = sys.argv[1], float(sys.argv[2]), math.radians(float(sys.argv[
 mount = {"v00": 0, "v01": 90, "v02": 180, "v03": 270}
 def wrap(a): return (a + 180.0) % 360.0 - 180.0
 err, raw = {s: {} for s in mount}, {s: {} for s in mount}
-for line in open(work + "/headings.txt"):
-    psi, s, h, rx, ry, rz = line.split()
-    psi = float(psi)
+for psi in (0, 45, 90, 135, 180, 225, 270, 315):
     want = psi - decl
-    err[s].setdefault(psi, []).append(wrap(float(h) - want))
-    a = math.radians(mount[s])
-    px = math.cos(a) * float(rx) - math.sin(a) * float(ry)     # platform = Rz(a)·sensor
-    py = math.sin(a) * float(rx) + math.cos(a) * float(ry)
-    pz = float(rz)
-    ly = math.cos(roll) * py - math.sin(roll) * pz              # level = Rx(roll)·platform
-    raw[s].setdefault(psi, []).append(wrap(math.degrees(math.atan2(-ly, px)) - want))
+    for line in open(f"{work}/watch-{psi}.json"):
+        for e in json.loads(line)["sensors"]:
+            s = e["name"]
+            if e["heading_deg"] is None or None in e["raw_uT"]: continue
+            err[s].setdefault(psi, []).append(wrap(e["heading_deg"] - want))
+            rx, ry, rz = e["raw_uT"]
+            a = math.radians(mount[s])
+            px = math.cos(a) * rx - math.sin(a) * ry            # platform = Rz(a)·sensor
+            py = math.sin(a) * rx + math.cos(a) * ry
+            ly = math.cos(roll) * py - math.sin(roll) * rz      # level = Rx(roll)·platform
+            raw[s].setdefault(psi, []).append(wrap(math.degrees(math.atan2(-ly, px)) - want))
 ok = True
 for s in sorted(mount):
     e = [abs(statistics.median(v)) for v in err[s].values()]
