@@ -95,7 +95,7 @@ std::set<std::string> emitting_in_xml(const char* file) {
     text << in.rdbuf();
     const std::string xml = text.str();
     std::set<std::string> out;
-    const std::regex property(R"(<property\s+name="(\w+)"[^>]*?(/?)>)");
+    const std::regex property(R"re(<property\s+name="(\w+)"[^>]*?(/?)>)re");
     for (auto it = std::sregex_iterator(xml.begin(), xml.end(), property); it != std::sregex_iterator(); ++it) {
         std::string body;
         if ((*it)[2].str().empty()) {
@@ -103,7 +103,7 @@ std::set<std::string> emitting_in_xml(const char* file) {
             body = xml.substr(from, xml.find("</property>", from) - from);
         }
         std::smatch m;
-        const bool annotated = std::regex_search(body, m, std::regex(R"(EmitsChangedSignal"\s+value="(\w+)")"));
+        const bool annotated = std::regex_search(body, m, std::regex(R"re(EmitsChangedSignal"\s+value="(\w+)")re"));
         if (!annotated || m[1] == "true") out.insert((*it)[1].str());
     }
     return out;
@@ -151,8 +151,11 @@ TEST(FieldNormSourceName, TheDocumentedNames) {
     ManagerView m;
     m.field_norm_source = FieldNormSource::model;
     const auto snapshot = ManagerObject::properties(m, Config{}, "none", 0);
-    for (const auto& [name, value] : snapshot)
-        if (std::string_view(name) == "FieldNormSource") EXPECT_EQ(value, "model");
+    for (const auto& [name, value] : snapshot) {
+        if (std::string_view(name) == "FieldNormSource") {
+            EXPECT_EQ(value, "model");
+        }
+    }
 }
 
 TEST(ErrorNames, EveryServiceCodeMapsToItsDbusName) {
