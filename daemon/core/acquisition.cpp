@@ -21,7 +21,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "io/hmc58xx.hpp"
+#include "io/chips.hpp"
 #include "io/linux_i2c_bus.hpp"
 #include "io/tca9548a.hpp"
 
@@ -64,7 +64,7 @@ bool same_config(const SensorConfig& a, const SensorConfig& b) {
     bool mux_same = a.mux.has_value() == b.mux.has_value() &&
                     (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
     return a.name == b.name && a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address &&
-           a.gain == b.gain && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
+           a.gain == b.gain && a.range_gauss == b.range_gauss && a.oversampling == b.oversampling && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
 }
 
 }  // namespace
@@ -142,7 +142,7 @@ private:
         std::uint32_t id = 0;
         SensorConfig config;
         std::int64_t period_ns = 0;
-        std::unique_ptr<magcal::io::Hmc58xx> chip;
+        std::unique_ptr<magcal::io::Magnetometer> chip;
         bool initialised = false;     // init() succeeded since the last fault
         bool faulted = false;
         bool confirmed = true;        // enough changing samples arrived since the last (re)initialisation
@@ -166,16 +166,15 @@ private:
         return slot;
     }
 
-    std::unique_ptr<magcal::io::Hmc58xx> make_chip(const SensorConfig& c) {
+    std::unique_ptr<magcal::io::Magnetometer> make_chip(const SensorConfig& c) {
+        const int stuck = config_.stuck_after_samples > 0 ? config_.stuck_after_samples : 25;
+        const magcal::io::ChipInfo* chip = magcal::io::find_chip(c.chip);
+        if (!chip) return nullptr;   // the config accepts table names only
         if (c.mux) root_->add_mux(c.mux->address);
         auto view = c.mux ? root_->channel(c.mux->address, c.mux->channel) : root_->direct();
-        magcal::io::HmcConfig hc;
-        hc.variant = magcal::io::parse_hmc_variant(c.chip).value_or(magcal::io::HmcVariant::hmc5843);
-        hc.address = c.address;
-        hc.gain = c.gain;
-        hc.rate_hz = c.rate_hz;
-        if (config_.stuck_after_samples > 0) hc.stuck_threshold = config_.stuck_after_samples;
-        return std::make_unique<magcal::io::Hmc58xx>(view, hc);
+        magcal::io::ChipSettings settings = c.chip_settings();
+        settings.stuck_threshold = stuck;
+        return magcal::io::make_magnetometer(*chip, view, settings);
     }
 
     void apply_pending() {
@@ -192,7 +191,7 @@ private:
                 slots.push_back(std::move(*old));   // leaves old->chip empty: not idled below
             } else {
                 slots.push_back(make_slot(std::move(a)));
-                if (root_) slots.back().chip = make_chip(slots.back().config);
+                if (opened_) slots.back().chip = make_chip(slots.back().config);
             }
         }
         for (Slot& s : slots_)
@@ -334,7 +333,7 @@ private:
                 std::lock_guard lock(mu_);
                 if (m.overflow) ++s.health.counters.overflows;
                 if (m.stuck) ++s.health.counters.stuck;
-                s.health.last_error = m.overflow ? "overflow: some axis read -4096 (field beyond the gain's range)"
+                s.health.last_error = m.overflow ? "overflow: some axis beyond the chip's range at its gain/range setting"
                                                  : "stuck: the data registers stopped changing";
             }
             if (m.overflow) {
@@ -382,6 +381,7 @@ private:
             return false;
         }
         root_ = magcal::io::RootBus::create(bus.value());
+        opened_ = true;
         for (Slot& s : slots_)
             if (s.config.mux) root_->add_mux(s.config.mux->address);
         for (Slot& s : slots_) s.chip = make_chip(s.config);
@@ -463,7 +463,7 @@ private:
     // When the worker next has something to do: a deadline, a retry, or at the latest in a second.
     std::int64_t next_wake(std::int64_t now) const {
         std::int64_t next = now + 1'000'000'000;
-        if (!root_) return std::min(next, bus_retry_ns_);   // no chip can be retried before the bus
+        if (!opened_) return std::min(next, bus_retry_ns_);   // no chip can be retried before the bus
         for (const Slot& s : slots_) {
             if (s.initialised && s.measuring) next = std::min(next, s.next_ns);
             if (s.faulted && !s.initialised) next = std::min(next, s.retry_ns);
@@ -488,8 +488,8 @@ private:
         while (!stopping_.load()) {
             apply_pending();
             std::int64_t now = monotonic_now_ns();
-            if (!root_ && now >= bus_retry_ns_) open_bus(now);
-            if (root_) {
+            if (!opened_ && now >= bus_retry_ns_) open_bus(now);
+            if (opened_) {
                 for (Slot& s : slots_) settle_mode(s, now);
                 read_due(woke);
             }
@@ -516,6 +516,7 @@ private:
     const std::atomic<bool>& active_;
     std::vector<AcquiredSensor> requested_;
     std::shared_ptr<magcal::io::RootBus> root_;
+    bool opened_ = false;                      // the bus is open
     double bus_retry_s_ = 0;
     std::int64_t bus_retry_ns_ = 0;
     std::vector<Slot> slots_;

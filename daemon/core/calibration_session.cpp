@@ -24,7 +24,7 @@
 #include "fit/uncertainty.hpp"
 #include "heading/alignment.hpp"
 #include "heading/frames.hpp"
-#include "io/hmc58xx_variant.hpp"
+#include "io/chips.hpp"
 
 namespace magcald {
 
@@ -57,11 +57,21 @@ const char* to_string(SweepState s) {
     return "idle";
 }
 
+void set_chip_limits(SweepSensor& sensor, const std::string& chip, const magcal::io::ChipSettings& settings) {
+    const magcal::io::ChipInfo* c = magcal::io::find_chip(chip);
+    if (!c) return;
+    sensor.range_uT = c->full_scale_uT(*c, settings);
+    sensor.lsb_uT = c->lsb_uT(*c, settings);
+}
+
 void set_chip_limits(SweepSensor& sensor, const std::string& chip, int gain) {
-    const auto v = magcal::io::parse_hmc_variant(chip);
-    if (!v) return;
-    sensor.range_uT = magcal::io::hmc_full_scale_uT(*v, gain);
-    sensor.lsb_uT = magcal::io::hmc_lsb_uT(*v, gain);
+    magcal::io::ChipSettings settings;
+    settings.gain = gain;
+    set_chip_limits(sensor, chip, settings);
+}
+
+void set_chip_limits(SweepSensor& sensor, const SensorConfig& config) {
+    set_chip_limits(sensor, config.chip, config.chip_settings());
 }
 
 namespace {

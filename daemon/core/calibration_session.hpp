@@ -42,9 +42,11 @@ struct SweepSensor {
     double lsb_uT = 0.0;
 };
 
-// Fills range_uT and lsb_uT from the chip ("hmc5843", "hmc5883l", "hmc5983") and its gain GN; an
-// unknown chip leaves them 0 (unknown).
-void set_chip_limits(SweepSensor& sensor, const std::string& chip, int gain);
+// Fills range_uT and lsb_uT from the chip (a name of io::chip_table()) at its settings; an unknown
+// chip leaves them 0 (unknown).
+void set_chip_limits(SweepSensor& sensor, const std::string& chip, const magcal::io::ChipSettings& settings);
+void set_chip_limits(SweepSensor& sensor, const std::string& chip, int gain);   // a chip with a gain index
+void set_chip_limits(SweepSensor& sensor, const SensorConfig& config);
 
 struct SweepSensorProgress {
     std::string name;

@@ -16,6 +16,7 @@
 
 #include "geo/model_locator.hpp"
 #include "heading/frames.hpp"
+#include "io/chips.hpp"
 #include "toml_reader.hpp"
 
 namespace magcald {
@@ -186,6 +187,32 @@ void parse_global_table(const toml::table& root, const std::string& file, Config
     top.reject_unknown({"location", "field", "magnetic_model", "dbus", "daemon", "calibration", "acquisition"});
 }
 
+// A chip setting with a fixed set of values (gain index, range, oversampling). A chip without that
+// setting rejects the key and names the one it has instead (`instead`, may be empty).
+void read_chip_choice(TableReader& r, const magcal::io::ChipInfo& chip, std::string_view key, const std::vector<int>& values,
+                      int& out, std::string_view instead) {
+    const toml::node* n = r.get(key);
+    if (!n) return;
+    if (values.empty()) {
+        std::string hint = instead.empty() ? std::string() : fmt::format("; it has {}", instead);
+        r.error(key, fmt::format("the {} has no {} setting{}", chip.name, key, hint));
+        return;
+    }
+    const bool contiguous = values.back() - values.front() + 1 == static_cast<int>(values.size());
+    if (contiguous) {   // an index such as the HMC58xx gain GN 0..7
+        if (auto v = r.integer(key, values.front(), values.back())) out = static_cast<int>(*v);
+        return;
+    }
+    std::string list;
+    for (std::size_t i = 0; i < values.size(); ++i) list += (i ? (i + 1 == values.size() ? " or " : ", ") : "") + std::to_string(values[i]);
+    auto v = n->value_exact<std::int64_t>();
+    if (v && std::find(values.begin(), values.end(), *v) != values.end()) {
+        out = static_cast<int>(*v);
+        return;
+    }
+    r.error(key, fmt::format("expected {} for the {} (got {})", list, chip.name, v ? std::to_string(*v) : type_name(*n)));
+}
+
 std::optional<SensorConfig> parse_sensor_table(const toml::table& root, const std::string& file, std::vector<ConfigMessage>& errors) {
     const std::size_t before = errors.size();
     TableReader r(root, file, "", 1, errors);
@@ -219,22 +246,31 @@ std::optional<SensorConfig> parse_sensor_table(const toml::table& root, const st
             m.reject_unknown({"address", "channel"});
         }
     }
-    if (auto v = r.one_of("chip", {"hmc5843", "hmc5883l", "hmc5983"})) s.chip = *v;
+    std::vector<std::string> names;
+    for (std::string_view n : magcal::io::chip_names()) names.emplace_back(n);
+    if (auto v = r.one_of("chip", names)) s.chip = *v;
+    const magcal::io::ChipInfo& chip = *magcal::io::find_chip(s.chip);   // one_of() kept only table names
+    s.address = chip.default_address;
     if (auto v = r.integer("address", 0x03, 0x77, true)) s.address = static_cast<std::uint8_t>(*v);
-    if (auto v = r.integer("gain", 0, 7)) s.gain = static_cast<int>(*v);
-    s.rate_hz = s.chip == "hmc5843" ? 10.0 : 15.0;   // the chips' power-on defaults
+    s.gain = chip.default_gain;
+    s.range_gauss = chip.default_range_gauss;
+    s.oversampling = chip.default_oversampling;
+    read_chip_choice(r, chip, "gain", chip.gains, s.gain, "range_gauss");
+    read_chip_choice(r, chip, "range_gauss", chip.ranges_gauss, s.range_gauss, "gain");
+    read_chip_choice(r, chip, "oversampling", chip.oversampling, s.oversampling, "");
+    s.rate_hz = chip.default_rate_hz;   // the chip's power-on rate
     if (const toml::node* n = r.get("rate_hz")) {
-        auto rates = allowed_rates_hz(s.chip);
+        const auto& rates = chip.rates_hz;
         auto v = n->is_number() ? n->value<double>() : std::nullopt;
         bool ok = v && std::any_of(rates.begin(), rates.end(), [&](double x) { return std::abs(x - *v) < 1e-9; });
         if (ok) s.rate_hz = *v;
-        else r.error("rate_hz", fmt::format("expected one of {} (got {})", rates_text(rates),
-                                            v ? fmt_number(*v) : type_name(*n)));
+        else r.error("rate_hz", fmt::format("expected one of {} (got {})", rates_text(rates), v ? fmt_number(*v) : type_name(*n)));
     }
     if (auto m = read_mounting(r)) s.mounting = *m;
     if (auto v = r.boolean("enabled")) s.enabled = *v;
     if (auto v = r.boolean("always_on")) s.always_on = *v;
-    r.reject_unknown({"name", "device", "mux", "chip", "address", "gain", "rate_hz", "mounting", "mounting_rpy_deg", "enabled", "always_on"});
+    r.reject_unknown({"name", "device", "mux", "chip", "address", "gain", "range_gauss", "oversampling", "rate_hz", "mounting",
+                      "mounting_rpy_deg", "enabled", "always_on"});
     if (errors.size() != before) return std::nullopt;
     return s;
 }
@@ -318,9 +354,18 @@ std::string ConfigLoad::summary() const {
 }
 
 std::vector<double> allowed_rates_hz(const std::string& chip) {
-    if (chip == "hmc5883l") return {0.75, 1.5, 3, 7.5, 15, 30, 75};
-    if (chip == "hmc5983") return {0.75, 1.5, 3, 7.5, 15, 30, 75, 220};
-    return {0.5, 1, 2, 5, 10, 20, 50};
+    const magcal::io::ChipInfo* c = magcal::io::find_chip(chip);
+    return c ? c->rates_hz : std::vector<double>{};
+}
+
+magcal::io::ChipSettings SensorConfig::chip_settings() const {
+    magcal::io::ChipSettings c;
+    c.address = address;
+    c.rate_hz = rate_hz;
+    c.gain = gain;
+    c.range_gauss = range_gauss;
+    c.oversampling = oversampling;
+    return c;
 }
 
 ConfigLoad parse_config(const std::string& global_text, const std::string& global_name,
@@ -405,7 +450,7 @@ namespace {
 bool same_sensor(const SensorConfig& a, const SensorConfig& b) {
     bool mux_same = a.mux.has_value() == b.mux.has_value() &&
                     (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
-    return a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address && a.gain == b.gain &&
+    return a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss && a.oversampling == b.oversampling &&
            a.rate_hz == b.rate_hz && a.mounting.isApprox(b.mounting, 1e-12) && a.enabled == b.enabled &&
            a.always_on == b.always_on;
 }

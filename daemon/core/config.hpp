@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/types.hpp"
+#include "io/chips.hpp"
 
 namespace magcald {
 
@@ -64,9 +65,11 @@ struct SensorConfig {
     std::string name;                 // [A-Za-z0-9_]+, used in D-Bus object paths
     std::string device;               // root bus, "/dev/i2c-1"
     std::optional<MuxConfig> mux;     // empty = chip directly on the bus
-    std::string chip = "hmc5843";     // hmc5843 | hmc5883l | hmc5983
-    std::uint8_t address = 0x1e;
-    int gain = 1;                     // GN index 0..7 (hardware.md §1.7)
+    std::string chip = "hmc5843";     // a name of io::chip_table(): hmc5843 | hmc5883l | hmc5983 | qmc5883l
+    std::uint8_t address = 0x1e;      // default: the chip's
+    int gain = 1;                     // HMC58xx: GN index 0..7 (hardware.md §1.7)
+    int range_gauss = 8;              // QMC5883L: 2 | 8
+    int oversampling = 512;           // QMC5883L: 512 | 256 | 128 | 64
     double rate_hz = 10.0;            // one of the chip's output rates (hardware.md §1.5)
     magcal::Mat3 mounting = magcal::Mat3::Identity();  // sensor -> platform rotation
     bool enabled = true;
@@ -75,6 +78,7 @@ struct SensorConfig {
 
     // The identity that two sensors must not share: "/dev/i2c-1 mux 0x70 ch 0 addr 0x1e".
     std::string location() const;
+    magcal::io::ChipSettings chip_settings() const;   // what the chip's driver is given
 };
 
 struct Config {
@@ -130,7 +134,7 @@ struct ConfigDiff {
 };
 ConfigDiff diff(const Config& before, const Config& after);
 
-// HMC58xx output rates (hardware.md §1.5), for messages and validation.
+// The chip's selectable output rates (io::chip_table()), for messages and validation; empty for an unknown chip.
 std::vector<double> allowed_rates_hz(const std::string& chip);
 
 }  // namespace magcald

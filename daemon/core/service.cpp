@@ -219,7 +219,7 @@ public:
             // The configured mounting only: the sweep re-estimates the alignment on top of it from scratch
             // (the new calibration's symmetric root brings its own small rotation).
             list.push_back(sweep_sensor(*s));
-            set_chip_limits(list.back(), s->config.chip, s->config.gain);
+            set_chip_limits(list.back(), s->config);
         }
         SweepOptions opt;
         opt.thresholds = config_.calibration;

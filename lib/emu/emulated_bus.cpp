@@ -12,7 +12,7 @@ EmulatedRootBus::EmulatedRootBus(int number, Hooks hooks) : number_(number), hoo
 
 void EmulatedRootBus::add_mux(Tca9548aModel mux) { muxes_.push_back(mux); }
 
-void EmulatedRootBus::add_chip(Hmc58xxModel* chip, std::uint8_t address, std::optional<std::uint8_t> mux, int channel) {
+void EmulatedRootBus::add_chip(ChipModel* chip, std::uint8_t address, std::optional<std::uint8_t> mux, int channel) {
     int index = -1;
     if (mux) {
         for (std::size_t i = 0; i < muxes_.size(); ++i)
@@ -40,7 +40,7 @@ io::I2cError EmulatedRootBus::transfer_locked(std::span<I2cMessage> messages, do
         Tca9548aModel* mux = nullptr;
         for (auto& x : muxes_)
             if (x.address() == m.addr) mux = &x;
-        std::array<Hmc58xxModel*, kMaxResponders> chips{};
+        std::array<ChipModel*, kMaxResponders> chips{};
         std::size_t n = 0;
         for (const Slot& s : chips_) {
             if (s.address != m.addr) continue;

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "emu/hmc58xx_model.hpp"
+#include "emu/chip_model.hpp"
 #include "emu/tca9548a_model.hpp"
 #include "io/i2c_bus.hpp"
 
@@ -43,7 +43,7 @@ public:
 
     void add_mux(Tca9548aModel mux);
     // A chip on the root segment (mux empty) or on channel `channel` of the mux at `mux`.
-    void add_chip(Hmc58xxModel* chip, std::uint8_t address, std::optional<std::uint8_t> mux, int channel);
+    void add_chip(ChipModel* chip, std::uint8_t address, std::optional<std::uint8_t> mux, int channel);
 
     // One combined transaction. Stops at the first message whose address nobody acknowledges.
     io::I2cError transfer(std::span<I2cMessage> messages);
@@ -62,7 +62,7 @@ public:
 
 private:
     struct Slot {
-        Hmc58xxModel* chip;
+        ChipModel* chip;
         std::uint8_t address;
         int mux_index;   // −1: root segment
         int channel;

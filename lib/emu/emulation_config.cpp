@@ -15,6 +15,8 @@
 
 #include <Eigen/SVD>
 
+#include "io/chips.hpp"
+
 namespace magcal::emu {
 namespace {
 
@@ -303,8 +305,9 @@ private:
         }
         if (const toml::node* n = t.get("chip")) {
             s.chip = string_of(*n, "bus.sensor.chip");
-            if (s.chip != "hmc5843" && s.chip != "hmc5883l")
-                fail(*n, "bus.sensor.chip", "expected \"hmc5843\" or \"hmc5883l\", got \"" + s.chip + "\"");
+            const io::ChipInfo* chip = io::find_chip(s.chip);
+            if (!chip) fail(*n, "bus.sensor.chip", "expected one of " + io::chip_names_text() + ", got \"" + s.chip + "\"");
+            s.address = chip->default_address;
         }
         if (const toml::node* n = t.get("mux")) {
             const auto m = integer_in(*n, "bus.sensor.mux", 0, 0x7f, "a mux address listed in bus.muxes");

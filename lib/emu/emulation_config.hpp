@@ -22,10 +22,10 @@ struct SensorFaults {
 
 struct EmulatedSensor {
     std::string name;
-    std::string chip = "hmc5843";               // hmc5843 | hmc5883l
+    std::string chip = "hmc5843";               // a name of io::chip_table()
     std::optional<std::uint8_t> mux;            // mux address; empty = directly on the bus
     int channel = 0;
-    std::uint8_t address = 0x1e;
+    std::uint8_t address = 0x1e;                // default: the chip's
     Mat3 mounting = Mat3::Identity();           // sensor -> platform rotation
     Mat3 A = Mat3::Identity();
     Vec3 b_uT = Vec3::Zero();

@@ -59,8 +59,8 @@ Result<std::unique_ptr<Hardware>> Hardware::create(const EmulationConfig& cfg, R
         }
         for (const auto& s : b.sensors) {
             const auto where = cfg.source + ": sensor \"" + s.name + "\": ";
-            auto variant = io::parse_hmc_variant(s.chip);
-            if (!variant) return Error{"emulation_config", where + "chip \"" + s.chip + "\" is not hmc5843, hmc5883l or hmc5983"};
+            const io::ChipInfo* chip = io::find_chip(s.chip);
+            if (!chip) return Error{"emulation_config", where + "chip \"" + s.chip + "\" is not one of " + io::chip_names_text()};
             if (s.mux) {
                 bool found = false;
                 for (std::uint8_t m : b.muxes) found = found || m == *s.mux;
@@ -68,12 +68,12 @@ Result<std::unique_ptr<Hardware>> Hardware::create(const EmulationConfig& cfg, R
                 if (s.channel < 0 || s.channel > 7) return Error{"emulation_config", where + "channel must be 0..7"};
             }
             if (s.address > 0x7f) return Error{"emulation_config", where + "address must be 7-bit"};
-            HmcChipState* cs = st->chip(chip_i);
-            if (fresh) Hmc58xxModel::power_on(*cs, *variant, t0);
             Hardware* self = hw.get();
             const std::size_t index = chip_i;
             auto fn = [self, index](double t, std::uint64_t n) { return self->field_ ? self->field_(index, t, n) : Vec3::Zero().eval(); };
-            hw->chips_.push_back(std::make_unique<Hmc58xxModel>(*variant, cs, fn, s.faults, cfg.seed, index));
+            auto model = make_chip_model(*chip, st->chip(chip_i), fn, s.faults, cfg.seed, index, fresh, t0);
+            if (!model) return Error{"emulation_config", where + "chip \"" + s.chip + "\" has no emulation model"};
+            hw->chips_.push_back(std::move(model));
             hw->names_.push_back(s.name);
             bus->add_chip(hw->chips_.back().get(), s.address, s.mux, s.channel);
             ++chip_i;
@@ -93,13 +93,13 @@ std::shared_ptr<EmulatedRootBus> Hardware::shared_bus(int number) {
     return nullptr;
 }
 
-Hmc58xxModel* Hardware::chip(std::string_view sensor_name) {
+ChipModel* Hardware::chip(std::string_view sensor_name) {
     for (std::size_t i = 0; i < names_.size(); ++i)
         if (names_[i] == sensor_name) return chips_[i].get();
     return nullptr;
 }
 
-Hmc58xxModel* Hardware::chip(std::size_t sensor_index) {
+ChipModel* Hardware::chip(std::size_t sensor_index) {
     return sensor_index < chips_.size() ? chips_[sensor_index].get() : nullptr;
 }
 

@@ -1,6 +1,6 @@
 #pragma once
 // The emulated hardware of a whole EmulationConfig: one EmulatedRootBus per [[bus]], its TCA9548A
-// models and one chip model per [[bus.sensor]], all keeping their state in a SharedState block
+// models and one chip model per [[bus.sensor]] (the chip table's model for its chip), all keeping their state in a SharedState block
 // (cross-process when it maps a file, private otherwise). The raw field each chip measures comes
 // from a callback (normally Platform::raw_field_uT), indexed by the sensor's position in the config
 // (buses in order, sensors in order within a bus).
@@ -40,8 +40,8 @@ public:
 
     EmulatedRootBus* bus(int number);
     std::shared_ptr<EmulatedRootBus> shared_bus(int number);
-    Hmc58xxModel* chip(std::string_view sensor_name);
-    Hmc58xxModel* chip(std::size_t sensor_index);
+    ChipModel* chip(std::string_view sensor_name);
+    ChipModel* chip(std::size_t sensor_index);
     const std::vector<std::string>& sensor_names() const { return names_; }
     io::BusRegistry::Opener opener();           // for io::BusRegistry, answers the emulated paths
 
@@ -52,7 +52,7 @@ private:
     Hardware() = default;
     std::unique_ptr<SharedState> state_;
     RawFieldFn field_;
-    std::vector<std::unique_ptr<Hmc58xxModel>> chips_;
+    std::vector<std::unique_ptr<ChipModel>> chips_;
     std::vector<std::string> names_;
     std::vector<std::shared_ptr<EmulatedRootBus>> buses_;
 };

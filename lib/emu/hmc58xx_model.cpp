@@ -8,46 +8,24 @@
 namespace magcal::emu {
 namespace r = io::hmc_reg;
 
-Hmc58xxModel::Hmc58xxModel(io::HmcVariant variant, HmcChipState* state, FieldFn field, SensorFaults faults,
+Hmc58xxModel::Hmc58xxModel(io::HmcVariant variant, ChipStateBlock* state, FieldFn field, SensorFaults faults,
                            std::uint64_t seed, std::uint64_t stream)
-    : variant_(variant), info_(io::hmc_variant_info(variant)), s_(state), field_(std::move(field)),
-      faults_(faults), seed_(seed), stream_(stream) {}
+    : ChipModel(state, std::move(field), faults, seed, stream), variant_(variant), info_(io::hmc_variant_info(variant)),
+      s_(model_state<HmcChipState>()) {}
 
-void Hmc58xxModel::power_on(HmcChipState& s, io::HmcVariant variant, double t_s) {
+void Hmc58xxModel::power_on(double t_s) {
+    HmcChipState& s = *s_;
     std::memset(&s, 0, sizeof s);
     s.regs[r::cra] = 0x10;    // DO = 4, normal measurement
     s.regs[r::crb] = 0x20;    // gain 1
-    s.regs[r::mode] = variant == io::HmcVariant::hmc5843 ? r::mode_idle : r::mode_single;
+    s.regs[r::mode] = variant_ == io::HmcVariant::hmc5843 ? r::mode_idle : r::mode_single;
     s.regs[0x0a] = 'H';
     s.regs[0x0b] = '4';
     s.regs[0x0c] = '3';
     s.active_gain = 1;
     s.measure_origin_s = t_s;
-    s.single_due_s = variant == io::HmcVariant::hmc5843 ? -1.0 : t_s + kSingleMeasurementS;
-    s.last_access_s = t_s;
+    s.single_due_s = variant_ == io::HmcVariant::hmc5843 ? -1.0 : t_s + kSingleMeasurementS;
     s.last_index = -1;
-}
-
-bool Hmc58xxModel::disconnected(double t_s) const {
-    if (!in_window(faults_.disconnect_after_s, t_s)) return false;
-    return !(faults_.reconnect_after_s > 0 && t_s >= faults_.reconnect_after_s);
-}
-
-bool Hmc58xxModel::address(double t_s, std::uint64_t transaction) {
-    // Coming back after a disconnect is a power cycle: registers at their defaults again.
-    const double back = faults_.reconnect_after_s;
-    if (faults_.disconnect_after_s > 0 && back > 0 && s_->last_access_s < back && t_s >= back)
-        power_on(*s_, variant_, back);
-    s_->last_access_s = t_s;
-    if (disconnected(t_s)) return false;
-    if (transaction != last_transaction_) {
-        last_transaction_ = transaction;
-        nack_this_transaction_ = faults_.nack_probability > 0 &&
-            uniform_from_key(seed_, mix_seed(stream_, 0x4e41434bULL), s_->draws++) < faults_.nack_probability;
-    }
-    if (nack_this_transaction_) return false;
-    advance(t_s);
-    return true;
 }
 
 std::uint8_t Hmc58xxModel::next_pointer(std::uint8_t p) const {
@@ -148,7 +126,7 @@ void Hmc58xxModel::advance(double t_s) {
 }
 
 void Hmc58xxModel::measure(double t_meas_s) {
-    if (in_window(faults_.stuck_after_s, t_meas_s)) return;   // stuck: the data registers stop changing
+    if (stuck_at(t_meas_s)) return;   // stuck: the data registers stop changing
     const std::uint8_t gain = s_->active_gain & 7;
     s_->active_gain = static_cast<std::uint8_t>(s_->regs[r::crb] >> 5);   // a new gain applies from the next one
     const double cpg = info_.counts_per_gauss[gain];
@@ -156,14 +134,14 @@ void Hmc58xxModel::measure(double t_meas_s) {
     std::int16_t c[3];
     Vec3 uT = Vec3::Zero();
     if (ms == r::ms_normal) {
-        uT = field_ ? field_(t_meas_s, s_->samples) : Vec3::Zero();
+        uT = field_at(t_meas_s, s_->samples);
     } else if (ms == r::ms_positive_bias || ms == r::ms_negative_bias) {
         // Bias mode: the chip outputs (field + bias) − field, i.e. the strap's field alone.
         const double sign = ms == r::ms_positive_bias ? 1.0 : -1.0;
         for (int i = 0; i < 3; ++i) uT[i] = sign * info_.self_test_gauss[static_cast<std::size_t>(i)] * io::kMicroteslaPerGauss;
     }
     ++s_->samples;
-    const bool overflow_fault = in_window(faults_.overflow_after_s, t_meas_s);
+    const bool overflow_fault = overflow_at(t_meas_s);
     for (int i = 0; i < 3; ++i) {
         const int n = to_counts(uT[i], cpg);
         c[i] = (overflow_fault || n < kMinCount || n > kMaxCount || ms == 3) ? static_cast<std::int16_t>(kOverflowCode)

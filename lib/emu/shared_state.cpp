@@ -27,7 +27,7 @@ struct SharedState::Header {
 namespace {
 
 constexpr std::uint64_t kMagic = 0x6d616763616c656dULL;   // "magcalem"
-constexpr std::uint64_t kVersion = 1;
+constexpr std::uint64_t kVersion = 2;   // 2: one ChipStateBlock per chip, whatever the model
 
 std::int64_t monotonic_ns() {
     timespec ts{};
@@ -38,7 +38,7 @@ std::int64_t monotonic_ns() {
 std::size_t align8(std::size_t n) { return (n + 7) & ~std::size_t{7}; }
 
 std::size_t block_size(std::size_t n_mux, std::size_t n_chips, std::size_t header) {
-    return align8(header) + align8(n_mux * sizeof(MuxState)) + n_chips * sizeof(HmcChipState);
+    return align8(header) + align8(n_mux * sizeof(MuxState)) + n_chips * sizeof(ChipStateBlock);
 }
 
 void init_mutex(pthread_mutex_t* m, bool shared) {
@@ -169,8 +169,8 @@ MuxState* SharedState::mux(std::size_t i) {
     return p + i;
 }
 
-HmcChipState* SharedState::chip(std::size_t i) {
-    auto* p = reinterpret_cast<HmcChipState*>(static_cast<char*>(base_) + align8(sizeof(Header)) +
+ChipStateBlock* SharedState::chip(std::size_t i) {
+    auto* p = reinterpret_cast<ChipStateBlock*>(static_cast<char*>(base_) + align8(sizeof(Header)) +
                                               align8(header_->n_mux * sizeof(MuxState)));
     return p + i;
 }

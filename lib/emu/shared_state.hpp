@@ -17,7 +17,7 @@
 #include <string>
 
 #include "common/result.hpp"
-#include "emu/hmc58xx_model.hpp"
+#include "emu/chip_model.hpp"
 #include "emu/tca9548a_model.hpp"
 
 namespace magcal::emu {
@@ -44,7 +44,7 @@ public:
     void publish();
 
     MuxState* mux(std::size_t i);
-    HmcChipState* chip(std::size_t i);
+    ChipStateBlock* chip(std::size_t i);
     std::size_t mux_count() const;
     std::size_t chip_count() const;
 

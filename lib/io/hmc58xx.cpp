@@ -21,7 +21,7 @@ bool any_overflow(const std::array<std::int16_t, 3>& c) {
 }  // namespace
 
 Hmc58xx::Hmc58xx(std::shared_ptr<I2cBus> bus, HmcConfig config, DriverClock clock)
-    : bus_(std::move(bus)), config_(config), clock_(std::move(clock)) {
+    : bus_(std::move(bus)), config_(config), clock_(std::move(clock)), repeats_(config.stuck_threshold) {
     if (auto code = hmc_rate_code_for(config_.variant, config_.rate_hz)) rate_code_ = *code;
 }
 
@@ -74,8 +74,7 @@ void Hmc58xx::settle(double periods) {
     // A configuration or mode write restarts the measurements: the first data set comes after 2/fDO,
     // and after a gain change that first one still uses the old gain (hardware.md §1.7, §1.8).
     settle_until_s_ = clock_.now_s() + periods / output_rate_hz();
-    have_last_ = false;
-    identical_run_ = 0;
+    repeats_.reset();
 }
 
 Status Hmc58xx::write_registers(const std::array<std::uint8_t, 3>& regs) {
@@ -148,30 +147,17 @@ Result<MagSample> Hmc58xx::read() {
     const std::uint8_t reg = hmc_reg::data;
     std::array<std::uint8_t, 6> d{};
     if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), d)) return bus_error(e, "data read");
-    ++counters_.reads;
 
     MagSample s;
-    s.counts = decode(d, hmc_variant_info(config_.variant).xzy_order);
-    s.overflow = any_overflow(s.counts);
+    const auto counts = decode(d, hmc_variant_info(config_.variant).xzy_order);
+    for (std::size_t i = 0; i < 3; ++i) s.counts[i] = counts[i];
+    s.overflow = any_overflow(counts);
     s.settling = clock_.now_s() < settle_until_s_;
-    if (have_last_ && s.counts == last_counts_) {
-        s.repeated = true;
-        ++identical_run_;
-    } else {
-        identical_run_ = 0;
-    }
-    s.stuck = identical_run_ + 1 >= config_.stuck_threshold;
-    last_counts_ = s.counts;
-    have_last_ = true;
+    repeats_.apply(s);
 
     const double uT_per_count = kMicroteslaPerGauss / counts_per_gauss();
     for (int i = 0; i < 3; ++i) s.field_uT[i] = s.counts[static_cast<std::size_t>(i)] * uT_per_count;
-
-    counters_.overflow += s.overflow;
-    counters_.settling += s.settling;
-    counters_.stuck += s.stuck;
-    counters_.repeated += s.repeated;
-    counters_.usable += s.usable();
+    count_sample(counters_, s);
     return s;
 }
 
@@ -241,6 +227,42 @@ Result<SelfTestResult> Hmc58xx::self_test() {
         r.pass = r.pass && r.gain_ratio[i] >= info.self_test_min_ratio && r.gain_ratio[i] <= info.self_test_max_ratio;
     }
     return r;
+}
+
+namespace {
+
+double hmc_lsb(const ChipInfo& c, const ChipSettings& s) { return hmc_lsb_uT(static_cast<HmcVariant>(c.variant), s.gain); }
+double hmc_full_scale(const ChipInfo& c, const ChipSettings& s) {
+    return hmc_full_scale_uT(static_cast<HmcVariant>(c.variant), s.gain);
+}
+std::unique_ptr<Magnetometer> make_hmc(const ChipInfo& c, std::shared_ptr<I2cBus> bus, const ChipSettings& s, DriverClock clock) {
+    HmcConfig hc;
+    hc.variant = static_cast<HmcVariant>(c.variant);
+    hc.address = s.address;
+    hc.gain = s.gain;
+    hc.rate_hz = s.rate_hz;
+    hc.stuck_threshold = s.stuck_threshold;
+    return std::make_unique<Hmc58xx>(std::move(bus), hc, std::move(clock));
+}
+
+}  // namespace
+
+ChipInfo hmc58xx_chip_info(HmcVariant v) {
+    const HmcVariantInfo& info = hmc_variant_info(v);
+    ChipInfo c{};
+    c.name = info.name;
+    c.family = ChipFamily::hmc58xx;
+    c.variant = static_cast<int>(v);
+    c.default_address = 0x1e;
+    for (double r : info.rates_hz)
+        if (r > 0) c.rates_hz.push_back(r);
+    c.default_rate_hz = info.rates_hz[4];   // CRA power-on value 0x10: DO = 4
+    c.gains = {0, 1, 2, 3, 4, 5, 6, 7};
+    c.default_gain = 1;                     // CRB power-on value 0x20
+    c.lsb_uT = hmc_lsb;
+    c.full_scale_uT = hmc_full_scale;
+    c.make = make_hmc;
+    return c;
 }
 
 }  // namespace magcal::io

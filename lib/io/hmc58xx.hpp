@@ -1,6 +1,6 @@
 #pragma once
-// Driver for the HMC5843 and its relatives HMC5883L / HMC5983 on any I2cBus (hardware.md §1).
-// The variant comes from config (all answer "H43"); init() checks what it can (CRA averaging bits
+// Driver for the HMC5843 and its relatives HMC5883L / HMC5983 on any I2cBus (hardware.md §1), one
+// Magnetometer (magnetometer.hpp). The variant comes from config (all answer "H43"); init() checks what it can (CRA averaging bits
 // exist on the 5883 family only). A sensor acquisition is read(): ONE write_read transfer (pointer
 // 0x03, repeated START, 6 bytes), so behind a mux one acquisition is at most one select + one read.
 //
@@ -10,9 +10,7 @@
 //     chip.check_and_repair();                    // every few seconds: registers still as configured?
 //     chip.set_idle(); chip.set_continuous();     // no client / streaming again
 //
-// Error codes (Error::code): an I2cErrorKind name ("no_ack", "timeout", "arbitration", "busy", "io",
-// "no_device", "permission", "invalid") for bus failures, "wrong_id", "variant_mismatch",
-// "invalid_config", "not_initialised". After a bus error the next read() first checks (and repairs)
+// Error codes: those of magnetometer.hpp. After a bus error the next read() first checks (and repairs)
 // the configuration, so a chip that was power-cycled or glitched comes back by itself.
 // One Hmc58xx is used by one thread at a time; the bus below it (RootBus views) may be shared.
 #include <array>
@@ -22,8 +20,10 @@
 #include "common/result.hpp"
 #include "common/types.hpp"
 #include "io/clock.hpp"
+#include "io/chips.hpp"
 #include "io/hmc58xx_variant.hpp"
 #include "io/i2c_bus.hpp"
+#include "io/magnetometer.hpp"
 
 namespace magcal::io {
 
@@ -36,56 +36,26 @@ struct HmcConfig {
     int stuck_threshold = 25;  // this many identical consecutive samples -> flagged stuck
 };
 
-struct MagSample {
-    Vec3 field_uT = Vec3::Zero();             // sensor frame X, Y, Z
-    std::array<std::int16_t, 3> counts{};     // X, Y, Z as read from the chip
-    bool overflow = false;   // some axis read −4096: not a measurement
-    bool settling = false;   // taken before a new configuration (gain, rate, mode) took effect
-    bool stuck = false;      // identical to the last stuck_threshold−1 samples: chip not updating
-    bool repeated = false;   // identical to the previous sample (read faster than the chip measures?)
-    bool usable() const { return !overflow && !settling && !stuck; }
-};
-
-struct HmcCounters {
-    std::array<std::uint64_t, kI2cErrorKindCount> bus_errors{};   // by I2cErrorKind
-    std::uint64_t reads = 0;            // successful bursts
-    std::uint64_t usable = 0;
-    std::uint64_t overflow = 0;
-    std::uint64_t settling = 0;
-    std::uint64_t stuck = 0;
-    std::uint64_t repeated = 0;
-    std::uint64_t wrong_id = 0;
-    std::uint64_t config_repairs = 0;   // check_and_repair() found the registers changed and rewrote them
-    std::uint64_t errors(I2cErrorKind k) const { return bus_errors[static_cast<std::size_t>(k)]; }
-};
-
-struct SelfTestResult {
-    std::array<std::int16_t, 3> positive_counts{}, negative_counts{};
-    Vec3 expected_gauss = Vec3::Zero();   // the variant's bias field (≈0.55 G on the 5843, ≈1.1 G on the 5883L)
-    Vec3 measured_gauss = Vec3::Zero();   // (positive − negative) / 2 at the self-test gain
-    Vec3 gain_ratio = Vec3::Zero();       // measured / expected, per axis
-    bool pass = false;                    // every ratio within the variant's limits, nothing overflowed
-};
-
-class Hmc58xx {
+class Hmc58xx final : public Magnetometer {
 public:
     Hmc58xx(std::shared_ptr<I2cBus> bus, HmcConfig config, DriverClock clock = DriverClock::system());
 
     Status identify();                       // "H43" at 0x0A..0x0C (one transfer)
-    Status init();                           // identify, variant check, write CRA/CRB/MR, verify
-    Result<MagSample> read();                // one burst from 0x03
-    Result<bool> check_and_repair();         // true when the registers had to be rewritten
+    Status init() override;                  // identify, variant check, write CRA/CRB/MR, verify
+    Result<MagSample> read() override;       // one burst from 0x03
+    Result<bool> check_and_repair() override;
     Status set_gain(int gain);               // next samples flagged settling until it applies
-    Status set_idle();
-    Status set_continuous();
-    Result<SelfTestResult> self_test();      // positive then negative bias; restores the configuration
+    Status set_idle() override;
+    Status set_continuous() override;
+    bool has_self_test() const override { return true; }
+    Result<SelfTestResult> self_test() override;   // positive then negative bias; restores the configuration
 
-    const HmcCounters& counters() const { return counters_; }
+    const MagCounters& counters() const override { return counters_; }
     const HmcConfig& config() const { return config_; }
     double counts_per_gauss() const;
-    double output_rate_hz() const;
+    double output_rate_hz() const override;
     bool idle() const { return idle_; }
-    std::string describe() const;
+    std::string describe() const override;
 
 private:
     std::array<std::uint8_t, 3> wanted_registers(std::uint8_t ms, int gain, bool idle) const;
@@ -102,10 +72,11 @@ private:
     bool idle_ = false;
     bool verify_pending_ = false;
     double settle_until_s_ = 0;
-    std::array<std::int16_t, 3> last_counts_{};
-    int identical_run_ = 0;
-    bool have_last_ = false;
-    HmcCounters counters_;
+    RepeatDetector repeats_;
+    MagCounters counters_;
 };
+
+// The chip table's entry of one variant (chips.cpp).
+ChipInfo hmc58xx_chip_info(HmcVariant v);
 
 }  // namespace magcal::io

@@ -37,13 +37,6 @@ const HmcVariantInfo& hmc_variant_info(HmcVariant v) {
     return kHmc5843;
 }
 
-std::optional<HmcVariant> parse_hmc_variant(std::string_view name) {
-    if (name == "hmc5843") return HmcVariant::hmc5843;
-    if (name == "hmc5883l") return HmcVariant::hmc5883l;
-    if (name == "hmc5983") return HmcVariant::hmc5983;
-    return std::nullopt;
-}
-
 double hmc_lsb_uT(HmcVariant v, int gain) {
     const auto& info = hmc_variant_info(v);
     return kMicroteslaPerGauss / info.counts_per_gauss[std::size_t(gain < 0 ? 0 : gain > 7 ? 7 : gain)];

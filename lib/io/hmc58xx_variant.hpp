@@ -31,7 +31,6 @@ struct HmcVariantInfo {
 };
 
 const HmcVariantInfo& hmc_variant_info(HmcVariant v);
-std::optional<HmcVariant> parse_hmc_variant(std::string_view name);   // "hmc5843" | "hmc5883l" | "hmc5983"
 // The smallest output-rate code whose rate is >= rate_hz; empty when the chip is not that fast.
 std::optional<int> hmc_rate_code_for(HmcVariant v, double rate_hz);
 

@@ -29,10 +29,11 @@ private:
 };
 
 struct EmulatedRig {
-    // The chip's mode register (0 continuous, 2 idle), read under the emulation's bus lock.
+    // The chip's mode as the HMC58xx's mode register codes it (0 continuous, 2 idle), read under the
+    // emulation's bus lock.
     int mode_of(const std::string& sensor) {
         hardware->state().lock();
-        const int m = hardware->chip(sensor)->state().regs[2] & 3;
+        const int m = hardware->chip(sensor)->measuring() ? 0 : 2;
         hardware->state().unlock();
         return m;
     }

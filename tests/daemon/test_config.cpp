@@ -107,8 +107,8 @@ TEST(Config, RateNotOfTheChip) {
 
 TEST(Config, UnknownKeyIsAnError) {
     auto c = one_sensor(sensor_text("s03", 3, 0x70, "rate = 5\n"));
-    EXPECT_TRUE(has(c, "sensors.d/s03.conf:8: rate: unknown key; expected one of name, device, mux, chip, address, gain, rate_hz, "
-                       "mounting, mounting_rpy_deg, enabled, always_on")) << all(c);
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:8: rate: unknown key; expected one of name, device, mux, chip, address, gain, "
+                       "range_gauss, oversampling, rate_hz, mounting, mounting_rpy_deg, enabled, always_on")) << all(c);
     auto g = one_sensor(sensor_text("s03", 3), std::string(kGlobal) + "colour = \"blue\"\n");
     EXPECT_TRUE(has(g, "magcald.conf:17: calibration.colour: unknown key; expected one of auto_accept, timeout_s, min_samples, "
                        "min_coverage, min_spacing_deg, max_samples, outlier_sigma, history, apply_alignment")) << all(g);

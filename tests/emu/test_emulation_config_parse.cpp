@@ -179,7 +179,7 @@ TEST(EmulationConfigParse, BadFilesNameFileLineAndKey) {
         {"b of two", with_sensor_line("b_uT = [1, 2]"), "bad.toml:9: bus.sensor.b_uT: expected an array of 3 numbers"},
         {"both mountings", with_sensor_line("mounting = [[1,0,0],[0,1,0],[0,0,1]]\nmounting_rpy_deg = [0,0,0]"),
          "bad.toml:10: bus.sensor.mounting_rpy_deg: give either mounting or mounting_rpy_deg, not both"},
-        {"bad chip", with_sensor_line("chip = \"lis3mdl\""), "bad.toml:9: bus.sensor.chip: expected \"hmc5843\" or \"hmc5883l\""},
+        {"bad chip", with_sensor_line("chip = \"lis3mdl\""), "bad.toml:9: bus.sensor.chip: expected one of hmc5843, hmc5883l, hmc5983"},
         {"fault key", with_sensor_line("faults = { nack = 0.1 }"), "bad.toml:9: bus.sensor.faults.nack: unknown key"},
         {"probability", with_sensor_line("faults = { nack_probability = 1.5 }"),
          "bad.toml:9: bus.sensor.faults.nack_probability: expected a probability in [0, 1]"},

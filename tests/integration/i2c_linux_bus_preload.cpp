@@ -18,6 +18,7 @@
 
 #include "emu/platform.hpp"
 #include "io/bus_registry.hpp"
+#include "io/chips.hpp"
 #include "io/hmc58xx.hpp"
 #include "io/linux_i2c_bus.hpp"
 
@@ -79,7 +80,7 @@ std::vector<Sensor> open_sensors(const emu::EmulationConfig& cfg, io::BusRegistr
             auto bus = buses.bus_for("/dev/i2c-" + std::to_string(b.number), mux);
             EXPECT_TRUE(bus.ok()) << bus.error().message;
             io::HmcConfig c = cfg5843();
-            c.variant = *io::parse_hmc_variant(s.chip);
+            c.variant = static_cast<io::HmcVariant>(io::find_chip(s.chip)->variant);
             if (c.variant != io::HmcVariant::hmc5843) c.rate_hz = 75;
             // A noise-free emulated sensor repeats itself exactly: only noisy ones can be checked for "stuck".
             if (s.noise_uT == 0.0) c.stuck_threshold = 1 << 30;
@@ -143,9 +144,9 @@ TEST(Faults, ExactCountsAndEveryFaultByKind) {
         auto r = sensors[i].chip->read();
         ASSERT_TRUE(r.ok());
         const Vec3 v = e.platform->raw_field_uT(i, 0.1, 0) * 13.0;
-        EXPECT_EQ(r->counts, (std::array<std::int16_t, 3>{static_cast<std::int16_t>(std::lround(v.x())),
-                                                          static_cast<std::int16_t>(std::lround(v.y())),
-                                                          static_cast<std::int16_t>(std::lround(v.z()))}))
+        EXPECT_EQ(r->counts, (std::array<std::int32_t, 3>{static_cast<std::int32_t>(std::lround(v.x())),
+                                                          static_cast<std::int32_t>(std::lround(v.y())),
+                                                          static_cast<std::int32_t>(std::lround(v.z()))}))
             << sensors[i].name;
     }
 

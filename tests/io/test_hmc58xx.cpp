@@ -108,7 +108,7 @@ TEST(Hmc58xx, Hmc5883lDataOrderIsXZY) {
     auto s = chip.read();
     ASSERT_TRUE(s.ok());
     // gain 1: 1090 LSB/G -> 10 µT = 109 counts, 20 µT = 218, 30 µT = 327.
-    EXPECT_EQ(s->counts, (std::array<std::int16_t, 3>{109, 218, 327}));
+    EXPECT_EQ(s->counts, (std::array<std::int32_t, 3>{109, 218, 327}));
     // On the wire: X (109 = 0x006d), then Z (327 = 0x0147), then Y (218 = 0x00da).
     const std::uint8_t reg = 0x03;
     std::array<std::uint8_t, 6> d{};
