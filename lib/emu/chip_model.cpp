@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "emu/hmc58xx_model.hpp"
+#include "emu/qmc5883l_model.hpp"
 #include "emu/simulator.hpp"
 
 namespace magcal::emu {
@@ -37,6 +38,9 @@ std::unique_ptr<ChipModel> make_chip_model(const io::ChipInfo& chip, ChipStateBl
     switch (chip.family) {
         case io::ChipFamily::hmc58xx:
             m = std::make_unique<Hmc58xxModel>(static_cast<io::HmcVariant>(chip.variant), state, std::move(field), faults, seed, stream);
+            break;
+        case io::ChipFamily::qmc5883l:
+            m = std::make_unique<Qmc5883lModel>(state, std::move(field), faults, seed, stream);
             break;
     }
     if (m && fresh) {

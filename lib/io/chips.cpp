@@ -1,6 +1,7 @@
 #include "io/chips.hpp"
 
 #include "io/hmc58xx.hpp"
+#include "io/qmc5883l.hpp"
 
 namespace magcal::io {
 
@@ -9,6 +10,7 @@ const std::vector<ChipInfo>& chip_table() {
         hmc58xx_chip_info(HmcVariant::hmc5843),
         hmc58xx_chip_info(HmcVariant::hmc5883l),
         hmc58xx_chip_info(HmcVariant::hmc5983),
+        qmc5883l_chip_info(),
     };
     return table;
 }

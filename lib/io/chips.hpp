@@ -17,7 +17,7 @@
 namespace magcal::io {
 
 // Which driver and emulation model family a chip belongs to; `variant` selects within the family.
-enum class ChipFamily { hmc58xx };
+enum class ChipFamily { hmc58xx, qmc5883l };
 
 // A sensor's chip settings as the config gives them; each chip uses the keys it has.
 struct ChipSettings {

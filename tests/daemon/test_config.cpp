@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "core/config.hpp"
+#include "core/toml_reader.hpp"
 #include "emu/emulation_config.hpp"
 #include "temp_dir.hpp"
 
@@ -103,6 +104,43 @@ TEST(Config, RateNotOfTheChip) {
     // The same rate is valid for nobody; 75 is an HMC5883L rate.
     auto l = one_sensor("device = \"/dev/i2c-1\"\nchip = \"hmc5883l\"\nrate_hz = 75\n");
     EXPECT_TRUE(l.ok()) << all(l);
+}
+
+TEST(Config, QmcKeysAreRangeAndOversamplingNotGain) {
+    auto q = one_sensor("device = \"/dev/i2c-1\"\nmux = { address = 0x70, channel = 3 }\nchip = \"qmc5883l\"\n"
+                        "range_gauss = 8\noversampling = 128\nrate_hz = 200\n");
+    ASSERT_TRUE(q.ok()) << all(q);
+    const auto& s = q.config.sensors.at(0);
+    EXPECT_EQ(s.chip, "qmc5883l");
+    EXPECT_EQ(s.address, 0x0d);   // the chip's own address when none is given
+    EXPECT_EQ(s.range_gauss, 8);
+    EXPECT_EQ(s.oversampling, 128);
+    EXPECT_EQ(s.rate_hz, 200.0);
+    auto d = one_sensor("device = \"/dev/i2c-1\"\nchip = \"qmc5883l\"\n");
+    ASSERT_TRUE(d.ok()) << all(d);
+    EXPECT_EQ(d.config.sensors.at(0).range_gauss, 2);     // power-on defaults: 2 G, OSR 512, 10 Hz
+    EXPECT_EQ(d.config.sensors.at(0).oversampling, 512);
+    EXPECT_EQ(d.config.sensors.at(0).rate_hz, 10.0);
+    auto bad = one_sensor("device = \"/dev/i2c-1\"\nchip = \"qmc5883l\"\nrange_gauss = 4\noversampling = 100\ngain = 1\nrate_hz = 75\n");
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:3: range_gauss: expected 2 or 8 for the qmc5883l (got 4)")) << all(bad);
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:4: oversampling: expected 512, 256, 128 or 64 for the qmc5883l (got 100)")) << all(bad);
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:5: gain: the qmc5883l has no gain setting; it has range_gauss")) << all(bad);
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:6: rate_hz: expected one of 10, 50, 100, 200 (got 75)")) << all(bad);
+    auto h = one_sensor("device = \"/dev/i2c-1\"\nchip = \"hmc5843\"\nrange_gauss = 2\n");
+    EXPECT_TRUE(has(h, "sensors.d/s03.conf:3: range_gauss: the hmc5843 has no range_gauss setting; it has gain")) << all(h);
+    auto u = one_sensor("device = \"/dev/i2c-1\"\nchip = \"qmc5983\"\n");
+    EXPECT_TRUE(has(u, "sensors.d/s03.conf:2: chip: expected one of hmc5843, hmc5883l, hmc5983, qmc5883l (got \"qmc5983\")")) << all(u);
+}
+
+TEST(Config, ExtraExamplesAreValid) {
+    // config/examples/: the QMC5883L sensor file users copy into sensors.d.
+    for (const char* f : {"gy271-qmc5883l.conf"}) {
+        std::string why;
+        auto text = magcald::read_text(std::filesystem::path(MAGCAL_SOURCE_DIR) / "config/examples" / f, why);
+        ASSERT_TRUE(text) << why;
+        auto c = parse_config(kGlobal, "magcald.conf", {{std::string("sensors.d/") + f, *text}});
+        EXPECT_TRUE(c.ok()) << f << ": " << all(c);
+    }
 }
 
 TEST(Config, UnknownKeyIsAnError) {

@@ -9,10 +9,12 @@ set(_hw_work ${CMAKE_CURRENT_BINARY_DIR}/i2c_tools_work)
 if(I2CDETECT_EXECUTABLE)
   set(_single ${PROJECT_SOURCE_DIR}/config/emulation/single.toml)
   set(_paper ${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml)
-  foreach(_case detect get_after_set nack_eremoteio no_emulation transfer_burst truth_log)
+  foreach(_case detect get_after_set nack_eremoteio no_emulation transfer_burst truth_log qmc5883l)
     set(_emulation ${_paper})
     if(_case STREQUAL "transfer_burst" OR _case STREQUAL "truth_log")
       set(_emulation ${_single})
+    elseif(_case STREQUAL "qmc5883l")
+      set(_emulation ${PROJECT_SOURCE_DIR}/tests/data/emulation/qmc-single.toml)
     endif()
     add_test(NAME i2c_tools.${_case}
              COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/i2c_tools_test.sh ${_case}

@@ -49,6 +49,28 @@ transfer_burst)
     sleep 0.1
     expect_eq "$(run i2ctransfer -y 1 w1@0x1e 0x03 r6)" "0x02 0xcb 0x02 0xcb 0x02 0xcb" "positive bias"
     ;;
+qmc5883l)
+    # qmc-single.toml: one ideal QMC5883L at 0x0d on bus 1, still and level. Chip ID 0xff; control 1
+    # = 0x05 (OSR 512, 2 G, 50 Hz, continuous) written in one process starts the conversions the next
+    # processes read: X, Y, Z = 1968, 492, 6348 counts, little-endian.
+    out=$(run i2cdetect -y 1)
+    grep -q '^00: .* 0d ' <<<"$out" || fail "0x0d not shown: $out"
+    expect_eq "$(run i2cget -y 1 0x0d 0x0d)" 0xff "chip ID"
+    expect_eq "$(run i2cget -y 1 0x0d 0x09)" 0x00 "control 1 at power-on (standby)"
+    run i2cset -y 1 0x0d 0x0b 0x01        # SET/RESET period, as the datasheet recommends
+    run i2cset -y 1 0x0d 0x09 0x05        # continuous, 50 Hz, 2 G, OSR 512
+    expect_eq "$(run i2cget -y 1 0x0d 0x09)" 0x05 "control 1 persisted"
+    sleep 0.1
+    expect_eq "$(run i2ctransfer -y 1 w1@0x0d 0x00 r6)" "0xb0 0x07 0xec 0x01 0xcc 0x18" "data burst"
+    sleep 0.1                             # several conversions, none read: DRDY and DOR
+    expect_eq "$(run i2cget -y 1 0x0d 0x06)" 0x05 "status DRDY | DOR"
+    out=$(run i2cdump -y 1 0x0d b)
+    echo "$out" | head -3
+    grep -q '^00: b0 07 ec 01 cc 18 .. c4 09 05 00 01 00 ff 00 00' <<<"$out" || fail "i2cdump row 00: $out"
+    run i2cset -y 1 0x0d 0x0a 0x80        # SOFT_RST: every register back to its default
+    expect_eq "$(run i2cget -y 1 0x0d 0x09)" 0x00 "control 1 after soft reset"
+    expect_eq "$(run i2cget -y 1 0x0d 0x0b)" 0x00 "SET/RESET after soft reset"
+    ;;
 nack_eremoteio)
     # A NACK reported the Raspberry Pi way (EREMOTEIO) still fails the tool; errno text differs.
     out=$(MAGCALD_EMULATION_NACK=EREMOTEIO run i2ctransfer -y 1 w1@0x1e 0x03 r6 2>&1) && fail "no NACK with nothing selected"
