@@ -22,6 +22,7 @@
 #include <spdlog/spdlog.h>
 
 #include "io/chips.hpp"
+#include "io/iio_sensor.hpp"
 #include "io/linux_i2c_bus.hpp"
 #include "io/tca9548a.hpp"
 
@@ -63,7 +64,7 @@ void copy_reason(char (&dst)[48], const std::string& src) {
 bool same_config(const SensorConfig& a, const SensorConfig& b) {
     bool mux_same = a.mux.has_value() == b.mux.has_value() &&
                     (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
-    return a.name == b.name && a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address &&
+    return a.name == b.name && a.backend == b.backend && a.iio_device == b.iio_device && a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address &&
            a.gain == b.gain && a.range_gauss == b.range_gauss && a.oversampling == b.oversampling && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
 }
 
@@ -80,7 +81,7 @@ class Acquisition::Worker {
 public:
     Worker(std::uint32_t bus_id, std::string device, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
            std::shared_ptr<BusFactory> factory, SampleQueue& queue, std::int64_t t0_ns, const std::atomic<bool>& active)
-        : bus_id_(bus_id), device_(std::move(device)), config_(config), factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
+        : bus_id_(bus_id), device_(std::move(device)), iio_(device_.starts_with("iio ")), config_(config), factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
           active_(active), requested_(sensors),
           timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK), "timerfd_create")),
           wake_fd_(checked_fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK), "eventfd")) {
@@ -116,6 +117,8 @@ public:
         }
     }
     std::uint32_t bus_id() const { return bus_id_; }
+    // An IIO worker serves one sysfs device directory (its "bus"); configure() keys it apart from buses.
+    bool iio() const { return iio_; }
     bool realtime() const { return realtime_.load(); }
 
     // Caller's thread only (compares with what it asked for last).
@@ -168,6 +171,7 @@ private:
 
     std::unique_ptr<magcal::io::Magnetometer> make_chip(const SensorConfig& c) {
         const int stuck = config_.stuck_after_samples > 0 ? config_.stuck_after_samples : 25;
+        if (c.backend == "iio") return std::make_unique<magcal::io::IioSensor>(c.iio_device, c.rate_hz, stuck);
         const magcal::io::ChipInfo* chip = magcal::io::find_chip(c.chip);
         if (!chip) return nullptr;   // the config accepts table names only
         if (c.mux) root_->add_mux(c.mux->address);
@@ -369,6 +373,11 @@ private:
     }
 
     bool open_bus(std::int64_t now_ns) {
+        if (iio()) {   // the kernel's driver owns the chip: each sensor opens its sysfs directory in init()
+            for (Slot& s : slots_) s.chip = make_chip(s.config);
+            opened_ = true;
+            return true;
+        }
         auto bus = factory_->open(device_);
         if (!bus) {
             const std::string msg = fmt::format("cannot open {}: {}", device_, bus.error().message.empty() ? bus.error().code : bus.error().message);
@@ -509,6 +518,7 @@ private:
 
     std::uint32_t bus_id_;
     std::string device_;
+    bool iio_;
     AcquisitionConfig config_;
     std::shared_ptr<BusFactory> factory_;
     SampleQueue& queue_;
@@ -516,7 +526,7 @@ private:
     const std::atomic<bool>& active_;
     std::vector<AcquiredSensor> requested_;
     std::shared_ptr<magcal::io::RootBus> root_;
-    bool opened_ = false;                      // the bus is open
+    bool opened_ = false;                      // the bus is open (I2C) or there is none to open (IIO)
     double bus_retry_s_ = 0;
     std::int64_t bus_retry_ns_ = 0;
     std::vector<Slot> slots_;
@@ -543,7 +553,7 @@ Acquisition::~Acquisition() { stop(); }
 void Acquisition::configure(const std::vector<AcquiredSensor>& sensors) {
     std::map<std::string, std::vector<AcquiredSensor>> by_device;
     for (const AcquiredSensor& s : sensors)
-        if (s.config.enabled) by_device[s.config.device].push_back(s);
+        if (s.config.enabled) by_device[(s.config.backend == "iio" ? "iio " : "") + s.config.device].push_back(s);
     std::lock_guard lock(mu_);
     for (auto it = workers_.begin(); it != workers_.end();) {
         auto want = by_device.find(it->first);

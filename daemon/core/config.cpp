@@ -213,6 +213,37 @@ void read_chip_choice(TableReader& r, const magcal::io::ChipInfo& chip, std::str
     r.error(key, fmt::format("expected {} for the {} (got {})", list, chip.name, v ? std::to_string(*v) : type_name(*n)));
 }
 
+// backend = "iio": the kernel's driver owns the chip; the sensor is its sysfs directory. The I2C
+// keys describe a chip the daemon does not drive and are refused.
+std::optional<SensorConfig> parse_iio_sensor(TableReader& r, SensorConfig s, std::vector<ConfigMessage>& errors, std::size_t before) {
+    r.require("iio_device", "the IIO device directory, such as \"/sys/bus/iio/devices/iio:device0\"");
+    if (auto v = r.string("iio_device", "the IIO device directory, such as \"/sys/bus/iio/devices/iio:device0\"")) {
+        if (v->empty() || (*v)[0] != '/' || v->find("..") != std::string::npos)
+            r.error("iio_device", fmt::format("expected an absolute directory path such as \"/sys/bus/iio/devices/iio:device0\" (got \"{}\")", *v));
+        else s.iio_device = *v;
+    }
+    for (std::string_view key : {"device", "mux", "chip", "address", "gain", "range_gauss", "oversampling"})
+        if (r.has(key)) {
+            r.get(key);
+            r.error(key, "not used with backend = \"iio\" (the kernel's driver configures the chip); remove it or use backend = \"i2c\"");
+        }
+    s.device = s.iio_device;   // the sensor's place, as the bus is for an I2C chip
+    s.chip = "iio";
+    s.address = 0;
+    s.gain = 0;
+    s.range_gauss = 0;
+    s.oversampling = 0;
+    s.rate_hz = 10.0;
+    if (auto v = r.number("rate_hz", 0.1, 1000, "a rate in Hz from 0.1 to 1000")) s.rate_hz = *v;
+    if (auto m = read_mounting(r)) s.mounting = *m;
+    if (auto v = r.boolean("enabled")) s.enabled = *v;
+    if (auto v = r.boolean("always_on")) s.always_on = *v;
+    r.reject_unknown({"name", "backend", "iio_device", "device", "mux", "chip", "address", "gain", "range_gauss", "oversampling",
+                      "rate_hz", "mounting", "mounting_rpy_deg", "enabled", "always_on"});
+    if (errors.size() != before) return std::nullopt;
+    return s;
+}
+
 std::optional<SensorConfig> parse_sensor_table(const toml::table& root, const std::string& file, std::vector<ConfigMessage>& errors) {
     const std::size_t before = errors.size();
     TableReader r(root, file, "", 1, errors);
@@ -226,6 +257,12 @@ std::optional<SensorConfig> parse_sensor_table(const toml::table& root, const st
     } else if (!r.has("name")) {
         if (valid_name(stem)) s.name = stem;
         else r.error("name", fmt::format("missing, and the file name \"{}\" is not a valid sensor name; expected name = \"s00\"", stem), 0);
+    }
+    if (auto v = r.one_of("backend", {"i2c", "iio"})) s.backend = *v;
+    if (s.backend == "iio") return parse_iio_sensor(r, std::move(s), errors, before);
+    if (r.has("iio_device")) {
+        r.get("iio_device");
+        r.error("iio_device", "only with backend = \"iio\" (this sensor is read over I2C: backend = \"i2c\", the default)");
     }
     r.require("device", "the root bus device path, such as \"/dev/i2c-1\"");
     if (auto v = r.string("device", "the root bus device path, such as \"/dev/i2c-1\"")) {
@@ -269,8 +306,8 @@ std::optional<SensorConfig> parse_sensor_table(const toml::table& root, const st
     if (auto m = read_mounting(r)) s.mounting = *m;
     if (auto v = r.boolean("enabled")) s.enabled = *v;
     if (auto v = r.boolean("always_on")) s.always_on = *v;
-    r.reject_unknown({"name", "device", "mux", "chip", "address", "gain", "range_gauss", "oversampling", "rate_hz", "mounting",
-                      "mounting_rpy_deg", "enabled", "always_on"});
+    r.reject_unknown({"name", "backend", "device", "mux", "chip", "address", "gain", "range_gauss", "oversampling", "rate_hz",
+                      "mounting", "mounting_rpy_deg", "enabled", "always_on"});
     if (errors.size() != before) return std::nullopt;
     return s;
 }
@@ -327,6 +364,7 @@ SensorLines lines_of(const toml::table& t) {
 }  // namespace
 
 std::string SensorConfig::location() const {
+    if (backend == "iio") return "iio " + iio_device;
     std::string out = device;
     if (mux) out += fmt::format(" mux {:#04x} ch {}", mux->address, mux->channel);
     out += fmt::format(" addr {:#04x}", address);
@@ -450,7 +488,8 @@ namespace {
 bool same_sensor(const SensorConfig& a, const SensorConfig& b) {
     bool mux_same = a.mux.has_value() == b.mux.has_value() &&
                     (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
-    return a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss && a.oversampling == b.oversampling &&
+    return a.backend == b.backend && a.iio_device == b.iio_device && a.device == b.device && mux_same && a.chip == b.chip &&
+           a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss && a.oversampling == b.oversampling &&
            a.rate_hz == b.rate_hz && a.mounting.isApprox(b.mounting, 1e-12) && a.enabled == b.enabled &&
            a.always_on == b.always_on;
 }

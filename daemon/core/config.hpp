@@ -63,9 +63,11 @@ struct MuxConfig {
 
 struct SensorConfig {
     std::string name;                 // [A-Za-z0-9_]+, used in D-Bus object paths
-    std::string device;               // root bus, "/dev/i2c-1"
+    std::string backend = "i2c";      // "i2c": our driver on the bus; "iio": the kernel's driver, via sysfs
+    std::string iio_device;           // backend "iio": "/sys/bus/iio/devices/iio:deviceN"
+    std::string device;               // root bus, "/dev/i2c-1" (backend "iio": iio_device)
     std::optional<MuxConfig> mux;     // empty = chip directly on the bus
-    std::string chip = "hmc5843";     // a name of io::chip_table(): hmc5843 | hmc5883l | hmc5983 | qmc5883l
+    std::string chip = "hmc5843";     // a name of io::chip_table(): hmc5843 | hmc5883l | hmc5983 | qmc5883l ("iio" for backend "iio")
     std::uint8_t address = 0x1e;      // default: the chip's
     int gain = 1;                     // HMC58xx: GN index 0..7 (hardware.md §1.7)
     int range_gauss = 8;              // QMC5883L: 2 | 8

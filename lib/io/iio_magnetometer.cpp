@@ -60,13 +60,14 @@ Result<std::string> IioMagnetometer::find_by_name(const std::string& devices_roo
     return best;
 }
 
-Result<Vec3> IioMagnetometer::read_uT() const {
+Result<Vec3> IioMagnetometer::read_uT(std::array<std::int32_t, 3>* raw_out) const {
     const fs::path dir(dir_);
     Vec3 v;
     const char* axes[3] = {"x", "y", "z"};
     for (int i = 0; i < 3; ++i) {
         auto raw = read_number(dir / ("in_magn_" + std::string(axes[i]) + "_raw"));
         if (!raw) return raw.error();
+        if (raw_out) (*raw_out)[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(raw.value());
         // Shared scale for this driver; other drivers have per-axis scales (support both names).
         const fs::path per_axis = dir / ("in_magn_" + std::string(axes[i]) + "_scale");
         auto scale = read_number(fs::exists(per_axis) ? per_axis : dir / "in_magn_scale");

@@ -4,6 +4,8 @@
 // in_magn_<axis>_scale. The ABI says Gauss; the kernel's hmc5843 driver reports a scale 100× too
 // small (hardware.md §4 "Scale caveat"), so the caller can give a correction factor.
 // The sysfs root is configurable ("/sys/bus/iio/devices" on a real system, a temp dir in tests).
+#include <array>
+#include <cstdint>
 #include <string>
 
 #include "common/result.hpp"
@@ -20,7 +22,8 @@ public:
     // The first iio:deviceN under devices_root whose `name` is `name` (e.g. "hmc5843").
     static Result<std::string> find_by_name(const std::string& devices_root, const std::string& name);
 
-    Result<Vec3> read_uT() const;                        // sensor frame X, Y, Z
+    // Sensor frame X, Y, Z; raw (optional) receives in_magn_<axis>_raw as read.
+    Result<Vec3> read_uT(std::array<std::int32_t, 3>* raw = nullptr) const;
     Status set_sampling_frequency(double hz) const;      // writes one of sampling_frequency_available
     const std::string& name() const { return name_; }
     const std::string& path() const { return dir_; }

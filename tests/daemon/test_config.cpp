@@ -133,8 +133,8 @@ TEST(Config, QmcKeysAreRangeAndOversamplingNotGain) {
 }
 
 TEST(Config, ExtraExamplesAreValid) {
-    // config/examples/: the QMC5883L sensor file users copy into sensors.d.
-    for (const char* f : {"gy271-qmc5883l.conf"}) {
+    // config/examples/: the QMC5883L and IIO sensor files users copy into sensors.d.
+    for (const char* f : {"gy271-qmc5883l.conf", "iio-magnetometer.conf"}) {
         std::string why;
         auto text = magcald::read_text(std::filesystem::path(MAGCAL_SOURCE_DIR) / "config/examples" / f, why);
         ASSERT_TRUE(text) << why;
@@ -143,9 +143,41 @@ TEST(Config, ExtraExamplesAreValid) {
     }
 }
 
+TEST(Config, IioBackendTakesTheDeviceDirectory) {
+    auto c = one_sensor("backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device2\"\nrate_hz = 15\n");
+    ASSERT_TRUE(c.ok()) << all(c);
+    const auto& s = c.config.sensors.at(0);
+    EXPECT_EQ(s.backend, "iio");
+    EXPECT_EQ(s.iio_device, "/sys/bus/iio/devices/iio:device2");
+    EXPECT_EQ(s.location(), "iio /sys/bus/iio/devices/iio:device2");
+    EXPECT_EQ(s.rate_hz, 15.0);
+    auto i2c = one_sensor(sensor_text("s03", 3));
+    EXPECT_EQ(i2c.config.sensors.at(0).backend, "i2c");   // the default
+    auto missing = one_sensor("backend = \"iio\"\n");
+    EXPECT_TRUE(has(missing, "sensors.d/s03.conf:1: iio_device: missing; expected the IIO device directory, such as "
+                             "\"/sys/bus/iio/devices/iio:device0\"")) << all(missing);
+    auto mixed = one_sensor("backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device0\"\ndevice = \"/dev/i2c-1\"\ngain = 2\n");
+    EXPECT_TRUE(has(mixed, "sensors.d/s03.conf:3: device: not used with backend = \"iio\" (the kernel's driver configures the chip); "
+                           "remove it or use backend = \"i2c\"")) << all(mixed);
+    EXPECT_TRUE(has(mixed, "sensors.d/s03.conf:4: gain: not used with backend = \"iio\" (the kernel's driver configures the chip); "
+                           "remove it or use backend = \"i2c\"")) << all(mixed);
+    auto rel = one_sensor("backend = \"iio\"\niio_device = \"iio:device0\"\n");
+    EXPECT_TRUE(has(rel, "sensors.d/s03.conf:2: iio_device: expected an absolute directory path such as "
+                         "\"/sys/bus/iio/devices/iio:device0\" (got \"iio:device0\")")) << all(rel);
+    auto stray = one_sensor(sensor_text("s03", 3, 0x70, "iio_device = \"/sys/bus/iio/devices/iio:device0\"\n"));
+    EXPECT_TRUE(has(stray, "sensors.d/s03.conf:8: iio_device: only with backend = \"iio\" (this sensor is read over I2C: "
+                           "backend = \"i2c\", the default)")) << all(stray);
+    auto bad = one_sensor("backend = \"spi\"\n");
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:1: backend: expected one of i2c, iio (got \"spi\")")) << all(bad);
+    auto twice = parse_config(kGlobal, "magcald.conf",
+                              {{"sensors.d/a.conf", "backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device0\"\n"},
+                               {"sensors.d/b.conf", "backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device0\"\n"}});
+    EXPECT_FALSE(twice.ok());   // one device directory, one sensor
+}
+
 TEST(Config, UnknownKeyIsAnError) {
     auto c = one_sensor(sensor_text("s03", 3, 0x70, "rate = 5\n"));
-    EXPECT_TRUE(has(c, "sensors.d/s03.conf:8: rate: unknown key; expected one of name, device, mux, chip, address, gain, "
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:8: rate: unknown key; expected one of name, backend, device, mux, chip, address, gain, "
                        "range_gauss, oversampling, rate_hz, mounting, mounting_rpy_deg, enabled, always_on")) << all(c);
     auto g = one_sensor(sensor_text("s03", 3), std::string(kGlobal) + "colour = \"blue\"\n");
     EXPECT_TRUE(has(g, "magcald.conf:17: calibration.colour: unknown key; expected one of auto_accept, timeout_s, min_samples, "

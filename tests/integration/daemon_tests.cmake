@@ -32,7 +32,7 @@ if(TARGET magcald AND _preload_target AND BUSCTL_EXECUTABLE AND DBUS_DAEMON_EXEC
     "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
     "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
     "NOTIFY_LISTEN=$<TARGET_FILE:daemon_notify_listen>")
-  foreach(_t properties access sweep fault badconfig stream policy notify transfer qmc)
+  foreach(_t properties access sweep fault badconfig stream policy notify transfer qmc iio)
     add_test(NAME daemon.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_${_t}.sh)
     set_tests_properties(daemon.${_t} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 170 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
   endforeach()

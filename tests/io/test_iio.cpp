@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "io/iio_magnetometer.hpp"
+#include "io/iio_sensor.hpp"
 
 namespace fs = std::filesystem;
 using magcal::io::IioMagnetometer;
@@ -91,4 +92,51 @@ TEST(Iio, BadContentIsAnError) {
     auto m = IioMagnetometer::open(sys.root.string(), "iio:device0");
     ASSERT_TRUE(m.ok());
     EXPECT_EQ(m->read_uT().error().code, "io");
+}
+
+TEST(IioSensor, ReadsMicroteslaWritesTheRateAndSurvivesTheDeviceGoingAway) {
+    FakeSysfs sys;
+    sys.put("iio:device1/name", "qmc5883l");
+    sys.put("iio:device1/in_magn_x_raw", "200");
+    sys.put("iio:device1/in_magn_y_raw", "-100");
+    sys.put("iio:device1/in_magn_z_raw", "400");
+    sys.put("iio:device1/in_magn_scale", "0.001");   // gauss per count (the ABI's unit)
+    sys.put("iio:device1/in_magn_sampling_frequency", "200");
+    magcal::io::IioSensor s((sys.root / "iio:device1").string(), 50.0);
+    ASSERT_TRUE(s.init().ok());
+    EXPECT_TRUE(s.rate_written());
+    EXPECT_EQ(sys.get("iio:device1/in_magn_sampling_frequency"), "50");
+    auto a = s.read();
+    ASSERT_TRUE(a.ok()) << a.error().message;
+    // 200 × 0.001 G = 0.2 G = 20 µT; −10 µT; 40 µT.
+    EXPECT_NEAR(a->field_uT.x(), 20.0, 1e-12);
+    EXPECT_NEAR(a->field_uT.y(), -10.0, 1e-12);
+    EXPECT_NEAR(a->field_uT.z(), 40.0, 1e-12);
+    EXPECT_EQ(a->counts, (std::array<std::int32_t, 3>{200, -100, 400}));
+    auto b = s.read();
+    ASSERT_TRUE(b.ok());
+    EXPECT_TRUE(b->repeated);   // same raw values: repeated (and after 25 of them, stuck)
+    EXPECT_EQ(s.check_and_repair().value(), false);
+
+    fs::rename(sys.root / "iio:device1", sys.root / "gone");
+    auto gone = s.read();
+    ASSERT_FALSE(gone.ok());
+    EXPECT_EQ(gone.error().code, "no_device");
+    EXPECT_EQ(s.counters().errors(magcal::io::I2cErrorKind::no_device), 1u);
+    EXPECT_EQ(s.init().error().code, "no_device");
+    fs::rename(sys.root / "gone", sys.root / "iio:device1");
+    ASSERT_TRUE(s.init().ok());
+    EXPECT_TRUE(s.read().ok());
+}
+
+TEST(IioSensor, ADriverWithoutARateFileKeepsItsOwnRate) {
+    FakeSysfs sys;
+    sys.put("iio:device0/name", "hmc5843");
+    for (const char* a : {"x", "y", "z"}) sys.put(std::string("iio:device0/in_magn_") + a + "_raw", "1");
+    sys.put("iio:device0/in_magn_scale", "0.001");
+    magcal::io::IioSensor s((sys.root / "iio:device0").string(), 10.0);
+    ASSERT_TRUE(s.init().ok());
+    EXPECT_FALSE(s.rate_written());            // nothing to write to: not an error
+    EXPECT_FALSE(fs::exists(sys.root / "iio:device0/in_magn_sampling_frequency"));
+    EXPECT_NEAR(s.read().value().field_uT.x(), 0.1, 1e-12);   // 1 × 0.001 G
 }
