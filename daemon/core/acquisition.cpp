@@ -64,8 +64,9 @@ void copy_reason(char (&dst)[48], const std::string& src) {
 bool same_config(const SensorConfig& a, const SensorConfig& b) {
     bool mux_same = a.mux.has_value() == b.mux.has_value() &&
                     (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
-    return a.name == b.name && a.backend == b.backend && a.iio_device == b.iio_device && a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address &&
-           a.gain == b.gain && a.range_gauss == b.range_gauss && a.oversampling == b.oversampling && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
+    return a.name == b.name && a.backend == b.backend && a.iio_device == b.iio_device && a.device == b.device && mux_same &&
+           a.chip == b.chip && a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss &&
+           a.oversampling == b.oversampling && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
 }
 
 }  // namespace
@@ -81,7 +82,8 @@ class Acquisition::Worker {
 public:
     Worker(std::uint32_t bus_id, std::string device, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
            std::shared_ptr<BusFactory> factory, SampleQueue& queue, std::int64_t t0_ns, const std::atomic<bool>& active)
-        : bus_id_(bus_id), device_(std::move(device)), iio_(device_.starts_with("iio ")), config_(config), factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
+        : bus_id_(bus_id), device_(std::move(device)), iio_(device_.starts_with("iio ")), config_(config),
+          factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
           active_(active), requested_(sensors),
           timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK), "timerfd_create")),
           wake_fd_(checked_fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK), "eventfd")) {
