@@ -21,7 +21,8 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "io/hmc58xx.hpp"
+#include "io/chips.hpp"
+#include "io/iio_sensor.hpp"
 #include "io/linux_i2c_bus.hpp"
 #include "io/tca9548a.hpp"
 
@@ -63,8 +64,9 @@ void copy_reason(char (&dst)[48], const std::string& src) {
 bool same_config(const SensorConfig& a, const SensorConfig& b) {
     bool mux_same = a.mux.has_value() == b.mux.has_value() &&
                     (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
-    return a.name == b.name && a.device == b.device && mux_same && a.chip == b.chip && a.address == b.address &&
-           a.gain == b.gain && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
+    return a.name == b.name && a.backend == b.backend && a.iio_device == b.iio_device && a.device == b.device && mux_same &&
+           a.chip == b.chip && a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss &&
+           a.oversampling == b.oversampling && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
 }
 
 }  // namespace
@@ -80,7 +82,8 @@ class Acquisition::Worker {
 public:
     Worker(std::uint32_t bus_id, std::string device, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
            std::shared_ptr<BusFactory> factory, SampleQueue& queue, std::int64_t t0_ns, const std::atomic<bool>& active)
-        : bus_id_(bus_id), device_(std::move(device)), config_(config), factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
+        : bus_id_(bus_id), device_(std::move(device)), iio_(device_.starts_with("iio ")), config_(config),
+          factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
           active_(active), requested_(sensors),
           timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK), "timerfd_create")),
           wake_fd_(checked_fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK), "eventfd")) {
@@ -116,6 +119,8 @@ public:
         }
     }
     std::uint32_t bus_id() const { return bus_id_; }
+    // An IIO worker serves one sysfs device directory (its "bus"); configure() keys it apart from buses.
+    bool iio() const { return iio_; }
     bool realtime() const { return realtime_.load(); }
 
     // Caller's thread only (compares with what it asked for last).
@@ -142,7 +147,7 @@ private:
         std::uint32_t id = 0;
         SensorConfig config;
         std::int64_t period_ns = 0;
-        std::unique_ptr<magcal::io::Hmc58xx> chip;
+        std::unique_ptr<magcal::io::Magnetometer> chip;
         bool initialised = false;     // init() succeeded since the last fault
         bool faulted = false;
         bool confirmed = true;        // enough changing samples arrived since the last (re)initialisation
@@ -166,16 +171,16 @@ private:
         return slot;
     }
 
-    std::unique_ptr<magcal::io::Hmc58xx> make_chip(const SensorConfig& c) {
+    std::unique_ptr<magcal::io::Magnetometer> make_chip(const SensorConfig& c) {
+        const int stuck = config_.stuck_after_samples > 0 ? config_.stuck_after_samples : 25;
+        if (c.backend == "iio") return std::make_unique<magcal::io::IioSensor>(c.iio_device, c.rate_hz, stuck);
+        const magcal::io::ChipInfo* chip = magcal::io::find_chip(c.chip);
+        if (!chip) return nullptr;   // the config accepts table names only
         if (c.mux) root_->add_mux(c.mux->address);
         auto view = c.mux ? root_->channel(c.mux->address, c.mux->channel) : root_->direct();
-        magcal::io::HmcConfig hc;
-        hc.variant = magcal::io::parse_hmc_variant(c.chip).value_or(magcal::io::HmcVariant::hmc5843);
-        hc.address = c.address;
-        hc.gain = c.gain;
-        hc.rate_hz = c.rate_hz;
-        if (config_.stuck_after_samples > 0) hc.stuck_threshold = config_.stuck_after_samples;
-        return std::make_unique<magcal::io::Hmc58xx>(view, hc);
+        magcal::io::ChipSettings settings = c.chip_settings();
+        settings.stuck_threshold = stuck;
+        return magcal::io::make_magnetometer(*chip, view, settings);
     }
 
     void apply_pending() {
@@ -192,7 +197,7 @@ private:
                 slots.push_back(std::move(*old));   // leaves old->chip empty: not idled below
             } else {
                 slots.push_back(make_slot(std::move(a)));
-                if (root_) slots.back().chip = make_chip(slots.back().config);
+                if (opened_) slots.back().chip = make_chip(slots.back().config);
             }
         }
         for (Slot& s : slots_)
@@ -334,7 +339,7 @@ private:
                 std::lock_guard lock(mu_);
                 if (m.overflow) ++s.health.counters.overflows;
                 if (m.stuck) ++s.health.counters.stuck;
-                s.health.last_error = m.overflow ? "overflow: some axis read -4096 (field beyond the gain's range)"
+                s.health.last_error = m.overflow ? "overflow: some axis beyond the chip's range at its gain/range setting"
                                                  : "stuck: the data registers stopped changing";
             }
             if (m.overflow) {
@@ -370,6 +375,11 @@ private:
     }
 
     bool open_bus(std::int64_t now_ns) {
+        if (iio()) {   // the kernel's driver owns the chip: each sensor opens its sysfs directory in init()
+            for (Slot& s : slots_) s.chip = make_chip(s.config);
+            opened_ = true;
+            return true;
+        }
         auto bus = factory_->open(device_);
         if (!bus) {
             const std::string msg = fmt::format("cannot open {}: {}", device_, bus.error().message.empty() ? bus.error().code : bus.error().message);
@@ -382,6 +392,7 @@ private:
             return false;
         }
         root_ = magcal::io::RootBus::create(bus.value());
+        opened_ = true;
         for (Slot& s : slots_)
             if (s.config.mux) root_->add_mux(s.config.mux->address);
         for (Slot& s : slots_) s.chip = make_chip(s.config);
@@ -463,7 +474,7 @@ private:
     // When the worker next has something to do: a deadline, a retry, or at the latest in a second.
     std::int64_t next_wake(std::int64_t now) const {
         std::int64_t next = now + 1'000'000'000;
-        if (!root_) return std::min(next, bus_retry_ns_);   // no chip can be retried before the bus
+        if (!opened_) return std::min(next, bus_retry_ns_);   // no chip can be retried before the bus
         for (const Slot& s : slots_) {
             if (s.initialised && s.measuring) next = std::min(next, s.next_ns);
             if (s.faulted && !s.initialised) next = std::min(next, s.retry_ns);
@@ -488,8 +499,8 @@ private:
         while (!stopping_.load()) {
             apply_pending();
             std::int64_t now = monotonic_now_ns();
-            if (!root_ && now >= bus_retry_ns_) open_bus(now);
-            if (root_) {
+            if (!opened_ && now >= bus_retry_ns_) open_bus(now);
+            if (opened_) {
                 for (Slot& s : slots_) settle_mode(s, now);
                 read_due(woke);
             }
@@ -509,6 +520,7 @@ private:
 
     std::uint32_t bus_id_;
     std::string device_;
+    bool iio_;
     AcquisitionConfig config_;
     std::shared_ptr<BusFactory> factory_;
     SampleQueue& queue_;
@@ -516,6 +528,7 @@ private:
     const std::atomic<bool>& active_;
     std::vector<AcquiredSensor> requested_;
     std::shared_ptr<magcal::io::RootBus> root_;
+    bool opened_ = false;                      // the bus is open (I2C) or there is none to open (IIO)
     double bus_retry_s_ = 0;
     std::int64_t bus_retry_ns_ = 0;
     std::vector<Slot> slots_;
@@ -542,7 +555,7 @@ Acquisition::~Acquisition() { stop(); }
 void Acquisition::configure(const std::vector<AcquiredSensor>& sensors) {
     std::map<std::string, std::vector<AcquiredSensor>> by_device;
     for (const AcquiredSensor& s : sensors)
-        if (s.config.enabled) by_device[s.config.device].push_back(s);
+        if (s.config.enabled) by_device[(s.config.backend == "iio" ? "iio " : "") + s.config.device].push_back(s);
     std::lock_guard lock(mu_);
     for (auto it = workers_.begin(); it != workers_.end();) {
         auto want = by_device.find(it->first);

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "core/config.hpp"
+#include "core/toml_reader.hpp"
 #include "emulation/emulation_config.hpp"
 #include "temp_dir.hpp"
 
@@ -105,10 +106,79 @@ TEST(Config, RateNotOfTheChip) {
     EXPECT_TRUE(l.ok()) << all(l);
 }
 
+TEST(Config, QmcKeysAreRangeAndOversamplingNotGain) {
+    auto q = one_sensor("device = \"/dev/i2c-1\"\nmux = { address = 0x70, channel = 3 }\nchip = \"qmc5883l\"\n"
+                        "range_gauss = 8\noversampling = 128\nrate_hz = 200\n");
+    ASSERT_TRUE(q.ok()) << all(q);
+    const auto& s = q.config.sensors.at(0);
+    EXPECT_EQ(s.chip, "qmc5883l");
+    EXPECT_EQ(s.address, 0x0d);   // the chip's own address when none is given
+    EXPECT_EQ(s.range_gauss, 8);
+    EXPECT_EQ(s.oversampling, 128);
+    EXPECT_EQ(s.rate_hz, 200.0);
+    auto d = one_sensor("device = \"/dev/i2c-1\"\nchip = \"qmc5883l\"\n");
+    ASSERT_TRUE(d.ok()) << all(d);
+    EXPECT_EQ(d.config.sensors.at(0).range_gauss, 2);     // power-on defaults: 2 G, OSR 512, 10 Hz
+    EXPECT_EQ(d.config.sensors.at(0).oversampling, 512);
+    EXPECT_EQ(d.config.sensors.at(0).rate_hz, 10.0);
+    auto bad = one_sensor("device = \"/dev/i2c-1\"\nchip = \"qmc5883l\"\nrange_gauss = 4\noversampling = 100\ngain = 1\nrate_hz = 75\n");
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:3: range_gauss: expected 2 or 8 for the qmc5883l (got 4)")) << all(bad);
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:4: oversampling: expected 512, 256, 128 or 64 for the qmc5883l (got 100)")) << all(bad);
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:5: gain: the qmc5883l has no gain setting; it has range_gauss")) << all(bad);
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:6: rate_hz: expected one of 10, 50, 100, 200 (got 75)")) << all(bad);
+    auto h = one_sensor("device = \"/dev/i2c-1\"\nchip = \"hmc5843\"\nrange_gauss = 2\n");
+    EXPECT_TRUE(has(h, "sensors.d/s03.conf:3: range_gauss: the hmc5843 has no range_gauss setting; it has gain")) << all(h);
+    auto u = one_sensor("device = \"/dev/i2c-1\"\nchip = \"qmc5983\"\n");
+    EXPECT_TRUE(has(u, "sensors.d/s03.conf:2: chip: expected one of hmc5843, hmc5883l, hmc5983, qmc5883l (got \"qmc5983\")")) << all(u);
+}
+
+TEST(Config, ExtraExamplesAreValid) {
+    // config/examples/: the QMC5883L and IIO sensor files users copy into sensors.d.
+    for (const char* f : {"gy271-qmc5883l.conf", "iio-magnetometer.conf"}) {
+        std::string why;
+        auto text = magcald::read_text(std::filesystem::path(MAGCAL_SOURCE_DIR) / "config/examples" / f, why);
+        ASSERT_TRUE(text) << why;
+        auto c = parse_config(kGlobal, "magcald.conf", {{std::string("sensors.d/") + f, *text}});
+        EXPECT_TRUE(c.ok()) << f << ": " << all(c);
+    }
+}
+
+TEST(Config, IioBackendTakesTheDeviceDirectory) {
+    auto c = one_sensor("backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device2\"\nrate_hz = 15\n");
+    ASSERT_TRUE(c.ok()) << all(c);
+    const auto& s = c.config.sensors.at(0);
+    EXPECT_EQ(s.backend, "iio");
+    EXPECT_EQ(s.iio_device, "/sys/bus/iio/devices/iio:device2");
+    EXPECT_EQ(s.location(), "iio /sys/bus/iio/devices/iio:device2");
+    EXPECT_EQ(s.rate_hz, 15.0);
+    auto i2c = one_sensor(sensor_text("s03", 3));
+    EXPECT_EQ(i2c.config.sensors.at(0).backend, "i2c");   // the default
+    auto missing = one_sensor("backend = \"iio\"\n");
+    EXPECT_TRUE(has(missing, "sensors.d/s03.conf:1: iio_device: missing; expected the IIO device directory, such as "
+                             "\"/sys/bus/iio/devices/iio:device0\"")) << all(missing);
+    auto mixed = one_sensor("backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device0\"\ndevice = \"/dev/i2c-1\"\ngain = 2\n");
+    EXPECT_TRUE(has(mixed, "sensors.d/s03.conf:3: device: not used with backend = \"iio\" (the kernel's driver configures the chip); "
+                           "remove it or use backend = \"i2c\"")) << all(mixed);
+    EXPECT_TRUE(has(mixed, "sensors.d/s03.conf:4: gain: not used with backend = \"iio\" (the kernel's driver configures the chip); "
+                           "remove it or use backend = \"i2c\"")) << all(mixed);
+    auto rel = one_sensor("backend = \"iio\"\niio_device = \"iio:device0\"\n");
+    EXPECT_TRUE(has(rel, "sensors.d/s03.conf:2: iio_device: expected an absolute directory path such as "
+                         "\"/sys/bus/iio/devices/iio:device0\" (got \"iio:device0\")")) << all(rel);
+    auto stray = one_sensor(sensor_text("s03", 3, 0x70, "iio_device = \"/sys/bus/iio/devices/iio:device0\"\n"));
+    EXPECT_TRUE(has(stray, "sensors.d/s03.conf:8: iio_device: only with backend = \"iio\" (this sensor is read over I2C: "
+                           "backend = \"i2c\", the default)")) << all(stray);
+    auto bad = one_sensor("backend = \"spi\"\n");
+    EXPECT_TRUE(has(bad, "sensors.d/s03.conf:1: backend: expected one of i2c, iio (got \"spi\")")) << all(bad);
+    auto twice = parse_config(kGlobal, "magcald.conf",
+                              {{"sensors.d/a.conf", "backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device0\"\n"},
+                               {"sensors.d/b.conf", "backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device0\"\n"}});
+    EXPECT_FALSE(twice.ok());   // one device directory, one sensor
+}
+
 TEST(Config, UnknownKeyIsAnError) {
     auto c = one_sensor(sensor_text("s03", 3, 0x70, "rate = 5\n"));
-    EXPECT_TRUE(has(c, "sensors.d/s03.conf:8: rate: unknown key; expected one of name, device, mux, chip, address, gain, rate_hz, "
-                       "mounting, mounting_rpy_deg, enabled, always_on")) << all(c);
+    EXPECT_TRUE(has(c, "sensors.d/s03.conf:8: rate: unknown key; expected one of name, backend, device, mux, chip, address, gain, "
+                       "range_gauss, oversampling, rate_hz, mounting, mounting_rpy_deg, enabled, always_on")) << all(c);
     auto g = one_sensor(sensor_text("s03", 3), std::string(kGlobal) + "colour = \"blue\"\n");
     EXPECT_TRUE(has(g, "magcald.conf:17: calibration.colour: unknown key; expected one of auto_accept, timeout_s, min_samples, "
                        "min_coverage, min_spacing_deg, max_samples, outlier_sigma, history, apply_alignment")) << all(g);
