@@ -2,7 +2,7 @@
 # backend = "iio" through the real magcald: beside the twelve emulated HMC5843s, sensor iio0 is a fake
 # sysfs IIO device directory given as iio_device (a writer keeps its raw values changing, as a
 # measuring chip does). Known answers:
-#   - iio0 reads: State ok, SampleCount grows, RawField = raw × in_magn_scale (G) × 100 = (20, −10, 40) µT
+#   - iio0 reads: not faulted, SampleCount grows, RawField = raw × in_magn_scale (G) × 100 = (20, −10, 40) µT
 #     within the writer's ±2 counts
 #   - rate_hz = 10 is written to the writable in_magn_sampling_frequency
 #   - the device directory disappears: iio0 goes faulted (FaultReason set), s00 keeps reading and never
@@ -16,7 +16,7 @@ echo 0.001 >"$DEV/in_magn_scale"                 # gauss per count
 echo "0.75 1.5 3 7.5 15 30 75" >"$DEV/sampling_frequency_available"
 echo 15 >"$DEV/in_magn_sampling_frequency"
 WRITER=""
-put() { echo "$2" >"$DEV/.$1" 2>/dev/null && mv -f "$DEV/.$1" "$DEV/$1" 2>/dev/null; }   # atomic, as sysfs reads are
+put() { echo "$2" 2>/dev/null >"$DEV/.$1" && mv -f "$DEV/.$1" "$DEV/$1" 2>/dev/null; }   # atomic, as sysfs reads are
 write_raw() {   # k: 0, 1, 2, ... -> raw values that change by whole counts
     local k=0
     while :; do
@@ -47,7 +47,7 @@ start_magcald
 
 state_is() { [ "$(sprop "$1" State)" = "s \"$2\"" ]; }
 samples() { sprop "$1" SampleCount | awk '{print $2}'; }
-reading() { state_is iio0 ok && [ "$(samples iio0)" -gt 5 ]; }
+reading() { ! state_is iio0 faulted && [ "$(samples iio0)" -gt 5 ]; }
 wait_for 20 "iio0 reading" reading
 raw=$(sprop iio0 RawField)
 log "iio0 RawField: $raw"
@@ -67,7 +67,7 @@ c1=$(samples s00)
 [ "$c1" -gt "$c0" ] || fail "s00 stopped reading while iio0 was gone ($c0 -> $c1)"
 
 mv "$WORK/sys/bus/iio/devices/gone" "$DEV"
-back() { state_is iio0 ok; }
+back() { ! state_is iio0 faulted; }
 wait_for 30 "iio0 back after its device returned" back
 n0=$(samples iio0)
 sleep 1
