@@ -33,8 +33,8 @@ mounting_rpy_deg = [0, 0, 270]
 EOC
 "$MAGCALD" --check-config --config "$CONF" || fail "--check-config refused the QMC5883L configuration"
 start_magcald
-q03_reading() { [ "$(sprop q03 State)" != 's "faulted"' ] && [ "$(sprop q03 SampleCount | awk '{print $2}')" -gt 0 ]; }
-wait_for 20 "q03 reading" q03_reading
+sleep 2   # probed (identified and configured) by now; idle until the sweep
+[ "$(sprop q03 State)" != 's "faulted"' ] || fail "q03 faulted: $(sprop q03 FaultReason)"
 
 rc=0
 "$MAGCALCTL" --bus "$BUS_ADDR" calibrate --accept --json --timeout 110 >"$WORK/calibrate.json" 2>"$WORK/calibrate.err" || rc=$?
