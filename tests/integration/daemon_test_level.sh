@@ -11,8 +11,8 @@
 # still period against the emulated yaw minus the model's declination: median error ≤ 0.5° after the calibration, while the raw
 # field (RawField through the mounting, tilt-compensated with the true roll) is off by more than 10°.
 # Also: CalibrationMode "level", Determined holds bx by bz a_xx a_xy a_yy, Deviation/DeviationBefore hold
-# 24 entries (every 15°), DeviationCoefficients 5 values, DeviationBefore's largest |entry| > 10°, the
-# after-card's ≤ 0.5°.
+# an entry every 15° of the heading circle (22-24: the sweep ends once no gap exceeds 30°),
+# DeviationCoefficients 5 values, DeviationBefore's largest |entry| > 10°, the after-card's ≤ 0.5°.
 source "$(dirname "$0")/daemon_harness.sh"
 : "${TRUTH_CHECK:?}" "${MAGCALCTL:?}"
 SCENARIO=${1:-level}
@@ -128,7 +128,9 @@ for s in sorted(mount):
           f"{max_after:.3f}° ({len(dev)} entries), A-E {[round(c, 3) for c in coef]}")
     if len(e) != 8 or not statistics.median(e) <= 0.5: ok = False; print(f"  FAIL {s}: median heading error above 0.5°")
     if not statistics.median(r) > 10: ok = False; print(f"  FAIL {s}: raw median error not above 10°")
-    if len(dev) != 24 or len(devb) != 24: ok = False; print(f"  FAIL {s}: the deviation cards need 24 entries")
+    # The sweep ends once the circle has no gap over 30°: at most two 15° bins may still be empty.
+    if not (22 <= len(dev) <= 24 and len(devb) == len(dev)): ok = False; print(f"  FAIL {s}: the deviation cards need 22-24 entries")
+    if any(d[0] % 15 != 0 for d in dev + devb): ok = False; print(f"  FAIL {s}: deviation entries off the 15° grid")
     if len(coef) != 5: ok = False; print(f"  FAIL {s}: DeviationCoefficients needs A-E")
     if not max_before > 10: ok = False; print(f"  FAIL {s}: deviation before max not above 10°")
     if not max_after <= 0.5: ok = False; print(f"  FAIL {s}: deviation after max above 0.5°")
