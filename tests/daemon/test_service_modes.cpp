@@ -176,7 +176,7 @@ TEST(ServiceModes, TumblingSweepSubmittedAsLevelIsRefusedWithAReason) {
     const auto st = s.manager().calibration_state;
     ASSERT_TRUE(st == "fitted" || st == "failed") << st;
     auto v = s.sensor("s00");
-    EXPECT_EQ(v->verdict, "rejected");
+    EXPECT_EQ(v->verdict, magcal::Verdict::rejected);
     EXPECT_TRUE(has(v->reasons, "tilt_unknown")) << ::testing::PrintToString(v->reasons);
     EXPECT_FALSE(s.accept_calibration({}, false));
     EXPECT_FALSE(s.sensor("s00")->calibrated);
