@@ -86,7 +86,7 @@ fortify_open)
     ;;
 truth_log)
     # platform.truth_log: each process appends a row after its transactions (≥ 20 ms apart); the
-    # header once. Known answer: header + one row per i2cget, time increasing, yaw = 90°/s · t.
+    # header once. Known answer: header + one row per i2cget, time increasing (the first may be 0.0000), yaw = 90°/s · t.
     sed -e "s|^field_ned_uT|truth_log = \"$work/truth.csv\"\nfield_ned_uT|" -e 's|^trajectory = "still"|trajectory = "yaw"\nrate_dps = 90|' \
         "$emulation" >"$work/truth.toml"
     rm -f "$work/truth.csv"
@@ -96,7 +96,7 @@ truth_log)
     run i2cget -y 1 0x1e 0x0a >/dev/null
     [ "$(wc -l <"$work/truth.csv")" = 3 ] || fail "expected header + 2 rows: $(cat "$work/truth.csv")"
     head -1 "$work/truth.csv" | grep -q '^t_s,roll_deg,pitch_deg,yaw_deg,' || fail "header"
-    awk -F, 'NR > 1 { if ($1 <= prev) bad = 1; prev = $1; d = $4 - 90 * $1; if (d < -0.01 || d > 0.01) bad = 1 }
+    awk -F, 'BEGIN { prev = -1 } NR > 1 { if ($1 <= prev) bad = 1; prev = $1; d = $4 - 90 * $1; if (d < -0.01 || d > 0.01) bad = 1 }
              END { exit bad }' "$work/truth.csv" || fail "rows: $(cat "$work/truth.csv")"
     ;;
 no_emulation)
