@@ -9,6 +9,10 @@
 # The flags are dpkg-buildflags' (with debian/rules' DEB_*_MAINT_* settings), with CPPFLAGS appended to
 # CFLAGS and CXXFLAGS as debhelper's cmake build system does, and CMAKE_BUILD_TYPE=None (debhelper's).
 # Without dpkg-buildflags (not a Debian system) the array is the plain RelWithDebInfo build.
+# Build with MAGCAL_BUILD_ENV in the environment (`env "${MAGCAL_BUILD_ENV[@]}" cmake --build ...`):
+# debhelper runs ninja with LC_ALL=C.UTF-8, and ccache hashes the locale variables, so a build without
+# it would share nothing with the package build.
+MAGCAL_BUILD_ENV=(LC_ALL=C.UTF-8)
 magcal_build_flags() {
     local root=${1:-.} settings
     MAGCAL_BUILD_FLAGS=(-DCMAKE_BUILD_TYPE=RelWithDebInfo)

@@ -51,7 +51,7 @@ if [ -z "${MAGCAL_DEMO_SKIP_BUILD:-}" ]; then
     magcal_build_flags "$ROOT"
     cmake -S . -B "$BUILD" -G Ninja "${MAGCAL_BUILD_FLAGS[@]}" -DBUILD_TESTING=OFF -DMAGCAL_BENCHMARKS=OFF >"$BUILD/demo.cmake.log" 2>&1 ||
         { cat "$BUILD/demo.cmake.log" >&2; die "cmake configure failed"; }
-    cmake --build "$BUILD" -j"$(nproc)" --target magcald magcalctl magcal_emu_preload || die "build failed"
+    env "${MAGCAL_BUILD_ENV[@]}" cmake --build "$BUILD" -j"$(nproc)" --target magcald magcalctl magcal_emu_preload || die "build failed"
 fi
 case "$BUILD" in /*) B=$BUILD ;; *) B=$ROOT/$BUILD ;; esac
 MAGCALD=$B/daemon/magcald/magcald

@@ -28,7 +28,7 @@ rm -rf "$BUILD"
 source scripts/build-flags.sh   # the package's flags: test what ships, share ccache with demo and .deb
 magcal_build_flags .
 cmake -S . -B "$BUILD" -G Ninja "${MAGCAL_BUILD_FLAGS[@]}"
-cmake --build "$BUILD" -j"$(nproc)"
+env "${MAGCAL_BUILD_ENV[@]}" cmake --build "$BUILD" -j"$(nproc)"
 echo "== build finished after $((SECONDS - t0)) s"
 ctest --test-dir "$BUILD" --output-on-failure -j"$((2 * $(nproc)))" --timeout 600 | tee "$BUILD/ctest.log"
 total=$(sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' "$BUILD/ctest.log" | tail -1)
