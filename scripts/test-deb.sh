@@ -59,7 +59,9 @@ for f in /usr/sbin/magcald /usr/bin/magcalctl /usr/share/bash-completion/complet
          /usr/share/magcald/magnetic/igrf14.wmm /usr/share/magcald/magnetic/igrf14.wmm.cof \
          /usr/share/doc/magcald/copyright /usr/share/doc/magcald/changelog.gz \
          /usr/share/doc/magcald/examples/magcald.conf /usr/share/doc/magcald/examples/sensors.d/s00.conf \
-         /usr/share/doc/magcald/examples/sensors.d/s11.conf; do
+         /usr/share/doc/magcald/examples/sensors.d/s11.conf /usr/share/doc/magcald/examples/bridge.conf \
+         /usr/sbin/magcald-bridge /lib/systemd/system/magcald-bridge.service \
+         /usr/share/man/man8/magcald-bridge.8.gz; do
     grep -qx "$f" build/deb/magcald.contents || fail "magcald lacks $f"
 done
 for f in "/usr/lib/$MA/magcald/libmagcald-emu-preload.so" /usr/share/magcald-emulation/paper-platform.toml \
