@@ -48,6 +48,7 @@ run_asan() {
     # proof.load bounds the daemon's RSS growth under load; ASan's quarantine of freed memory (up to
     # 256 MB) makes a sanitized daemon's RSS creep without a leak (measured +8.7 MB in 30 s).
     export PROOF_RSS_GROWTH_KB=65536
+    export BRIDGE_RSS_GROWTH_KB=65536   # bridge.fault's flood, for the same reason
     # Only the unit tests of the programs built here (their gtest names start with "<module>."); other
     # ctest entries (ctl.*, docs.*, integration) need binaries this pass does not build.
     local modules label

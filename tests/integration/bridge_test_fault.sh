@@ -6,7 +6,7 @@
 #      that sends garbage; a good client meanwhile gets HDT at 50 Hz (45..55; the fastest rate, so the
 #      never-reading clients fill their buffers within seconds) with no malformed line; the
 #      never-reading clients are dropped (log "dropped a client that stopped reading"); the bridge's
-#      memory (VmRSS) grows by less than 4 MiB; afterwards a new client is served again
+#      memory (VmRSS) grows by less than 4 MiB (BRIDGE_RSS_GROWTH_KB); afterwards a new client is served again
 #   3. magcald killed (SIGKILL) and restarted under the bridge: sentences again within 5 s of its
 #      restart, one "stream claimed ... again" in the log; the outage is logged once, not per retry
 source "$(dirname "$0")/bridge_harness.sh"
@@ -63,7 +63,10 @@ open=$(j "$WORK/fault.json" 'd["flood_still_open"]')
 [ "$open" -le 16 ] || fail "$open flood connections stayed open (at most 16 clients)"
 grep -q "dropped a client that stopped reading" "$BRIDGE_LOG" || fail "the never-reading clients were not dropped"
 grep -q "refused a connection" "$BRIDGE_LOG" || fail "no connection over max_clients was refused"
-[ $((rss1 - rss0)) -lt 4096 ] || fail "VmRSS grew by $((rss1 - rss0)) KiB during the flood"
+# BRIDGE_RSS_GROWTH_KB: the sanitizer pass raises it (ASan keeps freed memory in its quarantine, so a
+# sanitized bridge's RSS grows during the flood without a leak: +4.5 MiB measured; LeakSanitizer checks leaks).
+rss_limit=${BRIDGE_RSS_GROWTH_KB:-4096}
+[ $((rss1 - rss0)) -lt "$rss_limit" ] || fail "VmRSS grew by $((rss1 - rss0)) KiB during the flood (limit $rss_limit KiB)"
 python3 "$CLIENT" nmea-tcp "$TCP" 1.5 >"$WORK/after.json"
 [ "$(j "$WORK/after.json" 'd["count"].get("HDT", 0)')" -ge 10 ] || fail "a new client is not served after the flood: $(cat "$WORK/after.json")"
 log "flood: good client at $r Hz, $open flood connections kept, slow clients dropped, RSS +$((rss1 - rss0)) KiB"
