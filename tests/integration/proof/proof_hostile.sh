@@ -142,8 +142,11 @@ rm -f "$CONF/sensors.d/zz.conf"
 # ---- row 5: magcalctl fit on endless input ----
 fit_bounded() {   # WHAT SOURCE-FILE EXPECTED-WORDS [WRITER-COMMAND]
     local out rc=0 t0=$SECONDS
-    # 1 GB of address space at most (not under ASan, which reserves terabytes of it).
-    out=$( (ldd "$MAGCALCTL" | grep -q libasan || ulimit -v 1000000; timeout 30 "$MAGCALCTL" fit "$2") 2>&1 ) || rc=$?
+    # 1 GB of address space at most (not under ASan, which reserves terabytes of it). ldd's output is
+    # taken whole: `ldd | grep -q` can end ldd with SIGPIPE, and under pipefail that read as "no ASan".
+    local libs
+    libs=$(ldd "$MAGCALCTL")
+    out=$( ([[ $libs == *libasan* ]] || ulimit -v 1000000; timeout 30 "$MAGCALCTL" fit "$2") 2>&1 ) || rc=$?
     [ $rc = 1 ] || fail "row 5: $1: exit $rc (expected 1): $(echo "$out" | head -c 300)"
     echo "$out" | grep -qF "$3" || fail "row 5: $1: $(echo "$out" | head -c 300)"
     log "row 5: $1: exit 1 after $((SECONDS - t0)) s: $out"
