@@ -18,11 +18,14 @@
 #include <thread>
 
 #include "core/store.hpp"
+#include "store_chain.hpp"
 #include "temp_dir.hpp"
 
 using namespace magcald;
 using magcald::test::read_file;
 using magcald::test::TempDir;
+using magcald::test::chain_of;
+using magcald::test::count_files;
 
 namespace {
 
@@ -46,22 +49,6 @@ CalibrationRecord record(int k, const std::string& sensor) {
     p.software_version = "0.1.0";
     p.sensor = {sensor, "/dev/i2c-1", "hmc5843", 0x70, 0, 0x1e, 1};
     return r;
-}
-
-// The chain property; returns the current counter k (0 = no file yet), or -1 when broken.
-int chain_of(const SensorFile& f) {
-    if (!f.current) return f.history.empty() ? 0 : -1;
-    const int k = static_cast<int>(f.current->calibration.bias_uT.x());
-    for (std::size_t i = 0; i < f.history.size(); ++i)
-        if (static_cast<int>(f.history[i].calibration.bias_uT.x()) != k - 1 - static_cast<int>(i)) return -1;
-    return k;
-}
-
-int count_files(const std::filesystem::path& dir, const std::string& part) {
-    int n = 0;
-    for (auto& e : std::filesystem::directory_iterator(dir))
-        if (e.path().filename().string().find(part) != std::string::npos) ++n;
-    return n;
 }
 
 // A small tmpfs for the duration of a test (root only); unmounted on destruction.
