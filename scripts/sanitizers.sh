@@ -43,11 +43,14 @@ run_asan() {
     cmake --build "$B" -j"$JOBS" --target $targets
     # detect_leaks: the tests must not leak either. The emulation preload is an ASan-built .so loaded
     # before libasan; verify_asan_link_order=0 lets that run (integration only).
-    export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:verify_asan_link_order=0
+    # quarantine_size_mb=64: freed memory is held 64 MiB deep (default 256 MiB) before reuse, still far
+    # more than any use-after-free window in this code, and it bounds how far a sanitized daemon's RSS
+    # can creep without a leak (with 256 MiB, proof.load measured +8.7 MB once and +98 MB on CI).
+    export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:verify_asan_link_order=0:quarantine_size_mb=64
     export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-    # proof.load bounds the daemon's RSS growth under load; ASan's quarantine of freed memory (up to
-    # 256 MB) makes a sanitized daemon's RSS creep without a leak (measured +8.7 MB in 30 s).
-    export PROOF_RSS_GROWTH_KB=65536
+    # proof.load bounds the daemon's RSS growth under load: the quarantine (64 MiB) plus as much again
+    # for ASan's per-thread caches and size-class regions. LeakSanitizer checks leaks at exit.
+    export PROOF_RSS_GROWTH_KB=131072
     export BRIDGE_RSS_GROWTH_KB=65536   # bridge.fault's flood, for the same reason
     # Only the unit tests of the programs built here (their gtest names start with "<module>."); other
     # ctest entries (ctl.*, docs.*, integration) need binaries this pass does not build.

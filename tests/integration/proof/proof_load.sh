@@ -11,7 +11,7 @@
 #   - the stuck client's backlog is bounded: the bus (max_outgoing_bytes 500 kB) keeps at most that much for
 #     it and drops the rest; counted as produced - received when it finally reads (stuck_received)
 #   - magcald's resident memory after the run is within 8 MiB of its value after warm-up (bounded;
-#     PROOF_RSS_GROWTH_KB overrides, the ASan pass allows 64 MiB for its quarantine)
+#     PROOF_RSS_GROWTH_KB overrides, the ASan pass allows 128 MiB for its quarantine and caches)
 #   - the daemon is still alive and answering; its DroppedEvents (queue overruns) reported
 # Figures (CPU per sensor-sample, RSS, latency p50/p99, reader calls/s) go to $WORK/load.txt and, when
 # BENCH_OUT is set, to that file.
