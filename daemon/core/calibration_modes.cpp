@@ -22,6 +22,9 @@ constexpr std::size_t kFirstFitSamples = 50;
 constexpr std::size_t kHoldSamples = 64;          // the still period a hold averages
 constexpr std::size_t kMinHoldSamples = 10;
 constexpr double kLevelSpacingDeg = 1.0;          // heading step between kept samples (the coverage bins)
+// A level sweep ends this far past one full turn: the live headings are measured about the live ellipse,
+// the final fit's about its own; the overlap keeps the final fit's "a full turn" true when the live one was.
+constexpr double kLevelOverlapDeg = 10.0;
 
 struct Hold {
     std::vector<magcal::Vec3> ring;
@@ -107,7 +110,7 @@ void ModeCollector::add(std::size_t index, std::int64_t t_ns, const magcal::Vec3
     if (index >= impl_->runs.size() || !raw.allFinite()) return;
     Run& r = impl_->runs[index];
     ++r.seen;
-    if (impl_->options.mode == "heading") {
+    if (impl_->options.mode == CalibrationMode::heading) {
         r.hold.add(raw);
         return;
     }
@@ -127,15 +130,16 @@ void ModeCollector::add(std::size_t index, std::int64_t t_ns, const magcal::Vec3
 }
 
 bool ModeCollector::done(std::size_t index) const {
-    if (impl_->options.mode == "heading" || index >= impl_->runs.size()) return false;
+    if (impl_->options.mode == CalibrationMode::heading || index >= impl_->runs.size()) return false;
     const Run& r = impl_->runs[index];
-    return r.have_fit && static_cast<int>(r.raw.size()) >= impl_->options.thresholds.min_samples && r.coverage.covered();
+    return r.have_fit && static_cast<int>(r.raw.size()) >= impl_->options.thresholds.min_samples && r.coverage.covered() &&
+           r.coverage.turned_deg() >= magcal::HeadingCoverage::kFullTurnDeg + kLevelOverlapDeg;
 }
 
 double ModeCollector::progress(std::size_t index) const {
     if (index >= impl_->runs.size()) return 0.0;
     const Run& r = impl_->runs[index];
-    if (impl_->options.mode == "heading") return std::min(1.0, double(r.holds.size()) / 4.0);
+    if (impl_->options.mode == CalibrationMode::heading) return std::min(1.0, double(r.holds.size()) / 4.0);
     const double s = std::min(1.0, double(r.raw.size()) / std::max(1, impl_->options.thresholds.min_samples));
     const double c = std::min(1.0, r.coverage.turned_deg() / magcal::HeadingCoverage::kFullTurnDeg);
     return std::min(s, c);
@@ -147,7 +151,7 @@ void ModeCollector::fill_progress(std::size_t index, SweepSensorProgress& p) con
     p.seen = r.seen;
     p.progress = progress(index);
     p.done = done(index);
-    if (impl_->options.mode == "heading") {
+    if (impl_->options.mode == CalibrationMode::heading) {
         p.samples = static_cast<int>(r.hold.ring.size());
         p.coverage = progress(index);
         return;
@@ -174,15 +178,15 @@ void ModeCollector::fill_progress(std::size_t index, SweepSensorProgress& p) con
 
 std::string ModeCollector::not_done(std::size_t index) const {
     const Run& r = impl_->runs[index];
-    if (impl_->options.mode == "heading") return fmt::format(" {} has {} heading hold(s)", r.sensor.name, r.holds.size());
+    if (impl_->options.mode == CalibrationMode::heading) return fmt::format(" {} has {} heading hold(s)", r.sensor.name, r.holds.size());
     return fmt::format(" {} has {} of {} samples, turned {:.0f}° with a widest heading gap of {:.0f}°", r.sensor.name, r.raw.size(),
                        impl_->options.thresholds.min_samples, r.coverage.turned_deg(), r.coverage.max_gap_deg());
 }
 
 magcal::Status ModeCollector::next_heading(double heading_deg) {
     if (!std::isfinite(heading_deg)) return magcal::Status::fail("invalid_argument", "the heading must be a finite number of degrees");
-    if (impl_->options.mode != "heading")
-        return magcal::Status::fail("not_allowed", "NextHeading belongs to mode heading; this calibration is mode " + impl_->options.mode);
+    if (impl_->options.mode != CalibrationMode::heading)
+        return magcal::Status::fail("not_allowed", "NextHeading belongs to mode heading; this calibration is mode " + std::string(to_string(impl_->options.mode)));
     std::vector<magcal::HeadingObservation> obs;
     for (Run& r : impl_->runs) {
         const auto& ring = r.hold.ring;
@@ -236,7 +240,7 @@ SweepResult ModeCollector::fit(std::size_t index, std::int64_t start_ns) const {
     auto heading_of = [&](const magcal::Calibration& c, const magcal::Vec3& raw, const magcal::Vec3& g_sensor) {
         return magcal::true_heading(magcal::magnetic_heading_tilted(mount * c.apply(raw), mount * g_sensor), decl);
     };
-    if (o.mode == "heading") {
+    if (o.mode == CalibrationMode::heading) {
         out.samples = 0;
         for (const auto& h : r.holds) out.samples += static_cast<int>(h.samples);
         magcal::HeadingFitOptions ho;

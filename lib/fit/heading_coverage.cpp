@@ -11,7 +11,7 @@ void HeadingCoverage::add(double heading_deg) {
     seen_[std::size_t(h) % 360] = true;
     if (have_last_) {
         double d = std::fmod(h - last_ + 540.0, 360.0) - 180.0;
-        if (std::abs(d) < 90.0) turned_ += std::abs(d);
+        if (std::abs(d) < 90.0) turned_ += d;
     }
     last_ = h;
     have_last_ = true;

@@ -1,8 +1,11 @@
 #pragma once
 // Coverage of the heading circle, for level turns: which headings (1° bins) were seen, the widest gap,
-// and how far the platform turned (the sum of the heading steps between consecutive samples, steps of
-// 90° or more — a jump, not a turn — left out). A level turn is covered after at least one full turn
-// with no gap wider than max_gap_deg (30°). Constant memory, no allocation per sample.
+// and how far the platform turned: the net rotation, |Σ d| over the signed heading steps d between
+// consecutive samples (steps of 90° or more — a jump, not a turn — left out). Signed, because a
+// heading that jitters with the noise (±1° at 0.4 µT of noise on a 20 µT horizontal field) or swings
+// back and forth does not turn the platform: summing |d| instead counted a 330° turn as a full one.
+// A level turn is covered after at least one full turn with no gap wider than max_gap_deg (30°).
+// Constant memory, no allocation per sample.
 #include <bitset>
 
 namespace magcal {
@@ -18,11 +21,11 @@ public:
 
     // Widest run of unseen 1° bins, degrees (360 before any sample).
     double max_gap_deg() const;
-    // Total turned, degrees.
-    double turned_deg() const { return turned_; }
+    // Net turned, degrees (either direction).
+    double turned_deg() const { return turned_ < 0 ? -turned_ : turned_; }
     // Fraction of the 1° bins seen.
     double fraction() const { return double(seen_.count()) / 360.0; }
-    bool covered() const { return turned_ >= kFullTurnDeg - 1.0 && max_gap_deg() <= kMaxGapDeg; }
+    bool covered() const { return turned_deg() >= kFullTurnDeg - 1.0 && max_gap_deg() <= kMaxGapDeg; }
     // Whether the 1° bin of a heading has been seen (for progress displays).
     bool seen(int bin_deg) const { return seen_[((bin_deg % 360) + 360) % 360]; }
 
@@ -30,7 +33,7 @@ private:
     std::bitset<360> seen_;
     double last_ = 0.0;
     bool have_last_ = false;
-    double turned_ = 0.0;
+    double turned_ = 0.0;   // signed sum of the steps
 };
 
 }  // namespace magcal

@@ -177,5 +177,26 @@ TEST(HeadingCoverage, FullTurnCoveredPartialNot) {
     EXPECT_NEAR(part.turned_deg(), 299.0, 1e-9);
 }
 
+TEST(HeadingCoverage, JitterAndSwingsAreNotATurn) {
+    // Known answers: a 330° turn whose headings jitter (each sample 1.75° on, the next 0.75° back) has
+    // turned 328.25° net (first heading 1.5°, last 329.75°), not the 823.25° that the sum of |steps|
+    // gives, and is not covered; a swing 0 → 180° → 0 (a boat going to and fro) has turned 0° net; the same turn the other
+    // way (clockwise, decreasing headings) counts the same as counterclockwise.
+    HeadingCoverage jitter, swing, cw;
+    for (int d = 0; d < 330; ++d) {
+        jitter.add(d + 1.5);
+        jitter.add(d + 0.75);
+    }
+    EXPECT_NEAR(jitter.turned_deg(), 328.25, 1e-9);
+    EXPECT_FALSE(jitter.covered());
+    for (int d = 0; d <= 180; ++d) swing.add(d);
+    for (int d = 180; d >= 0; --d) swing.add(d);
+    EXPECT_NEAR(swing.turned_deg(), 0.0, 1e-9);
+    EXPECT_FALSE(swing.covered());
+    for (int d = 0; d <= 360; ++d) cw.add(-d);
+    EXPECT_NEAR(cw.turned_deg(), 360.0, 1e-9);
+    EXPECT_TRUE(cw.covered());
+}
+
 }  // namespace
 }  // namespace magcal
