@@ -21,7 +21,7 @@ bool any_overflow(const std::array<std::int16_t, 3>& c) {
 }  // namespace
 
 Hmc58xx::Hmc58xx(std::shared_ptr<I2cBus> bus, HmcConfig config, DriverClock clock)
-    : bus_(std::move(bus)), config_(config), clock_(std::move(clock)), repeats_(config.stuck_threshold) {
+    : RegisterDriver(std::move(bus), config.stuck_threshold, std::move(clock)), config_(config) {
     if (auto code = hmc_rate_code_for(config_.variant, config_.rate_hz)) rate_code_ = *code;
 }
 
@@ -38,12 +38,6 @@ std::string Hmc58xx::describe() const {
     std::snprintf(buf, sizeof buf, "%s@0x%02x on ", std::string(hmc_variant_info(config_.variant).name).c_str(),
                   config_.address);
     return buf + bus_->describe();
-}
-
-Error Hmc58xx::bus_error(const I2cError& e, const char* what) {
-    ++counters_.bus_errors[static_cast<std::size_t>(e.kind)];
-    verify_pending_ = true;   // whatever happened, check the chip's registers before trusting data again
-    return Error{to_string(e.kind), describe() + ": " + what + " failed: " + io::describe(e)};
 }
 
 Status Hmc58xx::check_config() const {
@@ -70,15 +64,10 @@ std::array<std::uint8_t, 3> Hmc58xx::wanted_registers(std::uint8_t ms, int gain,
     return {cra, crb, mr};
 }
 
-void Hmc58xx::settle(double periods) {
-    // A configuration or mode write restarts the measurements: the first data set comes after 2/fDO,
-    // and after a gain change that first one still uses the old gain (hardware.md §1.7, §1.8).
-    settle_until_s_ = clock_.now_s() + periods / output_rate_hz();
-    repeats_.reset();
-}
-
 Status Hmc58xx::write_registers(const std::array<std::uint8_t, 3>& regs) {
-    // One write: pointer 0x00 then CRA, CRB, MR (the pointer auto-increments on writes).
+    // One write: pointer 0x00 then CRA, CRB, MR (the pointer auto-increments on writes). It restarts the
+    // measurements: the first data set comes after 2/fDO, and after a gain change that first one still
+    // uses the old gain (hardware.md §1.7, §1.8): hence settle(3.5) after it.
     const std::array<std::uint8_t, 4> w{hmc_reg::cra, regs[0], regs[1], regs[2]};
     if (I2cError e = bus_->write(config_.address, w)) return bus_error(e, "configuration write");
     return {};
@@ -98,7 +87,7 @@ Status Hmc58xx::identify() {
 }
 
 Status Hmc58xx::init() {
-    initialised_ = false;
+    set_initialised(false);
     if (Status s = check_config(); !s) return s;
     if (Status s = identify(); !s) return s;
 
@@ -120,13 +109,12 @@ Status Hmc58xx::init() {
     idle_ = false;
     if (Status s = write_registers(wanted_registers(hmc_reg::ms_normal, config_.gain, false)); !s) return s;
     settle(3.5);
-    initialised_ = true;
-    verify_pending_ = true;   // the first read() confirms the registers took
+    set_initialised(true);   // the first read() confirms the registers took
     return {};
 }
 
 Result<bool> Hmc58xx::check_and_repair() {
-    if (!initialised_) return Error{"not_initialised", describe() + ": init() has not succeeded"};
+    if (Status s = require_initialised(); !s) return s.error();
     const std::uint8_t reg = hmc_reg::cra;
     std::array<std::uint8_t, 3> now{};
     if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), now)) return bus_error(e, "configuration read");
@@ -140,10 +128,7 @@ Result<bool> Hmc58xx::check_and_repair() {
 }
 
 Result<MagSample> Hmc58xx::read() {
-    if (!initialised_) return Error{"not_initialised", describe() + ": init() has not succeeded"};
-    if (verify_pending_) {
-        if (auto r = check_and_repair(); !r) return r.error();
-    }
+    if (Status s = before_read(); !s) return s.error();
     const std::uint8_t reg = hmc_reg::data;
     std::array<std::uint8_t, 6> d{};
     if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), d)) return bus_error(e, "data read");
@@ -152,18 +137,12 @@ Result<MagSample> Hmc58xx::read() {
     const auto counts = decode(d, hmc_variant_info(config_.variant).xzy_order);
     for (std::size_t i = 0; i < 3; ++i) s.counts[i] = counts[i];
     s.overflow = any_overflow(counts);
-    s.settling = clock_.now_s() < settle_until_s_;
-    repeats_.apply(s);
-
-    const double uT_per_count = kMicroteslaPerGauss / counts_per_gauss();
-    for (int i = 0; i < 3; ++i) s.field_uT[i] = s.counts[static_cast<std::size_t>(i)] * uT_per_count;
-    count_sample(counters_, s);
-    return s;
+    return finish_sample(s, kMicroteslaPerGauss / counts_per_gauss());
 }
 
 Status Hmc58xx::set_gain(int gain) {
     if (gain < 0 || gain > 7) return Status::fail("invalid_config", "gain must be 0..7");
-    if (!initialised_) return Status::fail("not_initialised", describe() + ": init() has not succeeded");
+    if (Status s = require_initialised(); !s) return s;
     const std::uint8_t w[2] = {hmc_reg::crb, static_cast<std::uint8_t>(gain << 5)};
     if (I2cError e = bus_->write(config_.address, w)) return bus_error(e, "gain write");
     config_.gain = gain;
@@ -172,7 +151,7 @@ Status Hmc58xx::set_gain(int gain) {
 }
 
 Status Hmc58xx::set_idle() {
-    if (!initialised_) return Status::fail("not_initialised", describe() + ": init() has not succeeded");
+    if (Status s = require_initialised(); !s) return s;
     const std::uint8_t w[2] = {hmc_reg::mode, hmc_reg::mode_idle};
     if (I2cError e = bus_->write(config_.address, w)) return bus_error(e, "mode write");
     idle_ = true;
@@ -180,7 +159,7 @@ Status Hmc58xx::set_idle() {
 }
 
 Status Hmc58xx::set_continuous() {
-    if (!initialised_) return Status::fail("not_initialised", describe() + ": init() has not succeeded");
+    if (Status s = require_initialised(); !s) return s;
     const std::uint8_t w[2] = {hmc_reg::mode, hmc_reg::mode_continuous};
     if (I2cError e = bus_->write(config_.address, w)) return bus_error(e, "mode write");
     idle_ = false;
@@ -189,7 +168,7 @@ Status Hmc58xx::set_continuous() {
 }
 
 Result<SelfTestResult> Hmc58xx::self_test() {
-    if (!initialised_) return Error{"not_initialised", describe() + ": init() has not succeeded"};
+    if (Status s = require_initialised(); !s) return s.error();
     const auto& info = hmc_variant_info(config_.variant);
     const double period = 1.0 / output_rate_hz();
     const std::uint8_t reg = hmc_reg::data;

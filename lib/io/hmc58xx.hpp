@@ -24,6 +24,7 @@
 #include "io/hmc58xx_variant.hpp"
 #include "io/i2c_bus.hpp"
 #include "io/magnetometer.hpp"
+#include "io/register_driver.hpp"
 
 namespace magcal::io {
 
@@ -36,7 +37,7 @@ struct HmcConfig {
     int stuck_threshold = 25;  // this many identical consecutive samples -> flagged stuck
 };
 
-class Hmc58xx final : public Magnetometer {
+class Hmc58xx final : public RegisterDriver {
 public:
     Hmc58xx(std::shared_ptr<I2cBus> bus, HmcConfig config, DriverClock clock = DriverClock::system());
 
@@ -50,30 +51,18 @@ public:
     bool has_self_test() const override { return true; }
     Result<SelfTestResult> self_test() override;   // positive then negative bias; restores the configuration
 
-    const MagCounters& counters() const override { return counters_; }
     const HmcConfig& config() const { return config_; }
     double counts_per_gauss() const;
     double output_rate_hz() const override;
-    bool idle() const { return idle_; }
     std::string describe() const override;
 
 private:
     std::array<std::uint8_t, 3> wanted_registers(std::uint8_t ms, int gain, bool idle) const;
     Status write_registers(const std::array<std::uint8_t, 3>& regs);
-    Error bus_error(const I2cError& e, const char* what);
     Status check_config() const;
-    void settle(double periods);
 
-    std::shared_ptr<I2cBus> bus_;
     HmcConfig config_;
-    DriverClock clock_;
     int rate_code_ = 4;
-    bool initialised_ = false;
-    bool idle_ = false;
-    bool verify_pending_ = false;
-    double settle_until_s_ = 0;
-    RepeatDetector repeats_;
-    MagCounters counters_;
 };
 
 // The chip table's entry of one variant (chips.cpp).

@@ -33,7 +33,7 @@ std::uint8_t qmc_ctrl1(int oversampling_code, int range_code, int rate_code, std
 }
 
 Qmc5883l::Qmc5883l(std::shared_ptr<I2cBus> bus, QmcConfig config, DriverClock clock)
-    : bus_(std::move(bus)), config_(config), clock_(std::move(clock)), repeats_(config.stuck_threshold) {}
+    : RegisterDriver(std::move(bus), config.stuck_threshold, std::move(clock)), config_(config) {}
 
 double Qmc5883l::output_rate_hz() const {
     auto code = qmc_rate_code(config_.rate_hz);
@@ -44,12 +44,6 @@ std::string Qmc5883l::describe() const {
     char buf[48];
     std::snprintf(buf, sizeof buf, "qmc5883l@0x%02x on ", config_.address);
     return buf + bus_->describe();
-}
-
-Error Qmc5883l::bus_error(const I2cError& e, const char* what) {
-    ++counters_.bus_errors[static_cast<std::size_t>(e.kind)];
-    verify_pending_ = true;   // check the registers before trusting data again
-    return Error{to_string(e.kind), describe() + ": " + what + " failed: " + io::describe(e)};
 }
 
 Status Qmc5883l::check_config() const {
@@ -74,12 +68,6 @@ Status Qmc5883l::write_register(std::uint8_t reg, std::uint8_t value, const char
     return {};
 }
 
-void Qmc5883l::settle(double periods) {
-    // A CTRL1 write restarts the conversions: data read before the first new one is the old setting's.
-    settle_until_s_ = clock_.now_s() + periods / output_rate_hz();
-    repeats_.reset();
-}
-
 Status Qmc5883l::identify() {
     const std::uint8_t reg = qmc_reg::chip_id;
     std::uint8_t id = 0;
@@ -94,7 +82,7 @@ Status Qmc5883l::identify() {
 }
 
 Status Qmc5883l::init() {
-    initialised_ = false;
+    set_initialised(false);
     if (Status s = check_config(); !s) return s;
     if (Status s = identify(); !s) return s;
     // Soft reset first: every register at its default whatever a previous user left (the datasheet
@@ -106,14 +94,13 @@ Status Qmc5883l::init() {
     if (Status s = write_register(qmc_reg::set_reset, want[2], "SET/RESET period write"); !s) return s;
     if (Status s = write_register(qmc_reg::ctrl2, want[1], "control 2 write"); !s) return s;
     if (Status s = write_register(qmc_reg::ctrl1, want[0], "control 1 write"); !s) return s;
-    settle(2.5);
-    initialised_ = true;
-    verify_pending_ = true;   // the first read() confirms the registers took
+    settle(2.5);   // a CTRL1 write restarts the conversions: data before the first new one is the old setting's
+    set_initialised(true);   // the first read() confirms the registers took
     return {};
 }
 
 Result<bool> Qmc5883l::check_and_repair() {
-    if (!initialised_) return Error{"not_initialised", describe() + ": init() has not succeeded"};
+    if (Status s = require_initialised(); !s) return s.error();
     const std::uint8_t reg = qmc_reg::ctrl1;
     std::array<std::uint8_t, 3> now{};
     if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), now)) return bus_error(e, "configuration read");
@@ -130,10 +117,7 @@ Result<bool> Qmc5883l::check_and_repair() {
 }
 
 Result<MagSample> Qmc5883l::read() {
-    if (!initialised_) return Error{"not_initialised", describe() + ": init() has not succeeded"};
-    if (verify_pending_) {
-        if (auto r = check_and_repair(); !r) return r.error();
-    }
+    if (Status s = before_read(); !s) return s.error();
     const std::uint8_t reg = qmc_reg::data;
     std::array<std::uint8_t, 7> d{};
     if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), d)) return bus_error(e, "data read");
@@ -142,23 +126,18 @@ Result<MagSample> Qmc5883l::read() {
     for (std::size_t i = 0; i < 3; ++i) s.counts[i] = le16(&d[2 * i]);
     // OVL belongs to the data just read (it is cleared by the next in-range measurement, not by reads).
     s.overflow = (d[6] & qmc_reg::status_ovl) != 0;
-    s.settling = clock_.now_s() < settle_until_s_;
-    repeats_.apply(s);
-    const double uT_per_count = kMicroteslaPerGauss / counts_per_gauss();
-    for (int i = 0; i < 3; ++i) s.field_uT[i] = s.counts[static_cast<std::size_t>(i)] * uT_per_count;
-    count_sample(counters_, s);
-    return s;
+    return finish_sample(s, kMicroteslaPerGauss / counts_per_gauss());
 }
 
 Status Qmc5883l::set_idle() {
-    if (!initialised_) return Status::fail("not_initialised", describe() + ": init() has not succeeded");
+    if (Status s = require_initialised(); !s) return s;
     if (Status s = write_register(qmc_reg::ctrl1, wanted_registers(true)[0], "mode write"); !s) return s;
     idle_ = true;
     return {};
 }
 
 Status Qmc5883l::set_continuous() {
-    if (!initialised_) return Status::fail("not_initialised", describe() + ": init() has not succeeded");
+    if (Status s = require_initialised(); !s) return s;
     if (Status s = write_register(qmc_reg::ctrl1, wanted_registers(false)[0], "mode write"); !s) return s;
     idle_ = false;
     settle(2.5);

@@ -19,6 +19,7 @@
 #include "io/clock.hpp"
 #include "io/i2c_bus.hpp"
 #include "io/magnetometer.hpp"
+#include "io/register_driver.hpp"
 
 namespace magcal::io {
 
@@ -54,7 +55,7 @@ struct QmcConfig {
     int stuck_threshold = 25;
 };
 
-class Qmc5883l final : public Magnetometer {
+class Qmc5883l final : public RegisterDriver {
 public:
     Qmc5883l(std::shared_ptr<I2cBus> bus, QmcConfig config, DriverClock clock = DriverClock::system());
 
@@ -65,7 +66,6 @@ public:
     Status set_idle() override;                 // standby
     Status set_continuous() override;
 
-    const MagCounters& counters() const override { return counters_; }
     const QmcConfig& config() const { return config_; }
     double counts_per_gauss() const { return qmc_counts_per_gauss(config_.range_gauss); }
     double output_rate_hz() const override;
@@ -74,19 +74,9 @@ public:
 private:
     std::array<std::uint8_t, 3> wanted_registers(bool idle) const;   // CTRL1, CTRL2, SET/RESET
     Status write_register(std::uint8_t reg, std::uint8_t value, const char* what);
-    Error bus_error(const I2cError& e, const char* what);
     Status check_config() const;
-    void settle(double periods);
 
-    std::shared_ptr<I2cBus> bus_;
     QmcConfig config_;
-    DriverClock clock_;
-    bool initialised_ = false;
-    bool idle_ = false;
-    bool verify_pending_ = false;
-    double settle_until_s_ = 0;
-    RepeatDetector repeats_;
-    MagCounters counters_;
 };
 
 // The chip table's entry (chips.cpp).
