@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cerrno>
@@ -159,6 +160,9 @@ private:
         std::int64_t last_check_ns = 0;
         bool measuring = false;       // chip set to continuous by us
         SensorHealth health;          // guarded by mu_ (copied out by health())
+        // chip->counters().bus_errors when count_error last looked, for the chip it looked at.
+        std::array<std::uint64_t, magcal::io::kI2cErrorKindCount> bus_errors_seen{};
+        const magcal::io::Magnetometer* counted_chip = nullptr;
     };
 
     static constexpr int kConfirmSamples = 3;
@@ -173,7 +177,7 @@ private:
 
     std::unique_ptr<magcal::io::Magnetometer> make_chip(const SensorConfig& c) {
         const int stuck = config_.stuck_after_samples > 0 ? config_.stuck_after_samples : 25;
-        if (c.backend == "iio") return std::make_unique<magcal::io::IioSensor>(c.iio_device, c.rate_hz, stuck);
+        if (c.backend == SensorBackend::iio) return std::make_unique<magcal::io::IioSensor>(c.iio_device, c.rate_hz, stuck);
         const magcal::io::ChipInfo* chip = magcal::io::find_chip(c.chip);
         if (!chip) return nullptr;   // the config accepts table names only
         if (c.mux) root_->add_mux(c.mux->address);
@@ -214,11 +218,26 @@ private:
         return t0_ns_ + k * s.period_ns;
     }
 
+    // One failed operation. Its kind comes from the driver's typed counters (the bus errors it counted
+    // since the last look), not from the error's text; a failure without a bus error (identity,
+    // configuration, a bus that cannot be opened) is "other".
     void count_error(Slot& s, const magcal::Error& e) {
+        using magcal::io::I2cErrorKind;
+        std::array<std::uint64_t, magcal::io::kI2cErrorKindCount> fresh{};
+        if (s.chip) {
+            if (s.chip.get() != s.counted_chip) {   // a new driver counts from zero
+                s.bus_errors_seen = {};
+                s.counted_chip = s.chip.get();
+            }
+            const auto& now = s.chip->counters().bus_errors;
+            for (std::size_t k = 0; k < now.size(); ++k) fresh[k] = now[k] - s.bus_errors_seen[k];
+            s.bus_errors_seen = now;
+        }
+        const auto saw = [&](I2cErrorKind k) { return fresh[static_cast<std::size_t>(k)] > 0; };
         std::lock_guard lock(mu_);
         ++s.health.counters.errors;
-        if (e.code == "no_ack") ++s.health.counters.no_ack;
-        else if (e.code == "timeout") ++s.health.counters.timeouts;
+        if (saw(I2cErrorKind::no_ack)) ++s.health.counters.no_ack;
+        else if (saw(I2cErrorKind::timeout)) ++s.health.counters.timeouts;
         else ++s.health.counters.other_errors;
         s.health.last_error = e.message.empty() ? e.code : e.message;
     }
@@ -555,7 +574,7 @@ Acquisition::~Acquisition() { stop(); }
 void Acquisition::configure(const std::vector<AcquiredSensor>& sensors) {
     std::map<std::string, std::vector<AcquiredSensor>> by_device;
     for (const AcquiredSensor& s : sensors)
-        if (s.config.enabled) by_device[(s.config.backend == "iio" ? "iio " : "") + s.config.device].push_back(s);
+        if (s.config.enabled) by_device[(s.config.backend == SensorBackend::iio ? "iio " : "") + s.config.device].push_back(s);
     std::lock_guard lock(mu_);
     for (auto it = workers_.begin(); it != workers_.end();) {
         auto want = by_device.find(it->first);

@@ -258,8 +258,8 @@ std::optional<SensorConfig> parse_sensor_table(const toml::table& root, const st
         if (valid_name(stem)) s.name = stem;
         else r.error("name", fmt::format("missing, and the file name \"{}\" is not a valid sensor name; expected name = \"s00\"", stem), 0);
     }
-    if (auto v = r.one_of("backend", {"i2c", "iio"})) s.backend = *v;
-    if (s.backend == "iio") return parse_iio_sensor(r, std::move(s), errors, before);
+    if (auto v = r.one_of("backend", {"i2c", "iio"})) s.backend = *v == "iio" ? SensorBackend::iio : SensorBackend::i2c;
+    if (s.backend == SensorBackend::iio) return parse_iio_sensor(r, std::move(s), errors, before);
     if (r.has("iio_device")) {
         r.get("iio_device");
         r.error("iio_device", "only with backend = \"iio\" (this sensor is read over I2C: backend = \"i2c\", the default)");
@@ -364,7 +364,7 @@ SensorLines lines_of(const toml::table& t) {
 }  // namespace
 
 std::string SensorConfig::location() const {
-    if (backend == "iio") return "iio " + iio_device;
+    if (backend == SensorBackend::iio) return "iio " + iio_device;
     std::string out = device;
     if (mux) out += fmt::format(" mux {:#04x} ch {}", mux->address, mux->channel);
     out += fmt::format(" addr {:#04x}", address);

@@ -61,9 +61,12 @@ struct MuxConfig {
     int channel = 0;              // 0..7
 };
 
+// How a sensor is read: our driver on an I2C bus, or the kernel's IIO driver through sysfs.
+enum class SensorBackend { i2c, iio };
+
 struct SensorConfig {
     std::string name;                 // [A-Za-z0-9_]+, used in D-Bus object paths
-    std::string backend = "i2c";      // "i2c": our driver on the bus; "iio": the kernel's driver, via sysfs
+    SensorBackend backend = SensorBackend::i2c;   // config key backend = "i2c" | "iio"
     std::string iio_device;           // backend "iio": "/sys/bus/iio/devices/iio:deviceN"
     std::string device;               // root bus, "/dev/i2c-1" (backend "iio": iio_device)
     std::optional<MuxConfig> mux;     // empty = chip directly on the bus

@@ -124,6 +124,7 @@ TEST(Acquisition, DisconnectedSensorIsFaultedAndRecoversWhileOthersKeepTheirRate
     EXPECT_EQ(h2->counters.faults, 1u);
     EXPECT_EQ(h2->counters.recoveries, 1u);
     EXPECT_GE(h2->counters.no_ack, 3u);   // fault_after_errors reads, then the failed re-initialisations
+    EXPECT_EQ(h2->counters.timeouts, 0u);   // the driver counted NACKs, nothing else
     EXPECT_FALSE(h2->faulted);
     EXPECT_EQ(h0->counters.faults, 0u);
     EXPECT_EQ(h0->counters.errors, 0u);

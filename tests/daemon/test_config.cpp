@@ -147,12 +147,12 @@ TEST(Config, IioBackendTakesTheDeviceDirectory) {
     auto c = one_sensor("backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device2\"\nrate_hz = 15\n");
     ASSERT_TRUE(c.ok()) << all(c);
     const auto& s = c.config.sensors.at(0);
-    EXPECT_EQ(s.backend, "iio");
+    EXPECT_EQ(s.backend, magcald::SensorBackend::iio);
     EXPECT_EQ(s.iio_device, "/sys/bus/iio/devices/iio:device2");
     EXPECT_EQ(s.location(), "iio /sys/bus/iio/devices/iio:device2");
     EXPECT_EQ(s.rate_hz, 15.0);
     auto i2c = one_sensor(sensor_text("s03", 3));
-    EXPECT_EQ(i2c.config.sensors.at(0).backend, "i2c");   // the default
+    EXPECT_EQ(i2c.config.sensors.at(0).backend, magcald::SensorBackend::i2c);   // the default
     auto missing = one_sensor("backend = \"iio\"\n");
     EXPECT_TRUE(has(missing, "sensors.d/s03.conf:1: iio_device: missing; expected the IIO device directory, such as "
                              "\"/sys/bus/iio/devices/iio:device0\"")) << all(missing);

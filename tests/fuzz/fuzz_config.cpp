@@ -45,7 +45,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (!seen_names.insert(s.name).second) std::abort();
         if (!seen_locations.insert(s.location()).second) std::abort();
         auto rates = magcald::allowed_rates_hz(s.chip);
-        if (s.backend == "iio") {
+        if (s.backend == magcald::SensorBackend::iio) {
             if (!(s.rate_hz > 0) || s.iio_device.empty()) std::abort();   // any rate: the kernel's driver picks its own
         } else if (std::find(rates.begin(), rates.end(), s.rate_hz) == rates.end()) {
             std::abort();
