@@ -14,9 +14,7 @@ foreach(_f ${_magnetic_files})
   list(APPEND _copies ${_dst})
 endforeach()
 add_custom_target(magcal_magnetic_data ALL DEPENDS ${_copies})
-if(TARGET magcal_geo)
-  add_dependencies(magcal_geo magcal_magnetic_data)
-endif()
+add_dependencies(magcal_geo magcal_magnetic_data)
 
 install(DIRECTORY magnetic/ DESTINATION ${MAGCAL_DATA_INSTALL_DIR}/magnetic
         FILE_PERMISSIONS OWNER_READ OWNER_WRITE GROUP_READ WORLD_READ)

@@ -40,21 +40,13 @@ install(FILES 60-magcald-i2c.rules DESTINATION ${MAGCALD_UDEV_RULES_DIR})
 # systemd-analyze verify needs an ExecStart that exists: a copy of the unit running the build tree's binary,
 # checked by the systemd.verify_unit test (tests/integration/daemon_tests.cmake; tests are registered there
 # because this directory is added before include(CTest)).
-if(TARGET magcald)
-  set(MAGCALD_EXEC_PATH "$<TARGET_FILE:magcald>")
-else()
-  set(MAGCALD_EXEC_PATH "/bin/true")
-endif()
+set(MAGCALD_EXEC_PATH "$<TARGET_FILE:magcald>")
 configure_file(magcald.service.in ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service.in @ONLY)
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service
      INPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service.in)
 set(MAGCALD_VERIFY_UNIT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald.service CACHE INTERNAL "unit copy for systemd-analyze verify")
 
-if(TARGET magcald-bridge)
-  set(MAGCALD_BRIDGE_EXEC_PATH "$<TARGET_FILE:magcald-bridge>")
-else()
-  set(MAGCALD_BRIDGE_EXEC_PATH "/bin/true")
-endif()
+set(MAGCALD_BRIDGE_EXEC_PATH "$<TARGET_FILE:magcald-bridge>")
 configure_file(magcald-bridge.service.in ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald-bridge.service.in @ONLY)
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald-bridge.service
      INPUT ${CMAKE_CURRENT_BINARY_DIR}/verify/magcald-bridge.service.in)

@@ -7,62 +7,38 @@ add_executable(daemon_notify_listen ${CMAKE_CURRENT_LIST_DIR}/daemon_notify_list
 target_link_libraries(daemon_notify_listen PRIVATE magcal_warnings)
 
 # Bus-free unit tests of daemon/dbus (authorization decision, change tracker, argument checks, error names).
-if(TARGET magcald_dbus)
-  add_executable(daemon_dbus_units ${CMAKE_CURRENT_LIST_DIR}/daemon_dbus_units.cpp)
-  target_link_libraries(daemon_dbus_units PRIVATE magcald_dbus GTest::gtest_main magcal_warnings)
-  target_compile_definitions(daemon_dbus_units PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(daemon_dbus_units DISCOVERY_TIMEOUT 60 TEST_PREFIX "daemon.unit.")
-endif()
+add_executable(daemon_dbus_units ${CMAKE_CURRENT_LIST_DIR}/daemon_dbus_units.cpp)
+target_link_libraries(daemon_dbus_units PRIVATE magcald_dbus GTest::gtest_main magcal_warnings)
+target_compile_definitions(daemon_dbus_units PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(daemon_dbus_units DISCOVERY_TIMEOUT 60 TEST_PREFIX "daemon.unit.")
 
-set(_preload_target "")
-foreach(_t magcal_emu_preload magcald_emu_preload emu_preload magcal_preload)
-  if(TARGET ${_t} AND NOT _preload_target)
-    set(_preload_target ${_t})
-  endif()
+set(_env
+  "MAGCALD=$<TARGET_FILE:magcald>"
+  "MAGCALCTL=$<TARGET_FILE:magcalctl>"
+  "EMU_PRELOAD=$<TARGET_FILE:magcal_emu_preload>"
+  "EMULATION=${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml"
+  "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+  "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
+  "NOTIFY_LISTEN=$<TARGET_FILE:daemon_notify_listen>")
+foreach(_t properties access sweep fault badconfig stream policy notify transfer qmc iio)
+  add_test(NAME daemon.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_${_t}.sh)
+  set_tests_properties(daemon.${_t} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 170 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
 endforeach()
-find_program(BUSCTL_EXECUTABLE busctl)
-find_program(DBUS_DAEMON_EXECUTABLE dbus-daemon)
-find_program(DBUS_SEND_EXECUTABLE dbus-send)
-
-if(TARGET magcald AND _preload_target AND BUSCTL_EXECUTABLE AND DBUS_DAEMON_EXECUTABLE AND DBUS_SEND_EXECUTABLE)
-  set(_env
-    "MAGCALD=$<TARGET_FILE:magcald>"
-    "MAGCALCTL=$<TARGET_FILE:magcalctl>"
-    "EMU_PRELOAD=$<TARGET_FILE:${_preload_target}>"
-    "EMULATION=${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml"
-    "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-    "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
-    "NOTIFY_LISTEN=$<TARGET_FILE:daemon_notify_listen>")
-  foreach(_t properties access sweep fault badconfig stream policy notify transfer qmc iio)
-    add_test(NAME daemon.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_${_t}.sh)
-    set_tests_properties(daemon.${_t} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 170 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
-  endforeach()
-  # Mode level on an emulated vehicle that only yaws: level, 3° roll given with SetAttitude, 3° roll not given.
-  foreach(_s level roll_given roll_assumed)
-    add_test(NAME daemon.level_${_s} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_level.sh ${_s})
-    set_tests_properties(daemon.level_${_s} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 200 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
-  endforeach()
-else()
-  message(STATUS "daemon integration tests skipped: needs magcald, the emulation preload library, busctl, dbus-daemon")
-endif()
+# Mode level on an emulated vehicle that only yaws: level, 3° roll given with SetAttitude, 3° roll not given.
+foreach(_s level roll_given roll_assumed)
+  add_test(NAME daemon.level_${_s} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_level.sh ${_s})
+  set_tests_properties(daemon.level_${_s} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 200 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
+endforeach()
 
 # systemd/: the unit passes `systemd-analyze verify` silently (it exits 0 even on unknown keys, so any
 # output is a failure; toolchain.md §4), and the sysusers.d file creates the magcald user.
-find_program(SYSTEMD_ANALYZE_EXECUTABLE systemd-analyze)
-find_program(SYSTEMD_SYSUSERS_EXECUTABLE systemd-sysusers)
-if(SYSTEMD_ANALYZE_EXECUTABLE AND MAGCALD_VERIFY_UNIT)
-  add_test(NAME systemd.verify_unit
-           COMMAND sh -c "out=$(\"$1\" verify --man=no \"$2\" 2>&1); rc=$?; if [ -n \"$out\" ] || [ $rc -ne 0 ]; then printf '%s\\n' \"$out\"; exit 1; fi; echo 'systemd-analyze verify: silent, rc 0'"
-                   verify ${SYSTEMD_ANALYZE_EXECUTABLE} ${MAGCALD_VERIFY_UNIT})
-  set_tests_properties(systemd.verify_unit PROPERTIES LABELS "integration;systemd")
-endif()
-if(SYSTEMD_ANALYZE_EXECUTABLE AND TARGET magcald)
-  add_test(NAME systemd.install_layout COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_install.sh ${PROJECT_BINARY_DIR})
-  set_tests_properties(systemd.install_layout PROPERTIES LABELS "integration;systemd")
-endif()
-if(SYSTEMD_SYSUSERS_EXECUTABLE)
-  add_test(NAME systemd.sysusers_dry_run
-           COMMAND sh -c "root=$(mktemp -d) && out=$(\"$1\" --dry-run --root=\"$root\" \"$2\" 2>&1); rc=$?; rm -rf \"$root\"; printf '%s\\n' \"$out\"; [ $rc -eq 0 ] && printf '%s' \"$out\" | grep -q \"Creating user 'magcald'\" && printf '%s' \"$out\" | grep -q \"Creating group 'magcal'\""
-                   sysusers ${SYSTEMD_SYSUSERS_EXECUTABLE} ${PROJECT_SOURCE_DIR}/systemd/magcald.sysusers.conf)
-  set_tests_properties(systemd.sysusers_dry_run PROPERTIES LABELS "integration;systemd")
-endif()
+add_test(NAME systemd.verify_unit
+         COMMAND sh -c "out=$(\"$1\" verify --man=no \"$2\" 2>&1); rc=$?; if [ -n \"$out\" ] || [ $rc -ne 0 ]; then printf '%s\\n' \"$out\"; exit 1; fi; echo 'systemd-analyze verify: silent, rc 0'"
+                 verify ${SYSTEMD_ANALYZE_EXECUTABLE} ${MAGCALD_VERIFY_UNIT})
+set_tests_properties(systemd.verify_unit PROPERTIES LABELS "integration;systemd")
+add_test(NAME systemd.install_layout COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_install.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(systemd.install_layout PROPERTIES LABELS "integration;systemd")
+add_test(NAME systemd.sysusers_dry_run
+         COMMAND sh -c "root=$(mktemp -d) && out=$(\"$1\" --dry-run --root=\"$root\" \"$2\" 2>&1); rc=$?; rm -rf \"$root\"; printf '%s\\n' \"$out\"; [ $rc -eq 0 ] && printf '%s' \"$out\" | grep -q \"Creating user 'magcald'\" && printf '%s' \"$out\" | grep -q \"Creating group 'magcal'\""
+                 sysusers ${SYSTEMD_SYSUSERS_EXECUTABLE} ${PROJECT_SOURCE_DIR}/systemd/magcald.sysusers.conf)
+set_tests_properties(systemd.sysusers_dry_run PROPERTIES LABELS "integration;systemd")

@@ -5,11 +5,6 @@
 #                          (tests/integration/docs_demo_blocks.sh states the known answers)
 #   docs.references_resolve every `<name>.md` cited in the sources exists in the repo (docs/ for the
 #                          notes), and every `<name>.md §N` is a heading of that file (scripts/check-doc-refs.py)
-find_package(Python3 COMPONENTS Interpreter)
-if(NOT Python3_Interpreter_FOUND)
-  message(WARNING "python3 not found: the docs tests cannot run (scripts/install-deps.sh installs it)")
-  return()
-endif()
 add_test(NAME docs.dbus_api_in_step
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/gen-dbus-doc.py --check
                  --out ${PROJECT_SOURCE_DIR}/docs/dbus-api.md)
@@ -19,9 +14,6 @@ add_test(NAME docs.references_resolve
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-doc-refs.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs.references_resolve PROPERTIES LABELS "docs")
 
-find_program(I2CDETECT_EXECUTABLE i2cdetect PATHS /usr/sbin /sbin)
-if(TARGET magcald AND TARGET magcalctl AND TARGET magcal_emu_preload AND I2CDETECT_EXECUTABLE)
-  add_test(NAME docs.demo_blocks COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/docs_demo_blocks.sh)
-  set_tests_properties(docs.demo_blocks PROPERTIES LABELS "docs;integration" TIMEOUT 60
-    ENVIRONMENT "SOURCE_DIR=${PROJECT_SOURCE_DIR};BINARY_DIR=${PROJECT_BINARY_DIR};PYTHON3=${Python3_EXECUTABLE};PATH=/usr/sbin:/sbin:$ENV{PATH}")
-endif()
+add_test(NAME docs.demo_blocks COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/docs_demo_blocks.sh)
+set_tests_properties(docs.demo_blocks PROPERTIES LABELS "docs;integration" TIMEOUT 60
+  ENVIRONMENT "SOURCE_DIR=${PROJECT_SOURCE_DIR};BINARY_DIR=${PROJECT_BINARY_DIR};PYTHON3=${Python3_EXECUTABLE};PATH=/usr/sbin:/sbin:$ENV{PATH}")

@@ -1,29 +1,21 @@
 # Sensor I/O through the real Linux code path (owner "hw"): the LD_PRELOAD emulation answering the
 # stock i2c-tools (one process per command, state shared between them) and LinuxI2cBus itself.
-if(NOT TARGET magcal_emu_preload)
-  return()
-endif()
-find_program(I2CDETECT_EXECUTABLE i2cdetect PATHS /usr/sbin /sbin)
 set(_hw_work ${CMAKE_CURRENT_BINARY_DIR}/i2c_tools_work)
 
-if(I2CDETECT_EXECUTABLE)
-  set(_single ${PROJECT_SOURCE_DIR}/config/emulation/single.toml)
-  set(_paper ${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml)
-  foreach(_case detect get_after_set nack_eremoteio no_emulation transfer_burst truth_log qmc5883l)
-    set(_emulation ${_paper})
-    if(_case STREQUAL "transfer_burst" OR _case STREQUAL "truth_log")
-      set(_emulation ${_single})
-    elseif(_case STREQUAL "qmc5883l")
-      set(_emulation ${PROJECT_SOURCE_DIR}/tests/data/emulation/qmc-single.toml)
-    endif()
-    add_test(NAME i2c_tools.${_case}
-             COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/i2c_tools_test.sh ${_case}
-                     $<TARGET_FILE:magcal_emu_preload> ${_emulation} ${_hw_work})
-    set_tests_properties(i2c_tools.${_case} PROPERTIES TIMEOUT 60 LABELS "integration;hw")
-  endforeach()
-else()
-  message(STATUS "i2c-tools tests skipped: i2cdetect not found (apt package i2c-tools)")
-endif()
+set(_single ${PROJECT_SOURCE_DIR}/config/emulation/single.toml)
+set(_paper ${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml)
+foreach(_case detect get_after_set nack_eremoteio no_emulation transfer_burst truth_log qmc5883l)
+  set(_emulation ${_paper})
+  if(_case STREQUAL "transfer_burst" OR _case STREQUAL "truth_log")
+    set(_emulation ${_single})
+  elseif(_case STREQUAL "qmc5883l")
+    set(_emulation ${PROJECT_SOURCE_DIR}/tests/data/emulation/qmc-single.toml)
+  endif()
+  add_test(NAME i2c_tools.${_case}
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/i2c_tools_test.sh ${_case}
+                   $<TARGET_FILE:magcal_emu_preload> ${_emulation} ${_hw_work})
+  set_tests_properties(i2c_tools.${_case} PROPERTIES TIMEOUT 60 LABELS "integration;hw")
+endforeach()
 
 # A C program built with _FORTIFY_SOURCE=2: open() becomes __open_2 (checked with nm first).
 add_executable(i2c_fortify_open ${CMAKE_CURRENT_LIST_DIR}/i2c_fortify_open.c)

@@ -3,35 +3,25 @@
 # gpsd/gpspipe (Debian) and Signal K server (npm; scripts/install-nav-clients.sh). In CI (CI=true) a
 # missing gpsd or signalk-server fails its test; elsewhere it is skipped.
 set(MAGCALD_SIGNALK_PREFIX "/opt/magcald-test/signalk" CACHE PATH "where scripts/install-nav-clients.sh put signalk-server")
-if(TARGET magcald-bridge)
-  add_test(NAME bridge.config COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_config.sh)
-  set_tests_properties(bridge.config PROPERTIES ENVIRONMENT "BRIDGE=$<TARGET_FILE:magcald-bridge>;SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-                       TIMEOUT 60 LABELS "integration;bridge")
-endif()
-find_program(BUSCTL_EXECUTABLE busctl)
-find_program(DBUS_DAEMON_EXECUTABLE dbus-daemon)
-find_program(SYSTEMD_ANALYZE_EXECUTABLE systemd-analyze)
-if(TARGET magcald-bridge AND TARGET magcald AND TARGET magcal_emu_preload AND TARGET daemon_truth_check
-   AND BUSCTL_EXECUTABLE AND DBUS_DAEMON_EXECUTABLE)
-  set(_bridge_env
-    "MAGCALD=$<TARGET_FILE:magcald>"
-    "EMU_PRELOAD=$<TARGET_FILE:magcal_emu_preload>"
-    "EMULATION=${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml"
-    "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-    "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
-    "BRIDGE=$<TARGET_FILE:magcald-bridge>"
-    "SIGNALK_PREFIX=${MAGCALD_SIGNALK_PREFIX}")
-  foreach(_t stream gpsd signalk fault)
-    add_test(NAME bridge.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_${_t}.sh)
-    set_tests_properties(bridge.${_t} PROPERTIES ENVIRONMENT "${_bridge_env}" TIMEOUT 120 SKIP_RETURN_CODE 77
-                         LABELS "integration;bridge")
-  endforeach()
-endif()
-if(SYSTEMD_ANALYZE_EXECUTABLE AND MAGCALD_BRIDGE_VERIFY_UNIT AND TARGET magcald-bridge)
-  add_test(NAME systemd.verify_bridge_unit
-           COMMAND sh -c "out=$(\"$1\" verify --man=no \"$2\" 2>&1); rc=$?; if [ -n \"$out\" ] || [ $rc -ne 0 ]; then printf '%s\\n' \"$out\"; exit 1; fi; echo 'systemd-analyze verify: silent, rc 0'"
-                   verify ${SYSTEMD_ANALYZE_EXECUTABLE} ${MAGCALD_BRIDGE_VERIFY_UNIT})
-  set_tests_properties(systemd.verify_bridge_unit PROPERTIES LABELS "integration;systemd;bridge")
-  add_test(NAME systemd.bridge_install_layout COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_install.sh ${PROJECT_BINARY_DIR})
-  set_tests_properties(systemd.bridge_install_layout PROPERTIES LABELS "integration;systemd;bridge")
-endif()
+add_test(NAME bridge.config COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_config.sh)
+set_tests_properties(bridge.config PROPERTIES ENVIRONMENT "BRIDGE=$<TARGET_FILE:magcald-bridge>;SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+                     TIMEOUT 60 LABELS "integration;bridge")
+set(_bridge_env
+  "MAGCALD=$<TARGET_FILE:magcald>"
+  "EMU_PRELOAD=$<TARGET_FILE:magcal_emu_preload>"
+  "EMULATION=${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml"
+  "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+  "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
+  "BRIDGE=$<TARGET_FILE:magcald-bridge>"
+  "SIGNALK_PREFIX=${MAGCALD_SIGNALK_PREFIX}")
+foreach(_t stream gpsd signalk fault)
+  add_test(NAME bridge.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_${_t}.sh)
+  set_tests_properties(bridge.${_t} PROPERTIES ENVIRONMENT "${_bridge_env}" TIMEOUT 120 SKIP_RETURN_CODE 77
+                       LABELS "integration;bridge")
+endforeach()
+add_test(NAME systemd.verify_bridge_unit
+         COMMAND sh -c "out=$(\"$1\" verify --man=no \"$2\" 2>&1); rc=$?; if [ -n \"$out\" ] || [ $rc -ne 0 ]; then printf '%s\\n' \"$out\"; exit 1; fi; echo 'systemd-analyze verify: silent, rc 0'"
+                 verify ${SYSTEMD_ANALYZE_EXECUTABLE} ${MAGCALD_BRIDGE_VERIFY_UNIT})
+set_tests_properties(systemd.verify_bridge_unit PROPERTIES LABELS "integration;systemd;bridge")
+add_test(NAME systemd.bridge_install_layout COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_install.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(systemd.bridge_install_layout PROPERTIES LABELS "integration;systemd;bridge")

@@ -5,7 +5,7 @@ add_test(NAME packaging.version_in_step
          COMMAND sh -c "c=$(sed -n '1s/^magcald (\\([^)]*\\)).*/\\1/p' \"$1/debian/changelog\"); [ \"$c\" = \"$2\" ] && echo \"debian/changelog $c = CMake $2\" || { echo \"debian/changelog is at '$c', CMakeLists.txt project() at $2: add a changelog entry\"; exit 1; }"
                  version ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION})
 set_tests_properties(packaging.version_in_step PROPERTIES LABELS "packaging")
-if(TARGET magcal_emu_preload AND NOT MAGCAL_INSTALL_EMULATION)
+if(NOT MAGCAL_INSTALL_EMULATION)   # the check is of the default install
   add_test(NAME packaging.no_emulation_default
            COMMAND sh -c "d=$(mktemp -d) && DESTDIR=\"$d\" \"$1\" -DCMAKE_INSTALL_PREFIX=/usr -P \"$2\" >/dev/null && n=$(find \"$d\" -type f | wc -l) && rm -rf \"$d\" && [ \"$n\" = 0 ] && echo 'default install: no emulation files' || { echo \"the default install of emulation/preload installed $n file(s)\"; exit 1; }"
                    noemu ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}/emulation/preload/cmake_install.cmake)

@@ -8,28 +8,22 @@ endforeach()
 add_executable(proof_store_tool ${CMAKE_CURRENT_LIST_DIR}/proof/proof_store_tool.cpp)
 target_link_libraries(proof_store_tool PRIVATE magcald_core magcal_warnings)
 
-find_program(PROOF_PYTHON3 python3)
-find_program(PROOF_SETPRIV setpriv)
-if(TARGET magcald AND TARGET magcal_emu_preload AND TARGET daemon_truth_check AND PROOF_PYTHON3)
-  set(_proof_env
-    "MAGCALD=$<TARGET_FILE:magcald>"
-    "MAGCALCTL=$<TARGET_FILE:magcalctl>"
-    "EMU_PRELOAD=$<TARGET_FILE:magcal_emu_preload>"
-    "EMULATION=${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml"
-    "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-    "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
-    "LOAD_CLIENT=$<TARGET_FILE:proof_load_client>"
-    "ABUSE_CLIENT=$<TARGET_FILE:proof_dbus_abuse>"
-    "STORE_TOOL=$<TARGET_FILE:proof_store_tool>")
-  # name:timeout_s
-  foreach(_case faults:150 watchdog:90 sighup:120 dbus_input:150 kill_daemon:1500 load:200 storage:90 hostile:150)
-    string(REPLACE ":" ";" _p ${_case})
-    list(GET _p 0 _t)
-    list(GET _p 1 _timeout)
-    add_test(NAME proof.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/proof/proof_${_t}.sh)
-    set_tests_properties(proof.${_t} PROPERTIES ENVIRONMENT "${_proof_env}" TIMEOUT ${_timeout}
-                         LABELS "integration;proof" RUN_SERIAL TRUE)
-  endforeach()
-else()
-  message(STATUS "proof integration tests skipped: needs magcald, the emulation preload library, python3")
-endif()
+set(_proof_env
+  "MAGCALD=$<TARGET_FILE:magcald>"
+  "MAGCALCTL=$<TARGET_FILE:magcalctl>"
+  "EMU_PRELOAD=$<TARGET_FILE:magcal_emu_preload>"
+  "EMULATION=${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml"
+  "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+  "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
+  "LOAD_CLIENT=$<TARGET_FILE:proof_load_client>"
+  "ABUSE_CLIENT=$<TARGET_FILE:proof_dbus_abuse>"
+  "STORE_TOOL=$<TARGET_FILE:proof_store_tool>")
+# name:timeout_s
+foreach(_case faults:150 watchdog:90 sighup:120 dbus_input:150 kill_daemon:1500 load:200 storage:90 hostile:150)
+  string(REPLACE ":" ";" _p ${_case})
+  list(GET _p 0 _t)
+  list(GET _p 1 _timeout)
+  add_test(NAME proof.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/proof/proof_${_t}.sh)
+  set_tests_properties(proof.${_t} PROPERTIES ENVIRONMENT "${_proof_env}" TIMEOUT ${_timeout}
+                       LABELS "integration;proof" RUN_SERIAL TRUE)
+endforeach()
