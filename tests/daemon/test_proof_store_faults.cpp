@@ -24,52 +24,13 @@
 using namespace magcald;
 using magcald::test::read_file;
 using magcald::test::TempDir;
+using magcald::test::TmpfsMount;
 using magcald::test::chain_of;
 using magcald::test::count_files;
 
 namespace {
 
-// A record whose bias x is the save counter k, so the chain can be checked after a kill.
-CalibrationRecord record(int k, const std::string& sensor) {
-    CalibrationRecord r;
-    r.calibration.bias_uT = magcal::Vec3(k, 44.15, -27.86);
-    r.calibration.correction << 1.02, 0.01, -0.02, 0.01, 0.99, 0.005, -0.02, 0.005, 1.01;
-    r.calibration.field_norm_uT = 56.3;
-    r.calibration.sigma_uT = 0.39;
-    Provenance& p = r.provenance;
-    p.time_utc = "2026-12-12T12:00:00Z";
-    p.time_unix_s = 1796990400 + k;
-    p.model = "wmm2025";
-    p.field_norm_source = "model";
-    p.field_norm_uT = 56.3;
-    p.samples = 1000 + k;
-    p.used_samples = 990;
-    p.verdict = magcal::Verdict::good;
-    p.reasons = {"none_really_but_a_long_reason_to_make_the_file_bigger_" + std::to_string(k)};
-    p.software_version = "0.1.0";
-    p.sensor = {sensor, "/dev/i2c-1", "hmc5843", 0x70, 0, 0x1e, 1};
-    return r;
-}
-
-// A small tmpfs for the duration of a test (root only); unmounted on destruction.
-class TmpfsMount {
-public:
-    TmpfsMount(const std::filesystem::path& where, const char* size) : where_(where) {
-        std::filesystem::create_directories(where);
-        std::string opts = std::string("size=") + size;
-        mounted_ = ::mount("tmpfs", where.c_str(), "tmpfs", 0, opts.c_str()) == 0;
-    }
-    ~TmpfsMount() {
-        if (mounted_) ::umount2(where_.c_str(), MNT_DETACH);
-    }
-    bool ok() const { return mounted_; }
-    bool remount_read_only() { return ::mount("tmpfs", where_.c_str(), "tmpfs", MS_REMOUNT | MS_RDONLY, nullptr) == 0; }
-    bool remount_read_write() { return ::mount("tmpfs", where_.c_str(), "tmpfs", MS_REMOUNT, nullptr) == 0; }
-
-private:
-    std::filesystem::path where_;
-    bool mounted_ = false;
-};
+CalibrationRecord record(int k, const std::string& sensor) { return test::chain_record(k, sensor, 55); }
 
 }  // namespace
 

@@ -24,50 +24,19 @@
 using namespace magcald;
 using magcald::test::read_file;
 using magcald::test::TempDir;
+using magcald::test::TmpfsMount;
 using magcald::test::chain_of;
 using magcald::test::count_files;
 
 namespace {
 
-// Bias x = k, the save counter, so a file's chain (current k, history k-1, k-2, ...) can be checked.
-CalibrationRecord record(int k, const std::string& sensor) {
-    CalibrationRecord r;
-    r.calibration.bias_uT = magcal::Vec3(k, 44.15, -27.86);
-    r.calibration.correction << 1.02, 0.01, -0.02, 0.01, 0.99, 0.005, -0.02, 0.005, 1.01;
-    r.calibration.field_norm_uT = 56.3;
-    r.calibration.sigma_uT = 0.39;
-    Provenance& p = r.provenance;
-    p.time_utc = "2026-12-12T12:00:00Z";
-    p.time_unix_s = 1796990400 + k;
-    p.field_norm_source = "given";
-    p.field_norm_uT = 56.3;
-    p.verdict = magcal::Verdict::good;
-    p.software_version = "0.1.0";
-    p.sensor = {sensor, "/dev/i2c-1", "hmc5843", 0x70, 0, 0x1e, 1};
-    return r;
-}
+CalibrationRecord record(int k, const std::string& sensor) { return test::chain_record(k, sensor); }
 
 std::vector<std::pair<std::string, CalibrationRecord>> next_of(const Store& store, const std::vector<std::string>& sensors) {
     std::vector<std::pair<std::string, CalibrationRecord>> out;
     for (const auto& s : sensors) out.emplace_back(s, record(chain_of(*store.load(s)) + 1, s));
     return out;
 }
-
-class TmpfsMount {
-public:
-    TmpfsMount(const std::filesystem::path& where, const char* size) : where_(where) {
-        std::filesystem::create_directories(where);
-        mounted_ = ::mount("tmpfs", where.c_str(), "tmpfs", 0, (std::string("size=") + size).c_str()) == 0;
-    }
-    ~TmpfsMount() {
-        if (mounted_) ::umount2(where_.c_str(), MNT_DETACH);
-    }
-    bool ok() const { return mounted_; }
-
-private:
-    std::filesystem::path where_;
-    bool mounted_ = false;
-};
 
 // Fills the file system of `dir` and then frees `free_bytes` of the filler again.
 void fill_leaving(const std::filesystem::path& dir, off_t free_bytes) {
