@@ -10,6 +10,7 @@
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
+#include "io/chips.hpp"
 #include "limits.hpp"
 #include "text_escape.hpp"
 
@@ -27,18 +28,21 @@ SensorIdentity identity_of(const SensorConfig& c) {
     id.mux_channel = c.mux ? c.mux->channel : -1;
     id.address = c.address;
     id.gain = c.gain;
+    // The range sets a QMC5883L's scale as the gain sets an HMC58xx's: a calibration is made at one.
+    if (const auto* chip = magcal::io::find_chip(c.chip); chip && !chip->ranges_gauss.empty()) id.range_gauss = c.range_gauss;
     return id;
 }
 
 bool same_identity(const SensorIdentity& a, const SensorIdentity& b) {
     return a.device == b.device && a.mux_address == b.mux_address && a.mux_channel == b.mux_channel && a.address == b.address &&
-           a.chip == b.chip && a.gain == b.gain;
+           a.chip == b.chip && a.gain == b.gain && a.range_gauss == b.range_gauss;
 }
 
 std::string describe(const SensorIdentity& id) {
     std::string out = fmt::format("{} {}", id.chip, id.device);
     if (id.mux_address >= 0) out += fmt::format(" mux {:#04x} ch {}", id.mux_address, id.mux_channel);
-    return out + fmt::format(" addr {:#04x} gain {}", id.address, id.gain);
+    out += fmt::format(" addr {:#04x}", id.address);
+    return out + (id.range_gauss != 0 ? fmt::format(" range {} G", id.range_gauss) : fmt::format(" gain {}", id.gain));
 }
 
 Status unknown_sensor(const std::string& n) {
@@ -83,13 +87,11 @@ Status CalibrationController::allow(Command command, const std::string& sensor) 
 }
 
 Status CalibrationController::check_request(const CalibrationRequest& req, const EarthField& field) {
-    if (req.mode != "sphere" && req.mode != "level" && req.mode != "heading")
-        return Status::fail(errc::invalid_argument, fmt::format("unknown calibration mode '{}' (sphere, level or heading)", req.mode));
-    if (req.heading_deg && (req.mode != "heading" || !std::isfinite(*req.heading_deg)))
+    if (req.heading_deg && (req.mode != CalibrationMode::heading || !std::isfinite(*req.heading_deg)))
         return Status::fail(errc::invalid_argument, "heading_deg is a finite number of degrees and belongs to mode heading");
     if (req.timeout_s && !(*req.timeout_s > 0))
         return Status::fail(errc::invalid_argument, "timeout_s must be at least 1 second");
-    if (req.mode == "heading" && !(std::isfinite(field.norm_uT) && std::isfinite(field.inclination_deg)))
+    if (req.mode == CalibrationMode::heading && !(std::isfinite(field.norm_uT) && std::isfinite(field.inclination_deg)))
         return Status::fail(errc::invalid_argument, "mode heading needs the model field: configure [location] so magcald knows "
                                                     "the field's direction");
     return {};
@@ -104,7 +106,7 @@ SweepOptions CalibrationController::options_for(const CalibrationRequest& req, c
     opt.inclination_deg = field.inclination_deg;
     opt.declination_deg = field.declination_deg;
     opt.field_norm_uT = std::isfinite(field.norm_uT) ? field.norm_uT : 0.0;
-    opt.field_norm_source = field.source == FieldNormSource::model ? "model" : "given";
+    opt.field_norm_source = field.source == FieldNormSource::model ? FieldNormSource::model : FieldNormSource::given;
     return opt;
 }
 
@@ -199,7 +201,7 @@ bool CalibrationController::collecting(const std::string& sensor) const {
     return collecting() && session_->index_of(sensor).has_value();
 }
 
-bool CalibrationController::heading_mode_collecting() const { return collecting() && session_->mode() == "heading"; }
+bool CalibrationController::heading_mode_collecting() const { return collecting() && session_->mode() == CalibrationMode::heading; }
 
 double CalibrationController::progress() const { return session_ ? session_->progress() : 0.0; }
 
@@ -231,7 +233,7 @@ const SweepResult* CalibrationController::pending_result(const std::string& sens
 
 void CalibrationController::fill(ManagerView& m) const {
     if (!session_) return;
-    m.calibration_state = to_string(session_->state());
+    m.calibration_state = session_->state();
     m.calibration_failure = session_->message();
     m.calibration_progress = session_->progress();
     m.calibration_sensors = swept_sensors();

@@ -174,7 +174,7 @@ public:
         }
         state_ = runs_.empty() ? SweepState::failed : SweepState::collecting;
         if (runs_.empty()) failure_ = "no sensors selected";
-        if (options_.mode != "sphere") modes_.emplace(sensors_, options_);
+        if (options_.mode != CalibrationMode::sphere) modes_.emplace(sensors_, options_);
     }
 
     void add(std::size_t index, std::int64_t t_ns, const magcal::Vec3& raw) {
@@ -507,7 +507,7 @@ std::optional<std::size_t> CalibrationSession::index_of(const std::string& name)
     return std::nullopt;
 }
 double CalibrationSession::elapsed_s(std::int64_t now_ns) const { return impl_->elapsed_s(now_ns); }
-const std::string& CalibrationSession::mode() const { return impl_->options_.mode; }
+CalibrationMode CalibrationSession::mode() const { return impl_->options_.mode; }
 void CalibrationSession::set_gravity(const std::optional<magcal::Vec3>& g) {
     if (impl_->modes_) impl_->modes_->set_gravity(g);
 }

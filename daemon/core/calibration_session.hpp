@@ -19,10 +19,14 @@
 #include "heading/deviation.hpp"
 
 namespace magcal { struct CalibrationReport; }
+#include "fit/calibrator.hpp"   // CalibrationMode
 #include "model/calibration.hpp"
 #include "store.hpp"
 
 namespace magcald {
+
+using magcal::CalibrationMode;
+using magcal::FieldNormSource;
 
 enum class SweepState { idle, collecting, fitted, accepted, failed, cancelled };
 const char* to_string(SweepState state);   // "idle", "collecting", ...
@@ -71,7 +75,7 @@ struct SweepResult {
     std::vector<std::string> explanations;   // one human sentence per reason
     int samples = 0, used_samples = 0;
     double sigma_uT = 0, residual_rms_uT = 0, coverage = 0, conditioning = 0;
-    std::string field_norm_source;       // given | model | estimated
+    FieldNormSource field_norm_source = FieldNormSource::estimated;
     std::optional<Alignment> alignment;  // after a multi-sensor sweep
     std::vector<std::string> alignment_warnings;   // e.g. a mounting that looks wrong
     // The raw samples the fit used (sensor frame, µT, after the spacing filter; at most max_samples) and
@@ -83,7 +87,7 @@ struct SweepResult {
     std::optional<FitCovariance> covariance;
     // The calibration mode (sphere | level | heading), the parameters the data determined, those kept
     // from the previous sphere calibration, and the deviation card (modes level and heading).
-    std::string mode = "sphere";
+    CalibrationMode mode = CalibrationMode::sphere;
     std::vector<std::string> determined, kept;
     std::optional<magcal::DeviationTable> deviation;
     // The noise the sweep measured (robust, from second differences of successive raw samples; motion
@@ -99,8 +103,8 @@ void copy_report(const magcal::CalibrationReport& rep, SweepResult& out);
 struct SweepOptions {
     CalibrationConfig thresholds;
     double field_norm_uT = 0.0;          // Hm; 0 = estimate from the fit
-    std::string field_norm_source = "given";   // given | model (reported in the results)
-    std::string mode = "sphere";         // sphere | level | heading (calibration_modes.hpp)
+    FieldNormSource field_norm_source = FieldNormSource::given;   // given | model (reported in the results)
+    CalibrationMode mode = CalibrationMode::sphere;   // level, heading: calibration_modes.hpp
     double inclination_deg = std::numeric_limits<double>::quiet_NaN();   // of the model field (level, heading)
     double declination_deg = std::numeric_limits<double>::quiet_NaN();   // NaN: headings are magnetic
 };
@@ -135,7 +139,7 @@ public:
     double elapsed_s(std::int64_t now_ns) const;
 
     // Modes level/heading (calibration_modes.hpp).
-    const std::string& mode() const;
+    CalibrationMode mode() const;
     void set_gravity(const std::optional<magcal::Vec3>& gravity_platform);   // SetAttitude while collecting
     magcal::Status next_heading(double heading_deg);   // mode heading; not_allowed in other modes
     std::vector<double> headings_done() const;

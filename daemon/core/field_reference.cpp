@@ -22,15 +22,6 @@ double decimal_year_of(std::chrono::system_clock::time_point t) {
 
 }  // namespace
 
-const char* to_string(FieldNormSource s) {
-    switch (s) {
-        case FieldNormSource::given: return "given";
-        case FieldNormSource::model: return "model";
-        case FieldNormSource::estimated: return "estimated";
-    }
-    return "estimated";
-}
-
 magcal::FieldReference EarthField::for_heading() const {
     magcal::FieldReference ref;
     ref.total_uT = std::isfinite(norm_uT) ? norm_uT : 0.0;

@@ -9,14 +9,14 @@
 #include <string>
 
 #include "config.hpp"
+#include "fit/calibrator.hpp"   // FieldNormSource
 #include "heading/disturbance.hpp"
 
 namespace magcald {
 
-// Where the field norm Hm in use comes from: [field] norm_uT, the magnetic model at [location], or nowhere
-// (each fit estimates it). D-Bus names the first "config" (dbus/org.magcald.Manager1.xml).
-enum class FieldNormSource { given, model, estimated };
-const char* to_string(FieldNormSource source);   // "given", "model", "estimated" (as provenance stores it)
+// Where the field norm Hm in use comes from: [field] norm_uT (given), the magnetic model at [location],
+// or nowhere (each fit estimates it). D-Bus names the first "config" (dbus/org.magcald.Manager1.xml).
+using magcal::FieldNormSource;
 
 struct EarthField {
     double norm_uT = std::numeric_limits<double>::quiet_NaN();

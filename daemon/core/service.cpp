@@ -85,16 +85,12 @@ std::string iso_utc(std::chrono::system_clock::time_point t) {
     return buf;
 }
 
-// The stored calibration belongs to the chip at that bus position, with that gain.
+// The stored calibration belongs to the chip at that bus position, with that gain (or range).
 std::string identity_mismatch(const SensorIdentity& stored, const SensorConfig& c) {
     const SensorIdentity now = identity_of(c);
-    if (stored.device != now.device || stored.mux_address != now.mux_address || stored.mux_channel != now.mux_channel ||
-        stored.address != now.address || stored.chip != now.chip || stored.gain != now.gain)
-        return fmt::format("the stored calibration was made for {} {} mux {} ch {} addr {:#04x} gain {}, the config now says {}; "
-                           "it is not used: recalibrate, or restore the old config",
-                           stored.chip, stored.device, stored.mux_address, stored.mux_channel, stored.address, stored.gain,
-                           c.location() + " gain " + std::to_string(c.gain));
-    return {};
+    if (same_identity(stored, now)) return {};
+    return fmt::format("the stored calibration was made for {}, the config now says {}; it is not used: recalibrate, or "
+                       "restore the old config", describe(stored), describe(now));
 }
 
 }  // namespace
@@ -199,8 +195,8 @@ public:
             out.current = s.record->calibration;
             // Sphere results stay preferred: a level result that kept a sphere's z terms still carries them.
             const auto& why = s.record->provenance.reasons;
-            if (s.record->provenance.mode == "sphere" ||
-                (s.record->provenance.mode == "level" && std::find(why.begin(), why.end(), "kept_sphere_terms") != why.end()))
+            if (s.record->provenance.mode == CalibrationMode::sphere ||
+                (s.record->provenance.mode == CalibrationMode::level && std::find(why.begin(), why.end(), "kept_sphere_terms") != why.end()))
                 out.previous_sphere = s.record->calibration;
         }
         return out;
@@ -342,8 +338,8 @@ public:
         Provenance& p = rec.provenance;
         stamp_time_and_place(p);
         p.field_norm_source = have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) < 1e-9 && field_.source == FieldNormSource::model
-                                  ? "model"
-                                  : "given";
+                                  ? FieldNormSource::model
+                                  : FieldNormSource::given;
         p.field_norm_uT = cal.field_norm_uT;
         p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
         p.verdict = judged.verdict;

@@ -33,6 +33,7 @@
 
 #include "common/result.hpp"
 #include "common/types.hpp"
+#include "calibration_session.hpp"   // SweepState
 #include "config.hpp"
 #include "field_reference.hpp"
 #include "sensor_counters.hpp"
@@ -102,15 +103,15 @@ struct SensorView {
     std::string fault;                          // last error text when faulted (or storage problem)
     SensorCounters counters;
     bool realtime = false;                      // its bus worker runs with a real-time priority
-    // The calibration in force: its mode (sphere|level|heading, "" when uncalibrated), the parameters its
-    // data determined and its deviation card (store.hpp). A finished, not yet accepted sweep shows its own.
-    std::string calibration_mode;
+    // The calibration in force: its mode (none when uncalibrated), the parameters its data determined
+    // and its deviation card (store.hpp). A finished, not yet accepted sweep shows its own.
+    std::optional<CalibrationMode> calibration_mode;
     std::vector<std::string> determined;
     DeviationCard deviation;
 };
 
 struct ManagerView {
-    std::string calibration_state = "idle";     // idle|collecting|fitted|accepted|failed|cancelled
+    SweepState calibration_state = SweepState::idle;
     std::string calibration_failure;            // reason when failed
     double calibration_progress = 0.0;          // 0..1
     std::vector<std::string> calibration_sensors;   // selected by the running/last sweep
@@ -125,7 +126,7 @@ struct ManagerView {
     std::vector<std::string> sensors;           // names, config order (sorted)
     std::uint64_t dropped_events = 0;           // queue overruns (the loop fell behind)
     std::string field_warning;                  // e.g. outside the model's validity
-    std::string calibration_mode;               // of the running/last sweep ("" before the first)
+    std::optional<CalibrationMode> calibration_mode;   // of the running/last sweep (none before the first)
     std::vector<double> calibration_heading_done;   // mode heading: the holds recorded so far
 };
 
@@ -133,7 +134,7 @@ struct ManagerView {
 // heading (holds at known headings; heading_deg: the heading held now, recorded by AcceptCalibration
 // unless NextHeading recorded it). timeout_s: instead of [calibration] timeout_s.
 struct CalibrationRequest {
-    std::string mode = "sphere";
+    CalibrationMode mode = CalibrationMode::sphere;
     std::optional<double> heading_deg;
     std::optional<double> timeout_s;
 };

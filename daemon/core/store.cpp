@@ -46,7 +46,7 @@ json record_json(const CalibrationRecord& r) {
         {"time_utc", p.time_utc},
         {"time_unix_s", p.time_unix_s},
         {"model", p.model},
-        {"field_norm_source", p.field_norm_source},
+        {"field_norm_source", std::string(to_string(p.field_norm_source))},
         {"field_norm_uT", p.field_norm_uT},
         {"declination_deg", p.declination_deg},
         {"samples", p.samples},
@@ -69,8 +69,9 @@ json record_json(const CalibrationRecord& r) {
           {"gain", p.sensor.gain}}},
         {"origin", p.origin},
     };
+    if (p.sensor.range_gauss != 0) prov["sensor"]["range_gauss"] = p.sensor.range_gauss;
     if (!p.import_source.empty()) prov["import_source"] = p.import_source;
-    prov["mode"] = p.mode;
+    prov["mode"] = std::string(to_string(p.mode));
     if (!p.determined.empty()) prov["determined"] = p.determined;
     if (!p.deviation.after.empty() || !p.deviation.before.empty())
         prov["deviation"] = {{"after", p.deviation.after},
@@ -158,8 +159,9 @@ magcal::Mat3 mat(const json& v, const std::string& where) {
 // coefficients_before}.
 void read_mode_keys(const json& pj, const std::string& pw, Provenance& p) {
     if (pj.contains("mode")) {
-        p.mode = str(pj, "mode", pw);
-        if (p.mode != "sphere" && p.mode != "level" && p.mode != "heading") throw Bad{pw + ".mode is not sphere, level or heading"};
+        const auto mode = magcal::parse_calibration_mode(str(pj, "mode", pw));
+        if (!mode) throw Bad{pw + ".mode is not sphere, level or heading"};
+        p.mode = *mode;
     }
     if (auto it = pj.find("determined"); it != pj.end()) {
         if (!it->is_array()) throw Bad{pw + ".determined is not an array"};
@@ -216,7 +218,9 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     p.time_utc = str(pj, "time_utc", pw);
     p.time_unix_s = integer(pj, "time_unix_s", pw);
     p.model = str(pj, "model", pw);
-    p.field_norm_source = str(pj, "field_norm_source", pw);
+    const std::string source = str(pj, "field_norm_source", pw);
+    if (auto s = magcal::parse_field_norm_source(source)) p.field_norm_source = *s;
+    else throw Bad{pw + ".field_norm_source is not given, model or estimated"};
     p.field_norm_uT = num(pj, "field_norm_uT", pw);
     p.declination_deg = num(pj, "declination_deg", pw);
     p.samples = static_cast<int>(integer(pj, "samples", pw));
@@ -253,6 +257,7 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     p.sensor.mux_channel = static_cast<int>(integer(sj, "mux_channel", sw));
     p.sensor.address = static_cast<int>(integer(sj, "address", sw));
     p.sensor.gain = static_cast<int>(integer(sj, "gain", sw));
+    if (sj.contains("range_gauss")) p.sensor.range_gauss = static_cast<int>(integer(sj, "range_gauss", sw));
     if (pj.contains("origin")) {
         p.origin = str(pj, "origin", pw);
         if (p.origin != "sweep" && p.origin != "import") throw Bad{pw + ".origin is not sweep or import"};

@@ -28,6 +28,7 @@ struct SensorIdentity {
     int mux_channel = -1;
     int address = 0x1e;
     int gain = 1;
+    int range_gauss = 0;    // chips with a range key (QMC5883L: 2 | 8); 0 for the others
 };
 
 // A compass deviation card: (heading, deviation) in degrees every 15° (bins with data only) and Smith's
@@ -42,7 +43,7 @@ struct Provenance {
     std::int64_t time_unix_s = 0;
     std::optional<double> lat_deg, lon_deg, alt_m;   // empty when the field norm was given
     std::string model;               // "wmm2025", or "" when the field norm was given
-    std::string field_norm_source;   // "model" | "given" | "estimated"
+    magcal::FieldNormSource field_norm_source = magcal::FieldNormSource::estimated;
     double field_norm_uT = 0.0;      // Hm
     double declination_deg = 0.0;
     int samples = 0;                 // kept by the sweep
@@ -62,7 +63,7 @@ struct Provenance {
     std::string import_source;       // for origin "import": what the client named (a file name), may be empty
     // The calibration mode (sphere | level | heading; files without the key: sphere), the parameters the
     // data determined (empty: all of them, for sphere) and the deviation card (optional keys).
-    std::string mode = "sphere";
+    magcal::CalibrationMode mode = magcal::CalibrationMode::sphere;
     std::vector<std::string> determined;
     DeviationCard deviation;
 };

@@ -17,9 +17,10 @@ CalibrationRequest parse_options(const std::map<std::string, sdbus::Variant>& op
         const std::string sig = value.peekValueType();
         if (key == "mode") {
             if (sig != "s") throw sdbus::Error(error::kInvalidArgument, std::string(m) + "option 'mode' must be a string (s), got " + sig);
-            req.mode = value.get<std::string>();
-            if (req.mode != "sphere" && req.mode != "level" && req.mode != "heading")
-                throw sdbus::Error(error::kInvalidArgument, std::string(m) + "unknown mode '" + req.mode + "' (sphere, level or heading)");
+            const std::string name = value.get<std::string>();
+            const auto mode = magcal::parse_calibration_mode(name);
+            if (!mode) throw sdbus::Error(error::kInvalidArgument, std::string(m) + "unknown mode '" + name + "' (sphere, level or heading)");
+            req.mode = *mode;
         } else if (key == "heading_deg") {
             if (sig != "d") throw sdbus::Error(error::kInvalidArgument, std::string(m) + "option 'heading_deg' must be a double (d), got " + sig);
             const double h = value.get<double>();
@@ -34,7 +35,7 @@ CalibrationRequest parse_options(const std::map<std::string, sdbus::Variant>& op
             throw sdbus::Error(error::kInvalidArgument, std::string(m) + "unknown option '" + key + "' (mode, heading_deg, timeout_s)");
         }
     }
-    if (req.heading_deg && req.mode != "heading")
+    if (req.heading_deg && req.mode != magcal::CalibrationMode::heading)
         throw sdbus::Error(error::kInvalidArgument, std::string(m) + "option 'heading_deg' belongs to mode heading");
     return req;
 }
@@ -63,7 +64,7 @@ void ManagerObject::NextHeading(const double& heading_deg) {
 }
 
 std::string ManagerObject::CalibrationMode() {
-    return guarded("CalibrationMode", [&] { return ctx_.manager_view().calibration_mode; });
+    return guarded("CalibrationMode", [&] { return calibration_mode_name(ctx_.manager_view().calibration_mode); });
 }
 
 std::vector<double> ManagerObject::CalibrationHeadingDone() {

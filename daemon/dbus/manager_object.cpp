@@ -26,15 +26,6 @@ sdbus::Struct<double, double, double> location_of(const Config& c) {
 
 }  // namespace
 
-const char* field_norm_source_name(FieldNormSource source) {
-    switch (source) {
-        case FieldNormSource::given: return "config";
-        case FieldNormSource::model: return "model";
-        case FieldNormSource::estimated: return "estimated";
-    }
-    return "estimated";
-}
-
 void check_sensor_name(const std::string& name, const char* method) {
     if (name.empty()) throw sdbus::Error(error::kInvalidArgument, std::string(method) + ": an empty sensor name");
     if (name.size() > limits::kSensorNameBytes)
@@ -81,10 +72,10 @@ ChangeTracker::Snapshot ManagerObject::snapshot() {
 ChangeTracker::Snapshot ManagerObject::properties(const ManagerView& m, const Config& config, const std::string& disturbance,
                                                   unsigned stream_clients) {
     return {{"Sensors", fp(m.sensors)},
-            {"CalibrationState", m.calibration_state},
+            {"CalibrationState", std::string(to_string(m.calibration_state))},
             {"CalibrationProgress", fp(m.calibration_progress)},
             {"CalibrationSensors", fp(m.calibration_sensors)},
-            {"CalibrationMode", m.calibration_mode},
+            {"CalibrationMode", calibration_mode_name(m.calibration_mode)},
             {"CalibrationHeadingDone", [&] {
                  std::string s;
                  for (double h : m.calibration_heading_done) s += fp(h) + ',';
@@ -232,7 +223,7 @@ std::vector<sdbus::ObjectPath> ManagerObject::Sensors() {
     });
 }
 std::string ManagerObject::CalibrationState() {
-    return guarded("CalibrationState", [&] { return ctx_.manager_view().calibration_state; });
+    return guarded("CalibrationState", [&] { return std::string(to_string(ctx_.manager_view().calibration_state)); });
 }
 double ManagerObject::CalibrationProgress() {
     return guarded("CalibrationProgress", [&] { return ctx_.manager_view().calibration_progress; });

@@ -10,6 +10,7 @@
 #include "emitting-properties.h"
 #include "fingerprint.hpp"
 #include "manager1-adaptor.h"
+#include "wire_names.hpp"
 
 namespace magcald::dbus {
 
@@ -73,10 +74,6 @@ private:
                               sdbus::Struct<double, double, double>, double, uint32_t>>
         batch_;   // reused between signals
 };
-
-// FieldNormSource on D-Bus: "config" ([field] norm_uT), "model" (the magnetic model at [location]) or
-// "estimated" (no Hm known: each fit estimates it).
-const char* field_norm_source_name(FieldNormSource source);
 
 // Checks a list of sensor names from a caller: no empty names, no duplicates (InvalidArgument).
 // A sensor name from a call: not empty, at most limits::kSensorNameBytes (InvalidArgument).

@@ -6,6 +6,7 @@
 
 #include "handler_guard.hpp"
 #include "names.hpp"
+#include "wire_names.hpp"
 
 namespace magcald::dbus {
 namespace {
@@ -77,7 +78,7 @@ ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const Swee
             {"SampleCount", fp(static_cast<unsigned long long>(v.counters.samples))},
             {"MissedDeadlines", fp(static_cast<unsigned long long>(v.counters.missed_deadlines))},
             {"RealTime", fp(v.realtime)},
-            {"CalibrationMode", v.calibration_mode},
+            {"CalibrationMode", calibration_mode_name(v.calibration_mode)},
             {"Determined", fp(v.determined)},
             {"Deviation", deviation_fp(v.deviation.after, v.deviation.after_coefficients)},
             {"DeviationCoefficients", deviation_fp({}, v.deviation.after_coefficients)},
@@ -252,7 +253,7 @@ std::vector<sdbus::Struct<double, double>> card(const std::vector<std::pair<doub
 }  // namespace
 
 std::string SensorObject::CalibrationMode() {
-    return guarded("CalibrationMode", [&] { return view().calibration_mode; });
+    return guarded("CalibrationMode", [&] { return calibration_mode_name(view().calibration_mode); });
 }
 std::vector<std::string> SensorObject::Determined() {
     return guarded("Determined", [&] { return view().determined; });

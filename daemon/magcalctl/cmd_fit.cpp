@@ -69,7 +69,7 @@ void run_fit(const FitArgs& args) {
         std::cerr << samples.error().message << "\n";  // "FILE:LINE: what", nothing else
         throw CLI::RuntimeError(1);
     }
-    if (args.mode != "sphere") return run_fit_mode(args, *samples);
+    if (args.mode != magcal::CalibrationMode::sphere) return run_fit_mode(args, *samples);
     FitContext ctx{args.file, args.units, ""};
     auto options = calibrator_options(args, &ctx.field_model_warning);
     if (!options) {
@@ -126,7 +126,7 @@ magcal::Result<magcal::CalibratorOptions> calibrator_options(const FitArgs& args
         return magcal::Result<magcal::CalibratorOptions>::fail("bad_arguments", "give either --field-norm or --lat/--lon, not both");
     if (args.field_norm_uT) {
         o.field_norm_uT = *args.field_norm_uT;
-        o.field_norm_source = "given";
+        o.field_norm_source = magcal::FieldNormSource::given;
     } else if (located) {
         if (!args.lat_deg || !args.lon_deg)
             return magcal::Result<magcal::CalibratorOptions>::fail("bad_arguments", "--lat and --lon go together");
@@ -141,7 +141,7 @@ magcal::Result<magcal::CalibratorOptions> calibrator_options(const FitArgs& args
         if (!field) return field.error();
         if (!field->valid && warning) *warning = field->warning;
         o.field_norm_uT = field->total_uT();
-        o.field_norm_source = "model";
+        o.field_norm_source = magcal::FieldNormSource::model;
     }
     return o;
 }
@@ -172,9 +172,10 @@ void register_fit_command(CLI::App& app) {
     cmd->add_option("file", a->file, "CSV of raw samples: header optional, # comments, columns x,y,z or mx,my,mz")->required();
     add_fit_options(*cmd, *a);
     cmd->add_flag("--json", a->json, "print one JSON object (the keys of the fit report) instead of text");
-    cmd->add_option("--mode", a->mode,
-                    "sphere (default: a full sweep), level (full turns about the vertical) or heading (holds at the "
-                    "headings of a heading_deg column)")
+    cmd->add_option_function<std::string>(
+           "--mode", [a](const std::string& name) { a->mode = *magcal::parse_calibration_mode(name); },
+           "sphere (default: a full sweep), level (full turns about the vertical) or heading (holds at the "
+           "headings of a heading_deg column)")
         ->check(CLI::IsMember({"sphere", "level", "heading"}));
     cmd->add_option("--inclination", a->inclination_deg,
                     "model inclination in degrees (positive down), with --field-norm, for modes level and heading")

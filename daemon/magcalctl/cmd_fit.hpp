@@ -42,7 +42,7 @@ struct FitArgs {
     std::string model = "wmm2025";
     std::string model_dir;
     // Modes for platforms that cannot tumble (fit_modes.hpp): sphere (default), level, heading.
-    std::string mode = "sphere";
+    magcal::CalibrationMode mode = magcal::CalibrationMode::sphere;
     std::optional<double> inclination_deg;  // with --field-norm, for modes level and heading
     std::optional<double> range_uT;   // per-axis measurement range
     std::optional<double> noise_uT;   // expected per-axis noise

@@ -128,7 +128,7 @@ magcal::report::SensorReport offline_report(const ReportArgs& a) {
         r.verdict = std::string(magcal::to_string(fit.verdict));
         for (const auto& reason : fit.reasons) r.reasons.push_back(reason.sentence + " [" + reason.code + "]");
         r.facts.push_back({"method", std::string(magcal::to_string(fit.method))});
-        r.facts.push_back({"field norm source", fit.field_norm_source + (warning.empty() ? "" : " (" + warning + ")")});
+        r.facts.push_back({"field norm source", std::string(to_string(fit.field_norm_source)) + (warning.empty() ? "" : " (" + warning + ")")});
         r.facts.push_back({"samples used", std::to_string(fit.used_samples) + " of " + std::to_string(fit.samples)});
         r.facts.push_back({"coverage (geodesic cells, fit)", std::to_string(int(std::lround(100 * fit.coverage))) + " %"});
     }

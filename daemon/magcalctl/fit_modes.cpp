@@ -97,7 +97,7 @@ std::string deviation_text(const magcal::DeviationTable& t) {
     return out;
 }
 
-ModeFitOutput fit_mode(const std::string& mode, const magcal::CsvSamples& s, const ModeColumns& cols,
+ModeFitOutput fit_mode(magcal::CalibrationMode mode, const magcal::CsvSamples& s, const ModeColumns& cols,
                        const std::optional<ModeField>& field, const FitContext& ctx) {
     ModeFitOutput out;
     const std::size_t n = s.xyz.size();
@@ -106,10 +106,10 @@ ModeFitOutput fit_mode(const std::string& mode, const magcal::CsvSamples& s, con
     auto gravity = [&](std::size_t i) { return have_gravity ? cols.gravity[i] : magcal::Vec3::UnitZ(); };
     magcal::CalibrationReport rep;
     ojson extra;
-    extra["mode"] = mode;
+    extra["mode"] = std::string(to_string(mode));
     magcal::DeviationTable dev;
     const char* reference = "given";
-    if (mode == "level") {
+    if (mode == magcal::CalibrationMode::level) {
         magcal::LevelFitOptions o;
         if (field) {
             o.field_norm_uT = field->total_uT;
@@ -195,7 +195,7 @@ ModeFitOutput fit_mode(const std::string& mode, const magcal::CsvSamples& s, con
     if (rep.fitted) j["deviation"] = deviation_json(dev, reference);
     out.json = j.dump(2);
     out.text = fit_report_text(rep, ctx);
-    out.text += "mode              " + mode + "\n";
+    out.text += "mode              " + std::string(to_string(mode)) + "\n";
     if (j.contains("determined")) {
         std::vector<std::string> det = j["determined"];
         out.text += "determined        " + join(det) + "\n";

@@ -46,7 +46,7 @@ struct ModeFitOutput {
     bool rejected = false;
 };
 
-ModeFitOutput fit_mode(const std::string& mode, const magcal::CsvSamples& samples, const ModeColumns& columns,
+ModeFitOutput fit_mode(magcal::CalibrationMode mode, const magcal::CsvSamples& samples, const ModeColumns& columns,
                        const std::optional<ModeField>& field, const FitContext& ctx);
 
 // The deviation block of the JSON (shared with the report).

@@ -35,7 +35,7 @@ std::string fit_report_json(const magcal::CalibrationReport& r, const FitContext
     j["samples"] = r.samples;
     j["used_samples"] = r.used_samples;
     j["field_norm_uT"] = number(r.field_norm_uT);
-    j["field_norm_source"] = r.field_norm_source;
+    j["field_norm_source"] = std::string(to_string(r.field_norm_source));
     j["bias_uT"] = vec3(r.bias_uT);
     j["correction"] = mat3(r.correction);
     j["distortion"] = mat3(r.distortion);
@@ -88,7 +88,7 @@ std::string fit_report_text(const magcal::CalibrationReport& r, const FitContext
                   std::string(magcal::to_string(r.method)).c_str());
     out += buf;
     if (r.fitted) {
-        std::snprintf(buf, sizeof buf, "field norm Hm     %.3f uT (%s)\n", r.field_norm_uT, r.field_norm_source.c_str());
+        std::snprintf(buf, sizeof buf, "field norm Hm     %.3f uT (%s)\n", r.field_norm_uT, std::string(to_string(r.field_norm_source)).c_str());
         out += buf;
         if (!ctx.field_model_warning.empty()) out += "                  warning: " + ctx.field_model_warning + "\n";
         std::snprintf(buf, sizeof buf, "bias b            %9.3f %9.3f %9.3f uT\n", r.bias_uT.x(), r.bias_uT.y(), r.bias_uT.z());

@@ -66,7 +66,7 @@ std::string missing_phrase(const std::vector<MissingRegion>& regions) {
 void fill_fit(CalibrationReport& rep, const EllipsoidFit& f, const CalibratorOptions& o) {
     rep.fitted = true;
     rep.field_norm_uT = f.field_norm_uT;
-    rep.field_norm_source = f.field_norm_estimated ? "estimated" : o.field_norm_source;
+    rep.field_norm_source = f.field_norm_estimated ? FieldNormSource::estimated : o.field_norm_source;
     rep.bias_uT = f.bias_uT;
     rep.correction = f.correction;
     rep.distortion = f.distortion;
@@ -405,6 +405,36 @@ void set_verdict(CalibrationReport& r) {
     r.verdict = worst == Severity::fatal ? Verdict::rejected : worst == Severity::warning ? Verdict::poor : Verdict::good;
 }
 
+std::string_view to_string(FieldNormSource s) {
+    switch (s) {
+        case FieldNormSource::given: return "given";
+        case FieldNormSource::model: return "model";
+        case FieldNormSource::estimated: return "estimated";
+    }
+    return "?";
+}
+
+std::optional<FieldNormSource> parse_field_norm_source(std::string_view name) {
+    for (FieldNormSource s : {FieldNormSource::given, FieldNormSource::model, FieldNormSource::estimated})
+        if (name == to_string(s)) return s;
+    return std::nullopt;
+}
+
+std::string_view to_string(CalibrationMode m) {
+    switch (m) {
+        case CalibrationMode::sphere: return "sphere";
+        case CalibrationMode::level: return "level";
+        case CalibrationMode::heading: return "heading";
+    }
+    return "?";
+}
+
+std::optional<CalibrationMode> parse_calibration_mode(std::string_view name) {
+    for (CalibrationMode m : {CalibrationMode::sphere, CalibrationMode::level, CalibrationMode::heading})
+        if (name == to_string(m)) return m;
+    return std::nullopt;
+}
+
 std::string_view to_string(Verdict v) {
     switch (v) {
         case Verdict::good: return "good";
@@ -469,7 +499,7 @@ CalibrationReport calibrate(std::span<const Vec3> raw_uT, std::span<const double
     CalibrationReport rep;
     rep.method = options.method;
     rep.samples = std::int64_t(raw_uT.size());
-    rep.field_norm_source = options.field_norm_uT ? options.field_norm_source : "estimated";
+    rep.field_norm_source = options.field_norm_uT ? options.field_norm_source : FieldNormSource::estimated;
     const bool timed = !t_s.empty() && t_s.size() == raw_uT.size();
     std::vector<Vec3> valid;
     std::vector<double> valid_t;
@@ -509,7 +539,7 @@ CalibrationReport calibrate(const MomentAccumulator& acc, std::span<const Vec3> 
     CalibrationReport rep;
     rep.method = options.method;
     rep.samples = acc.count();
-    rep.field_norm_source = options.field_norm_uT ? options.field_norm_source : "estimated";
+    rep.field_norm_source = options.field_norm_uT ? options.field_norm_source : FieldNormSource::estimated;
     const bool timed = !retained_t_s.empty() && retained_t_s.size() == retained_uT.size();
     std::vector<Vec3> valid;
     std::vector<double> valid_t;

@@ -61,6 +61,18 @@ namespace magcal {
 enum class Verdict { good, poor, rejected };
 std::string_view to_string(Verdict v);
 
+// Where the field norm Hm comes from: given as a number (a user, a config key), the magnetic model at
+// the place and date, or estimated by the fit itself (the data's mean radius, no absolute scale).
+enum class FieldNormSource { given, model, estimated };
+std::string_view to_string(FieldNormSource s);                                   // "given" | "model" | "estimated"
+std::optional<FieldNormSource> parse_field_norm_source(std::string_view name);   // the inverse; none if unknown
+
+// How a calibration was measured: a full sweep through every orientation (sphere, this file's ALS),
+// level turns about the vertical (level_fit.hpp) or still holds at known headings (heading_fit.hpp).
+enum class CalibrationMode { sphere, level, heading };
+std::string_view to_string(CalibrationMode m);                                  // "sphere" | "level" | "heading"
+std::optional<CalibrationMode> parse_calibration_mode(std::string_view name);   // the inverse; none if unknown
+
 enum class Severity { info, warning, fatal };  // info: no effect; warning: at most poor; fatal: rejected
 std::string_view to_string(Severity s);
 
@@ -73,7 +85,7 @@ struct Reason {
 struct CalibratorOptions {
     FitMethod method = FitMethod::als;
     std::optional<double> field_norm_uT;        // Hm; none: estimated (geometric mean radius)
-    std::string field_norm_source = "given";    // reported when field_norm_uT is set: "given" | "model"
+    FieldNormSource field_norm_source = FieldNormSource::given;   // reported when field_norm_uT is set
     double outlier_sigmas = 5.0;                // <= 0: no outlier removal
     int outlier_rounds = 3;
     std::int64_t min_samples = 100;
@@ -116,7 +128,7 @@ struct CalibrationReport {
     std::int64_t outliers_removed = 0;
     bool fitted = false;                // false: bias/correction/... are NaN
     double field_norm_uT;               // Hm the correction is scaled to
-    std::string field_norm_source;      // "given" | "model" | "estimated"
+    FieldNormSource field_norm_source = FieldNormSource::estimated;
     Vec3 bias_uT;
     Mat3 correction;                    // A⁻¹ (h = correction·(raw − bias))
     Mat3 distortion;                    // A

@@ -137,7 +137,7 @@ HeadingFitReport fit_heading(std::span<const HeadingObservation> obs, const Head
     rep.correction = corr;
     rep.distortion = a_s;
     rep.field_norm_uT = hs.front().norm();
-    rep.field_norm_source = "model";
+    rep.field_norm_source = FieldNormSource::model;
     Eigen::SelfAdjointEigenSolver<Mat3> ea(0.5 * (a_s + a_s.transpose()), Eigen::EigenvaluesOnly);
     rep.distortion_eigenvalues = ea.eigenvalues();
     rep.sigma_dof_corrected_uT = rep.sigma_uT;

@@ -258,7 +258,7 @@ LevelFitReport fit_level(std::span<const Vec3> raw_uT, std::span<const Vec3> gra
     corr = 0.5 * (corr + corr.transpose()).eval();
     rep.fitted = true;
     rep.field_norm_uT = std::isfinite(zz) ? std::hypot(hh, zz) : hh;
-    rep.field_norm_source = have_model ? "model" : "estimated";
+    rep.field_norm_source = have_model ? FieldNormSource::model : FieldNormSource::estimated;
     rep.bias_uT = l0.transpose() * b;
     rep.correction = corr;
     rep.distortion = a_s;

@@ -60,7 +60,7 @@ CalibrationSession sweep(const Rig& rig, const std::vector<Mat3>& config_mountin
         sensors.push_back({"s0" + std::to_string(i), config_mounting[i], Vec3::Zero()});
     SweepOptions opt;
     opt.field_norm_uT = o.field_ned_uT.norm();
-    opt.field_norm_source = "model";
+    opt.field_norm_source = magcal::FieldNormSource::model;
     opt.thresholds.timeout_s = 600;
     CalibrationSession s(sensors, opt, 0);
     for (std::size_t k = 0; k < samples[0].size() && s.state() == SweepState::collecting; ++k) {

@@ -66,18 +66,19 @@ TEST(CalibrationController, ACollectingSweepRefusesWhatWouldDisturbIt) {
     EXPECT_EQ(c.pending_result("s00"), nullptr);   // a cancelled sweep's results are not shown
     ManagerView m;
     c.fill(m);
-    EXPECT_EQ(m.calibration_state, "cancelled");
+    EXPECT_EQ(m.calibration_state, SweepState::cancelled);
     EXPECT_EQ(m.calibration_sensors, std::vector<std::string>{"s00"});
 }
 
 TEST(CalibrationController, RequestsTheModesDoNotTakeAreInvalid) {
     EarthField none;
     EXPECT_EQ(code(CalibrationController::check_request({}, none)), "ok");
-    CalibrationRequest bad_mode;
-    bad_mode.mode = "circle";
-    EXPECT_EQ(code(CalibrationController::check_request(bad_mode, none)), "invalid_argument");
+    CalibrationRequest heading_elsewhere;   // heading_deg belongs to mode heading
+    heading_elsewhere.mode = CalibrationMode::level;
+    heading_elsewhere.heading_deg = 90;
+    EXPECT_EQ(code(CalibrationController::check_request(heading_elsewhere, none)), "invalid_argument");
     CalibrationRequest heading;
-    heading.mode = "heading";
+    heading.mode = CalibrationMode::heading;
     EXPECT_EQ(code(CalibrationController::check_request(heading, none)), "invalid_argument");   // no model field
     EarthField model;
     model.norm_uT = 55;
@@ -85,7 +86,31 @@ TEST(CalibrationController, RequestsTheModesDoNotTakeAreInvalid) {
     model.source = FieldNormSource::model;
     EXPECT_EQ(code(CalibrationController::check_request(heading, model)), "ok");
     const SweepOptions o = CalibrationController::options_for(heading, CalibrationConfig{}, model);
-    EXPECT_EQ(o.mode, "heading");
+    EXPECT_EQ(o.mode, CalibrationMode::heading);
     EXPECT_EQ(o.field_norm_uT, 55);
-    EXPECT_EQ(o.field_norm_source, "model");
+    EXPECT_EQ(o.field_norm_source, magcal::FieldNormSource::model);
+}
+
+// A calibration is made at one scale setting: the gain of an HMC58xx, the range of a QMC5883L. Known
+// answers: a QMC5883L's identity carries its range and differs when only the range changes; an HMC5843's
+// carries no range (0), so its range_gauss key (unused by that chip) changes nothing.
+TEST(CalibrationController, TheIdentityHoldsTheSettingThatSetsTheScale) {
+    SensorConfig qmc = sensor("s00");
+    qmc.chip = "qmc5883l";
+    qmc.range_gauss = 2;
+    SensorConfig qmc8 = qmc;
+    qmc8.range_gauss = 8;
+    EXPECT_EQ(identity_of(qmc).range_gauss, 2);
+    EXPECT_FALSE(same_identity(identity_of(qmc), identity_of(qmc8)));
+    EXPECT_NE(describe(identity_of(qmc8)).find("range 8 G"), std::string::npos) << describe(identity_of(qmc8));
+
+    SensorConfig hmc = sensor("s01");
+    SensorConfig hmc_range = hmc;
+    hmc_range.range_gauss = 2;
+    EXPECT_EQ(identity_of(hmc).range_gauss, 0);
+    EXPECT_TRUE(same_identity(identity_of(hmc), identity_of(hmc_range)));
+    SensorConfig hmc_gain = hmc;
+    hmc_gain.gain = 3;
+    EXPECT_FALSE(same_identity(identity_of(hmc), identity_of(hmc_gain)));
+    EXPECT_NE(describe(identity_of(hmc_gain)).find("gain 3"), std::string::npos);
 }

@@ -24,10 +24,10 @@ namespace {
 constexpr std::int64_t kPeriod = 20'000'000;   // 50 Hz
 const Vec3 kField(16.5, 4.0, 52.9);
 
-SweepOptions mode_options(const std::string& mode) {
+SweepOptions mode_options(CalibrationMode mode) {
     SweepOptions o;
     o.field_norm_uT = kField.norm();
-    o.field_norm_source = "model";
+    o.field_norm_source = magcal::FieldNormSource::model;
     o.thresholds.timeout_s = 200;
     o.mode = mode;
     o.inclination_deg = std::atan2(kField.z(), kField.head<2>().norm()) * 180 / M_PI;
@@ -76,12 +76,12 @@ TEST(CalibrationModes, LevelEndsAfterAFullTurnWithHeadingsWithinHalfADegree) {
     // sample, σ = 0.39 µT on H ≈ 17 µT, scatters by ~1.3°, so the per-sample bound is loose).
     const auto truth = magcal::emu::paper_screw();
     const auto samples = magcal::emu::simulate(sim(magcal::emu::Orientations::yaw_only, 3600, 10), truth);
-    CalibrationSession s({{"s00"}}, mode_options("level"), 0);
+    CalibrationSession s({{"s00"}}, mode_options(CalibrationMode::level), 0);
     const std::size_t fed = feed(s, samples);
     ASSERT_EQ(s.state(), SweepState::fitted) << s.failure_reason();
     EXPECT_LT(fed, 3600u);
     const SweepResult& r = s.results()[0];
-    EXPECT_EQ(r.mode, "level");
+    EXPECT_EQ(r.mode, CalibrationMode::level);
     EXPECT_NE(r.verdict, magcal::Verdict::rejected) << ::testing::PrintToString(r.reasons);
     for (const char* p : {"bx", "by", "bz", "a_xx", "a_xy", "a_yy"}) EXPECT_TRUE(has(r.determined, p)) << p;
     ASSERT_TRUE(r.deviation.has_value());
@@ -117,7 +117,7 @@ TEST(CalibrationModes, LevelAfterSphereKeepsTheSpheresZTerms) {
     sphere.field_norm_uT = kField.norm();
     sensor.previous_sphere = sphere;
     sensor.current = sphere;
-    CalibrationSession s({sensor}, mode_options("level"), 0);
+    CalibrationSession s({sensor}, mode_options(CalibrationMode::level), 0);
     feed(s, samples);
     ASSERT_EQ(s.state(), SweepState::fitted) << s.failure_reason();
     const SweepResult& r = s.results()[0];
@@ -132,7 +132,7 @@ TEST(CalibrationModes, LevelAfterSphereKeepsTheSpheresZTerms) {
 TEST(CalibrationModes, TumblingSweepInLevelModeIsRefusedWithTiltUnknown) {
     const auto truth = magcal::emu::paper_void();
     const auto samples = magcal::emu::simulate(sim(magcal::emu::Orientations::smooth, 10000, 90), truth);
-    auto o = mode_options("level");
+    auto o = mode_options(CalibrationMode::level);
     o.thresholds.timeout_s = 100;
     CalibrationSession s({{"s00"}}, o, 0);
     feed(s, samples);
@@ -150,7 +150,7 @@ TEST(CalibrationModes, HeadingModeFourHoldsBiasWithinHalfMicroTesla) {
     const Vec3 b(9.0, -14.0, 6.0);
     std::mt19937_64 rng(9);
     std::normal_distribution<double> g(0, 0.39);
-    CalibrationSession s({{"s00"}}, mode_options("heading"), 0);
+    CalibrationSession s({{"s00"}}, mode_options(CalibrationMode::heading), 0);
     EXPECT_EQ(s.next_heading(0).error().code, "not_allowed");   // nothing held yet
     std::int64_t t = 0;
     for (double psi : {0.0, 90.0, 180.0, 270.0}) {
@@ -162,7 +162,7 @@ TEST(CalibrationModes, HeadingModeFourHoldsBiasWithinHalfMicroTesla) {
     s.finish();
     ASSERT_EQ(s.state(), SweepState::fitted) << s.failure_reason();
     const SweepResult& r = s.results()[0];
-    EXPECT_EQ(r.mode, "heading");
+    EXPECT_EQ(r.mode, CalibrationMode::heading);
     EXPECT_LT((r.calibration.bias_uT - b).norm(), 0.5);
     EXPECT_TRUE(has(r.determined, "a_xy"));
     ASSERT_TRUE(r.deviation.has_value());
@@ -170,9 +170,9 @@ TEST(CalibrationModes, HeadingModeFourHoldsBiasWithinHalfMicroTesla) {
 }
 
 TEST(CalibrationModes, NextHeadingOnlyInHeadingModeAndOnlyWhenStill) {
-    CalibrationSession level({{"s00"}}, mode_options("level"), 0);
+    CalibrationSession level({{"s00"}}, mode_options(CalibrationMode::level), 0);
     EXPECT_EQ(level.next_heading(90).error().code, "not_allowed");
-    CalibrationSession s({{"s00"}}, mode_options("heading"), 0);
+    CalibrationSession s({{"s00"}}, mode_options(CalibrationMode::heading), 0);
     std::int64_t t = 0;
     for (int k = 0; k < 64; ++k) {   // turning 2° per sample: not a hold
         const Mat3 rz = Eigen::AngleAxisd(k * 2 * M_PI / 180, Vec3::UnitZ()).toRotationMatrix();
@@ -192,7 +192,7 @@ TEST(CalibrationModes, StoredModeDeterminedAndDeviationSurviveTheFile) {
     CalibrationRecord rec;
     rec.calibration.field_norm_uT = 50;
     rec.provenance.verdict = magcal::Verdict::good;
-    rec.provenance.mode = "level";
+    rec.provenance.mode = CalibrationMode::level;
     rec.provenance.determined = {"bx", "by", "a_xx"};
     rec.provenance.deviation.before = {{0, 1.5}, {15, -2.25}};
     rec.provenance.deviation.before_coefficients = {0.1, 0.2, 0.3, 0.4, 0.5};
@@ -200,12 +200,12 @@ TEST(CalibrationModes, StoredModeDeterminedAndDeviationSurviveTheFile) {
     auto back = parse_calibration_file(serialize_calibration_file(f));
     ASSERT_TRUE(back) << back.error().message;
     const Provenance& p = back->current->provenance;
-    EXPECT_EQ(p.mode, "level");
+    EXPECT_EQ(p.mode, CalibrationMode::level);
     EXPECT_EQ(p.determined, rec.provenance.determined);
     EXPECT_EQ(p.deviation.before, rec.provenance.deviation.before);
     EXPECT_EQ(p.deviation.before_coefficients, rec.provenance.deviation.before_coefficients);
     EXPECT_TRUE(p.deviation.after.empty());
-    rec.provenance.mode = "sphere";
+    rec.provenance.mode = CalibrationMode::sphere;
     rec.provenance.determined.clear();
     rec.provenance.deviation = DeviationCard{};
     f.current = rec;
@@ -215,5 +215,5 @@ TEST(CalibrationModes, StoredModeDeterminedAndDeviationSurviveTheFile) {
     text.replace(at, 6, "\"mood\"");   // an older file: no mode key (an unknown key is ignored)
     auto old = parse_calibration_file(text);
     ASSERT_TRUE(old) << old.error().message;
-    EXPECT_EQ(old->current->provenance.mode, "sphere");
+    EXPECT_EQ(old->current->provenance.mode, CalibrationMode::sphere);
 }

@@ -27,7 +27,7 @@ Mat3 true_correction(const Mat3& A) { return sqrtm_spd((A * A.transpose()).inver
 SweepOptions options(double hm = Vec3(16.5, 4.0, 52.9).norm()) {
     SweepOptions o;
     o.field_norm_uT = hm;
-    o.field_norm_source = "model";
+    o.field_norm_source = magcal::FieldNormSource::model;
     o.thresholds.timeout_s = 120;
     return o;
 }
@@ -75,7 +75,7 @@ TEST(CalibrationSession, FullSweepEndsByItselfAndMatchesTheTruth) {
     const Mat3 c = true_correction(truth.A);
     EXPECT_LT((r.calibration.correction - c).norm() / c.norm(), 0.005);
     EXPECT_NEAR(r.sigma_uT, truth.noise_uT, 0.1);
-    EXPECT_EQ(r.field_norm_source, "model");
+    EXPECT_EQ(r.field_norm_source, magcal::FieldNormSource::model);
     std::printf("sweep ended after %zu samples (%.1f s), kept %d, |Δb| = %.3f µT, correction error %.3f%%, σ̂ = %.3f µT\n", fed,
                 fed / 50.0, r.samples, (r.calibration.bias_uT - truth.b_uT).norm(), 100 * (r.calibration.correction - c).norm() / c.norm(),
                 r.sigma_uT);

@@ -153,7 +153,7 @@ double accuracy_with(const std::optional<FitCovariance>& covariance) {
         Provenance& p = rec.provenance;
         p.time_utc = "2026-12-12T12:00:00Z";
         p.time_unix_s = 1796990400;
-        p.field_norm_source = "given";
+        p.field_norm_source = magcal::FieldNormSource::given;
         p.field_norm_uT = *c.field_norm_uT;
         p.samples = p.used_samples = 700;
         p.verdict = magcal::Verdict::good;

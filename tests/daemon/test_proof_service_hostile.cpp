@@ -18,84 +18,52 @@
 #include "core/service.hpp"
 #include "core/store.hpp"
 #include "emulated_platform.hpp"
+#include "service_fixture.hpp"
 #include "temp_dir.hpp"
 
 using namespace magcald;
 using magcald::test::EmulatedRig;
 using magcald::test::TempDir;
+using magcald::test::plausible_calibration;
+using magcald::test::rig_options;
+using magcald::test::run_service_until;
+using magcald::test::status_code;
+using magcald::test::sweep_config;
 using magcal::Vec3;
 
 namespace {
 
 const double kHm = Vec3(16.5, 4.0, 52.9).norm();
 
-Config config_for(const EmulatedRig& rig, const std::filesystem::path& state) {
-    Config c;
-    c.field_norm_uT = rig.emulation.field_ned_uT.norm();
-    c.daemon.state_dir = state.string();
-    c.sensors = rig.sensors;
-    c.calibration.min_samples = 150;
-    c.calibration.min_coverage = 0.6;
-    c.calibration.timeout_s = 60;
-    return c;
-}
-
-ServiceOptions options_for(const EmulatedRig& rig, bool acquire) {
-    ServiceOptions o;
-    o.bus_factory = rig.factory;
-    o.acquire = acquire;
-    return o;
-}
-
-magcal::Calibration plausible() {
-    magcal::Calibration c;
-    c.bias_uT = Vec3(4.29, 44.15, -27.86);
-    c.correction << 0.97, -0.02, 0.02, -0.02, 0.99, 0.01, 0.02, 0.01, 1.0;
-    c.field_norm_uT = kHm;
-    c.sigma_uT = 0.39;
-    return c;
-}
-
-std::string code(const magcal::Status& st) { return st ? std::string("ok") : st.error().code; }
 std::string message(const magcal::Status& st) { return st ? std::string() : st.error().message; }
-
-void run_until(Service& s, const std::function<bool()>& done, double limit_s = 60) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(limit_s);
-    while (std::chrono::steady_clock::now() < end) {
-        pollfd p{s.wake_fd(), POLLIN, 0};
-        ::poll(&p, 1, 100);
-        s.process();
-        if (done()) return;
-    }
-}
 
 }  // namespace
 
 TEST(ProofServiceHostile, ImportRefusesAnOverLongSourceAndAbsurdNumbersWhateverForce) {
     auto rig = EmulatedRig::paper_like(2);
     TempDir d;
-    Service s(config_for(*rig, d / "state"), options_for(*rig, false));
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig, false));
     s.start();
-    ASSERT_EQ(code(s.import_calibration("s01", plausible(), "first.json")), "ok");
+    ASSERT_EQ(status_code(s.import_calibration("s01", plausible_calibration(kHm), "first.json")), "ok");
     const std::string before = magcald::test::read_file(d / "state/s01.json");
     // A 10 MB source: refused with the limit, nothing written.
-    auto st = s.import_calibration("s01", plausible(), std::string(10'000'000, 'x'), true);
-    EXPECT_EQ(code(st), "invalid_argument");
+    auto st = s.import_calibration("s01", plausible_calibration(kHm), std::string(10'000'000, 'x'), true);
+    EXPECT_EQ(status_code(st), "invalid_argument");
     EXPECT_NE(message(st).find(std::to_string(limits::kSourceBytes)), std::string::npos) << message(st);
-    EXPECT_EQ(code(s.import_calibration("s01", plausible(), std::string(limits::kSourceBytes, 'y'), false)), "ok");   // the limit itself
-    ASSERT_EQ(code(s.rollback_calibration("s01", 1)), "ok");
+    EXPECT_EQ(status_code(s.import_calibration("s01", plausible_calibration(kHm), std::string(limits::kSourceBytes, 'y'), false)), "ok");   // the limit itself
+    ASSERT_EQ(status_code(s.rollback_calibration("s01", 1)), "ok");
     // Physically absurd numbers: invalid_argument even with force.
     for (double hm : {1e308, 1e6, 0.5, -1.0}) {
-        magcal::Calibration c = plausible();
+        magcal::Calibration c = plausible_calibration(kHm);
         c.field_norm_uT = hm;
-        EXPECT_EQ(code(s.import_calibration("s01", c, "x", true)), "invalid_argument") << "field norm " << hm;
+        EXPECT_EQ(status_code(s.import_calibration("s01", c, "x", true)), "invalid_argument") << "field norm " << hm;
     }
-    magcal::Calibration c = plausible();
+    magcal::Calibration c = plausible_calibration(kHm);
     c.sigma_uT = 1e300;
-    EXPECT_EQ(code(s.import_calibration("s01", c, "x", true)), "invalid_argument") << "σ̂ 1e300";
-    c = plausible();
+    EXPECT_EQ(status_code(s.import_calibration("s01", c, "x", true)), "invalid_argument") << "σ̂ 1e300";
+    c = plausible_calibration(kHm);
     c.bias_uT.x() = 2e4;
-    EXPECT_EQ(code(s.import_calibration("s01", c, "x", true)), "invalid_argument") << "bias 2e4 µT";
+    EXPECT_EQ(status_code(s.import_calibration("s01", c, "x", true)), "invalid_argument") << "bias 2e4 µT";
     // Nothing of the refused calls reached the file except the import at the limit (and its rollback).
     auto f = Store(d / "state").load("s01");
     ASSERT_TRUE(f) << f.error().message;
@@ -106,10 +74,10 @@ TEST(ProofServiceHostile, ImportRefusesAnOverLongSourceAndAbsurdNumbersWhateverF
 TEST(ProofServiceHostile, ASourceThatWouldForgeALogLineIsStoredEscaped) {
     auto rig = EmulatedRig::paper_like(1);
     TempDir d;
-    Service s(config_for(*rig, d / "state"), options_for(*rig, false));
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig, false));
     s.start();
     const std::string forged = "cal.json\n2026-12-17 07:00:00.000 info calibration of s00 accepted \xE2\x80\xAE" "nosj.\x1b[2J\\";
-    ASSERT_EQ(code(s.import_calibration("s00", plausible(), forged)), "ok");
+    ASSERT_EQ(status_code(s.import_calibration("s00", plausible_calibration(kHm), forged)), "ok");
     auto f = Store(d / "state").load("s00");
     ASSERT_TRUE(f);
     // Known answer: newline, U+202E, ESC and the backslash each become a visible escape.
@@ -120,19 +88,19 @@ TEST(ProofServiceHostile, ASourceThatWouldForgeALogLineIsStoredEscaped) {
 TEST(ProofServiceHostile, SetAttitudeRefusesVectorsThatAreNotGravity) {
     auto rig = EmulatedRig::paper_like(1);
     TempDir d;
-    Service s(config_for(*rig, d / "state"), options_for(*rig, false));
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig, false));
     s.start();
     const double inf = std::numeric_limits<double>::infinity();
     for (const Vec3& g : {Vec3(1e308, 1e308, 1e308), Vec3(5e-324, 0, 0), Vec3(1e-200, 1e-200, 0), Vec3(0, 0, 1e7), Vec3(inf, 0, 1),
                           Vec3(std::nan(""), 0, 1)}) {
         auto st = s.set_attitude(g);
-        EXPECT_EQ(code(st), "invalid_argument") << g.transpose();
+        EXPECT_EQ(status_code(st), "invalid_argument") << g.transpose();
     }
     EXPECT_FALSE(s.manager().gravity_platform);
     // Plausible readings in g, m/s², mg and 16-bit counts are taken; zero clears.
     for (const Vec3& g : {Vec3(0, 0, 1), Vec3(0.3, -0.2, 9.7), Vec3(0, 0, -1000), Vec3(0, 16384, 0)})
-        EXPECT_EQ(code(s.set_attitude(g)), "ok") << g.transpose();
-    EXPECT_EQ(code(s.set_attitude(Vec3::Zero())), "ok");
+        EXPECT_EQ(status_code(s.set_attitude(g)), "ok") << g.transpose();
+    EXPECT_EQ(status_code(s.set_attitude(Vec3::Zero())), "ok");
     EXPECT_FALSE(s.manager().gravity_platform);
 }
 
@@ -149,18 +117,18 @@ TEST(ProofServiceHostile, AcceptIsOneTransactionOnceAndUnderTheSweptConfiguratio
             if (on) ::umount2(p.c_str(), MNT_DETACH);
         }
     } unmount{state, tmpfs};
-    Config c = config_for(*rig, state);
-    Service s(c, options_for(*rig, true));
+    Config c = sweep_config(*rig, state);
+    Service s(c, rig_options(*rig));
     ASSERT_TRUE(s.start().empty());
     ASSERT_TRUE(s.start_calibration({}));
     // A reload that changes a swept sensor while the sweep collects is refused, saying so once.
     Config changed = c;
     changed.sensors[1].gain = 2;
     auto refused = s.reload(changed);
-    EXPECT_EQ(code(refused), "invalid_argument");
+    EXPECT_EQ(status_code(refused), "invalid_argument");
     EXPECT_EQ(message(refused), "sensor s01 is being calibrated and its configuration changed");
-    run_until(s, [&] { return s.manager().calibration_state != "collecting"; });
-    ASSERT_EQ(s.manager().calibration_state, "fitted") << s.manager().calibration_failure;
+    run_service_until(s, [&] { return s.manager().calibration_state != SweepState::collecting; });
+    ASSERT_EQ(s.manager().calibration_state, SweepState::fitted) << s.manager().calibration_failure;
 
     if (tmpfs) {
         // The disk fills during the writes: room for one calibration file (~6 kB), not for three.
@@ -172,7 +140,7 @@ TEST(ProofServiceHostile, AcceptIsOneTransactionOnceAndUnderTheSweptConfiguratio
         ASSERT_EQ(::ftruncate(fd, written - 8192), 0);
         ::close(fd);
         auto st = s.accept_calibration({}, true);
-        EXPECT_EQ(code(st), "storage_failed");
+        EXPECT_EQ(status_code(st), "storage_failed");
         EXPECT_NE(message(st).find("none of the 3 calibration(s) (s00, s01, s02)"), std::string::npos) << message(st);
         for (const char* n : {"s00", "s01", "s02"}) {
             EXPECT_FALSE(s.sensor(n)->calibrated) << n << " is in force although the accept failed";
@@ -183,25 +151,25 @@ TEST(ProofServiceHostile, AcceptIsOneTransactionOnceAndUnderTheSweptConfiguratio
         std::printf("[ proof ] no tmpfs (not root): the full-disk part is skipped\n");
     }
     // The gain of s01 changes after the sweep: its result was not made with that gain.
-    ASSERT_EQ(code(s.reload(changed)), "ok");
+    ASSERT_EQ(status_code(s.reload(changed)), "ok");
     auto st = s.accept_calibration({"s01"}, true);
-    EXPECT_EQ(code(st), "not_allowed");
+    EXPECT_EQ(status_code(st), "not_allowed");
     EXPECT_NE(message(st).find("gain 1"), std::string::npos) << message(st);
     EXPECT_NE(message(st).find("gain 2"), std::string::npos) << message(st);
     EXPECT_FALSE(s.sensor("s01")->calibrated);
     // The other two: accepted once. A second accept is not_running and writes nothing.
-    ASSERT_EQ(code(s.accept_calibration({"s00", "s02"}, true)), "ok") << message(s.accept_calibration({"s00", "s02"}, true));
+    ASSERT_EQ(status_code(s.accept_calibration({"s00", "s02"}, true)), "ok") << message(s.accept_calibration({"s00", "s02"}, true));
     const std::string stored = magcald::test::read_file(state / "s00.json");
-    EXPECT_EQ(code(s.accept_calibration({"s00"}, true)), "not_running");
-    EXPECT_EQ(code(s.accept_calibration({"s02", "s00"}, false)), "not_running");
+    EXPECT_EQ(status_code(s.accept_calibration({"s00"}, true)), "not_running");
+    EXPECT_EQ(status_code(s.accept_calibration({"s02", "s00"}, false)), "not_running");
     EXPECT_EQ(magcald::test::read_file(state / "s00.json"), stored);
     auto f = Store(state).load("s00");
     ASSERT_TRUE(f);
     EXPECT_TRUE(f->current);
     EXPECT_EQ(f->history.size(), 0u) << "the same sweep entered the history";
     // Back to the swept gain: s01's result may be accepted now, and only once.
-    ASSERT_EQ(code(s.reload(c)), "ok");
-    EXPECT_EQ(code(s.accept_calibration({"s01"}, true)), "ok");
-    EXPECT_EQ(code(s.accept_calibration({}, true)), "not_running");
+    ASSERT_EQ(status_code(s.reload(c)), "ok");
+    EXPECT_EQ(status_code(s.accept_calibration({"s01"}, true)), "ok");
+    EXPECT_EQ(status_code(s.accept_calibration({}, true)), "not_running");
     s.stop();
 }

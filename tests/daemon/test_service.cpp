@@ -16,44 +16,19 @@
 #include "core/store.hpp"
 #include "acquisition_helpers.hpp"
 #include "emulated_platform.hpp"
+#include "service_fixture.hpp"
 #include "temp_dir.hpp"
 
 using namespace magcald;
 using magcald::test::EmulatedRig;
 using magcald::test::TempDir;
+using magcald::test::rig_options;
+using magcald::test::run_service_until;
+using magcald::test::sweep_config;
 using magcal::Mat3;
 using magcal::Vec3;
 
 namespace {
-
-Config config_for(const EmulatedRig& rig, const TempDir& dir) {
-    Config c;
-    c.field_norm_uT = rig.emulation.field_ned_uT.norm();
-    c.daemon.state_dir = (dir / "state").string();
-    c.sensors = rig.sensors;
-    c.calibration.min_samples = 150;
-    c.calibration.min_coverage = 0.6;
-    c.calibration.timeout_s = 60;
-    c.acquisition.retry_initial_s = 0.05;
-    c.acquisition.retry_max_s = 0.4;
-    return c;
-}
-
-ServiceOptions options_for(const EmulatedRig& rig) {
-    ServiceOptions o;
-    o.bus_factory = rig.factory;
-    return o;
-}
-
-// Runs the loop (poll on wake_fd, process) until done() or limit_s (a safety net, not a speed test).
-void run_until(Service& s, const std::function<bool(const ProcessResult&)>& done, double limit_s = 60) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(limit_s);
-    while (std::chrono::steady_clock::now() < end) {
-        pollfd p{s.wake_fd(), POLLIN, 0};
-        ::poll(&p, 1, 100);
-        if (done(s.process())) return;
-    }
-}
 
 Mat3 sqrtm_spd(const Mat3& m) {
     Eigen::SelfAdjointEigenSolver<Mat3> es(m);
@@ -65,9 +40,9 @@ Mat3 sqrtm_spd(const Mat3& m) {
 TEST(Service, CommandErrorsHaveTheirCodes) {
     auto rig = EmulatedRig::paper_like(3);
     TempDir d;
-    Config c = config_for(*rig, d);
+    Config c = sweep_config(*rig, d / "state");
     c.sensors[2].enabled = false;
-    ServiceOptions o = options_for(*rig);
+    ServiceOptions o = rig_options(*rig);
     o.acquire = false;
     Service s(c, o);
     s.start();
@@ -84,12 +59,12 @@ TEST(Service, CommandErrorsHaveTheirCodes) {
     EXPECT_EQ(code(s.start_calibration({"s00"})), "ok");
     EXPECT_EQ(code(s.start_calibration({})), "already_running");
     EXPECT_EQ(code(s.accept_calibration({"s00"}, false)), "not_running");   // still collecting
-    EXPECT_EQ(s.manager().calibration_state, "collecting");
+    EXPECT_EQ(s.manager().calibration_state, SweepState::collecting);
     EXPECT_EQ(s.sensor("s00")->state, SensorState::calibrating);
     EXPECT_EQ(s.sensor("s01")->state, SensorState::uncalibrated);
     EXPECT_EQ(s.sensor("s02")->state, SensorState::disabled);
     EXPECT_EQ(code(s.cancel_calibration()), "ok");
-    EXPECT_EQ(s.manager().calibration_state, "cancelled");
+    EXPECT_EQ(s.manager().calibration_state, SweepState::cancelled);
     EXPECT_EQ(code(s.accept_calibration({}, true)), "not_running");
     // Messages say what to do.
     EXPECT_NE(s.start_calibration({"nope"}).error().message.find("no sensor named \"nope\""), std::string::npos);
@@ -98,9 +73,9 @@ TEST(Service, CommandErrorsHaveTheirCodes) {
 TEST(Service, ViewsBeforeAnySampleAreNaN) {
     auto rig = EmulatedRig::paper_like(2);
     TempDir d;
-    ServiceOptions o = options_for(*rig);
+    ServiceOptions o = rig_options(*rig);
     o.acquire = false;
-    Service s(config_for(*rig, d), o);
+    Service s(sweep_config(*rig, d / "state"), o);
     s.start();
     auto v = s.sensor("s00");
     ASSERT_TRUE(v);
@@ -110,7 +85,7 @@ TEST(Service, ViewsBeforeAnySampleAreNaN) {
     EXPECT_TRUE(std::isnan(v->sigma_uT));
     EXPECT_TRUE(std::isnan(v->calibration_age_s));
     ManagerView m = s.manager();
-    EXPECT_EQ(m.calibration_state, "idle");
+    EXPECT_EQ(m.calibration_state, SweepState::idle);
     EXPECT_NEAR(m.field_norm_uT, Vec3(16.5, 4.0, 52.9).norm(), 1e-12);   // [field] norm_uT
     EXPECT_TRUE(std::isnan(m.declination_deg));                          // no location
     EXPECT_TRUE(std::isnan(m.heading_deg));
@@ -121,16 +96,16 @@ TEST(Service, ViewsBeforeAnySampleAreNaN) {
 TEST(Service, SweepCalibratesAcceptsStoresAndSurvivesARestart) {
     auto rig = EmulatedRig::paper_like(4, magcal::emu::Phase::Kind::sweep, 300);
     TempDir d;
-    Config c = config_for(*rig, d);
+    Config c = sweep_config(*rig, d / "state");
     c.calibration.min_samples = 300;    // the defaults: what a user gets
     c.calibration.min_coverage = 0.8;
     {
-        Service s(c, options_for(*rig));
+        Service s(c, rig_options(*rig));
         EXPECT_TRUE(s.start().empty());
         ASSERT_TRUE(s.start_calibration({}));
-        run_until(s, [&](const ProcessResult&) { return s.manager().calibration_state != "collecting"; });
+        run_service_until(s, [&](const ProcessResult&) { return s.manager().calibration_state != SweepState::collecting; });
         ManagerView m = s.manager();
-        ASSERT_EQ(m.calibration_state, "fitted") << m.calibration_failure;
+        ASSERT_EQ(m.calibration_state, SweepState::fitted) << m.calibration_failure;
         EXPECT_DOUBLE_EQ(m.calibration_progress, 1.0);
         auto report = s.sweep_report();
         ASSERT_EQ(report.size(), 4u);
@@ -148,7 +123,7 @@ TEST(Service, SweepCalibratesAcceptsStoresAndSurvivesARestart) {
         }
         EXPECT_EQ(s.sensor("s00")->state, SensorState::uncalibrated);   // not in force before acceptance
         ASSERT_TRUE(s.accept_calibration({}, true));
-        EXPECT_EQ(s.manager().calibration_state, "accepted");
+        EXPECT_EQ(s.manager().calibration_state, SweepState::accepted);
         auto v = s.sensor("s03");
         EXPECT_EQ(v->state, SensorState::ok);
         EXPECT_TRUE(v->calibrated);
@@ -160,12 +135,12 @@ TEST(Service, SweepCalibratesAcceptsStoresAndSurvivesARestart) {
         // Calibrated vectors (new samples: a client streams) now have the field's norm.
         ASSERT_TRUE(s.claim_stream("c"));
         const std::int64_t before = s.sensor("s03")->last_sample_ns;
-        run_until(s, [&](const ProcessResult&) { return s.sensor("s03")->last_sample_ns > before; }, 5);
+        run_service_until(s, [&](const ProcessResult&) { return s.sensor("s03")->last_sample_ns > before; }, 5);
         EXPECT_NEAR(s.sensor("s03")->field_platform_uT.norm(), Vec3(16.5, 4.0, 52.9).norm(), 2.0);
         s.stop();
     }
     // A new daemon on the same state directory has the calibrations in force.
-    Service again(c, options_for(*rig));
+    Service again(c, rig_options(*rig));
     EXPECT_TRUE(again.start().empty());
     for (const char* n : {"s00", "s01", "s02", "s03"}) {
         auto v = again.sensor(n);
@@ -181,23 +156,23 @@ TEST(Service, SweepCalibratesAcceptsStoresAndSurvivesARestart) {
 TEST(Service, LevelTurnsGiveAResultThatCannotBeAccepted) {
     auto rig = EmulatedRig::paper_like(1, magcal::emu::Phase::Kind::yaw, 360);
     TempDir d;
-    Config c = config_for(*rig, d);
+    Config c = sweep_config(*rig, d / "state");
     c.calibration.min_samples = 60;
     c.calibration.min_coverage = 0.05;   // let the sweep end; the fit's own checks must refuse it
-    Service s(c, options_for(*rig));
+    Service s(c, rig_options(*rig));
     s.start();
     ASSERT_TRUE(s.start_calibration({"s00"}));
-    run_until(s, [&](const ProcessResult&) { return s.manager().calibration_state != "collecting"; });
+    run_service_until(s, [&](const ProcessResult&) { return s.manager().calibration_state != SweepState::collecting; });
     // Samples on one horizontal circle leave the quadric's vertical axis to the noise: the fit comes out
     // either as an ellipsoid judged not good, or as no ellipsoid at all (the sweep fails). Known answer:
     // either way nothing can be accepted and the sensor stays uncalibrated.
-    if (s.manager().calibration_state == "failed") {
+    if (s.manager().calibration_state == SweepState::failed) {
         EXPECT_NE(s.manager().calibration_failure.find("s00"), std::string::npos) << s.manager().calibration_failure;
         EXPECT_FALSE(s.accept_calibration({}, true));
         EXPECT_FALSE(s.sensor("s00")->calibrated);
         return;
     }
-    ASSERT_EQ(s.manager().calibration_state, "fitted") << s.manager().calibration_failure;
+    ASSERT_EQ(s.manager().calibration_state, SweepState::fitted) << s.manager().calibration_failure;
     auto rep = s.sweep_report();
     ASSERT_EQ(rep.size(), 1u);
     EXPECT_NE(rep[0].verdict, magcal::Verdict::good);
@@ -211,7 +186,7 @@ TEST(Service, LevelTurnsGiveAResultThatCannotBeAccepted) {
 TEST(Service, StreamClaimsGateTheBatches) {
     auto rig = EmulatedRig::paper_like(3);
     TempDir d;
-    Service s(config_for(*rig, d), options_for(*rig));
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig));
     s.start();
     EXPECT_FALSE(s.streaming());
     ASSERT_TRUE(s.claim_stream(":1.5"));
@@ -219,7 +194,7 @@ TEST(Service, StreamClaimsGateTheBatches) {
     EXPECT_TRUE(s.streaming());
     std::size_t batches = 0, entries = 0;
     std::set<std::int64_t> cycles;
-    run_until(s, [&](const ProcessResult& r) {
+    run_service_until(s, [&](const ProcessResult& r) {
         for (const SampleBatch& b : r.batches) {
             ++batches;
             cycles.insert(b.t_ns);
@@ -239,20 +214,20 @@ TEST(Service, StreamClaimsGateTheBatches) {
     EXPECT_FALSE(s.streaming());
     s.process();
     bool any = false;
-    run_until(s, [&](const ProcessResult& r) { any |= !r.batches.empty(); return false; }, 0.5);
+    run_service_until(s, [&](const ProcessResult& r) { any |= !r.batches.empty(); return false; }, 0.5);
     EXPECT_FALSE(any);
 }
 
 TEST(Service, CyclesOfTwoBusesAreWholeOnceBothWatermarksPassThem) {
     auto rig = EmulatedRig::paper_like(6, magcal::emu::Phase::Kind::sweep, 90, 50, 2);
     TempDir d;
-    Service s(config_for(*rig, d), options_for(*rig));
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig));
     s.start();
     ASSERT_TRUE(s.claim_stream(":1.5"));
     std::int64_t complete = 0;
     std::map<std::int64_t, std::size_t> entries;   // cycle stamp -> sensors seen
     std::size_t calls = 0;
-    run_until(s, [&](const ProcessResult& r) {
+    run_service_until(s, [&](const ProcessResult& r) {
         for (const SampleBatch& b : r.batches) {
             // Known answer: nothing arrives for a cycle already declared whole (it would be published twice).
             EXPECT_GE(b.t_ns, complete) << "a batch for a cycle declared complete";
@@ -277,16 +252,16 @@ TEST(Service, CyclesOfTwoBusesAreWholeOnceBothWatermarksPassThem) {
 TEST(Service, FaultedSensorIsReportedAndComesBack) {
     auto rig = EmulatedRig::paper_like(3);
     TempDir d;
-    Service s(config_for(*rig, d), options_for(*rig));
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig));
     s.start();
     ASSERT_TRUE(s.claim_stream("c"));
-    run_until(s, [&](const ProcessResult&) { return s.sensor("s01")->counters.samples > 10; }, 10);
+    run_service_until(s, [&](const ProcessResult&) { return s.sensor("s01")->counters.samples > 10; }, 10);
     magcal::emu::SensorFaults f;
     f.disconnect_after_s = rig->hardware->now_s() + 0.1;
     f.reconnect_after_s = rig->hardware->now_s() + 1.0;
     rig->set_faults("s01", f);
     bool saw_faulted = false;
-    run_until(s, [&](const ProcessResult&) {
+    run_service_until(s, [&](const ProcessResult&) {
         if (s.sensor("s01")->state == SensorState::faulted) {
             saw_faulted = true;
             EXPECT_FALSE(s.sensor("s01")->fault.empty());
@@ -305,9 +280,9 @@ TEST(Service, CorruptStoredFileIsReportedAndMovedAside) {
     auto rig = EmulatedRig::paper_like(2);
     TempDir d;
     d.write("state/s01.json", "{ this is not json");
-    ServiceOptions o = options_for(*rig);
+    ServiceOptions o = rig_options(*rig);
     o.acquire = false;
-    Service s(config_for(*rig, d), o);
+    Service s(sweep_config(*rig, d / "state"), o);
     auto problems = s.start();
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_NE(problems[0].find("s01"), std::string::npos);
@@ -327,9 +302,9 @@ TEST(Service, StoredCalibrationOfAnotherBusPositionIsNotUsed) {
     rec.provenance.verdict = magcal::Verdict::good;
     rec.provenance.sensor = {"s00", "/dev/i2c-1", "hmc5843", 0x70, 5, 0x1e, 1};   // config says channel 0
     ASSERT_TRUE(store.save("s00", rec));
-    ServiceOptions o = options_for(*rig);
+    ServiceOptions o = rig_options(*rig);
     o.acquire = false;
-    Service s(config_for(*rig, d), o);
+    Service s(sweep_config(*rig, d / "state"), o);
     auto problems = s.start();
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_NE(problems[0].find("not used"), std::string::npos) << problems[0];
@@ -339,18 +314,18 @@ TEST(Service, StoredCalibrationOfAnotherBusPositionIsNotUsed) {
 TEST(Service, ReloadAddsAndRemovesSensorsWithoutStoppingTheOthers) {
     auto rig = EmulatedRig::paper_like(4);
     TempDir d;
-    Config c = config_for(*rig, d);
+    Config c = sweep_config(*rig, d / "state");
     Config first = c;
     first.sensors.pop_back();   // s03 not configured yet
-    Service s(first, options_for(*rig));
+    Service s(first, rig_options(*rig));
     s.start();
     ASSERT_TRUE(s.claim_stream("c"));
-    run_until(s, [&](const ProcessResult&) { return s.sensor("s00")->counters.samples > 10; }, 10);
+    run_service_until(s, [&](const ProcessResult&) { return s.sensor("s00")->counters.samples > 10; }, 10);
     Config next = c;
     next.sensors.erase(next.sensors.begin() + 1);   // remove s01, add s03
     ASSERT_TRUE(s.reload(next));
     EXPECT_EQ(s.sensor_names(), (std::vector<std::string>{"s00", "s02", "s03"}));
-    run_until(s, [&](const ProcessResult&) { return s.sensor("s03")->counters.samples > 5; }, 10);
+    run_service_until(s, [&](const ProcessResult&) { return s.sensor("s03")->counters.samples > 5; }, 10);
     EXPECT_GT(s.sensor("s03")->counters.samples, 5u);
     EXPECT_FALSE(s.has_sensor("s01"));
 
@@ -367,12 +342,12 @@ TEST(Service, ReloadAddsAndRemovesSensorsWithoutStoppingTheOthers) {
 TEST(Service, AcquisitionReloadRestartsTheBusWorkersAndCountersCarryOn) {
     auto rig = EmulatedRig::paper_like(2);
     TempDir d;
-    Config c = config_for(*rig, d);
+    Config c = sweep_config(*rig, d / "state");
     c.acquisition.realtime_priority = 0;
-    Service s(c, options_for(*rig));
+    Service s(c, rig_options(*rig));
     s.start();
     ASSERT_TRUE(s.claim_stream("c"));
-    run_until(s, [&](const ProcessResult&) { return s.sensor("s00")->counters.samples > 20; }, 10);
+    run_service_until(s, [&](const ProcessResult&) { return s.sensor("s00")->counters.samples > 20; }, 10);
     EXPECT_FALSE(s.sensor("s00")->realtime);   // priority 0: ordinary scheduling asked for
     const std::uint64_t before = s.sensor("s00")->counters.samples;
     Config next = c;
@@ -383,7 +358,7 @@ TEST(Service, AcquisitionReloadRestartsTheBusWorkersAndCountersCarryOn) {
     // Known answers: the samples of the replaced workers still count (the counter never goes back), the
     // new workers deliver on top, and they run real-time exactly when this process may.
     EXPECT_GE(s.sensor("s00")->counters.samples, before);
-    run_until(s, [&](const ProcessResult&) { return s.sensor("s00")->counters.samples > before + 20; }, 10);
+    run_service_until(s, [&](const ProcessResult&) { return s.sensor("s00")->counters.samples > before + 20; }, 10);
     EXPECT_GT(s.sensor("s00")->counters.samples, before + 20);
     EXPECT_EQ(s.sensor("s00")->realtime, magcald::test::realtime_permitted());
 }

@@ -61,6 +61,6 @@ TEST(ServiceField, NeitherOrAMissingModelIsEstimated) {
     EXPECT_EQ(missing.field_norm_source, FieldNormSource::estimated);
     EXPECT_TRUE(std::isnan(missing.field_norm_uT));
     EXPECT_FALSE(missing.field_warning.empty());
-    EXPECT_STREQ(to_string(FieldNormSource::given), "given");
-    EXPECT_STREQ(to_string(FieldNormSource::estimated), "estimated");
+    EXPECT_EQ(to_string(FieldNormSource::given), "given");
+    EXPECT_EQ(to_string(FieldNormSource::estimated), "estimated");
 }

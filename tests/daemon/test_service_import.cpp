@@ -10,11 +10,16 @@
 #include "core/store.hpp"
 #include "fit/calibrator.hpp"
 #include "emulated_platform.hpp"
+#include "service_fixture.hpp"
 #include "temp_dir.hpp"
 
 using namespace magcald;
 using magcald::test::EmulatedRig;
 using magcald::test::TempDir;
+using magcald::test::plausible_calibration;
+using magcald::test::rig_options;
+using magcald::test::status_code;
+using magcald::test::sweep_config;
 using magcal::Mat3;
 using magcal::Vec3;
 
@@ -22,43 +27,17 @@ namespace {
 
 const double kHm = Vec3(16.5, 4.0, 52.9).norm();
 
-Config config_for(const EmulatedRig& rig, const TempDir& dir) {
-    Config c;
-    c.field_norm_uT = kHm;
-    c.daemon.state_dir = (dir / "state").string();
-    c.sensors = rig.sensors;
-    return c;
-}
-
-ServiceOptions no_acquisition(const EmulatedRig& rig) {
-    ServiceOptions o;
-    o.bus_factory = rig.factory;
-    o.acquire = false;
-    return o;
-}
-
-magcal::Calibration plausible() {
-    magcal::Calibration c;
-    c.bias_uT = Vec3(4.29, 44.15, -27.86);
-    c.correction << 0.97, -0.02, 0.02, -0.02, 0.99, 0.01, 0.02, 0.01, 1.0;
-    c.field_norm_uT = kHm;
-    c.sigma_uT = 0.39;
-    return c;
-}
-
-std::string code(const magcal::Status& st) { return st ? std::string("ok") : st.error().code; }
-
 }  // namespace
 
 TEST(ServiceImport, AGoodCalibrationIsInForceStoredAndSurvivesARestart) {
     auto rig = EmulatedRig::paper_like(2);
     TempDir d;
-    const Config c = config_for(*rig, d);
-    const magcal::Calibration cal = plausible();
+    const Config c = sweep_config(*rig, d / "state");
+    const magcal::Calibration cal = plausible_calibration(kHm);
     {
-        Service s(c, no_acquisition(*rig));
+        Service s(c, rig_options(*rig, false));
         s.start();
-        ASSERT_EQ(code(s.import_calibration("s01", cal, "cal.json")), "ok");
+        ASSERT_EQ(status_code(s.import_calibration("s01", cal, "cal.json")), "ok");
         auto v = s.sensor("s01");
         // Known answer: exactly the numbers handed over.
         EXPECT_TRUE(v->calibrated);
@@ -71,9 +50,9 @@ TEST(ServiceImport, AGoodCalibrationIsInForceStoredAndSurvivesARestart) {
         // A second import pushes the first into the history (rollback brings it back).
         magcal::Calibration cal2 = cal;
         cal2.bias_uT += Vec3(1, 0, 0);
-        ASSERT_EQ(code(s.import_calibration("s01", cal2, "cal2.json")), "ok");
+        ASSERT_EQ(status_code(s.import_calibration("s01", cal2, "cal2.json")), "ok");
         EXPECT_NEAR(s.sensor("s01")->bias_uT.x(), cal.bias_uT.x() + 1, 1e-12);
-        ASSERT_EQ(code(s.rollback_calibration("s01", 1)), "ok");
+        ASSERT_EQ(status_code(s.rollback_calibration("s01", 1)), "ok");
         EXPECT_NEAR(s.sensor("s01")->bias_uT.x(), cal.bias_uT.x(), 1e-12);
     }
     Store store(d / "state");
@@ -86,9 +65,33 @@ TEST(ServiceImport, AGoodCalibrationIsInForceStoredAndSurvivesARestart) {
     ASSERT_EQ(f->history.size(), 1u);
     EXPECT_EQ(f->history[0].provenance.import_source, "cal2.json");
 
-    Service again(c, no_acquisition(*rig));
+    Service again(c, rig_options(*rig, false));
     EXPECT_TRUE(again.start().empty());
     EXPECT_LT((again.sensor("s01")->bias_uT - cal.bias_uT).norm(), 1e-12);
+}
+
+// A calibration holds at the scale it was made at: after the gain of s01 changes in the config, its
+// stored calibration is not used (start() says why, naming both settings) and s01 runs uncalibrated;
+// s00, unchanged, keeps its own.
+TEST(ServiceImport, AStoredCalibrationOfAnotherGainIsNotUsed) {
+    auto rig = EmulatedRig::paper_like(2);
+    TempDir d;
+    Config c = sweep_config(*rig, d / "state");
+    {
+        Service s(c, rig_options(*rig, false));
+        s.start();
+        ASSERT_EQ(status_code(s.import_calibration("s00", plausible_calibration(kHm), "a.json")), "ok");
+        ASSERT_EQ(status_code(s.import_calibration("s01", plausible_calibration(kHm), "b.json")), "ok");
+    }
+    c.sensors.at(1).gain = 3;
+    Service again(c, rig_options(*rig, false));
+    const auto problems = again.start();
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_NE(problems[0].find("s01: the stored calibration was made for hmc5843"), std::string::npos) << problems[0];
+    EXPECT_NE(problems[0].find("gain 1, the config now says"), std::string::npos) << problems[0];
+    EXPECT_NE(problems[0].find("gain 3"), std::string::npos) << problems[0];
+    EXPECT_EQ(again.sensor("s01")->state, SensorState::uncalibrated);
+    EXPECT_LT((again.sensor("s00")->bias_uT - plausible_calibration(kHm).bias_uT).norm(), 1e-12);
 }
 
 // Import and fit judge with one function and one set of limits (CalibratorOptions' defaults, the ones the
@@ -98,22 +101,22 @@ TEST(ServiceImport, ImportAndFitJudgeWithTheSameLimits) {
     const magcal::CalibratorOptions limits;
     auto rig = EmulatedRig::paper_like(2);
     TempDir d;
-    Service s(config_for(*rig, d), no_acquisition(*rig));
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig, false));
     s.start();
     auto verdict_of = [&](const magcal::Calibration& c) -> std::string {
         const magcal::Status st = s.import_calibration("s00", c, "", true);
         if (!st) return st.error().code;
         return std::string(magcal::to_string(s.sensor("s00")->verdict.value()));
     };
-    magcal::Calibration near = plausible();
+    magcal::Calibration near = plausible_calibration(kHm);
     near.field_norm_uT = (1 + 0.9 * limits.field_norm_tolerance) * kHm;
     EXPECT_EQ(verdict_of(near), "good");
-    magcal::Calibration off = plausible();
+    magcal::Calibration off = plausible_calibration(kHm);
     off.field_norm_uT = (1 + 1.1 * limits.field_norm_tolerance) * kHm;
     EXPECT_EQ(verdict_of(off), "poor");
     EXPECT_EQ(s.sensor("s00")->reasons, std::vector<std::string>{"field_norm_mismatch"});
 
-    magcal::Calibration noisy = plausible();
+    magcal::Calibration noisy = plausible_calibration(kHm);
     noisy.sigma_uT = 1.1 * limits.relative_noise_warn * kHm;
     EXPECT_EQ(verdict_of(noisy), "poor");
     EXPECT_EQ(s.sensor("s00")->reasons, std::vector<std::string>{"noise_too_high"});
@@ -123,14 +126,14 @@ TEST(ServiceImport, ImportAndFitJudgeWithTheSameLimits) {
     // The chip's range at its gain (hmc5843, GN 1: 2047 counts of 1/1300 G = 157 µT): a bias that would
     // saturate an axis is rejected, one just inside is not.
     const double range = 2047.0 / 1300.0 * 100.0;
-    magcal::Calibration inside = plausible();
+    magcal::Calibration inside = plausible_calibration(kHm);
     inside.correction = Mat3::Identity();
     inside.bias_uT = Vec3(0.95 * range - kHm, 0, 0);
     EXPECT_EQ(verdict_of(inside), "good");
     magcal::Calibration saturates = inside;
     saturates.bias_uT = Vec3(1.05 * range - kHm, 0, 0);
     const magcal::Status st = s.import_calibration("s00", saturates, "", true);
-    EXPECT_EQ(code(st), "not_allowed");
+    EXPECT_EQ(status_code(st), "not_allowed");
     EXPECT_NE(st.error().message.find("implausible_bias"), std::string::npos);
     EXPECT_NE(st.error().message.find("saturates"), std::string::npos);   // the fit's own sentence
 
@@ -153,47 +156,47 @@ TEST(ServiceImport, ImportAndFitJudgeWithTheSameLimits) {
 TEST(ServiceImport, TheAcceptRulesApply) {
     auto rig = EmulatedRig::paper_like(2);
     TempDir d;
-    Service s(config_for(*rig, d), no_acquisition(*rig));
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig, false));
     s.start();
-    EXPECT_EQ(code(s.import_calibration("nope", plausible(), "")), "unknown_sensor");
+    EXPECT_EQ(status_code(s.import_calibration("nope", plausible_calibration(kHm), "")), "unknown_sensor");
 
-    magcal::Calibration nan = plausible();
+    magcal::Calibration nan = plausible_calibration(kHm);
     nan.bias_uT.y() = NAN;
-    EXPECT_EQ(code(s.import_calibration("s00", nan, "")), "invalid_argument");
-    magcal::Calibration asym = plausible();
+    EXPECT_EQ(status_code(s.import_calibration("s00", nan, "")), "invalid_argument");
+    magcal::Calibration asym = plausible_calibration(kHm);
     asym.correction(0, 1) = 0.3;
-    EXPECT_EQ(code(s.import_calibration("s00", asym, "")), "invalid_argument");
-    magcal::Calibration indefinite = plausible();
+    EXPECT_EQ(status_code(s.import_calibration("s00", asym, "")), "invalid_argument");
+    magcal::Calibration indefinite = plausible_calibration(kHm);
     indefinite.correction(2, 2) = -1.0;
-    EXPECT_EQ(code(s.import_calibration("s00", indefinite, "")), "invalid_argument");
+    EXPECT_EQ(status_code(s.import_calibration("s00", indefinite, "")), "invalid_argument");
 
     // Rejected, even with force: A's eigenvalues 1/0.01 (nT given as µT), a bias of 20·Hm.
-    magcal::Calibration scale = plausible();
+    magcal::Calibration scale = plausible_calibration(kHm);
     scale.correction = 0.01 * Mat3::Identity();
-    EXPECT_EQ(code(s.import_calibration("s00", scale, "", true)), "not_allowed");
+    EXPECT_EQ(status_code(s.import_calibration("s00", scale, "", true)), "not_allowed");
     EXPECT_NE(s.import_calibration("s00", scale, "").error().message.find("implausible_scale"), std::string::npos);
-    magcal::Calibration far = plausible();
+    magcal::Calibration far = plausible_calibration(kHm);
     far.bias_uT = Vec3(20 * kHm, 0, 0);
-    EXPECT_EQ(code(s.import_calibration("s00", far, "", true)), "not_allowed");
+    EXPECT_EQ(status_code(s.import_calibration("s00", far, "", true)), "not_allowed");
 
     // Poor: Hm 10 % off the daemon's. Only with force, then stored as poor and forced.
-    magcal::Calibration other_place = plausible();
+    magcal::Calibration other_place = plausible_calibration(kHm);
     other_place.field_norm_uT = 1.1 * kHm;
     auto st = s.import_calibration("s00", other_place, "");
-    EXPECT_EQ(code(st), "not_allowed");
+    EXPECT_EQ(status_code(st), "not_allowed");
     EXPECT_NE(st.error().message.find("field_norm_mismatch"), std::string::npos);
     EXPECT_FALSE(s.sensor("s00")->calibrated);
-    EXPECT_EQ(code(s.import_calibration("s00", other_place, "", true)), "ok");
+    EXPECT_EQ(status_code(s.import_calibration("s00", other_place, "", true)), "ok");
     EXPECT_EQ(s.sensor("s00")->verdict, magcal::Verdict::poor);
     EXPECT_EQ(s.sensor("s00")->reasons, std::vector<std::string>{"field_norm_mismatch"});
 
     // No field norm given: the daemon's Hm is used.
-    magcal::Calibration no_hm = plausible();
+    magcal::Calibration no_hm = plausible_calibration(kHm);
     no_hm.field_norm_uT = 0;
-    EXPECT_EQ(code(s.import_calibration("s01", no_hm, "")), "ok");
+    EXPECT_EQ(status_code(s.import_calibration("s01", no_hm, "")), "ok");
 
     // Not while a sweep collects this sensor.
     ASSERT_TRUE(s.start_calibration({"s01"}));
-    EXPECT_EQ(code(s.import_calibration("s01", plausible(), "")), "already_running");
-    EXPECT_EQ(code(s.import_calibration("s00", plausible(), "")), "ok");
+    EXPECT_EQ(status_code(s.import_calibration("s01", plausible_calibration(kHm), "")), "already_running");
+    EXPECT_EQ(status_code(s.import_calibration("s00", plausible_calibration(kHm), "")), "ok");
 }

@@ -13,25 +13,13 @@
 
 #include "core/service.hpp"
 #include "emulated_platform.hpp"
+#include "service_fixture.hpp"
 #include "temp_dir.hpp"
 
 using namespace magcald;
 using magcald::test::EmulatedRig;
 using magcald::test::TempDir;
-
-namespace {
-
-void run_until(Service& s, const std::function<bool()>& done, double limit_s = 60) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(limit_s);
-    while (std::chrono::steady_clock::now() < end) {
-        pollfd p{s.wake_fd(), POLLIN, 0};
-        ::poll(&p, 1, 100);
-        s.process();
-        if (done()) return;
-    }
-}
-
-}  // namespace
+using magcald::test::run_service_until;
 
 TEST(ServiceModes, LevelRequestCalibratesStoresItsModeAndRefusesBadRequests) {
     auto rig = EmulatedRig::paper_like(1, magcal::emu::Phase::Kind::yaw, 90);
@@ -47,23 +35,21 @@ TEST(ServiceModes, LevelRequestCalibratesStoresItsModeAndRefusesBadRequests) {
     {
         Service s(c, o);
         s.start();
-        CalibrationRequest bad;
-        bad.mode = "upside";
-        EXPECT_EQ(s.start_calibration({}, bad).error().code, "invalid_argument");
-        bad.mode = "level";
+        CalibrationRequest bad;   // an unknown mode cannot be expressed here: the D-Bus layer refuses it (proof.dbus_input)
+        bad.mode = CalibrationMode::level;
         bad.heading_deg = 90;
         EXPECT_EQ(s.start_calibration({}, bad).error().code, "invalid_argument");
         CalibrationRequest heading;
-        heading.mode = "heading";
+        heading.mode = CalibrationMode::heading;
         EXPECT_EQ(s.start_calibration({}, heading).error().code, "invalid_argument");   // no model field
         CalibrationRequest level;
-        level.mode = "level";
+        level.mode = CalibrationMode::level;
         ASSERT_TRUE(s.start_calibration({}, level));
-        EXPECT_EQ(s.manager().calibration_mode, "level");
-        run_until(s, [&] { return s.manager().calibration_state != "collecting"; });
-        ASSERT_EQ(s.manager().calibration_state, "fitted") << s.manager().calibration_failure;
+        EXPECT_EQ(s.manager().calibration_mode, CalibrationMode::level);
+        run_service_until(s, [&] { return s.manager().calibration_state != SweepState::collecting; });
+        ASSERT_EQ(s.manager().calibration_state, SweepState::fitted) << s.manager().calibration_failure;
         auto v = s.sensor("s00");
-        EXPECT_EQ(v->calibration_mode, "level");
+        EXPECT_EQ(v->calibration_mode, CalibrationMode::level);
         EXPECT_TRUE(std::find(v->determined.begin(), v->determined.end(), "a_xy") != v->determined.end());
         EXPECT_TRUE(std::find(v->determined.begin(), v->determined.end(), "bz") == v->determined.end());
         EXPECT_FALSE(v->deviation.before.empty());
@@ -75,7 +61,7 @@ TEST(ServiceModes, LevelRequestCalibratesStoresItsModeAndRefusesBadRequests) {
     EXPECT_TRUE(again.start().empty());
     auto v = again.sensor("s00");
     EXPECT_TRUE(v->calibrated);
-    EXPECT_EQ(v->calibration_mode, "level");
+    EXPECT_EQ(v->calibration_mode, CalibrationMode::level);
     EXPECT_FALSE(v->determined.empty());
     EXPECT_EQ(v->deviation.before.size(), 24u);
 }
@@ -125,14 +111,14 @@ TEST(ServiceModes, LevelAfterSphereKeepsTheSpheresZTermsChecksItOnTheTurnAndSays
     s.start();
     const magcal::Calibration sphere = truth_calibration(*rig, 0);
     ASSERT_TRUE(s.import_calibration("s00", sphere, "truth.json"));
-    ASSERT_EQ(s.sensor("s00")->calibration_mode, "sphere");
+    ASSERT_EQ(s.sensor("s00")->calibration_mode, CalibrationMode::sphere);
     for (int round = 0; round < 2; ++round) {
         SCOPED_TRACE(round == 0 ? "level after sphere" : "level after level-after-sphere");
         CalibrationRequest level;
-        level.mode = "level";
+        level.mode = CalibrationMode::level;
         ASSERT_TRUE(s.start_calibration({}, level));
-        run_until(s, [&] { return s.manager().calibration_state != "collecting"; });
-        ASSERT_EQ(s.manager().calibration_state, "fitted") << s.manager().calibration_failure;
+        run_service_until(s, [&] { return s.manager().calibration_state != SweepState::collecting; });
+        ASSERT_EQ(s.manager().calibration_state, SweepState::fitted) << s.manager().calibration_failure;
         auto pending = s.sensor("s00");
         ASSERT_EQ(pending->deviation.before.size(), 24u);
         double worst_before = 0;
@@ -140,7 +126,7 @@ TEST(ServiceModes, LevelAfterSphereKeepsTheSpheresZTermsChecksItOnTheTurnAndSays
         EXPECT_LT(worst_before, 0.5) << "the calibration in force, checked on the turn";
         ASSERT_TRUE(s.accept_calibration({}, false)) << ::testing::PrintToString(pending->reasons);
         auto v = s.sensor("s00");
-        EXPECT_EQ(v->calibration_mode, "level");
+        EXPECT_EQ(v->calibration_mode, CalibrationMode::level);
         EXPECT_TRUE(has(v->reasons, "kept_sphere_terms")) << ::testing::PrintToString(v->reasons);
         for (const char* p : {"bz", "a_xz", "a_yz", "a_zz"}) EXPECT_FALSE(has(v->determined, p)) << p;
         for (const char* p : {"bx", "by", "a_xx", "a_xy", "a_yy"}) EXPECT_TRUE(has(v->determined, p)) << p;
@@ -170,11 +156,11 @@ TEST(ServiceModes, TumblingSweepSubmittedAsLevelIsRefusedWithAReason) {
     Service s(c, o);
     s.start();
     CalibrationRequest level;
-    level.mode = "level";
+    level.mode = CalibrationMode::level;
     ASSERT_TRUE(s.start_calibration({}, level));
-    run_until(s, [&] { return s.manager().calibration_state != "collecting"; });
+    run_service_until(s, [&] { return s.manager().calibration_state != SweepState::collecting; });
     const auto st = s.manager().calibration_state;
-    ASSERT_TRUE(st == "fitted" || st == "failed") << st;
+    ASSERT_TRUE(st == SweepState::fitted || st == SweepState::failed) << to_string(st);
     auto v = s.sensor("s00");
     EXPECT_EQ(v->verdict, magcal::Verdict::rejected);
     EXPECT_TRUE(has(v->reasons, "tilt_unknown")) << ::testing::PrintToString(v->reasons);

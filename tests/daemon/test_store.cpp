@@ -32,7 +32,7 @@ CalibrationRecord record(double bias_x, const std::string& time = "2026-12-12T12
     p.lon_deg = -114.13;
     p.alt_m = 1100;
     p.model = "wmm2025";
-    p.field_norm_source = "model";
+    p.field_norm_source = magcal::FieldNormSource::model;
     p.field_norm_uT = 56.3;
     p.declination_deg = 13.2;
     p.samples = 1200;
@@ -71,6 +71,22 @@ TEST(Store, SerializeThenParseGivesTheSameNumbers) {
     EXPECT_TRUE(back->current->alignment->rotation.isApprox(f.current->alignment->rotation, 1e-15));
     ASSERT_EQ(back->history.size(), 2u);
     EXPECT_EQ(back->history[1].calibration.bias_uT.x(), 3.5);
+    EXPECT_EQ(back->current->provenance.sensor.range_gauss, 0);   // an HMC5843: no range key written
+    EXPECT_EQ(serialize_calibration_file(f).find("range_gauss"), std::string::npos);
+    EXPECT_EQ(back->current->provenance.mode, magcal::CalibrationMode::sphere);
+    EXPECT_EQ(back->current->provenance.field_norm_source, magcal::FieldNormSource::model);
+}
+
+// A QMC5883L's range is part of what the calibration was made for: written and read back.
+TEST(Store, AQmcRangeSurvivesTheRoundTrip) {
+    SensorFile f;
+    f.sensor = "s00";
+    f.current = record(4.29);
+    f.current->provenance.sensor.chip = "qmc5883l";
+    f.current->provenance.sensor.range_gauss = 8;
+    auto back = parse_calibration_file(serialize_calibration_file(f));
+    ASSERT_TRUE(back) << back.error().message;
+    EXPECT_EQ(back->current->provenance.sensor.range_gauss, 8);
 }
 
 TEST(Store, SaveKeepsTheLastFiveForRollback) {

@@ -33,7 +33,7 @@ TEST(Calibrator, CleanFullSphereIsGood) {
     EXPECT_EQ(rep.samples, 2000);
     EXPECT_EQ(rep.used_samples, 2000);
     EXPECT_EQ(rep.outliers_removed, 0);
-    EXPECT_EQ(rep.field_norm_source, "given");
+    EXPECT_EQ(rep.field_norm_source, FieldNormSource::given);
     EXPECT_LT((rep.bias_uT - test::table3_b()).norm(), 0.1);
     EXPECT_LT(test::rel_frobenius(rep.correction, test::table3_P_inverse()), 0.003);
     EXPECT_NEAR(rep.sigma_uT, 0.39, 0.02);
@@ -174,7 +174,7 @@ TEST(Calibrator, EstimatedFieldNormIsTheGeometricMeanRadius) {
     // Known answer: det A = 1.047258334 (als.md §8.1) → geometric mean radius Hm·det(A)^(1/3) = 56.867 µT.
     std::mt19937_64 rng(30);
     const auto rep = calibrate(test::synth(rng, 3000, 0.39), CalibratorOptions{});
-    EXPECT_EQ(rep.field_norm_source, "estimated");
+    EXPECT_EQ(rep.field_norm_source, FieldNormSource::estimated);
     EXPECT_NEAR(rep.field_norm_uT, 56.0 * std::cbrt(1.047258334), 0.05);
     EXPECT_NEAR(rep.correction.determinant(), 1.0, 1e-9);
 }
@@ -182,8 +182,8 @@ TEST(Calibrator, EstimatedFieldNormIsTheGeometricMeanRadius) {
 TEST(Calibrator, ModelSourceIsReportedAsGiven) {
     std::mt19937_64 rng(31);
     CalibratorOptions o = with_hm();
-    o.field_norm_source = "model";
-    EXPECT_EQ(calibrate(test::synth(rng, 500, 0.39), o).field_norm_source, "model");
+    o.field_norm_source = magcal::FieldNormSource::model;
+    EXPECT_EQ(calibrate(test::synth(rng, 500, 0.39), o).field_norm_source, FieldNormSource::model);
 }
 
 TEST(Calibrator, HemisphereIsPoorAndNamesTheMissingSide) {

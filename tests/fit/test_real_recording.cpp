@@ -53,7 +53,7 @@ TEST(RealRecording, SunsidedFullSphereBecomesRound) {
     ASSERT_EQ(x.size(), 8190u);
     const auto rep = calibrate(x);  // no reference field is known: Hm estimated
     ASSERT_TRUE(rep.fitted);
-    EXPECT_EQ(rep.field_norm_source, "estimated");
+    EXPECT_EQ(rep.field_norm_source, magcal::FieldNormSource::estimated);
     EXPECT_NEAR(rep.raw_norm_rel_spread, 0.136, 0.001);
     EXPECT_LT(rep.calibrated_norm_rel_spread, 0.01);
     // SOURCE.md's own fit: centre ≈ (−0.01, −0.11, 0.02) G, radii 0.47/0.55/0.58 G.

@@ -76,7 +76,7 @@ inline FittedSensor fit_sensor(const emu::SensorTruth& truth, std::uint64_t seed
         if (!s.overflow) raw.push_back(s.raw_uT);
     CalibratorOptions opt;
     opt.field_norm_uT = field.norm();
-    opt.field_norm_source = "model";
+    opt.field_norm_source = magcal::FieldNormSource::model;
     const CalibrationReport rep = calibrate(raw, opt);
     FittedSensor f;
     f.verdict = rep.verdict;

@@ -50,7 +50,7 @@ CalibrationRecord record(const SensorConfig& c, int k) {
     p.lon_deg = -114.13;
     p.alt_m = 1100;
     p.model = "wmm2025";
-    p.field_norm_source = "model";
+    p.field_norm_source = magcal::FieldNormSource::model;
     p.field_norm_uT = 55.12;
     p.declination_deg = 13.3;
     p.samples = 1000;

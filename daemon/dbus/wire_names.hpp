@@ -1,0 +1,28 @@
+#pragma once
+// How core's enums are spelled in the D-Bus properties (dbus/org.magcald.*.xml): the one place where
+// they become strings on the way out.
+#include <optional>
+#include <string>
+
+#include "core/field_reference.hpp"
+#include "fit/calibrator.hpp"
+
+namespace magcald::dbus {
+
+// FieldNormSource: "config" ([field] norm_uT), "model" (the magnetic model at [location]) or
+// "estimated" (no Hm known: each fit estimates it).
+inline const char* field_norm_source_name(FieldNormSource source) {
+    switch (source) {
+        case FieldNormSource::given: return "config";
+        case FieldNormSource::model: return "model";
+        case FieldNormSource::estimated: return "estimated";
+    }
+    return "estimated";
+}
+
+// CalibrationMode: "sphere", "level" or "heading"; "" when there is none (uncalibrated, no sweep yet).
+inline std::string calibration_mode_name(const std::optional<magcal::CalibrationMode>& mode) {
+    return mode ? std::string(to_string(*mode)) : std::string();
+}
+
+}  // namespace magcald::dbus
