@@ -148,8 +148,10 @@ int run_calibrate_mode(const std::vector<std::string>& requested, bool level, co
                 cancel();
                 return 130;
             }
-            std::printf("hold at %03.0f°, press Enter ", h);
-            std::fflush(stdout);
+            // With --json, stdout carries only the JSON: the prompts go to stderr.
+            std::FILE* prompt = as_json ? stderr : stdout;
+            std::fprintf(prompt, "hold at %03.0f°, press Enter ", h);
+            std::fflush(prompt);
             std::string line;
             if (!std::getline(std::cin, line)) {
                 cancel();
@@ -164,13 +166,13 @@ int run_calibrate_mode(const std::vector<std::string>& requested, bool level, co
                         cancel();
                         throw;
                     }
-                    std::printf("\n  %s\n  retrying in 1 s ", e.getMessage().c_str());
-                    std::fflush(stdout);
+                    std::fprintf(prompt, "\n  %s\n  retrying in 1 s ", e.getMessage().c_str());
+                    std::fflush(prompt);
                     std::this_thread::sleep_for(std::chrono::seconds(1));
                 }
             }
             const auto done = get_doubles(client.manager_props(), "CalibrationHeadingDone");
-            std::printf("  recorded (%zu of %zu)\n", done.size(), headings.size());
+            std::fprintf(prompt, "  recorded (%zu of %zu)\n", done.size(), headings.size());
         }
         try {
             client.manager().AcceptCalibration(std::vector<std::string>{});

@@ -1,27 +1,38 @@
 #!/bin/bash
 # Mode level through the real daemon: an emulated vehicle (tests/data/emulation/vehicle-level.toml, four
-# HMC5843 with hard and soft iron) that only yaws, two turns at 10 °/s, then stands still at eight headings
-# (0, 45, ..., 315°, 6 s each). `magcalctl calibrate --level --accept` calibrates all four during the turns.
+# HMC5843 with hard and soft iron) that only yaws, two turns at 10 °/s, then stands still at twelve headings
+# (0, 45, ..., 315°, then 22.5, 112.5, 202.5, 292.5°, 6 s each). `magcalctl calibrate --level --accept`
+# calibrates all four during the turns; the level scenarios check the first eight headings.
 # Scenario (first argument):
 #   level        the platform is level.
 #   roll_given   a fixed 3° roll, given to the daemon with SetAttitude before the calibration.
 #   roll_assumed the same roll, no SetAttitude: the result must say it assumed level (level_assumed) or
 #                tilt_unknown, and its headings may be wrong by no more than the tilt predicts.
+#   heading      no turn is used: mode heading (`magcalctl calibrate --heading 0 --heading 90 --heading 180
+#                --heading 270 --heading 315`, Enter pressed 1.5 s into each of those five still periods, each
+#                heading given as the true heading, the emulated yaw), accepted after the fifth; the headings
+#                are then checked at the four still periods that follow (22.5, 112.5, 202.5, 292.5°), which
+#                the fit never saw.
 # Known answers, per sensor, from its heading (Samples stream, as Sensor1.Heading) in the middle of every
 # still period against the emulated yaw minus the model's declination: median error ≤ 0.5° after the calibration, while the raw
 # field (RawField through the mounting, tilt-compensated with the true roll) is off by more than 10°.
 # Also: CalibrationMode "level", Determined holds bx by bz a_xx a_xy a_yy, Deviation/DeviationBefore hold
 # an entry every 15° of the heading circle (22-24: the sweep ends once no gap exceeds 30°),
 # DeviationCoefficients 5 values, DeviationBefore's largest |entry| > 10°, the after-card's ≤ 0.5°.
+# Mode heading: CalibrationMode "heading", Determined holds bx by; the deviation cards have one entry per
+# held heading (5: against the given headings, so the after-card is a real measurement) and Smith's A-E
+# (five headings are the least that fix five coefficients), before > 10°, after ≤ 0.5° (a hold averages
+# 64 samples: σ/√64 ≈ 0.05 µT on a 20 µT horizontal field, 0.14°).
 source "$(dirname "$0")/daemon_harness.sh"
 : "${TRUTH_CHECK:?}" "${MAGCALCTL:?}"
 SCENARIO=${1:-level}
 case "$SCENARIO" in
     level) ROLL=0 ;;
     roll_given | roll_assumed) ROLL=3 ;;
+    heading) ROLL=0 ;;
     *) fail "unknown scenario $SCENARIO" ;;
 esac
-HEADINGS=(0 45 90 135 180 225 270 315)
+HEADINGS=(0 45 90 135 180 225 270 315 22.5 112.5 202.5 292.5)
 STILL_FROM=80    # s of platform time: the still periods begin (vehicle-level.toml)
 STILL_EACH=6
 
@@ -56,17 +67,44 @@ if [ "$SCENARIO" = roll_given ]; then
     log "SetAttitude $GRAVITY"
 fi
 
+# wait_still I: sleeps until 1.5 s into the I-th still period (fails when already past 2.5 s).
+wait_still() {
+    local from=$((STILL_FROM + $1 * STILL_EACH)) now wait_s
+    now=$(platform_t)
+    wait_s=$(echo "$from + 1.5 - $now" | bc -l)
+    if [ "$(echo "$wait_s > 0" | bc)" = 1 ]; then sleep "$wait_s"; fi
+    now=$(platform_t)
+    [ "$(echo "$now < $from + 2.5" | bc)" = 1 ] || fail "too late for the still period at ${HEADINGS[$1]}° (platform time $now s)"
+}
+
 rc=0
 start_s=$SECONDS
-"$MAGCALCTL" --bus "$BUS_ADDR" calibrate --level --accept --json --timeout 75 >"$WORK/calibrate.json" 2>"$WORK/calibrate.err" || rc=$?
-log "magcalctl calibrate --level: exit $rc after $((SECONDS - start_s)) s (platform time $(platform_t | cut -c1-5) s)"
-[ $rc -eq 0 ] || fail "magcalctl calibrate --level --accept exited $rc: $(cat "$WORK/calibrate.err") $(head -c 3000 "$WORK/calibrate.json")"
-grep -q '"outcome": "accepted 4 of 4 sensor(s)"' "$WORK/calibrate.json" || fail "not all 4 accepted: $(grep outcome "$WORK/calibrate.json")"
+MODE=level
+CHECK=(0 1 2 3 4 5 6 7)   # the still periods whose headings are checked
+if [ "$SCENARIO" = heading ]; then
+    MODE=heading
+    HOLD=(0 2 4 6 7)      # still periods held for the calibration: 0, 90, 180, 270, 315°
+    CHECK=(8 9 10 11)
+    # One Enter per hold, 1.5 s into its still period (the collector averages the last 64 samples).
+    for i in "${HOLD[@]}"; do wait_still "$i"; echo; done |
+        "$MAGCALCTL" --bus "$BUS_ADDR" calibrate --heading 0 --heading 90 --heading 180 --heading 270 --heading 315 --json --timeout 150 \
+            >"$WORK/calibrate.json" 2>"$WORK/calibrate.err" || rc=$?
+    log "magcalctl calibrate --heading: exit $rc after $((SECONDS - start_s)) s (platform time $(platform_t | cut -c1-5) s)"
+    [ $rc -eq 0 ] || fail "magcalctl calibrate --heading exited $rc: $(cat "$WORK/calibrate.err") $(head -c 3000 "$WORK/calibrate.json")"
+    grep -q '"outcome": "accepted"' "$WORK/calibrate.json" || fail "not accepted: $(grep outcome "$WORK/calibrate.json")"
+else
+    "$MAGCALCTL" --bus "$BUS_ADDR" calibrate --level --accept --json --timeout 75 >"$WORK/calibrate.json" 2>"$WORK/calibrate.err" || rc=$?
+    log "magcalctl calibrate --level: exit $rc after $((SECONDS - start_s)) s (platform time $(platform_t | cut -c1-5) s)"
+    [ $rc -eq 0 ] || fail "magcalctl calibrate --level --accept exited $rc: $(cat "$WORK/calibrate.err") $(head -c 3000 "$WORK/calibrate.json")"
+    grep -q '"outcome": "accepted 4 of 4 sensor(s)"' "$WORK/calibrate.json" || fail "not all 4 accepted: $(grep outcome "$WORK/calibrate.json")"
+fi
+WANT_DET="bx by bz a_xx a_xy a_yy"
+[ "$MODE" = heading ] && WANT_DET="bx by"
 
 for s in v00 v01 v02 v03; do
-    [ "$(sprop $s CalibrationMode)" = 's "level"' ] || fail "$s: CalibrationMode $(sprop $s CalibrationMode)"
+    [ "$(sprop $s CalibrationMode)" = "s \"$MODE\"" ] || fail "$s: CalibrationMode $(sprop $s CalibrationMode)"
     det=$(sprop $s Determined)
-    for p in bx by bz a_xx a_xy a_yy; do grep -q "\"$p\"" <<<"$det" || fail "$s: Determined lacks $p: $det"; done
+    for p in $WANT_DET; do grep -q "\"$p\"" <<<"$det" || fail "$s: Determined lacks $p: $det"; done
     reasons=$(sprop $s Reasons)
     log "$s: verdict $(sprop $s Verdict), reasons $reasons"
     if [ "$SCENARIO" = roll_assumed ]; then
@@ -83,27 +121,25 @@ DECL=$(mprop Declination | awk '{print $2}')
 # Headings held still: `magcalctl watch` (the Samples stream: each sensor's Heading and raw field) at
 # 20 Hz for 3 s in the middle of each still period; one sample's heading scatters by σ/H ≈ 1.4°, the
 # median of ~60 by ≈ 0.2°.
-for i in "${!HEADINGS[@]}"; do
-    from=$((STILL_FROM + i * STILL_EACH))
-    now=$(platform_t)
-    wait_s=$(echo "$from + 1.5 - $now" | bc -l)
-    if [ "$(echo "$wait_s > 0" | bc)" = 1 ]; then sleep "$wait_s"; fi
-    now=$(platform_t)
-    [ "$(echo "$now < $from + 2.5" | bc)" = 1 ] || fail "too late for the still period at ${HEADINGS[$i]}° (platform time $now s)"
+for i in "${CHECK[@]}"; do
+    wait_still "$i"
     "$MAGCALCTL" --bus "$BUS_ADDR" watch --rate 20 --seconds 3 --json >"$WORK/watch-${HEADINGS[$i]}.json" ||
         fail "magcalctl watch failed at ${HEADINGS[$i]}°"
 done
 log "headings read up to platform time $(platform_t | cut -c1-5) s"
 
-python3 - "$WORK" "$DECL" "$ROLL" <<'PY' || fail "heading or deviation check failed (above)"
+CHECKED=$(for i in "${CHECK[@]}"; do echo "${HEADINGS[$i]}"; done | paste -sd,)
+python3 - "$WORK" "$DECL" "$ROLL" "$MODE" "$CHECKED" <<'PY' || fail "heading or deviation check failed (above)"
 import json, math, statistics, sys
 work, decl, roll = sys.argv[1], float(sys.argv[2]), math.radians(float(sys.argv[3]))
+mode, checked = sys.argv[4], sys.argv[5].split(",")
 mount = {"v00": 0, "v01": 90, "v02": 180, "v03": 270}
 def wrap(a): return (a + 180.0) % 360.0 - 180.0
 err, raw = {s: {} for s in mount}, {s: {} for s in mount}
-for psi in (0, 45, 90, 135, 180, 225, 270, 315):
+for name in checked:
+    psi = float(name)
     want = psi - decl
-    for line in open(f"{work}/watch-{psi}.json"):
+    for line in open(f"{work}/watch-{name}.json"):
         for e in json.loads(line)["sensors"]:
             s = e["name"]
             if e["heading_deg"] is None or None in e["raw_uT"]: continue
@@ -123,13 +159,16 @@ for s in sorted(mount):
     coef = json.load(open(f"{work}/{s}.coef.json"))["data"]
     max_after = max(abs(d[1]) for d in dev) if dev else float("nan")
     max_before = max(abs(d[1]) for d in devb) if devb else float("nan")
-    print(f"{s}: heading error at 8 headings median {statistics.median(e):.3f}° (max {max(e):.3f}°), raw median "
+    print(f"{s}: heading error at {len(e)} headings median {statistics.median(e):.3f}° (max {max(e):.3f}°), raw median "
           f"{statistics.median(r):.2f}° (max {max(r):.2f}°); deviation card before max {max_before:.2f}°, after max "
           f"{max_after:.3f}° ({len(dev)} entries), A-E {[round(c, 3) for c in coef]}")
-    if len(e) != 8 or not statistics.median(e) <= 0.5: ok = False; print(f"  FAIL {s}: median heading error above 0.5°")
+    if len(e) != len(checked) or not statistics.median(e) <= 0.5: ok = False; print(f"  FAIL {s}: median heading error above 0.5°")
     if not statistics.median(r) > 10: ok = False; print(f"  FAIL {s}: raw median error not above 10°")
+    if mode == "heading":
+        # One entry per held heading (0, 90, 180, 270, 315°), against the headings given.
+        if not (len(dev) == 5 and len(devb) == 5): ok = False; print(f"  FAIL {s}: mode heading's deviation cards need 5 entries")
     # The sweep ends once the circle has no gap over 30°: at most two 15° bins may still be empty.
-    if not (22 <= len(dev) <= 24 and len(devb) == len(dev)): ok = False; print(f"  FAIL {s}: the deviation cards need 22-24 entries")
+    elif not (22 <= len(dev) <= 24 and len(devb) == len(dev)): ok = False; print(f"  FAIL {s}: the deviation cards need 22-24 entries")
     if any(d[0] % 15 != 0 for d in dev + devb): ok = False; print(f"  FAIL {s}: deviation entries off the 15° grid")
     if len(coef) != 5: ok = False; print(f"  FAIL {s}: DeviationCoefficients needs A-E")
     if not max_before > 10: ok = False; print(f"  FAIL {s}: deviation before max not above 10°")

@@ -12,20 +12,14 @@ target_link_libraries(daemon_dbus_units PRIVATE magcald_dbus GTest::gtest_main m
 target_compile_definitions(daemon_dbus_units PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(daemon_dbus_units DISCOVERY_TIMEOUT 60 TEST_PREFIX "daemon.unit.")
 
-set(_env
-  "MAGCALD=$<TARGET_FILE:magcald>"
-  "MAGCALCTL=$<TARGET_FILE:magcalctl>"
-  "EMU_PRELOAD=$<TARGET_FILE:magcal_emu_preload>"
-  "EMULATION=${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml"
-  "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-  "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
-  "NOTIFY_LISTEN=$<TARGET_FILE:daemon_notify_listen>")
+set(_env ${MAGCAL_DAEMON_TEST_ENV} "NOTIFY_LISTEN=$<TARGET_FILE:daemon_notify_listen>")
 foreach(_t properties access sweep fault badconfig stream policy notify transfer qmc iio)
   add_test(NAME daemon.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_${_t}.sh)
   set_tests_properties(daemon.${_t} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 170 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
 endforeach()
-# Mode level on an emulated vehicle that only yaws: level, 3° roll given with SetAttitude, 3° roll not given.
-foreach(_s level roll_given roll_assumed)
+# Modes level and heading on an emulated vehicle that only yaws: level, 3° roll given with SetAttitude, 3° roll
+# not given; mode heading from three held headings.
+foreach(_s level roll_given roll_assumed heading)
   add_test(NAME daemon.level_${_s} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_level.sh ${_s})
   set_tests_properties(daemon.level_${_s} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 200 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
 endforeach()
