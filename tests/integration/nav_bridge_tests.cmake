@@ -6,12 +6,7 @@ set(MAGCALD_SIGNALK_PREFIX "/opt/magcald-test/signalk" CACHE PATH "where scripts
 add_test(NAME bridge.config COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_config.sh)
 set_tests_properties(bridge.config PROPERTIES ENVIRONMENT "BRIDGE=$<TARGET_FILE:magcald-bridge>;SOURCE_DIR=${PROJECT_SOURCE_DIR}"
                      TIMEOUT 60 LABELS "integration;bridge")
-set(_bridge_env
-  "MAGCALD=$<TARGET_FILE:magcald>"
-  "EMU_PRELOAD=$<TARGET_FILE:magcal_emu_preload>"
-  "EMULATION=${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml"
-  "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-  "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
+set(_bridge_env ${MAGCAL_DAEMON_TEST_ENV}
   "BRIDGE=$<TARGET_FILE:magcald-bridge>"
   "SIGNALK_PREFIX=${MAGCALD_SIGNALK_PREFIX}")
 foreach(_t stream gpsd signalk fault)

@@ -8,13 +8,7 @@ endforeach()
 add_executable(proof_store_tool ${CMAKE_CURRENT_LIST_DIR}/proof/proof_store_tool.cpp)
 target_link_libraries(proof_store_tool PRIVATE magcald_core magcal_warnings)
 
-set(_proof_env
-  "MAGCALD=$<TARGET_FILE:magcald>"
-  "MAGCALCTL=$<TARGET_FILE:magcalctl>"
-  "EMU_PRELOAD=$<TARGET_FILE:magcal_emu_preload>"
-  "EMULATION=${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml"
-  "SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-  "TRUTH_CHECK=$<TARGET_FILE:daemon_truth_check>"
+set(_proof_env ${MAGCAL_DAEMON_TEST_ENV}
   "LOAD_CLIENT=$<TARGET_FILE:proof_load_client>"
   "ABUSE_CLIENT=$<TARGET_FILE:proof_dbus_abuse>"
   "STORE_TOOL=$<TARGET_FILE:proof_store_tool>")
