@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <random>
@@ -36,18 +37,38 @@ CalibrationRecord record(int k, const std::string& sensor) { return test::chain_
 
 TEST(ProofStoreFaults, SigkillDuringSaveLeavesAnUnbrokenChainForEverySensor) {
     // 250 rounds; each round a child process saves sensors p0..p3 in turn, counting on from what is
-    // stored, and is SIGKILLed after a random 0..150 ms (a save with its two fsyncs takes milliseconds to
-    // tens of milliseconds here). History 40 makes a file ~60 kB, so a save is
-    // several syscalls and many kills land inside a write (counted through the temp files left behind).
+    // stored, and is SIGKILLed after a random delay: 0..150 ms, or 0..8 saves when a save takes longer
+    // (a save with its two fsyncs takes milliseconds here, 10-100× that under TSan on a busy machine;
+    // a fixed window there left most rounds killed before their first save completed). History 40 makes
+    // a file ~60 kB, so a save is several syscalls and many kills land inside a write (counted through
+    // the temp files left behind).
     constexpr int kRounds = 250;
     const std::vector<std::string> sensors = {"p0", "p1", "p2", "p3"};
     TempDir d;
     Store store(d / "state", 40);
     ASSERT_TRUE(store.prepare());
+    int window_us = 150000;
+    {
+        // How long one load + save of a full file takes on this machine and build, in a scratch store.
+        Store scratch(d / "scratch", 40);
+        ASSERT_TRUE(scratch.prepare());
+        for (int k = 1; k <= 41; ++k) ASSERT_TRUE(scratch.save("x", record(k, "x")));
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int k = 42; k <= 45; ++k) {
+            ASSERT_TRUE(scratch.load("x"));
+            ASSERT_TRUE(scratch.save("x", record(k, "x")));
+        }
+        const auto save_us = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count() / 4;
+        window_us = std::max<int>(window_us, static_cast<int>(8 * save_us));
+        std::printf("[ proof ] one load + save of a full file: %lld us; kill window 0..%d us\n", static_cast<long long>(save_us), window_us);
+    }
     std::mt19937 rng(20261212);
     std::map<std::string, int> last;   // k seen after the previous round
     int mid_write = 0, progressed_rounds = 0;
-    for (int round = 0; round < kRounds; ++round) {
+    // Up to kRounds more while no kill has landed mid-write yet (under TSan only ~1 % do).
+    int rounds = 0;
+    for (int round = 0; round < kRounds || (mid_write == 0 && round < 2 * kRounds); ++round) {
+        rounds = round + 1;
         // The child says when it starts writing, so the random delay counts from there (not from the
         // fork, which under ASan on a busy machine can take longer than the delay itself).
         int ready[2];
@@ -71,7 +92,7 @@ TEST(ProofStoreFaults, SigkillDuringSaveLeavesAnUnbrokenChainForEverySensor) {
         char go = 0;
         ASSERT_EQ(::read(ready[0], &go, 1), 1);
         ::close(ready[0]);
-        std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 150000)(rng)));
+        std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, window_us)(rng)));
         kill(pid, SIGKILL);
         int status = 0;
         waitpid(pid, &status, 0);
@@ -94,11 +115,11 @@ TEST(ProofStoreFaults, SigkillDuringSaveLeavesAnUnbrokenChainForEverySensor) {
         ASSERT_EQ(count_files(d / "state", ".tmp-"), 0);
     }
     std::printf("[ proof ] %d kills, %d landed while a temp file existed (mid-write), %d rounds saved something, "
-                "final k: p0=%d p3=%d\n", kRounds, mid_write, progressed_rounds, last["p0"], last["p3"]);
+                "final k: p0=%d p3=%d\n", rounds, mid_write, progressed_rounds, last["p0"], last["p3"]);
     // The kills hit the write itself, not only the gaps between writes (how often depends on the machine:
-    // 113 of 250 in a plain build, 4 under ASan/TSan where loading and serializing dominate).
+    // 32-113 of 250 in a plain build, 3-4 under ASan/TSan where loading and serializing dominate).
     EXPECT_GT(mid_write, 0);
-    EXPECT_GT(progressed_rounds, kRounds / 4);
+    EXPECT_GT(progressed_rounds, rounds / 4);
 }
 
 TEST(ProofStoreFaults, FullFileSystemLosesNothing) {
