@@ -18,7 +18,6 @@
 #include "config.hpp"
 #include "heading/deviation.hpp"
 
-namespace magcal { struct CalibrationReport; }
 #include "fit/calibrator.hpp"   // CalibrationMode
 #include "model/calibration.hpp"
 #include "store.hpp"

@@ -7,6 +7,7 @@
 // A level turn is covered after at least one full turn with no gap wider than max_gap_deg (30°).
 // Constant memory, no allocation per sample.
 #include <bitset>
+#include <cmath>
 
 namespace magcal {
 
@@ -22,7 +23,7 @@ public:
     // Widest run of unseen 1° bins, degrees (360 before any sample).
     double max_gap_deg() const;
     // Net turned, degrees (either direction).
-    double turned_deg() const { return turned_ < 0 ? -turned_ : turned_; }
+    double turned_deg() const { return std::abs(turned_); }
     // Fraction of the 1° bins seen.
     double fraction() const { return double(seen_.count()) / 360.0; }
     bool covered() const { return turned_deg() >= kFullTurnDeg - 1.0 && max_gap_deg() <= kMaxGapDeg; }

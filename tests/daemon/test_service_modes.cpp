@@ -19,6 +19,7 @@
 using namespace magcald;
 using magcald::test::EmulatedRig;
 using magcald::test::TempDir;
+using magcald::test::rig_options;
 using magcald::test::run_service_until;
 
 TEST(ServiceModes, LevelRequestCalibratesStoresItsModeAndRefusesBadRequests) {
@@ -30,8 +31,7 @@ TEST(ServiceModes, LevelRequestCalibratesStoresItsModeAndRefusesBadRequests) {
     c.sensors = rig->sensors;
     c.calibration.min_samples = 300;
     c.calibration.timeout_s = 40;
-    ServiceOptions o;
-    o.bus_factory = rig->factory;
+    const ServiceOptions o = rig_options(*rig);
     {
         Service s(c, o);
         s.start();
@@ -105,8 +105,7 @@ TEST(ServiceModes, LevelAfterSphereKeepsTheSpheresZTermsChecksItOnTheTurnAndSays
     auto rig = EmulatedRig::paper_like(1, magcal::emu::Phase::Kind::yaw, 90);
     TempDir d;
     const Config c = level_config(*rig, d);
-    ServiceOptions o;
-    o.bus_factory = rig->factory;
+    const ServiceOptions o = rig_options(*rig);
     Service s(c, o);
     s.start();
     const magcal::Calibration sphere = truth_calibration(*rig, 0);
@@ -151,8 +150,7 @@ TEST(ServiceModes, TumblingSweepSubmittedAsLevelIsRefusedWithAReason) {
     auto rig = EmulatedRig::paper_like(1, magcal::emu::Phase::Kind::sweep, 90);
     TempDir d;
     const Config c = level_config(*rig, d);
-    ServiceOptions o;
-    o.bus_factory = rig->factory;
+    const ServiceOptions o = rig_options(*rig);
     Service s(c, o);
     s.start();
     CalibrationRequest level;
