@@ -15,6 +15,24 @@ OPEN_BUS_POLICY='  <policy context="default">
     <allow eavesdrop="true"/>
   </policy>'
 
+# SYSTEM_BUS_POLICY: the system bus's default rules (as /usr/share/dbus-1/system.conf): every uid may
+# connect and send signals (also unicast, to any connection), nobody may own a name or call a method
+# unless a policy file (the shipped dbus/org.magcald.Magcald1.conf, included after it) allows it.
+SYSTEM_BUS_POLICY='  <policy context="default">
+    <allow user="*"/>
+    <deny own="*"/>
+    <deny send_type="method_call"/>
+    <allow send_type="signal"/>
+    <allow send_requested_reply="true" send_type="method_return"/>
+    <allow send_requested_reply="true" send_type="error"/>
+    <allow receive_type="method_call"/>
+    <allow receive_type="method_return"/>
+    <allow receive_type="error"/>
+    <allow receive_type="signal"/>
+    <allow send_destination="org.freedesktop.DBus" send_interface="org.freedesktop.DBus"/>
+    <allow send_destination="org.freedesktop.DBus" send_interface="org.freedesktop.DBus.Introspectable"/>
+  </policy>'
+
 launch_private_bus() {
     local conf=$1 socket=$2 type=$3 body=$4
     local log

@@ -30,6 +30,7 @@ magcal_test(emu     DEPS magcal_emu magcal_io)
 magcal_test(report  DEPS magcal_report magcal_emu)
 magcal_test(daemon  DEPS magcald_core magcal_emu)
 magcal_test(nav     DEPS magcal_nav nlohmann_json::nlohmann_json)
+magcal_test(bridge  DEPS magcald_bridge)
 
 # Integration tests (shell or C++ driving the real binaries) register themselves here.
 add_subdirectory(integration)

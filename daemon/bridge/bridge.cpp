@@ -103,10 +103,9 @@ void Bridge::send_nmea(std::int64_t now_ns, bool fresh_batch) {
         any = true;
     }
     if (!any) return;
-    if (nmea_tcp_) nmea_tcp_->send({batch, batch_len});
+    if (nmea_tcp_) nmea_tcp_->send({batch, batch_len}, now_ns);
     ++nmea_sent_;
     if (fresh_batch) nmea_latency_.add(monotonic_ns() - static_cast<std::int64_t>(h.cycle_us) * 1000);
-    (void)now_ns;
 }
 
 void Bridge::send_signalk(std::int64_t now_ns, bool fresh_batch) {
@@ -126,7 +125,7 @@ void Bridge::send_signalk(std::int64_t now_ns, bool fresh_batch) {
     if (signalk_tcp_) {
         delta_buf_[len] = '\r';
         delta_buf_[len + 1] = '\n';
-        signalk_tcp_->send({delta_buf_.data(), len + 2});
+        signalk_tcp_->send({delta_buf_.data(), len + 2}, now_ns);
     }
     ++signalk_sent_;
     if (fresh_batch) signalk_latency_.add(monotonic_ns() - static_cast<std::int64_t>(h.cycle_us) * 1000);
@@ -143,8 +142,14 @@ void Bridge::log_summary() const {
                      signalk_latency_.max_ms(), signalk_latency_.count());
     for (const TcpFanout* t : {nmea_tcp_.get(), signalk_tcp_.get()})
         if (t)
-            spdlog::info("tcp port {}: {} accepted, {} refused (max_clients), {} dropped for not reading, {} closed", t->port(),
-                         t->counters().accepted, t->counters().refused, t->counters().dropped_slow, t->counters().closed);
+            spdlog::info("tcp port {}: {} accepted, {} refused (max_clients), {} refused (max_clients_per_peer), {} closed at "
+                         "once (out of descriptors), {} dropped for not reading ({} by bytes, {} by backlog age), {} no "
+                         "longer read (input), {} closed",
+                         t->port(), t->counters().accepted, t->counters().refused, t->counters().refused_peer,
+                         t->counters().shed, t->counters().dropped_slow + t->counters().dropped_stale,
+                         t->counters().dropped_slow, t->counters().dropped_stale, t->counters().input_stopped,
+                         t->counters().closed);
+    if (link_->rejected()) spdlog::info("d-bus: {} signals or values ignored (not magcald's, or out of range)", link_->rejected());
     for (const UdpSender* u : {nmea_udp_.get(), signalk_udp_.get()})
         if (u) spdlog::info("udp: {} datagrams sent, {} failed", u->sent(), u->failed());
 }
@@ -166,11 +171,15 @@ int Bridge::run() {
         fds_.clear();
         fds_.push_back({signal_fd_, POLLIN, 0});
         link_->add_pollfds(fds_);
-        if (nmea_tcp_) nmea_tcp_->add_pollfds(fds_);
-        if (signalk_tcp_) signalk_tcp_->add_pollfds(fds_);
-
         const std::int64_t t = monotonic_ns();
+        if (nmea_tcp_) nmea_tcp_->add_pollfds(fds_, t);
+        if (signalk_tcp_) signalk_tcp_->add_pollfds(fds_, t);
+
         int timeout = link_->timeout_ms(t);
+        for (const TcpFanout* tcp : {nmea_tcp_.get(), signalk_tcp_.get()}) {
+            const int ms = tcp ? tcp->timeout_ms(t) : -1;
+            if (ms >= 0) timeout = timeout < 0 ? ms : std::min(timeout, ms);
+        }
         auto gate_timeout = [&](const std::optional<RateGate>& g) {
             if (!g) return;
             const int ms = static_cast<int>(std::max<std::int64_t>(0, (g->repeat_at() - t + 999'999) / 1'000'000));
@@ -194,8 +203,9 @@ int Bridge::run() {
             log_summary();
             return 0;
         }
-        if (nmea_tcp_) nmea_tcp_->handle(fds_);
-        if (signalk_tcp_) signalk_tcp_->handle(fds_);
+        const std::int64_t after = monotonic_ns();
+        if (nmea_tcp_) nmea_tcp_->handle(fds_, after);
+        if (signalk_tcp_) signalk_tcp_->handle(fds_, after);
     }
 }
 

@@ -1,6 +1,11 @@
 #include "bridge_config.hpp"
 
 #include <netdb.h>
+#include <netinet/in.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
 
 #include <cstring>
 
@@ -36,9 +41,11 @@ std::optional<Endpoint> endpoint(TableReader& r, std::string_view key, bool pass
         host = s.substr(0, colon);
         port = s.substr(colon + 1);
     }
-    char* end = nullptr;
-    long p = port.empty() ? -1 : std::strtol(port.c_str(), &end, 10);
-    if (host.empty() || p < 1 || p > 65535 || (end && *end)) {
+    // Digits only: strtol alone would take "+47247" and " 47247" (getaddrinfo then accepts them too).
+    const bool digits = !port.empty() && port.size() <= 5 &&
+                        std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; });
+    const long p = digits ? std::strtol(port.c_str(), nullptr, 10) : -1;
+    if (host.empty() || p < 1 || p > 65535) {
         r.error(key, fmt::format("expected \"HOST:PORT\" with a port from 1 to 65535 (got \"{}\")", s));
         return std::nullopt;
     }
@@ -54,10 +61,20 @@ std::optional<Endpoint> endpoint(TableReader& r, std::string_view key, bool pass
     }
     Endpoint e;
     e.text = s;
+    e.line = r.line_of(key);
     std::memcpy(&e.addr, res->ai_addr, res->ai_addrlen);
     e.addr_len = res->ai_addrlen;
     ::freeaddrinfo(res);
     return e;
+}
+
+bool is_multicast_or_broadcast(const sockaddr_storage& a) {
+    if (a.ss_family == AF_INET) {
+        const std::uint32_t v = ntohl(reinterpret_cast<const sockaddr_in&>(a).sin_addr.s_addr);
+        return (v >> 28) == 0xe || v == 0xffffffffu;   // 224.0.0.0/4, 255.255.255.255
+    }
+    if (a.ss_family == AF_INET6) return reinterpret_cast<const sockaddr_in6&>(a).sin6_addr.s6_addr[0] == 0xff;
+    return false;
 }
 
 int line_of_table(const toml::table& t) { return static_cast<int>(t.source().begin.line); }
@@ -70,10 +87,19 @@ std::optional<TcpListen> tcp_table(TableReader& parent, const std::string& prefi
     if (!default_listen) r.require("listen", "\"HOST:PORT\"");
     TcpListen out;
     auto e = endpoint(r, "listen", true, default_listen);
-    if (e) out.listen = *e;
+    if (e) {
+        if (std::string why = listen_address_problem(*e); !why.empty()) {
+            r.error("listen", fmt::format("cannot listen on \"{}\": {}", e->text, why));
+            e.reset();
+        } else {
+            out.listen = *e;
+        }
+    }
     if (auto v = r.integer("max_clients", 1, kMaxTcpClients)) out.max_clients = static_cast<int>(*v);
+    if (auto v = r.integer("max_clients_per_peer", 1, kMaxTcpClients)) out.max_clients_per_peer = static_cast<int>(*v);
     if (auto v = r.integer("client_buffer_bytes", 1024, 1 << 20)) out.client_buffer_bytes = static_cast<int>(*v);
-    r.reject_unknown({"listen", "max_clients", "client_buffer_bytes"});
+    if (auto v = r.number("max_backlog_s", 0.5, 60.0)) out.max_backlog_s = *v;
+    r.reject_unknown({"listen", "max_clients", "max_clients_per_peer", "client_buffer_bytes", "max_backlog_s"});
     return e ? std::optional<TcpListen>(out) : std::nullopt;
 }
 
@@ -150,7 +176,28 @@ void parse_signalk(const toml::table& t, const std::string& file, BridgeConfig& 
     cfg.signalk = k;
 }
 
+std::uint16_t port_of(const Endpoint& e) {
+    if (e.addr.ss_family == AF_INET) return ntohs(reinterpret_cast<const sockaddr_in&>(e.addr).sin_port);
+    if (e.addr.ss_family == AF_INET6) return ntohs(reinterpret_cast<const sockaddr_in6&>(e.addr).sin6_port);
+    return 0;
+}
+
 }  // namespace
+
+std::string listen_address_problem(const Endpoint& e) {
+    if (is_multicast_or_broadcast(e.addr)) return "a multicast or broadcast address; a TCP server needs an address of this host";
+    sockaddr_storage a = e.addr;
+    if (a.ss_family == AF_INET) reinterpret_cast<sockaddr_in&>(a).sin_port = 0;
+    else if (a.ss_family == AF_INET6) reinterpret_cast<sockaddr_in6&>(a).sin6_port = 0;
+    const int fd = ::socket(a.ss_family, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) return std::string("socket: ") + std::strerror(errno);
+    const int rc = ::bind(fd, reinterpret_cast<const sockaddr*>(&a), e.addr_len);
+    const int err = errno;
+    ::close(fd);
+    if (rc == 0) return "";
+    if (err == EADDRNOTAVAIL) return "not an address of this host (bind: Cannot assign requested address)";
+    return std::string("bind: ") + std::strerror(err);
+}
 
 BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string& name) {
     BridgeConfigLoad out;
@@ -174,6 +221,14 @@ BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string&
     if (const toml::table* t = top.subtable("nmea")) parse_nmea(*t, name, out.config, out.errors);
     if (const toml::table* t = top.subtable("signalk")) parse_signalk(*t, name, out.config, out.errors);
     top.reject_unknown({"dbus", "log", "nmea", "signalk"});
+    // Two TCP servers on one port: whatever their addresses, the second cannot bind (0.0.0.0 and [::] cover
+    // every address) or serves another protocol on the same number; refused here rather than at start.
+    const TcpListen* nt = out.config.nmea && out.config.nmea->tcp ? &*out.config.nmea->tcp : nullptr;
+    const TcpListen* kt = out.config.signalk && out.config.signalk->tcp ? &*out.config.signalk->tcp : nullptr;
+    if (nt && kt && port_of(nt->listen) == port_of(kt->listen))
+        out.errors.push_back({name, kt->listen.line, "signalk.tcp.listen",
+                              fmt::format("port {} is nmea.tcp.listen's already (line {}: \"{}\"); each TCP server needs its own port",
+                                          port_of(kt->listen), nt->listen.line, nt->listen.text)});
     if (out.ok()) {
         const bool nmea_out = out.config.nmea && (out.config.nmea->tcp || out.config.nmea->udp);
         const bool sk_out = out.config.signalk && (out.config.signalk->tcp || out.config.signalk->udp);

@@ -16,6 +16,7 @@ namespace magcald::bridge {
 // A resolved "HOST:PORT" (IPv4, [IPv6] or a host name, resolved once when the config is read).
 struct Endpoint {
     std::string text;             // as written, for messages
+    int line = 0;                 // where it is written (for messages that compare two of them)
     sockaddr_storage addr{};
     socklen_t addr_len = 0;
 };
@@ -25,7 +26,9 @@ enum class SentenceKind { hdg, hdt, hdm };
 struct TcpListen {
     Endpoint listen;
     int max_clients = 16;          // 1..16; more connections are accepted and closed at once
+    int max_clients_per_peer = 4;  // 1..16; from one source address (loopback: 127.0.0.1 and ::1 each one)
     int client_buffer_bytes = 16384;   // per client; a client that falls further behind is dropped
+    double max_backlog_s = 5.0;    // 0.5..60; a client whose oldest unacknowledged byte is older is dropped
 };
 
 struct NmeaConfig {
@@ -57,6 +60,12 @@ struct BridgeConfigLoad {
     std::vector<ConfigMessage> errors;
     bool ok() const { return errors.empty(); }
 };
+
+// Why a TCP listen address cannot be listened on by this host ("" if it can): a multicast or broadcast
+// address, or one that is not an address of this host (a bind() to it with port 0 fails: the very call
+// the start makes, so the check and the start cannot disagree). The port is not tried: at check time the
+// running bridge may hold it.
+std::string listen_address_problem(const Endpoint& e);
 
 // Validates `text` (named `name` in messages).
 BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string& name);

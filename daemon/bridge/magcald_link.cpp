@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 
 #include <spdlog/spdlog.h>
 
 #include "names.hpp"
+#include "sample_checks.hpp"
 
 namespace magcald::bridge {
 namespace {
@@ -16,6 +18,7 @@ namespace {
 constexpr double kBackoffMin_s = 0.25;
 constexpr double kBackoffMax_s = 2.0;   // a restarted magcald is found within about 2 s at worst
 constexpr auto kCallTimeout = std::chrono::seconds(2);
+constexpr const char* kDriver = "org.freedesktop.DBus";   // the bus itself: the sender of its own signals
 
 std::int64_t seconds_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
 
@@ -40,37 +43,51 @@ std::int64_t monotonic_ns() {
     return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-// The manager object's signals. Samples (dbus/org.magcald.Manager1.xml: t a(st(ddd)(ddd)du) d d d) is read
-// in place rather than through the generated proxy's typed handler: 50 batches a second of twelve
-// entries each, decoded into a vector of structs and strings, were most of the bridge's CPU time.
+// The manager object's signals, from one unique name: the proxy is made for magcald's unique name, so
+// sdbus-c++ 1.2 adds match rules with sender=':1.N', which both dbus-daemon (broadcasts) and sd-bus
+// (unicasts, delivered whatever the rules say) compare exactly. Samples (dbus/org.magcald.Manager1.xml:
+// t a(st(ddd)(ddd)du) d d d) is read in place rather than through the generated proxy's typed handler:
+// 50 batches a second of twelve entries each, decoded into a vector of structs and strings, were most
+// of the bridge's CPU time.
 class MagcaldLink::Manager {
 public:
-    Manager(sdbus::IConnection& c, MagcaldLink& link) : proxy_(sdbus::createProxy(c, dbus::kBusName, dbus::kManagerPath)), link_(link) {
+    Manager(sdbus::IConnection& c, MagcaldLink& link, const std::string& owner)
+        : proxy_(sdbus::createProxy(c, owner, dbus::kManagerPath)), link_(link) {
         proxy_->registerSignalHandler(dbus::kManagerInterface, "Samples", [this](sdbus::Signal& s) { on_samples(s); });
-        proxy_->uponSignal("PropertiesChanged")
-            .onInterface("org.freedesktop.DBus.Properties")
-            .call([this](const std::string& iface, const std::map<std::string, sdbus::Variant>& changed,
-                         const std::vector<std::string>&) {
-                if (iface != dbus::kManagerInterface) return;
-                auto it = changed.find("Declination");
-                if (it != changed.end() && it->second.containsValueOfType<double>()) link_.on_declination(it->second.get<double>());
-            });
+        proxy_->registerSignalHandler("org.freedesktop.DBus.Properties", "PropertiesChanged",
+                                      [this](sdbus::Signal& s) { on_properties(s); });
         proxy_->finishRegistration();
     }
     sdbus::IProxy& proxy() { return *proxy_; }   // for the asynchronous calls
 
 private:
+    void on_properties(sdbus::Signal& s) {
+        if (!link_.from_owner(s, "PropertiesChanged")) return;
+        std::string iface;
+        std::map<std::string, sdbus::Variant> changed;
+        std::vector<std::string> invalidated;
+        s >> iface >> changed >> invalidated;
+        if (!s || iface != dbus::kManagerInterface) return;
+        auto it = changed.find("Declination");
+        if (it != changed.end() && it->second.containsValueOfType<double>()) link_.on_declination(it->second.get<double>());
+    }
+
     void on_samples(sdbus::Signal& s) {
-        HeadingState& h = link_.latest_;
+        if (!link_.from_owner(s, "Samples")) return;
         std::uint64_t time_us = 0, t = 0;
         std::uint32_t flags = 0;
         double x = 0, heading = 0, true_heading = 0, accuracy = 0;
         s >> time_us;
         s.enterContainer("(st(ddd)(ddd)du)");
         std::size_t n = 0;
+        // Into a staging vector (both keep their capacity): a batch refused halfway leaves latest() as it was.
         while (s.enterStruct("st(ddd)(ddd)du")) {
-            if (h.sensors.size() <= n) h.sensors.resize(n + 1);
-            SensorReading& r = h.sensors[n++];
+            if (n == kMaxBatchSensors) {
+                link_.rejected("batch", fmt::format("a Samples batch with more than {} sensors", kMaxBatchSensors));
+                return;   // the rest is not read: nothing of it is kept
+            }
+            if (staging_.size() <= n) staging_.resize(n + 1);
+            SensorReading& r = staging_[n++];
             s >> r.name >> t;
             s.enterStruct("ddd");
             s >> x >> x >> x;
@@ -80,15 +97,27 @@ private:
             s.exitStruct();
             s >> r.magnetic_deg >> flags;
             s.exitStruct();
+            if (r.name.size() > kMaxSensorNameBytes || !valid_heading(r.magnetic_deg)) {
+                link_.rejected("sensor", fmt::format("a Samples batch with a sensor name of {} bytes or heading {}",
+                                                     r.name.size(), r.magnetic_deg));
+                return;
+            }
         }
         s.clearFlags();
         s.exitContainer();
         s >> heading >> true_heading >> accuracy;
         if (!s) return;   // not the signature of the contract: ignored
+        if (!valid_heading(heading) || !valid_heading(true_heading) || !valid_accuracy(accuracy)) {
+            link_.rejected("heading", fmt::format("a Samples batch with heading {}, true heading {}, accuracy {}",
+                                                  heading, true_heading, accuracy));
+            return;
+        }
+        std::swap(staging_, link_.latest_.sensors);
         link_.on_samples(time_us, n, heading, true_heading, accuracy);
     }
     std::unique_ptr<sdbus::IProxy> proxy_;
     MagcaldLink& link_;
+    std::vector<SensorReading> staging_;
 };
 
 MagcaldLink::MagcaldLink(std::string bus, double stale_after_s, std::function<void()> on_batch)
@@ -114,6 +143,8 @@ MagcaldLink::~MagcaldLink() {
 void MagcaldLink::disconnect() {
     owner_watch_.reset();
     manager_.reset();
+    driver_.reset();
+    owner_.clear();
     conn_.reset();
     state_ = State::disconnected;
 }
@@ -139,13 +170,19 @@ void MagcaldLink::problem(const std::string& what) {
 void MagcaldLink::connect(std::int64_t now_ns) {
     try {
         conn_ = open_bus(bus_);
-        manager_ = std::make_unique<Manager>(*conn_, *this);
+        driver_ = sdbus::createProxy(*conn_, kDriver, "/org/freedesktop/DBus");
         const std::string rule = std::string("type='signal',sender='org.freedesktop.DBus',interface='org.freedesktop.DBus',"
                                              "member='NameOwnerChanged',arg0='") + dbus::kBusName + "'";
         owner_watch_ = conn_->addMatch(rule, [this](sdbus::Message& m) {
+            // sender='org.freedesktop.DBus' in a rule matches any unique name in sd-bus: a forged unicast
+            // NameOwnerChanged would hand the stream to its sender. Only the driver's own count.
+            if (m.getSender() != kDriver) {
+                rejected("owner", "a NameOwnerChanged signal from " + m.getSender() + ", not from the bus");
+                return;
+            }
             std::string name, old_owner, new_owner;
             m >> name >> old_owner >> new_owner;
-            on_owner_changed(new_owner);
+            if (m && name == dbus::kBusName) on_owner_changed(new_owner);
         });
         state_ = State::need_claim;
         next_try_ns_ = now_ns;
@@ -153,6 +190,62 @@ void MagcaldLink::connect(std::int64_t now_ns) {
         disconnect();
         problem("cannot connect to the " + bus_ + " bus: " + e.getMessage());
     }
+}
+
+void MagcaldLink::resolve_owner() {
+    state_ = State::resolving;
+    driver_->callMethodAsync("GetNameOwner")
+        .onInterface(kDriver)
+        .withTimeout(kCallTimeout)
+        .withArguments(std::string(dbus::kBusName))
+        .uponReplyInvoke([this](const sdbus::Error* error, std::string owner) {
+            if (state_ != State::resolving) return;
+            state_ = State::need_claim;
+            if (error) {
+                problem(describe(*error));
+                return;
+            }
+            on_owner(owner);
+            next_try_ns_ = monotonic_ns();
+        });
+}
+
+void MagcaldLink::on_owner(const std::string& owner) {
+    if (owner == owner_ && manager_) return;
+    manager_.reset();
+    owner_.clear();
+    if (owner.empty() || owner.front() != ':') return;
+    spdlog::debug("{} is owned by {}", dbus::kBusName, owner);
+    manager_ = std::make_unique<Manager>(*conn_, *this, owner);
+    owner_ = owner;
+}
+
+bool MagcaldLink::from_owner(const sdbus::Message& m, const char* what) {
+    const std::string sender = m.getSender();
+    if (!owner_.empty() && sender == owner_) return true;
+    rejected(std::string("sender ") + what,
+             fmt::format("a {} signal from {}, which does not own {} (its owner: {})", what, sender, dbus::kBusName,
+                         owner_.empty() ? "not known" : owner_));
+    return false;
+}
+
+void MagcaldLink::rejected(const std::string& kind, const std::string& what) {
+    ++rejected_;
+    if (std::find(rejected_kinds_.begin(), rejected_kinds_.end(), kind) == rejected_kinds_.end() &&
+        rejected_kinds_.size() < 16) {
+        rejected_kinds_.push_back(kind);
+        spdlog::warn("ignored {} (logged once; {} refused so far)", what, rejected_);
+    } else {
+        spdlog::debug("ignored {}", what);
+    }
+}
+
+void MagcaldLink::on_declination(double deg) {
+    if (!valid_declination(deg)) {
+        rejected("declination", fmt::format("Declination {} (expected -180..180 degrees)", deg));
+        return;
+    }
+    latest_.declination_deg = deg;
 }
 
 void MagcaldLink::claim(std::int64_t now_ns) {
@@ -169,6 +262,7 @@ void MagcaldLink::on_claim_reply(const sdbus::Error* error) {
     if (state_ != State::claiming) return;
     if (error) {
         state_ = State::need_claim;
+        resolve_again_ = true;   // the owner may have changed meanwhile (its proxy is replaced outside its own callback)
         problem("ClaimStream failed: " + describe(*error));
         return;
     }
@@ -184,13 +278,14 @@ void MagcaldLink::on_claim_reply(const sdbus::Error* error) {
         .withTimeout(kCallTimeout)
         .withArguments(std::string(dbus::kManagerInterface), std::string("Declination"))
         .uponReplyInvoke([this](const sdbus::Error* e, sdbus::Variant v) {
-            if (!e && v.containsValueOfType<double>()) on_declination(v.get<double>());
+            if (!e && v.containsValueOfType<double>()) on_declination(v.get<double>());   // the owner's reply
             else if (e) spdlog::debug("Declination: {}", describe(*e));
         });
 }
 
 void MagcaldLink::on_owner_changed(const std::string& new_owner) {
     if (!conn_) return;
+    on_owner(new_owner);
     if (new_owner.empty()) {
         if (state_ != State::need_claim || !outage_logged_) {
             state_ = State::need_claim;
@@ -200,7 +295,6 @@ void MagcaldLink::on_owner_changed(const std::string& new_owner) {
         return;
     }
     // A (new) magcald: claim at once; its stream claims start empty.
-    spdlog::debug("{} is owned by {}", dbus::kBusName, new_owner);
     forget_heading();
     latest_.declination_deg = HeadingState::kNaN;
     state_ = State::need_claim;
@@ -264,9 +358,15 @@ void MagcaldLink::process(const std::vector<pollfd>&, std::int64_t now_ns) {
     }
     if (state_ == State::need_claim && now_ns >= next_try_ns_) {
         try {
-            claim(now_ns);
+            if (owner_.empty() || resolve_again_) {
+                resolve_again_ = false;
+                resolve_owner();
+            } else {
+                claim(now_ns);
+            }
         } catch (const sdbus::Error& e) {
             state_ = State::need_claim;
+            resolve_again_ = true;
             problem("ClaimStream: " + describe(e));
         }
     }

@@ -3,6 +3,12 @@
 // (Manager1.ClaimStream), takes heading, true heading and accuracy from every Samples batch and the
 // Declination property (read once per claim, then from PropertiesChanged), and releases the claim on exit.
 // It never blocks: every call is asynchronous and the connection is driven from the bridge's poll() loop.
+// Signals count only from the current unique owner of org.magcald.Magcald1 (GetNameOwner, then
+// NameOwnerChanged from the bus driver itself): the system bus lets anyone send a signal, also unicast to
+// the bridge, and sd-bus matches a rule's well-known sender= against any unique name. So the manager's
+// proxy is made for the owner's unique name (its match rules carry sender=':1.N') and every handler checks
+// the sender again; values outside their ranges (sample_checks.hpp) and batches of more than 256 sensors
+// are dropped, each kind logged once.
 // A bus that cannot be reached, a magcald that is not there or restarts, or a stream that goes quiet are
 // retried with backoff (0.25 s doubling to 2 s), logged once per outage; meanwhile headings are unknown.
 #include <poll.h>
@@ -56,18 +62,24 @@ public:
     bool fresh(std::int64_t now_ns) const;
     bool claimed() const { return state_ == State::claimed; }
     std::uint64_t batches() const { return batches_; }
+    std::uint64_t rejected() const { return rejected_; }   // signals or values refused (not the owner's, out of range)
 
 private:
     class Manager;
-    enum class State { disconnected, need_claim, claiming, claimed };
+    enum class State { disconnected, need_claim, resolving, claiming, claimed };
 
     void connect(std::int64_t now_ns);
     void disconnect();
     void claim(std::int64_t now_ns);
     void on_claim_reply(const sdbus::Error* error);
+    void resolve_owner();
+    void on_owner(const std::string& owner);   // the unique name now owning org.magcald.Magcald1 ("" = none)
     void on_owner_changed(const std::string& new_owner);
     void on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy);
-    void on_declination(double deg) { latest_.declination_deg = deg; }
+    void on_declination(double deg);
+    // Logs the first rejection of each kind at warn, later ones at debug; counts all.
+    void rejected(const std::string& kind, const std::string& what);
+    bool from_owner(const sdbus::Message& m, const char* what);
     void problem(const std::string& what);   // logs the first problem of an outage, schedules a retry
     void forget_heading();
 
@@ -76,14 +88,19 @@ private:
     std::int64_t quiet_ns_;    // no batch for this long while claimed: claim again
     std::function<void()> on_batch_;
     std::unique_ptr<sdbus::IConnection> conn_;
-    std::unique_ptr<Manager> manager_;
+    std::unique_ptr<Manager> manager_;      // for owner_ only
+    std::unique_ptr<sdbus::IProxy> driver_;   // org.freedesktop.DBus, for GetNameOwner
     sdbus::Slot owner_watch_;
+    std::string owner_;                     // unique name of org.magcald.Magcald1's owner; "" = not known
+    bool resolve_again_ = false;            // ask the bus for the owner before the next claim
+    std::vector<std::string> rejected_kinds_;
+    std::uint64_t rejected_ = 0;
     State state_ = State::disconnected;
     std::int64_t next_try_ns_ = 0;
     double backoff_s_ = 0.25;
     bool outage_logged_ = false;
-    bool more_ = false;
-    sdbus::IConnection::PollData poll_{-1, 0, UINT64_MAX};   // from the last add_pollfds()        // the last dispatch stopped at its burst limit
+    bool more_ = false;       // the last dispatch stopped at its burst limit
+    sdbus::IConnection::PollData poll_{-1, 0, UINT64_MAX};   // from the last add_pollfds()
     std::int64_t claimed_ns_ = 0;
     std::uint64_t batches_ = 0;
     HeadingState latest_;

@@ -45,7 +45,8 @@ Sentence hdg(std::string_view talker, double magnetic_deg, double declination_de
     if (h < 0 || !valid_talker(talker)) return {};
     char body[64];
     int n;
-    if (std::isfinite(declination_deg)) {
+    // A variation beyond ±180° is no variation at all (and 1e300 would overflow the tenths): empty fields.
+    if (std::isfinite(declination_deg) && std::fabs(declination_deg) <= 180.0) {
         // |variation| in tenths, rounded half up; a variation that rounds to 0.0 is E.
         const long v = static_cast<long>(std::floor(std::fabs(declination_deg) * 10.0 + 0.5));
         const char hemi = (declination_deg < 0 && v > 0) ? 'W' : 'E';

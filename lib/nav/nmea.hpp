@@ -30,7 +30,8 @@ bool valid_talker(std::string_view talker);
 int heading_tenths(double deg);
 
 // $--HDG,<magnetic heading>,,,<|variation|>,<E|W>*hh: deviation empty (the heading is already
-// corrected), variation = declination (east positive; 0.0 is E); NaN declination leaves both fields empty.
+// corrected), variation = declination (east positive; 0.0 is E); a declination that is NaN or beyond
+// ±180° leaves both fields empty.
 Sentence hdg(std::string_view talker, double magnetic_deg, double declination_deg);
 // $--HDT,<true heading>,T*hh
 Sentence hdt(std::string_view talker, double true_deg);

@@ -9,9 +9,16 @@ fields, "*hh" equal to the XOR of the characters between "$" and "*", CR LF.
   bridge_client.py signalk-tcp PORT SECONDS     read Signal K deltas, one per CR LF line
   bridge_client.py fault PORT SECONDS           100 connections, never-reading clients and a garbage
                                                 sender at once, while one good client reads
+  bridge_client.py slow PORT SECONDS            16 never-reading clients from 127.0.0.1 and 4 reading 1 byte/s
+                                                from 127.0.0.3 (1 KiB receive buffers), while a good client
+                                                reads from 127.0.0.2
+  bridge_client.py garbage PORT SECONDS         8 clients (127.0.0.4-11) sending garbage as fast as the
+                                                bridge takes it, while a good client reads from 127.0.0.2
+  bridge_client.py hold PORT SECONDS            12 connections (127.0.0.20-31) held open and read
 """
 import json
 import re
+import select
 import socket
 import statistics
 import sys
@@ -246,10 +253,107 @@ def fault(port, seconds):
     return out
 
 
+def client_from(addr, port, rcvbuf=0):
+    c = socket.socket()
+    if rcvbuf:
+        c.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+    c.bind((addr, 0))
+    c.connect(("127.0.0.1", port))
+    return c
+
+
+def read_good(g, good, buf):
+    try:
+        data = g.recv(65536)
+    except (socket.timeout, BlockingIOError):
+        return buf, True
+    if not data:
+        return buf, False
+    buf += data
+    while b"\n" in buf:
+        line, buf = buf.split(b"\n", 1)
+        check_line(line.decode("ascii", "replace") + "\n", good)
+    return buf, True
+
+
+def slow(port, seconds):
+    """16 never-reading clients from one address (the per-peer limit serves 4), 4 clients reading 1 byte/s
+    from another; a good reader from a third address is counted throughout."""
+    good = new_out()
+    g = client_from("127.0.0.2", port)
+    g.settimeout(0.02)
+    stuck = [client_from("127.0.0.1", port, 1024) for _ in range(16)]
+    trickle = [client_from("127.0.0.3", port, 1024) for _ in range(4)]
+    for c in trickle:
+        c.setblocking(False)
+    t0, last, buf, alive = time.monotonic(), 0.0, b"", True
+    while time.monotonic() - t0 < seconds and alive:
+        now = time.monotonic()
+        if now - last >= 1.0:
+            last = now
+            for c in trickle:
+                try:
+                    c.recv(1)
+                except OSError:
+                    pass
+        buf, alive = read_good(g, good, buf)
+    out = summary(good, seconds)
+    for c in stuck + trickle + [g]:
+        c.close()
+    return out
+
+
+def garbage(port, seconds):
+    """8 clients sending garbage as fast as the bridge takes it (one per address: the per-peer limit is not
+    what stops them); returns the bytes each got rid of and what the good reader received."""
+    good = new_out()
+    g = client_from("127.0.0.2", port)
+    g.settimeout(0.005)
+    senders = [client_from("127.0.0.%d" % (4 + i), port) for i in range(8)]
+    for c in senders:
+        c.setblocking(False)
+    sent = [0] * len(senders)
+    junk = bytes(range(256)) * 256
+    t0, buf, alive = time.monotonic(), b"", True
+    while time.monotonic() - t0 < seconds and alive:
+        for i, c in enumerate(senders):
+            try:
+                sent[i] += c.send(junk)
+            except (BlockingIOError, OSError):
+                pass
+        buf, alive = read_good(g, good, buf)
+    out = summary(good, seconds)
+    out["garbage_sent"] = sent
+    for c in senders + [g]:
+        c.close()
+    return out
+
+
+def hold(port, seconds):
+    conns = []
+    for i in range(12):
+        try:
+            conns.append(client_from("127.0.0.%d" % (20 + i), port))
+        except OSError:
+            pass
+    t0, closed = time.monotonic(), set()
+    while time.monotonic() - t0 < seconds:
+        r, _, _ = select.select([c for c in conns if c not in closed], [], [], 0.2)
+        for c in r:
+            try:
+                if not c.recv(65536):
+                    closed.add(c)
+            except OSError:
+                closed.add(c)
+    for c in conns:
+        c.close()
+    return {"connected": len(conns), "closed_by_bridge": len(closed)}
+
+
 def main():
     mode, port, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
     fn = {"nmea-tcp": nmea_tcp, "nmea-udp": nmea_udp, "signalk-udp": signalk_udp, "signalk-tcp": signalk_tcp,
-          "fault": fault}[mode]
+          "fault": fault, "slow": slow, "garbage": garbage, "hold": hold}[mode]
     print(json.dumps(fn(port, seconds), sort_keys=True))
 
 

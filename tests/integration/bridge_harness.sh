@@ -122,9 +122,11 @@ wait_heading() {
     wait_for "$1" "magcald's TrueHeading to be known" has_heading
 }
 
-# start_bridge: runs magcald-bridge on $BRIDGE_CONF and waits for "ready".
+# start_bridge: runs magcald-bridge on $BRIDGE_CONF and waits for "ready". BRIDGE_AS: a command prefix
+# (e.g. setpriv to another uid, prlimit) that execs the bridge, so $! is still its pid.
+BRIDGE_AS=()
 start_bridge() {
-    "$BRIDGE" --config "$BRIDGE_CONF" >>"$BRIDGE_LOG" 2>&1 &
+    "${BRIDGE_AS[@]}" "$BRIDGE" --config "$BRIDGE_CONF" >>"$BRIDGE_LOG" 2>&1 &
     BRIDGE_PID=$!
     local _
     for _ in $(seq 100); do

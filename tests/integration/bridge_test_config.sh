@@ -1,7 +1,9 @@
 #!/bin/bash
 # magcald-bridge refuses a bad config, naming file, line and key ("FILE:LINE: KEY: ..."), both with
 # --check-config and at start (exit 1, nothing bound); the shipped config/bridge.conf is valid; a good
-# minimal one passes --check-config with exit 0.
+# minimal one passes --check-config with exit 0. What the start would refuse is refused by --check-config
+# too: ports not in digits ("+47247", " 47247"), one port on two TCP servers, multicast and non-local
+# listen addresses.
 set -euo pipefail
 : "${BRIDGE:?}" "${SOURCE_DIR:?}"
 WORK=$(mktemp -d /tmp/magcald-bridge-config.XXXXXX)
@@ -42,7 +44,7 @@ sentences = ["HDT",
   "RMC"]
 [nmea.tcp]
 EOT
-expect_refused unknown '3: nmea.tcp.port: unknown key; expected one of listen, max_clients, client_buffer_bytes' <<'EOT'
+expect_refused unknown '3: nmea.tcp.port: unknown key; expected one of listen, max_clients, max_clients_per_peer, client_buffer_bytes, max_backlog_s' <<'EOT'
 [nmea]
 [nmea.tcp]
 port = 10110
@@ -55,6 +57,34 @@ EOT
 expect_refused listen '2: nmea.tcp.listen: expected "HOST:PORT" with a port from 1 to 65535 (got "127.0.0.1:99999")' <<'EOT'
 [nmea.tcp]
 listen = "127.0.0.1:99999"
+EOT
+# What the start would refuse (or took wrongly: "+47247" and " 47247" were listened on as 47247)
+expect_refused plusport '2: nmea.tcp.listen: expected "HOST:PORT" with a port from 1 to 65535 (got "127.0.0.1:+47247")' <<'EOT'
+[nmea.tcp]
+listen = "127.0.0.1:+47247"
+EOT
+expect_refused spaceport '2: nmea.tcp.listen: expected "HOST:PORT" with a port from 1 to 65535 (got "127.0.0.1: 47247")' <<'EOT'
+[nmea.tcp]
+listen = "127.0.0.1: 47247"
+EOT
+expect_refused sameport '4: signalk.tcp.listen: port 47247 is nmea.tcp.listen'"'"'s already (line 2: "127.0.0.1:47247")' <<'EOT'
+[nmea.tcp]
+listen = "127.0.0.1:47247"
+[signalk.tcp]
+listen = "127.0.0.1:47247"
+EOT
+expect_refused multicast '2: nmea.tcp.listen: cannot listen on "239.1.2.3:47247": a multicast or broadcast address' <<'EOT'
+[nmea.tcp]
+listen = "239.1.2.3:47247"
+EOT
+expect_refused nonlocal '2: signalk.tcp.listen: cannot listen on "192.0.2.1:47247": not an address of this host' <<'EOT'
+[signalk.tcp]
+listen = "192.0.2.1:47247"
+EOT
+expect_refused backlog '3: nmea.tcp.max_backlog_s: expected a number from 0.5 to 60 (got 0)' <<'EOT'
+[nmea.tcp]
+listen = "127.0.0.1:47247"
+max_backlog_s = 0
 EOT
 expect_refused sendto '1: signalk.udp.send_to: missing; expected "HOST:PORT"' <<'EOT'
 [signalk.udp]

@@ -7,25 +7,8 @@
 [ "$(id -u)" = 0 ] || { echo "SKIP: running a client as another uid (setpriv) needs root"; exit 77; }
 source "$(dirname "$0")/daemon_harness.sh"
 
-# The system bus's default-deny rules, then the shipped policy.
-SYSTEM_DEFAULTS=$(cat <<'POLICY'
-  <policy context="default">
-    <allow user="*"/>
-    <deny own="*"/>
-    <deny send_type="method_call"/>
-    <allow send_type="signal"/>
-    <allow send_requested_reply="true" send_type="method_return"/>
-    <allow send_requested_reply="true" send_type="error"/>
-    <allow receive_type="method_call"/>
-    <allow receive_type="method_return"/>
-    <allow receive_type="error"/>
-    <allow receive_type="signal"/>
-    <allow send_destination="org.freedesktop.DBus" send_interface="org.freedesktop.DBus"/>
-    <allow send_destination="org.freedesktop.DBus" send_interface="org.freedesktop.DBus.Introspectable"/>
-  </policy>
-POLICY
-)
-launch_private_bus "$WORK/bus.conf" "$BUS_SOCKET" system "$SYSTEM_DEFAULTS
+# The system bus's default-deny rules (SYSTEM_BUS_POLICY, scripts/private-bus.sh), then the shipped policy.
+launch_private_bus "$WORK/bus.conf" "$BUS_SOCKET" system "$SYSTEM_BUS_POLICY
   <include>$SOURCE_DIR/dbus/org.magcald.Magcald1.conf</include>" || fail "dbus-daemon did not start with the policy"
 write_config
 start_magcald   # as root: the policy lets root own the name

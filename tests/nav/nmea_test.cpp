@@ -60,6 +60,18 @@ TEST(Nmea, HdgWithUnknownVariationLeavesItEmpty) {
     EXPECT_EQ(str(hdg("HC", 45.0, NAN)), "$HCHDG,45.0,,,,*73\r\n");
 }
 
+// A variation outside ±180° is not one: 1e300 once printed "-922337203685477580.-8,E" (a long overflowed).
+// 180.0 itself is written; the fields are empty beyond it, as for an unknown variation.
+TEST(Nmea, HdgVariationBeyond180IsLeftEmpty) {
+    EXPECT_EQ(str(hdg("HC", 45.0, 1e300)), "$HCHDG,45.0,,,,*73\r\n");
+    EXPECT_EQ(str(hdg("HC", 45.0, -1e300)), "$HCHDG,45.0,,,,*73\r\n");
+    EXPECT_EQ(str(hdg("HC", 45.0, 180.5)), "$HCHDG,45.0,,,,*73\r\n");
+    EXPECT_EQ(str(hdg("HC", 45.0, INFINITY)), "$HCHDG,45.0,,,,*73\r\n");
+    const std::string s = str(hdg("HC", 45.0, -180.0));
+    EXPECT_EQ(s.substr(0, 22), "$HCHDG,45.0,,,180.0,W*");
+    expect_valid_framing(s);
+}
+
 TEST(Nmea, HdtAndHdm) {
     EXPECT_EQ(str(hdt("HC", 136.74)), "$HCHDT,136.7,T*2A\r\n");
     EXPECT_EQ(str(hdm("HC", 123.4)), "$HCHDM,123.4,M*2D\r\n");

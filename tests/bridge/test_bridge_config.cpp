@@ -1,0 +1,85 @@
+// bridge.conf checks that --check-config must make because the start would refuse (or, worse, accept)
+// otherwise: ports of digits only, one port per TCP server, listen addresses this host can bind, and the
+// client limits' keys. Each case states the exact message (file:line: key: text).
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "bridge_config.hpp"
+
+using namespace magcald::bridge;
+
+namespace {
+
+std::string only_error(const std::string& text) {
+    auto load = parse_bridge_config(text, "b.conf");
+    if (load.errors.size() != 1) {
+        std::string all;
+        for (const auto& e : load.errors) all += e.to_string() + "\n";
+        return "expected one error, got " + std::to_string(load.errors.size()) + ":\n" + all;
+    }
+    return load.errors[0].to_string();
+}
+
+}  // namespace
+
+// "+47247" and " 47247" were taken by strtol (and getaddrinfo) and the bridge listened on 47247.
+TEST(BridgeConfig, PortsAreDigitsOnly) {
+    for (const char* port : {"+47247", " 47247", "47247 ", "0x10", "-1", "", "4.7", "047247"}) {
+        const std::string listen = std::string("127.0.0.1:") + port;
+        EXPECT_EQ(only_error("[nmea.tcp]\nlisten = \"" + listen + "\"\n"),
+                  "b.conf:2: nmea.tcp.listen: expected \"HOST:PORT\" with a port from 1 to 65535 (got \"" + listen + "\")")
+            << port;
+    }
+    auto load = parse_bridge_config("[nmea.tcp]\nlisten = \"127.0.0.1:47247\"\n", "b.conf");
+    ASSERT_TRUE(load.ok());
+    EXPECT_EQ(load.config.nmea->tcp->listen.line, 2);
+    EXPECT_TRUE(parse_bridge_config("[nmea.udp]\nsend_to = \"127.0.0.1:+10110\"\n", "b.conf").errors.size() == 1);
+}
+
+// nmea.tcp and signalk.tcp on one port passed --check-config and then the start failed (EADDRINUSE).
+TEST(BridgeConfig, OnePortPerTcpServer) {
+    EXPECT_EQ(only_error("[nmea.tcp]\nlisten = \"127.0.0.1:47247\"\n[signalk.tcp]\nlisten = \"0.0.0.0:47247\"\n"),
+              "b.conf:4: signalk.tcp.listen: port 47247 is nmea.tcp.listen's already (line 2: \"127.0.0.1:47247\"); "
+              "each TCP server needs its own port");
+    // The default nmea listen (127.0.0.1:10110) counts too; its line is its table's.
+    EXPECT_EQ(only_error("[nmea.tcp]\n\n[signalk.tcp]\nlisten = \"127.0.0.1:10110\"\n"),
+              "b.conf:4: signalk.tcp.listen: port 10110 is nmea.tcp.listen's already (line 1: \"127.0.0.1:10110\"); "
+              "each TCP server needs its own port");
+    EXPECT_TRUE(parse_bridge_config("[nmea.tcp]\nlisten = \"127.0.0.1:47247\"\n[signalk.tcp]\nlisten = \"127.0.0.1:47248\"\n"
+                                    "[signalk.udp]\nsend_to = \"127.0.0.1:47247\"\n", "b.conf").ok());
+}
+
+TEST(BridgeConfig, ListenAddressesMustBeThisHosts) {
+    EXPECT_EQ(only_error("[nmea.tcp]\nlisten = \"239.1.2.3:10110\"\n"),
+              "b.conf:2: nmea.tcp.listen: cannot listen on \"239.1.2.3:10110\": a multicast or broadcast address; a TCP "
+              "server needs an address of this host");
+    EXPECT_EQ(only_error("[nmea.tcp]\nlisten = \"255.255.255.255:10110\"\n"),
+              "b.conf:2: nmea.tcp.listen: cannot listen on \"255.255.255.255:10110\": a multicast or broadcast address; a "
+              "TCP server needs an address of this host");
+    EXPECT_EQ(only_error("[signalk.tcp]\nlisten = \"[ff02::1]:3858\"\n"),
+              "b.conf:2: signalk.tcp.listen: cannot listen on \"[ff02::1]:3858\": a multicast or broadcast address; a TCP "
+              "server needs an address of this host");
+    // 192.0.2.1 (TEST-NET-1, RFC 5737) is no address of a test machine.
+    EXPECT_EQ(only_error("[nmea.tcp]\nlisten = \"192.0.2.1:10110\"\n"),
+              "b.conf:2: nmea.tcp.listen: cannot listen on \"192.0.2.1:10110\": not an address of this host (bind: Cannot "
+              "assign requested address)");
+    // A multicast destination is fine for UDP (it is where datagrams go, not an address to bind).
+    EXPECT_TRUE(parse_bridge_config("[nmea.udp]\nsend_to = \"239.1.2.3:10110\"\n", "b.conf").ok());
+    EXPECT_TRUE(parse_bridge_config("[nmea.tcp]\nlisten = \"0.0.0.0:10110\"\n", "b.conf").ok());
+}
+
+TEST(BridgeConfig, ClientLimitKeys) {
+    auto load = parse_bridge_config("[nmea.tcp]\nmax_clients_per_peer = 2\nmax_backlog_s = 1.5\n", "b.conf");
+    ASSERT_TRUE(load.ok());
+    EXPECT_EQ(load.config.nmea->tcp->max_clients_per_peer, 2);
+    EXPECT_DOUBLE_EQ(load.config.nmea->tcp->max_backlog_s, 1.5);
+    auto def = parse_bridge_config("[nmea.tcp]\n", "b.conf");
+    ASSERT_TRUE(def.ok());
+    EXPECT_EQ(def.config.nmea->tcp->max_clients_per_peer, 4);
+    EXPECT_DOUBLE_EQ(def.config.nmea->tcp->max_backlog_s, 5.0);
+    EXPECT_EQ(only_error("[nmea.tcp]\nmax_clients_per_peer = 0\n"),
+              "b.conf:2: nmea.tcp.max_clients_per_peer: expected an integer from 1 to 16 (got 0)");
+    EXPECT_EQ(only_error("[signalk.tcp]\nlisten = \"127.0.0.1:3858\"\nmax_backlog_s = 0.1\n"),
+              "b.conf:3: signalk.tcp.max_backlog_s: expected a number from 0.5 to 60 (got 0.1)");
+}
