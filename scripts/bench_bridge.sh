@@ -30,6 +30,7 @@ rate_hz = 10
 sentences = ["HDG", "HDT", "HDM"]
 [nmea.tcp]
 listen = "127.0.0.1:$TCP"
+max_clients_per_peer = 16   # all 16 clients connect from 127.0.0.1
 [nmea.udp]
 send_to = "127.0.0.1:$UDP"
 [signalk]

@@ -1,6 +1,8 @@
 // magcald-bridge: magcald's headings for navigation software as NMEA 0183 (HDG/HDT/HDM over TCP and
 // UDP) and Signal K deltas (UDP, TCP).
 //   magcald-bridge [--config FILE] [--check-config]
+#include <malloc.h>
+
 #include <cstdlib>
 #include <iostream>
 #include <memory>
@@ -28,6 +30,11 @@ void setup_logging(const std::string& level) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // Anyone on the system bus may send the bridge a unicast message of up to the bus's message size
+    // limit, and sd-bus reads it whole before a match rule can refuse it. With glibc's dynamic mmap
+    // threshold such a buffer (22 MB for a forged batch of 250 000 sensors) came from the heap and stayed
+    // in RSS after it was freed (+14 MB); above a fixed threshold it is mapped and given back on free.
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024);
     CLI::App app{"magcald-bridge — magcald's headings as NMEA 0183 and Signal K for chart plotters, gpsd and Signal K server"};
     std::string config_file = "/etc/magcald/bridge.conf";
     bool check_only = false;

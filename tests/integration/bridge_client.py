@@ -52,6 +52,9 @@ def check_line(line, out):
         if fields[1:3] != ["", ""] or len(fields) != 5:
             out["bad"].append(line)
         elif fields[3]:
+            if not re.fullmatch(r"\d{1,3}\.\d", fields[3]) or float(fields[3]) > 180 or fields[4] not in ("E", "W"):
+                out["bad"].append(line)   # e.g. "-922337203685477580.-8,E" (a declination of 1e300)
+                return
             v = float(fields[3]) * (1 if fields[4] == "E" else -1)
             out["values"].setdefault("variation", []).append(v)
     elif kind == "HDT" and fields[1:] != ["T"]:

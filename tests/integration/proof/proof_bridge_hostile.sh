@@ -1,7 +1,7 @@
 #!/bin/bash
 # magcald-bridge against a hostile local user and a careless operator (RELIABILITY.md, "Hostile and
 # careless use", round 2, the bridge's rows), on a private bus with the system bus's default policy plus
-# the shipped dbus/org.magcald.Magcald1.conf; the bridge runs as an unprivileged uid (as its unit's
+# the shipped dbus/org.magcald.Magcald1.conf; the bridge runs as uid 1 (unprivileged, as its unit's
 # DynamicUser), the forger (proof_bridge_forge) as uid 65534. Still platform, yaw 100°, NMEA at 50 Hz.
 #   1  unicast Samples with heading 235.5 at 100 Hz, PropertiesChanged(Declination) -30 and 1e300, and a
 #      NameOwnerChanged naming the forger: every HDT/HDG sent is magcald's (within 1°), every variation
@@ -19,6 +19,12 @@
 source "$(dirname "$0")/../bridge_harness.sh"
 : "${FORGE:?}"
 CLIENT="$SOURCE_DIR/tests/integration/bridge_client.py"
+# PROOF_KEEP_GOING=1 reports every failing check instead of stopping at the first (to run the rows against
+# an older bridge: BRIDGE=/path/to/old/magcald-bridge).
+FAILS=0
+if [ -n "${PROOF_KEEP_GOING:-}" ]; then
+    fail() { printf 'FAIL: %s\n' "$*" >&2; FAILS=$((FAILS + 1)); }
+fi
 j() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2], {"d": d}))' "$@"; }
 as_nobody() { setpriv --reuid=65534 --regid=65534 --clear-groups "$@"; }
 status_kb() { awk -v k="$2:" '$1 == k {print $2}' "/proc/$1/status"; }
@@ -32,7 +38,10 @@ write_bridge_world
 start_magcald   # root may own the name under the shipped policy
 import_identity
 TCP=$(free_port tcp)
+# PROOF_OLD_BRIDGE=1: without the keys an older bridge does not know (max_backlog_s).
 write_bridge_conf() {
+    local backlog="max_backlog_s = 1"
+    [ -z "${PROOF_OLD_BRIDGE:-}" ] || backlog=""
     cat >"$BRIDGE_CONF" <<EOT
 [dbus]
 bus = "$BUS_ADDR"
@@ -41,13 +50,13 @@ rate_hz = 50
 sentences = ["HDG", "HDT"]
 [nmea.tcp]
 listen = "127.0.0.1:$TCP"
-max_backlog_s = 1
+$backlog
 client_buffer_bytes = 1048576
 EOT
 }
 write_bridge_conf
 chmod 644 "$BRIDGE_CONF"
-BRIDGE_AS=(setpriv --reuid=61000 --regid=61000 --clear-groups)   # as the unit's DynamicUser would
+BRIDGE_AS=(setpriv --reuid=1 --regid=1 --clear-groups)   # unprivileged, as the unit's DynamicUser (uid 1 exists: dbus-daemon refuses uids it cannot look up)
 start_bridge
 wait_heading 10
 read -r mag tru dec <<<"$(magcald_headings 4)"
@@ -94,22 +103,37 @@ print("row 1: %d HDT, %d HDG over 6 s while forging; %d headings and %d variatio
 ok = not bad and not badvar and r["bad_count"] == 0 and len(r["all"].get("HDT", [])) >= 200 and len(r["all"].get("variation", [])) >= 200
 sys.exit(0 if ok else 1)
 EOP
-for what in "a Samples signal from" "a PropertiesChanged signal from" "a NameOwnerChanged signal from"; do
+# The forged Samples and PropertiesChanged never reach the bridge's handlers (sd-bus compares the match
+# rules' sender=':1.N' exactly); NameOwnerChanged's rule names the bus, which sd-bus cannot check, so the
+# handler refuses it, once logged.
+for what in "a Samples signal from" "a PropertiesChanged signal from"; do
     n=$(warns "ignored $what")
-    [ "$n" = 1 ] || fail "row 1: '$what' logged $n times (expected once)"
+    [ "$n" -le 1 ] || fail "row 1: '$what' logged $n times (expected at most once)"
 done
-log "row 1: $(grep -m1 'ignored a Samples signal from' "$BRIDGE_LOG" | cut -c 1-200)"
+[ "$(warns 'ignored a NameOwnerChanged signal from')" = 1 ] || fail "row 1: the forged NameOwnerChanged was not refused (or logged more than once)"
+log "row 1: $(grep -m1 'ignored a NameOwnerChanged signal from' "$BRIDGE_LOG" | sed 's/.*ignored/ignored/')"
 [ "$(mprop StreamClients)" = "u 1" ] || fail "row 1: the bridge lost its claim ($(mprop StreamClients))"
 
 # ---- row 2: a huge forged batch ----
 rss0=$(status_kb "$BRIDGE_PID" VmRSS)
 as_nobody "$FORGE" "$BUS_ADDR" "$BRIDGE_PID" big 250000 || fail "row 2: the forger could not send"
-sleep 1
-rss1=$(status_kb "$BRIDGE_PID" VmRSS)
+# The bus delivers 22 MB to the bridge, which sd-bus reads whole before refusing it (VmHWM shows it has
+# arrived): RSS must come back (before: 7.3 -> 40.8 MB and kept). Up to 5 s for the transfer, 4 s to settle.
+hwm0=$(status_kb "$BRIDGE_PID" VmHWM)
+for _ in $(seq 50); do
+    [ $(($(status_kb "$BRIDGE_PID" VmHWM) - hwm0)) -gt 10000 ] && break
+    sleep 0.1
+done
+for _ in $(seq 16); do
+    sleep 0.25
+    rss1=$(status_kb "$BRIDGE_PID" VmRSS)
+    [ $((rss1 - rss0)) -lt "${BRIDGE_RSS_GROWTH_KB:-4096}" ] && break
+done
 hwm=$(status_kb "$BRIDGE_PID" VmHWM)
 log "row 2: 250 000 entries: VmRSS $rss0 -> $rss1 KiB, VmHWM $hwm KiB"
 [ $((rss1 - rss0)) -lt "${BRIDGE_RSS_GROWTH_KB:-4096}" ] || fail "row 2: VmRSS grew by $((rss1 - rss0)) KiB"
 [ "$hwm" -lt 65536 ] || fail "row 2: VmHWM $hwm KiB is above MemoryMax=64M"
+[ $((hwm - hwm0)) -gt 10000 ] || fail "row 2: the 22 MB message never reached the bridge (VmHWM $hwm0 -> $hwm KiB): the test tested nothing"
 python3 "$CLIENT" nmea-tcp "$TCP" 1 >"$WORK/after2.json"
 [ "$(j "$WORK/after2.json" 'd["count"].get("HDT", 0)')" -ge 30 ] || fail "row 2: no stream afterwards: $(cat "$WORK/after2.json")"
 
@@ -123,7 +147,8 @@ stale=$(warns "oldest unacknowledged byte")
 [ "$stale" = 8 ] || fail "row 3: $stale clients dropped by backlog age (expected the 4 + 4 served hostile ones)"
 peer=$(warns "max_clients_per_peer")
 [ "$peer" -ge 1 ] || fail "row 3: no connection refused by max_clients_per_peer"
-last_drop=$(grep "oldest unacknowledged byte" "$BRIDGE_LOG" | tail -1 | awk '{print $1" "$2}')
+last_drop=$(grep "oldest unacknowledged byte" "$BRIDGE_LOG" | tail -1 | awk '{print $1" "$2}' || true)
+[ -n "$last_drop" ] || last_drop=$(date -d @$((${t3%.*} + 3600)) '+%Y-%m-%d %H:%M:%S.000')   # none: "an hour"
 took=$(python3 -c "import sys, datetime as d; t=d.datetime.strptime(sys.argv[1], '%Y-%m-%d %H:%M:%S.%f').timestamp(); print('%.1f' % (t - float(sys.argv[2])))" "$last_drop" "$t3")
 log "row 3: 8 hostile clients dropped by backlog age, the last $took s after they connected; $(grep -m1 'oldest unacknowledged' "$BRIDGE_LOG" | sed 's/.*dropped/dropped/')"
 python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) <= 6 else 1)" "$took" || fail "row 3: the last hostile client was dropped $took s after connecting (limit 6 s)"
@@ -148,7 +173,7 @@ log "row 4/3 summary: $(grep 'tcp port' "$BRIDGE_LOG" | tail -1 | sed 's/.*tcp p
 
 # ---- row 5: out of file descriptors ----
 : >"$BRIDGE_LOG"
-BRIDGE_AS=(prlimit --nofile=16 setpriv --reuid=61000 --regid=61000 --clear-groups)
+BRIDGE_AS=(prlimit --nofile=16 setpriv --reuid=1 --regid=1 --clear-groups)
 start_bridge
 wait_for 5 "the bridge's stream claim" bash -c "grep -q 'stream claimed' '$BRIDGE_LOG'"
 lines0=$(wc -l <"$BRIDGE_LOG")
@@ -175,4 +200,5 @@ grep -q "ignored a Samples batch with more than 256 sensors" "$BRIDGE_LOG" || fa
 log "row 2: $(grep -m1 'more than 256 sensors' "$BRIDGE_LOG" | sed 's/.*ignored/ignored/')"
 stop_bridge
 grep -qiE "AddressSanitizer|runtime error|terminate called|Segmentation" "$BRIDGE_LOG" && fail "crash signature in the bridge's log"
+[ "$FAILS" = 0 ] || { echo "$FAILS check(s) failed" >&2; exit 1; }
 log "PASS"
