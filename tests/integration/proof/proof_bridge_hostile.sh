@@ -191,9 +191,11 @@ sleep 2.5   # the listener's rest (at most 2 s) runs out
 python3 "$CLIENT" nmea-tcp "$TCP" 1.5 >"$WORK/after5.json"
 [ "$(j "$WORK/after5.json" 'd["count"].get("HDT", 0)')" -ge 40 ] || fail "row 5: a new client is not served afterwards: $(cat "$WORK/after5.json")"
 grep -q "accepting connections again" "$BRIDGE_LOG" || fail "row 5: no 'accepting connections again'"
+log "row 5: a new client served afterwards ($(j "$WORK/after5.json" 'd["count"]'))"
 
 # ---- row 2, the owner's side: a batch beyond the daemon's sensor limit from the name's real owner ----
 stop_magcald
+log "magcald stopped"
 sleep 0.5
 "$FORGE" "$BUS_ADDR" "$BRIDGE_PID" own-big 257 || fail "row 2: the forger (root) could not own the name"
 grep -q "ignored a Samples batch with more than 256 sensors" "$BRIDGE_LOG" || fail "row 2: a batch of 257 sensors from the owner was not refused"
