@@ -201,6 +201,8 @@ sleep 0.5
 grep -q "ignored a Samples batch with more than 256 sensors" "$BRIDGE_LOG" || fail "row 2: a batch of 257 sensors from the owner was not refused"
 log "row 2: $(grep -m1 'more than 256 sensors' "$BRIDGE_LOG" | sed 's/.*ignored/ignored/')"
 stop_bridge
+grep -qE " [1-9][0-9]* closed at once \(out of descriptors\)" "$BRIDGE_LOG" ||
+    fail "row 5: no connection was accepted and closed through the reserve descriptor: $(grep 'tcp port' "$BRIDGE_LOG")"
 grep -qiE "AddressSanitizer|runtime error|terminate called|Segmentation" "$BRIDGE_LOG" && fail "crash signature in the bridge's log"
 [ "$FAILS" = 0 ] || { echo "$FAILS check(s) failed" >&2; exit 1; }
 log "PASS"
