@@ -2,7 +2,8 @@
 # magcald-bridge under faults and bad input, against the real magcald:
 #   1. started before magcald exists: it starts anyway, logs the missing magcald once, sends nothing;
 #      once magcald is up, sentences flow within 5 s
-#   2. at once: 100 connections (16 are served, the rest closed at once), 8 clients that never read and one
+#   2. at once: 100 connections (all from 127.0.0.1: at most max_clients_per_peer = 4 of everything from
+#      there are served, the rest closed at once), 8 clients that never read and one
 #      that sends garbage; a good client meanwhile gets HDT at 50 Hz (45..55; the fastest rate, so the
 #      never-reading clients fill their buffers within seconds) with no malformed line; the
 #      never-reading clients are dropped (log "dropped a client that stopped reading"); the bridge's
@@ -60,7 +61,7 @@ r=$(j "$WORK/fault.json" "d['rate_hz'].get('HDT', 0)")
 python3 -c "import sys; sys.exit(0 if 45 <= $r <= 55 else 1)" || fail "the good client got HDT at $r Hz during the flood (expected 50)"
 [ "$(j "$WORK/fault.json" 'd["flood_connected"]')" = 100 ] || fail "only $(j "$WORK/fault.json" 'd["flood_connected"]') of 100 connections were accepted by the kernel"
 open=$(j "$WORK/fault.json" 'd["flood_still_open"]')
-[ "$open" -le 16 ] || fail "$open flood connections stayed open (at most 16 clients)"
+[ "$open" -le 4 ] || fail "$open flood connections stayed open (at most 4 clients from one address)"
 grep -q "dropped a client that stopped reading" "$BRIDGE_LOG" || fail "the never-reading clients were not dropped"
 grep -q "refused a connection" "$BRIDGE_LOG" || fail "no connection over max_clients was refused"
 # BRIDGE_RSS_GROWTH_KB: the sanitizer pass raises it (ASan keeps freed memory in its quarantine, so a
