@@ -1,48 +1,46 @@
 #include "io/iio_magnetometer.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include "io/hmc58xx_variant.hpp"
+#include "io/sysfs_attribute.hpp"
 
 namespace magcal::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-bool read_text(const fs::path& p, std::string& out) {
-    std::ifstream in(p);
-    if (!in) return false;
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    out = ss.str();
-    while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
-    return true;
+bool present(const fs::path& p) {
+    std::error_code ec;
+    return fs::exists(fs::symlink_status(p, ec)) && !ec;   // a dangling or hostile symlink counts: reading it says why
 }
 
-Result<double> read_number(const fs::path& p) {
-    std::string text;
-    if (!read_text(p, text)) return Error{"no_device", "cannot read " + p.string()};
-    try {
-        std::size_t used = 0;
-        const double v = std::stod(text, &used);
-        if (used != text.size()) throw std::invalid_argument(text);
-        return v;
-    } catch (const std::exception&) {
-        return Error{"io", p.string() + ": expected a number, read \"" + text + "\""};
-    }
+std::string number_text(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return buf;
 }
 
 }  // namespace
 
 Result<IioMagnetometer> IioMagnetometer::open(const std::string& devices_root, const std::string& device,
-                                              double scale_correction) {
+                                              std::optional<double> scale_uT_per_count) {
     IioMagnetometer m;
     m.dir_ = (fs::path(devices_root) / device).string();
-    m.scale_correction_ = scale_correction;
-    if (!read_text(fs::path(m.dir_) / "name", m.name_)) return Error{"no_device", "no IIO device at " + m.dir_};
-    if (!fs::exists(fs::path(m.dir_) / "in_magn_x_raw"))
+    if (scale_uT_per_count && !(*scale_uT_per_count >= kMinMicroteslaPerCount && *scale_uT_per_count <= kMaxMicroteslaPerCount))
+        return Error{"invalid", "scale " + number_text(*scale_uT_per_count) + " µT per count is outside " +
+                                    number_text(kMinMicroteslaPerCount) + ".." + number_text(kMaxMicroteslaPerCount)};
+    m.override_uT_per_count_ = scale_uT_per_count;
+    const std::string name_file = (fs::path(m.dir_) / "name").string();
+    if (!present(name_file)) return Error{"no_device", "no IIO device at " + m.dir_};
+    auto name = read_sysfs_attribute(name_file);
+    if (!name) return name.error();
+    m.name_ = std::move(name.value());
+    m.quirk_ = find_iio_quirk(m.name_);
+    if (!present(fs::path(m.dir_) / "in_magn_x_raw"))
         return Error{"invalid", m.dir_ + " (" + m.name_ + ") has no in_magn_x_raw: not a magnetometer"};
     return m;
 }
@@ -53,50 +51,77 @@ Result<std::string> IioMagnetometer::find_by_name(const std::string& devices_roo
     for (const auto& entry : fs::directory_iterator(devices_root, ec)) {
         const std::string dev = entry.path().filename().string();
         if (dev.rfind("iio:device", 0) != 0) continue;
-        std::string n;
-        if (read_text(entry.path() / "name", n) && n == name && (best.empty() || dev < best)) best = dev;
+        auto n = read_sysfs_attribute((entry.path() / "name").string());
+        if (n && n.value() == name && (best.empty() || dev < best)) best = dev;
     }
     if (best.empty()) return Error{"no_device", "no IIO device named \"" + name + "\" under " + devices_root};
     return best;
 }
 
+std::string IioMagnetometer::scale_source() const {
+    if (override_uT_per_count_) return "iio_scale " + number_text(*override_uT_per_count_) + " µT per count (configured)";
+    if (quirk_ && quirk_->scale_factor != 1.0)
+        return "in_magn_scale × " + number_text(quirk_->scale_factor) + " while below " + number_text(quirk_->applies_below_gauss_per_count) +
+               " G per count (" + std::string(quirk_->why) + ")";
+    return "in_magn_scale (gauss per count)";
+}
+
+Result<double> IioMagnetometer::uT_per_count(const std::string& scale_file) const {
+    if (override_uT_per_count_) return *override_uT_per_count_;
+    auto text = read_sysfs_attribute(scale_file);
+    if (!text) return text.error();
+    auto scale = parse_iio_scale(text.value(), scale_file);
+    if (!scale) return scale.error();
+    double gauss = scale.value();
+    if (quirk_ && gauss < quirk_->applies_below_gauss_per_count) gauss *= quirk_->scale_factor;
+    const double uT = gauss * kMicroteslaPerGauss;
+    if (!(uT >= kMinMicroteslaPerCount && uT <= kMaxMicroteslaPerCount))
+        return Error{"io", scale_file + ": scale " + text.value() + " gives " + number_text(uT) + " µT per count, outside the " +
+                               number_text(kMinMicroteslaPerCount) + ".." + number_text(kMaxMicroteslaPerCount) +
+                               " of any magnetometer (set iio_scale if the driver is wrong)"};
+    return uT;
+}
+
 Result<Vec3> IioMagnetometer::read_uT(std::array<std::int32_t, 3>* raw_out) const {
     const fs::path dir(dir_);
+    const std::int32_t limit = quirk_ ? quirk_->raw_limit : kDefaultIioRawLimit;
     Vec3 v;
     const char* axes[3] = {"x", "y", "z"};
     for (int i = 0; i < 3; ++i) {
-        auto raw = read_number(dir / ("in_magn_" + std::string(axes[i]) + "_raw"));
+        const std::string raw_file = (dir / ("in_magn_" + std::string(axes[i]) + "_raw")).string();
+        auto text = read_sysfs_attribute(raw_file);
+        if (!text) return text.error();
+        auto raw = parse_iio_raw(text.value(), limit, raw_file);
         if (!raw) return raw.error();
-        if (raw_out) (*raw_out)[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(raw.value());
+        if (raw_out) (*raw_out)[static_cast<std::size_t>(i)] = raw.value();
         // Shared scale for this driver; other drivers have per-axis scales (support both names).
         const fs::path per_axis = dir / ("in_magn_" + std::string(axes[i]) + "_scale");
-        auto scale = read_number(fs::exists(per_axis) ? per_axis : dir / "in_magn_scale");
+        auto scale = uT_per_count((present(per_axis) ? per_axis : dir / "in_magn_scale").string());
         if (!scale) return scale.error();
-        v[i] = raw.value() * scale.value() * scale_correction_ * kMicroteslaPerGauss;
+        v[i] = raw.value() * scale.value();
     }
     return v;
 }
 
 Status IioMagnetometer::set_sampling_frequency(double hz) const {
     const fs::path dir(dir_);
-    std::string available;
-    if (!read_text(dir / "sampling_frequency_available", available))
-        return Status::fail("invalid", dir_ + " lists no sampling_frequency_available");
-    std::istringstream ss(available);
+    auto available = read_sysfs_attribute((dir / "sampling_frequency_available").string());
+    if (!available) return Status::fail("invalid", dir_ + " lists no sampling_frequency_available");
+    std::istringstream ss(available.value());
     std::string token;
     while (ss >> token) {
-        double v = 0;
-        try { v = std::stod(token); } catch (const std::exception&) { continue; }
+        char* end = nullptr;
+        const double v = std::strtod(token.c_str(), &end);
+        if (end == token.c_str() || *end != '\0' || !std::isfinite(v)) continue;
         if (std::abs(v - hz) < 1e-6 * std::max(1.0, hz)) {
             const fs::path target =
-                fs::exists(dir / "in_magn_sampling_frequency") ? dir / "in_magn_sampling_frequency" : dir / "sampling_frequency";
-            std::ofstream out(target);
-            out << token << '\n';
-            if (!out) return Status::fail("permission", "cannot write " + target.string());
+                present(dir / "in_magn_sampling_frequency") ? dir / "in_magn_sampling_frequency" : dir / "sampling_frequency";
+            if (auto st = write_sysfs_attribute(target.string(), token + "\n"); !st)
+                return Status::fail("permission", st.error().message);
             return {};
         }
     }
-    return Status::fail("invalid", "rate not offered by " + dir_ + " (available: " + available + ")");
+    return Status::fail("invalid", "rate not offered by " + dir_ + " (available: " + available.value() + ")");
 }
 
 }  // namespace magcal::io

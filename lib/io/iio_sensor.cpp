@@ -4,18 +4,24 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
+
+#include "io/sysfs_attribute.hpp"
 
 namespace magcal::io {
 namespace fs = std::filesystem;
 
-IioSensor::IioSensor(std::string device_path, double rate_hz, int stuck_threshold)
-    : path_(std::move(device_path)), rate_hz_(rate_hz), repeats_(stuck_threshold) {
+IioSensor::IioSensor(std::string device_path, double rate_hz, int stuck_threshold, std::optional<double> scale_uT_per_count)
+    : path_(std::move(device_path)), rate_hz_(rate_hz), scale_uT_per_count_(scale_uT_per_count), repeats_(stuck_threshold) {
     while (path_.size() > 1 && path_.back() == '/') path_.pop_back();
 }
 
 std::string IioSensor::describe() const {
     return dev_ && !dev_->name().empty() ? dev_->name() + " (IIO) at " + path_ : "IIO device " + path_;
+}
+
+std::string IioSensor::init_note() const {
+    if (!dev_ || (!scale_uT_per_count_ && !dev_->quirk())) return {};
+    return describe() + ": scale from " + dev_->scale_source();
 }
 
 Error IioSensor::fail(const Error& e) {
@@ -28,7 +34,7 @@ Error IioSensor::fail(const Error& e) {
 
 Status IioSensor::init() {
     const fs::path p(path_);
-    auto dev = IioMagnetometer::open(p.parent_path().string(), p.filename().string());
+    auto dev = IioMagnetometer::open(p.parent_path().string(), p.filename().string(), scale_uT_per_count_);
     if (!dev) return fail(dev.error());
     dev_ = std::move(dev.value());
     repeats_.reset();
@@ -36,14 +42,12 @@ Status IioSensor::init() {
     rate_written_ = false;
     for (const char* file : {"in_magn_sampling_frequency", "sampling_frequency"}) {
         const fs::path f = p / file;
-        if (!fs::exists(f)) continue;
+        std::error_code ec;
+        if (!fs::exists(fs::symlink_status(f, ec))) continue;
         if (::access(f.c_str(), W_OK) == 0) {
             char text[32];
             std::snprintf(text, sizeof text, "%g\n", rate_hz_);
-            std::ofstream out(f);
-            out << text;
-            out.flush();
-            rate_written_ = static_cast<bool>(out);
+            rate_written_ = write_sysfs_attribute(f.string(), text).ok();
         }
         break;
     }

@@ -64,6 +64,9 @@ public:
     virtual const MagCounters& counters() const = 0;
     virtual double output_rate_hz() const = 0;
     virtual std::string describe() const = 0;     // "qmc5883l@0x0d on /dev/i2c-1 mux 0x70 ch 2"
+    // What the last successful init() chose that an operator should see once in the log ("" when nothing):
+    // e.g. the IIO scale correction of a driver quirk.
+    virtual std::string init_note() const { return {}; }
 };
 
 // Repeated/stuck bookkeeping shared by the drivers: a chip whose data registers stop changing is

@@ -41,8 +41,8 @@ TEST(Iio, ReadsRawTimesSharedScale) {
     sys.put("iio:device0/in_magn_y_raw", "-650");
     sys.put("iio:device0/in_magn_z_raw", "0");
     sys.put("iio:device0/in_magn_scale", "0.000007692");   // the kernel's 10^7/1300 nano-units
-    // hmc5843's scale is 100× below the ABI's Gauss: correction 100 gives 1300 counts ≈ 1 G = 100 µT.
-    auto m = IioMagnetometer::open(sys.root.string(), "iio:device0", 100.0);
+    // hmc5843's scale is 100× below the ABI's Gauss: the quirk table's ×100 gives 1300 counts ≈ 1 G = 100 µT.
+    auto m = IioMagnetometer::open(sys.root.string(), "iio:device0");
     ASSERT_TRUE(m.ok()) << m.error().message;
     EXPECT_EQ(m->name(), "hmc5843");
     auto v = m->read_uT();
