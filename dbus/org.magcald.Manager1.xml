@@ -58,12 +58,13 @@
                   (the platform held still at headings the user knows; see NextHeading);
            "heading_deg" (d, mode "heading"): the heading held now (true when [location] gives a declination,
                   else magnetic); AcceptCalibration records it unless NextHeading recorded a hold first;
-           "timeout_s" (u, ≥ 1): instead of [calibration] timeout_s.
+           "timeout_s" (u, 1 to 86400): instead of [calibration] timeout_s, in the configuration's range (a day
+                  at most).
          A level result determines the horizontal hard and soft iron and (from the model's vertical field) the
          z offset; a previous sphere calibration's z terms are kept. Each sensor's Determined names what the
          data determined.
          Errors: InvalidArgument (an unknown key, a wrong type, an unknown mode, heading_deg outside mode
-         "heading", timeout_s 0, mode "heading" without a model field), and those of StartCalibration. -->
+         "heading", timeout_s 0 or above 86400, mode "heading" without a model field), and those of StartCalibration. -->
     <method name="StartCalibrationWithOptions">
       <arg type="as" name="sensors" direction="in"/>
       <arg type="a{sv}" name="options" direction="in"/>

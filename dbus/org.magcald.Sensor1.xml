@@ -58,7 +58,9 @@
     <!-- Why the sensor is faulted (the last error, a short sentence, e.g. "no acknowledge from 0x1e"), or a
          storage problem with its calibration file (corrupt and moved aside, made for another chip/bus/gain, or a
          file that is not trusted and so not read: a symbolic link, not a regular file, owned by another user or
-         writable by others); "" otherwise. -->
+         writable by others), or, for a sensor that reads, a scale warning: its field norm was off from the
+         reference field (FieldNorm) by more than 2× over a 5-s window ("field norm at most 0.38 µT ..., 145× below
+         the reference field 55.1 µT: a units or scale error"), which no iron explains; "" otherwise. -->
     <property name="FaultReason" type="s" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cerrno>
 #include <cstring>
+#include <future>
 #include <system_error>
 #include <thread>
 
@@ -65,7 +66,8 @@ void copy_reason(char (&dst)[48], const std::string& src) {
 bool same_config(const SensorConfig& a, const SensorConfig& b) {
     bool mux_same = a.mux.has_value() == b.mux.has_value() &&
                     (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
-    return a.name == b.name && a.backend == b.backend && a.iio_device == b.iio_device && a.device == b.device && mux_same &&
+    return a.name == b.name && a.backend == b.backend && a.iio_device == b.iio_device && a.iio_scale == b.iio_scale &&
+           a.device == b.device && mux_same &&
            a.chip == b.chip && a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss &&
            a.oversampling == b.oversampling && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
 }
@@ -79,17 +81,21 @@ std::shared_ptr<BusFactory> make_linux_bus_factory() { return std::make_shared<L
 std::atomic<std::uint32_t> Acquisition::next_bus_id_{1'000'000};   // apart from sensor ids in logs
 
 // ---------------------------------------------------------------------------------------------------
+// A worker lives in a shared_ptr that its thread holds too: one stuck in a system call (a device that
+// never answers) can be abandoned by stop(): the loop stops waiting for it, it queues nothing more, and
+// it frees itself when the call returns.
 class Acquisition::Worker {
 public:
-    Worker(std::uint32_t bus_id, std::string device, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
-           std::shared_ptr<BusFactory> factory, SampleQueue& queue, std::int64_t t0_ns, const std::atomic<bool>& active)
-        : bus_id_(bus_id), device_(std::move(device)), iio_(device_.starts_with("iio ")), config_(config),
-          factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
-          active_(active), requested_(sensors),
-          timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK), "timerfd_create")),
-          wake_fd_(checked_fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK), "eventfd")) {
-        for (AcquiredSensor& s : sensors) slots_.push_back(make_slot(std::move(s)));
-        thread_ = std::thread([this] { run(); });
+    static std::shared_ptr<Worker> start(std::uint32_t bus_id, std::string device, std::vector<AcquiredSensor> sensors,
+                                         AcquisitionConfig config, std::shared_ptr<BusFactory> factory, SampleQueue& queue,
+                                         std::int64_t t0_ns, std::shared_ptr<const std::atomic<bool>> active) {
+        std::shared_ptr<Worker> w(new Worker(bus_id, std::move(device), std::move(sensors), config, std::move(factory), queue, t0_ns,
+                                             std::move(active)));
+        w->thread_ = std::thread([w] {
+            w->run();
+            w->done_.set_value();
+        });
+        return w;
     }
 
     // A new sensor list for this bus, applied by the worker thread between cycles: sensors whose
@@ -103,15 +109,41 @@ public:
         wake();
     }
     ~Worker() {
-        stop();
+        if (thread_.joinable()) {   // not stopped through stop_and_wait (never left running)
+            request_stop();
+            thread_.join();
+        }
         ::close(timer_fd_);
         ::close(wake_fd_);
     }
 
-    void stop() {
+    // Asks the thread to end after what it is doing; stop_and_wait then waits for it.
+    void request_stop() {
         stopping_.store(true);
         wake();
-        if (thread_.joinable()) thread_.join();
+    }
+    // Joins the thread if it ends by `deadline`. Otherwise it is blocked (in a device's system call: a
+    // bus or sysfs file that never answers) and is abandoned with a log line instead of wedging the
+    // caller (the main loop, a reload, shutdown): it queues nothing more, leaves no chip idle behind a
+    // successor, and frees itself when the call returns. Returns whether it ended in time.
+    bool stop_and_wait(std::chrono::steady_clock::time_point deadline) {
+        request_stop();
+        if (!thread_.joinable()) return true;
+        if (done_future_.wait_until(deadline) == std::future_status::ready) {
+            thread_.join();
+            return true;
+        }
+        {
+            std::lock_guard lock(link_mu_);
+            abandoned_ = true;
+        }
+        thread_.detach();
+        std::string names;
+        for (const AcquiredSensor& a : requested_) names += (names.empty() ? "" : ", ") + a.config.name;
+        spdlog::error("acquisition on {} ({}) did not stop in time: its thread is blocked in a system call on the device; "
+                      "abandoned (it sends nothing more and ends when the call returns)",
+                      device_, names);
+        return false;
     }
     // Ends the worker's sleep now (mode change, new sensor list, stop).
     void wake() {
@@ -144,6 +176,27 @@ public:
     }
 
 private:
+    Worker(std::uint32_t bus_id, std::string device, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
+           std::shared_ptr<BusFactory> factory, SampleQueue& queue, std::int64_t t0_ns, std::shared_ptr<const std::atomic<bool>> active)
+        : bus_id_(bus_id), device_(std::move(device)), iio_(device_.starts_with("iio ")), config_(config),
+          factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
+          active_(std::move(active)), requested_(sensors),
+          timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK), "timerfd_create")),
+          wake_fd_(checked_fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK), "eventfd")) {
+        for (AcquiredSensor& s : sensors) slots_.push_back(make_slot(std::move(s)));
+    }
+
+    // Every event goes through here: an abandoned worker queues nothing (its sensors may be gone or
+    // driven by a successor).
+    void emit(const AcqEvent& ev) {
+        std::lock_guard lock(link_mu_);
+        if (!abandoned_) queue_.push(ev);
+    }
+    bool abandoned() const {
+        std::lock_guard lock(link_mu_);
+        return abandoned_;
+    }
+
     struct Slot {
         std::uint32_t id = 0;
         SensorConfig config;
@@ -163,6 +216,7 @@ private:
         // chip->counters().bus_errors when count_error last looked, for the chip it looked at.
         std::array<std::uint64_t, magcal::io::kI2cErrorKindCount> bus_errors_seen{};
         const magcal::io::Magnetometer* counted_chip = nullptr;
+        std::string logged_note;      // the chip's init_note() last logged
     };
 
     static constexpr int kConfirmSamples = 3;
@@ -177,7 +231,7 @@ private:
 
     std::unique_ptr<magcal::io::Magnetometer> make_chip(const SensorConfig& c) {
         const int stuck = config_.stuck_after_samples > 0 ? config_.stuck_after_samples : 25;
-        if (c.backend == SensorBackend::iio) return std::make_unique<magcal::io::IioSensor>(c.iio_device, c.rate_hz, stuck);
+        if (c.backend == SensorBackend::iio) return std::make_unique<magcal::io::IioSensor>(c.iio_device, c.rate_hz, stuck, c.iio_scale);
         const magcal::io::ChipInfo* chip = magcal::io::find_chip(c.chip);
         if (!chip) return nullptr;   // the config accepts table names only
         if (c.mux) root_->add_mux(c.mux->address);
@@ -210,7 +264,7 @@ private:
         slots_ = std::move(slots);
     }
 
-    bool wants_data(const Slot& s) const { return s.config.always_on || active_.load(); }
+    bool wants_data(const Slot& s) const { return s.config.always_on || active_->load(); }
 
     std::int64_t next_grid_deadline(const Slot& s, std::int64_t after_ns) const {
         // Smallest t0 + k·period strictly after after_ns: lockstep across sensors and buses.
@@ -249,7 +303,7 @@ private:
         ev.t_ns = now_ns;
         ev.read_ns = now_ns;
         copy_reason(ev.error, why);
-        queue_.push(ev);
+        emit(ev);
     }
 
     // A failure of any kind: after fault_after_errors in a row (or any failure while re-initialising)
@@ -308,6 +362,10 @@ private:
                 return;
             }
             s.initialised = true;
+            if (std::string note = s.chip->init_note(); !note.empty() && note != s.logged_note) {
+                spdlog::info("sensor {}: {}", s.config.name, note);
+                s.logged_note = std::move(note);
+            }
             s.confirmed = false;
             s.confirmations = 0;
             s.measuring = true;
@@ -367,7 +425,7 @@ private:
                 ev.sensor_id = s.id;
                 ev.t_ns = deadline_ns;
                 ev.read_ns = read_ns;
-                queue_.push(ev);
+                emit(ev);
             }
             fail(s, m.overflow ? "overflow" : "stuck", m.overflow ? "overflow" : "stuck", read_ns);
             return;
@@ -390,7 +448,7 @@ private:
         ev.t_ns = deadline_ns;
         ev.read_ns = read_ns;
         ev.raw_uT = m.field_uT;
-        queue_.push(ev);
+        emit(ev);
     }
 
     bool open_bus(std::int64_t now_ns) {
@@ -471,6 +529,7 @@ private:
     // One pass: every sensor whose deadline has come, in config order (one acquisition cycle).
     void read_due(std::int64_t woke_ns) {
         for (Slot& s : slots_) {
+            if (stopping_.load()) return;
             const std::int64_t now = monotonic_now_ns();
             if (!s.initialised || !s.measuring || s.next_ns > now) continue;
             // Stamped with the cycle it is read in (not the deadline it waited for): a late read carries
@@ -509,7 +568,7 @@ private:
         ev.sensor_id = bus_id_;
         ev.t_ns = before_ns;
         ev.read_ns = before_ns;
-        queue_.push(ev);
+        emit(ev);
     }
 
     void run() {
@@ -520,7 +579,8 @@ private:
             std::int64_t now = monotonic_now_ns();
             if (!opened_ && now >= bus_retry_ns_) open_bus(now);
             if (opened_) {
-                for (Slot& s : slots_) settle_mode(s, now);
+                for (Slot& s : slots_)
+                    if (!stopping_.load()) settle_mode(s, now);
                 read_due(woke);
             }
             now = monotonic_now_ns();
@@ -532,7 +592,9 @@ private:
             }
             woke = sleep_until(next);
         }
-        // Leave the chips idle (no current drawn, no stale continuous mode).
+        // Leave the chips idle (no current drawn, no stale continuous mode); an abandoned worker's chips
+        // may have a successor already.
+        if (abandoned()) return;
         for (Slot& s : slots_)
             if (s.initialised && s.chip) (void)s.chip->set_idle();
     }
@@ -544,7 +606,7 @@ private:
     std::shared_ptr<BusFactory> factory_;
     SampleQueue& queue_;
     std::int64_t t0_ns_;
-    const std::atomic<bool>& active_;
+    std::shared_ptr<const std::atomic<bool>> active_;
     std::vector<AcquiredSensor> requested_;
     std::shared_ptr<magcal::io::RootBus> root_;
     bool opened_ = false;                      // the bus is open (I2C) or there is none to open (IIO)
@@ -559,6 +621,10 @@ private:
     int wake_fd_;
     std::atomic<bool> stopping_{false};
     std::atomic<bool> realtime_{false};
+    mutable PiMutex link_mu_;                  // guards abandoned_ and every push to queue_
+    bool abandoned_ = false;
+    std::promise<void> done_;                  // set by the thread when run() returned
+    std::shared_future<void> done_future_ = done_.get_future().share();
     std::thread thread_;
 };
 
@@ -576,31 +642,42 @@ void Acquisition::configure(const std::vector<AcquiredSensor>& sensors) {
     for (const AcquiredSensor& s : sensors)
         if (s.config.enabled) by_device[(s.config.backend == SensorBackend::iio ? "iio " : "") + s.config.device].push_back(s);
     std::lock_guard lock(mu_);
+    std::vector<std::shared_ptr<Worker>> removed;
     for (auto it = workers_.begin(); it != workers_.end();) {
         auto want = by_device.find(it->first);
         if (want == by_device.end()) {
-            it->second->stop();
+            removed.push_back(std::move(it->second));
             it = workers_.erase(it);
         } else {
             if (!it->second->same_sensors(want->second)) it->second->update(want->second);
             ++it;
         }
     }
+    stop_workers(removed);   // before any successor starts: one bus is never driven by two workers
     for (auto& [device, list] : by_device)
         if (!workers_.count(device))
-            workers_[device] = std::make_unique<Worker>(next_bus_id_.fetch_add(1), device, list, config_, buses_, queue_, t0_ns_, active_);
+            workers_[device] = Worker::start(next_bus_id_.fetch_add(1), device, list, config_, buses_, queue_, t0_ns_, active_);
+}
+
+void Acquisition::stop_workers(std::vector<std::shared_ptr<Worker>>& workers) {
+    for (auto& w : workers) w->request_stop();   // all at once: they end in parallel
+    const auto deadline = std::chrono::steady_clock::now() + kStopWait;
+    for (auto& w : workers) w->stop_and_wait(deadline);
+    workers.clear();
 }
 
 void Acquisition::set_active(bool active) {
-    if (active_.exchange(active) == active) return;
+    if (active_->exchange(active) == active) return;
     std::lock_guard lock(mu_);
     for (auto& [device, w] : workers_) w->wake();
 }
 
 void Acquisition::stop() {
     std::lock_guard lock(mu_);
-    for (auto& [device, w] : workers_) w->stop();
+    std::vector<std::shared_ptr<Worker>> all;
+    for (auto& [device, w] : workers_) all.push_back(std::move(w));
     workers_.clear();
+    stop_workers(all);
 }
 
 std::optional<SensorHealth> Acquisition::health(std::uint32_t id) const {

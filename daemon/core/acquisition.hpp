@@ -9,6 +9,7 @@
 // event of its bus stamped before it is queued, so the loop can publish a cycle as soon as it is whole.
 // When inactive (nobody streams, no sweep) the chips are put in idle mode unless always_on.
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -64,8 +65,14 @@ public:
     void configure(const std::vector<AcquiredSensor>& sensors);
     // Active: chips measure. Inactive: chips idle, except always_on sensors.
     void set_active(bool active);
-    bool active() const { return active_.load(); }
+    bool active() const { return active_->load(); }
+    // Stops every worker, waiting at most kStopWait for all of them: a worker still blocked in a device's
+    // system call then is abandoned (logged; it queues nothing more), so shutdown never hangs on one.
     void stop();
+    // How long stop() and configure() wait for the workers they stop: a healthy pass takes milliseconds,
+    // and an I2C transfer the kernel times out returns within its adapter's timeout (1 s for i2c-dev's
+    // usual adapters); 2 s keeps a reload or SIGTERM prompt while letting such a transfer finish.
+    static constexpr std::chrono::milliseconds kStopWait{2000};
 
     std::optional<SensorHealth> health(std::uint32_t id) const;
     std::vector<std::string> devices() const;   // root buses with a running worker
@@ -78,11 +85,13 @@ private:
     AcquisitionConfig config_;
     std::shared_ptr<BusFactory> buses_;
     SampleQueue& queue_;
-    std::atomic<bool> active_{false};
+    // Shared with the workers: one that was abandoned may outlive this object.
+    std::shared_ptr<std::atomic<bool>> active_ = std::make_shared<std::atomic<bool>>(false);
     std::int64_t t0_ns_;                       // common epoch of every deadline grid
     static std::atomic<std::uint32_t> next_bus_id_;
     mutable std::mutex mu_;
-    std::map<std::string, std::unique_ptr<Worker>> workers_;   // by device
+    std::map<std::string, std::shared_ptr<Worker>> workers_;   // by device
+    void stop_workers(std::vector<std::shared_ptr<Worker>>& workers);
 };
 
 }  // namespace magcald

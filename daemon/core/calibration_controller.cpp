@@ -89,8 +89,8 @@ Status CalibrationController::allow(Command command, const std::string& sensor) 
 Status CalibrationController::check_request(const CalibrationRequest& req, const EarthField& field) {
     if (req.heading_deg && (req.mode != CalibrationMode::heading || !std::isfinite(*req.heading_deg)))
         return Status::fail(errc::invalid_argument, "heading_deg is a finite number of degrees and belongs to mode heading");
-    if (req.timeout_s && !(*req.timeout_s > 0))
-        return Status::fail(errc::invalid_argument, "timeout_s must be at least 1 second");
+    if (req.timeout_s && !(*req.timeout_s >= limits::kCalibrationTimeoutMinS && *req.timeout_s <= limits::kCalibrationTimeoutMaxS))
+        return Status::fail(errc::invalid_argument, "timeout_s must be from 1 to 86400 seconds (a day)");
     if (req.mode == CalibrationMode::heading && !(std::isfinite(field.norm_uT) && std::isfinite(field.inclination_deg)))
         return Status::fail(errc::invalid_argument, "mode heading needs the model field: configure [location] so magcald knows "
                                                     "the field's direction");

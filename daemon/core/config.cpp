@@ -17,6 +17,7 @@
 #include "geo/model_locator.hpp"
 #include "heading/frames.hpp"
 #include "io/chips.hpp"
+#include "io/iio_values.hpp"
 #include "toml_reader.hpp"
 
 namespace magcald {
@@ -158,7 +159,8 @@ void parse_global_table(const toml::table& root, const std::string& file, Config
         TableReader r(*t, file, "calibration", static_cast<int>(t->source().begin.line), errors);
         CalibrationConfig& c = cfg.calibration;
         if (auto v = r.boolean("auto_accept")) c.auto_accept = *v;
-        if (auto v = r.number("timeout_s", 1, 86400, "seconds from 1 to 86400")) c.timeout_s = *v;
+        if (auto v = r.number("timeout_s", limits::kCalibrationTimeoutMinS, limits::kCalibrationTimeoutMaxS, "seconds from 1 to 86400"))
+            c.timeout_s = *v;
         if (auto v = r.integer("min_samples", 20, 1000000)) c.min_samples = static_cast<int>(*v);
         if (auto v = r.number("min_coverage", 0, 1, "a fraction from 0 to 1")) c.min_coverage = *v;
         if (auto v = r.number("min_spacing_deg", 0, 45, "degrees from 0 to 45")) c.min_spacing_deg = *v;
@@ -235,11 +237,15 @@ std::optional<SensorConfig> parse_iio_sensor(TableReader& r, SensorConfig s, std
     s.oversampling = 0;
     s.rate_hz = 10.0;
     if (auto v = r.number("rate_hz", 0.1, 1000, "a rate in Hz from 0.1 to 1000")) s.rate_hz = *v;
+    // The physical range of any magnetometer's resolution (lib/io/iio_values.hpp says why).
+    if (auto v = r.number("iio_scale", magcal::io::kMinMicroteslaPerCount, magcal::io::kMaxMicroteslaPerCount,
+                          "µT per count from 0.0001 to 1000 (the HMC5843 at its default gain: 0.07692)"))
+        s.iio_scale = *v;
     if (auto m = read_mounting(r)) s.mounting = *m;
     if (auto v = r.boolean("enabled")) s.enabled = *v;
     if (auto v = r.boolean("always_on")) s.always_on = *v;
-    r.reject_unknown({"name", "backend", "iio_device", "device", "mux", "chip", "address", "gain", "range_gauss", "oversampling",
-                      "rate_hz", "mounting", "mounting_rpy_deg", "enabled", "always_on"});
+    r.reject_unknown({"name", "backend", "iio_device", "iio_scale", "device", "mux", "chip", "address", "gain", "range_gauss",
+                      "oversampling", "rate_hz", "mounting", "mounting_rpy_deg", "enabled", "always_on"});
     if (errors.size() != before) return std::nullopt;
     return s;
 }
@@ -260,10 +266,11 @@ std::optional<SensorConfig> parse_sensor_table(const toml::table& root, const st
     }
     if (auto v = r.one_of("backend", {"i2c", "iio"})) s.backend = *v == "iio" ? SensorBackend::iio : SensorBackend::i2c;
     if (s.backend == SensorBackend::iio) return parse_iio_sensor(r, std::move(s), errors, before);
-    if (r.has("iio_device")) {
-        r.get("iio_device");
-        r.error("iio_device", "only with backend = \"iio\" (this sensor is read over I2C: backend = \"i2c\", the default)");
-    }
+    for (std::string_view key : {"iio_device", "iio_scale"})
+        if (r.has(key)) {
+            r.get(key);
+            r.error(key, "only with backend = \"iio\" (this sensor is read over I2C: backend = \"i2c\", the default)");
+        }
     r.require("device", "the root bus device path, such as \"/dev/i2c-1\"");
     if (auto v = r.string("device", "the root bus device path, such as \"/dev/i2c-1\"")) {
         if (v->empty() || (*v)[0] != '/') r.error("device", fmt::format("expected an absolute device path such as \"/dev/i2c-1\" (got \"{}\")", *v));
@@ -488,8 +495,8 @@ namespace {
 bool same_sensor(const SensorConfig& a, const SensorConfig& b) {
     bool mux_same = a.mux.has_value() == b.mux.has_value() &&
                     (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
-    return a.backend == b.backend && a.iio_device == b.iio_device && a.device == b.device && mux_same && a.chip == b.chip &&
-           a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss && a.oversampling == b.oversampling &&
+    return a.backend == b.backend && a.iio_device == b.iio_device && a.iio_scale == b.iio_scale && a.device == b.device && mux_same &&
+           a.chip == b.chip && a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss && a.oversampling == b.oversampling &&
            a.rate_hz == b.rate_hz && a.mounting.isApprox(b.mounting, 1e-12) && a.enabled == b.enabled &&
            a.always_on == b.always_on;
 }

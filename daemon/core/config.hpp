@@ -68,6 +68,7 @@ struct SensorConfig {
     std::string name;                 // [A-Za-z0-9_]+, used in D-Bus object paths
     SensorBackend backend = SensorBackend::i2c;   // config key backend = "i2c" | "iio"
     std::string iio_device;           // backend "iio": "/sys/bus/iio/devices/iio:deviceN"
+    std::optional<double> iio_scale;  // backend "iio": µT per count instead of the kernel's scale (and its quirk)
     std::string device;               // root bus, "/dev/i2c-1" (backend "iio": iio_device)
     std::optional<MuxConfig> mux;     // empty = chip directly on the bus
     std::string chip = "hmc5843";     // a name of io::chip_table(): hmc5843 | hmc5883l | hmc5983 | qmc5883l ("iio" for backend "iio")

@@ -19,6 +19,11 @@ inline constexpr std::size_t kConfigFileBytes = 1 << 20;
 inline constexpr std::size_t kCalibrationFileBytes = 4 << 20;
 // Earlier calibrations kept per sensor ([calibration] history) and so the largest Rollback n.
 inline constexpr int kHistory = 100;
+// A sweep's timeout ([calibration] timeout_s, StartCalibrationWithOptions' timeout_s): a day at most.
+// A sweep is minutes of turning; longer than a day is a typo (4294967295 s is 136 years) and would
+// hold the chips measuring and the sweep's sensors locked against reloads for as long.
+inline constexpr unsigned kCalibrationTimeoutMinS = 1;
+inline constexpr unsigned kCalibrationTimeoutMaxS = 86400;
 
 // Physical ranges, whatever `force` says (force overrides a verdict, never a range).
 // Field magnitude Hm: the configuration's range (Earth's field is 22–67 µT; 1–200 leaves room for labs).

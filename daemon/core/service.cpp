@@ -23,6 +23,7 @@
 #include "calibration_session.hpp"
 #include "cycle_assembly.hpp"
 #include "fit/calibrator.hpp"
+#include "field_norm_check.hpp"
 #include "field_reference.hpp"
 #include "heading_pipeline.hpp"
 #include "limits.hpp"
@@ -108,6 +109,7 @@ public:
         Vec3 field_platform = kNaN3;
         double heading_deg = kNaN;
         bool disturbed = false;
+        FieldNormCheck norm_check;                 // a field norm 2× off from Hm: a units error
         std::int64_t last_ns = 0;
         SensorState reported = SensorState::uncalibrated;
         double reported_coverage = -1;
@@ -578,6 +580,7 @@ public:
         }
         if (s.faulted) v.fault = s.fault;
         else if (!s.storage_problem.empty()) v.fault = s.storage_problem;
+        else if (fresh) v.fault = s.norm_check.warning();
         if (acquisition_)
             if (auto h = acquisition_->health(s.id)) {
                 v.counters = s.counted_before;
@@ -736,6 +739,14 @@ private:
         s->last_ns = e.read_ns;
         const magcal::Calibration cal = s->record ? s->record->calibration : magcal::Calibration::identity();
         s->field_platform = s->to_platform() * cal.apply(e.raw_uT);
+        // Calibrated norm when calibrated (iron removed), else raw: field_norm_check.hpp says why 2×.
+        if (s->norm_check.add(cal.apply(e.raw_uT).norm(), e.read_ns, field_.norm_uT)) {
+            if (s->norm_check.warning().empty())
+                spdlog::info("sensor {} ({}): field norm back within 2× of the reference field", s->config.name, s->config.location());
+            else
+                spdlog::warn("sensor {} ({}): {}", s->config.name, s->config.location(), s->norm_check.warning());
+            changed_.insert(s->config.name);
+        }
         headings_.set_reading(index, cal.apply(e.raw_uT), s->record.has_value());
         calibration_.add(s->config.name, e.t_ns, e.raw_uT);
         return true;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "handler_guard.hpp"
+#include "limits.hpp"
 #include "manager_object.hpp"
 #include "names.hpp"
 
@@ -29,7 +30,11 @@ CalibrationRequest parse_options(const std::map<std::string, sdbus::Variant>& op
         } else if (key == "timeout_s") {
             if (sig != "u") throw sdbus::Error(error::kInvalidArgument, std::string(m) + "option 'timeout_s' must be a uint32 (u), got " + sig);
             const auto t = value.get<uint32_t>();
-            if (t == 0) throw sdbus::Error(error::kInvalidArgument, std::string(m) + "option 'timeout_s' must be at least 1");
+            // The configuration's range ([calibration] timeout_s), so a call cannot ask for what a file may not.
+            if (t < limits::kCalibrationTimeoutMinS || t > limits::kCalibrationTimeoutMaxS)
+                throw sdbus::Error(error::kInvalidArgument, std::string(m) + "option 'timeout_s' is " + std::to_string(t) +
+                                                                " s; it must be from " + std::to_string(limits::kCalibrationTimeoutMinS) +
+                                                                " to " + std::to_string(limits::kCalibrationTimeoutMaxS) + " s (a day)");
             req.timeout_s = double(t);
         } else {
             throw sdbus::Error(error::kInvalidArgument, std::string(m) + "unknown option '" + key + "' (mode, heading_deg, timeout_s)");

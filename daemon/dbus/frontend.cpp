@@ -33,7 +33,8 @@ void Frontend::on_name_owner_changed(sdbus::Message& msg) {
         msg >> name >> old_owner >> new_owner;
         if (!new_owner.empty() || claims_.erase(name) == 0) return;
         service_.release_client(name);
-        spdlog::info("stream client {} left the bus; its claim is released", name);
+        spdlog::debug("stream client {} left the bus; its claim is released", name);
+        ++claim_activity_.departed;
         state_changed();
     } catch (const std::exception& e) {   // signal handlers must not throw either
         spdlog::warn("NameOwnerChanged: {}", e.what());
@@ -104,7 +105,8 @@ void Frontend::claim_stream(const sdbus::Message& call) {
     if (claims_.count(client)) return;   // one claim per connection
     throw_if_failed(service_.claim_stream(client));
     claims_.insert(client);
-    spdlog::info("stream claimed by {} ({} client(s))", client, claims_.size());
+    spdlog::debug("stream claimed by {} ({} client(s))", client, claims_.size());
+    ++claim_activity_.claims;
 }
 
 void Frontend::release_stream(const sdbus::Message& call) {
@@ -113,7 +115,19 @@ void Frontend::release_stream(const sdbus::Message& call) {
         throw sdbus::Error(error::kNotRunning, "ReleaseStream: this connection (" + client + ") holds no stream claim");
     throw_if_failed(service_.release_stream(client));
     claims_.erase(client);
-    spdlog::info("stream released by {} ({} client(s))", client, claims_.size());
+    spdlog::debug("stream released by {} ({} client(s))", client, claims_.size());
+    ++claim_activity_.releases;
+}
+
+void Frontend::log_stream_summary(std::int64_t now_ns) {
+    ClaimActivity& a = claim_activity_;
+    if (a.since_ns == 0) a.since_ns = now_ns;
+    if (now_ns - a.since_ns < kClaimSummaryPeriodNs) return;
+    if (a.claims + a.releases + a.departed > 0)
+        spdlog::info("stream claims in the last {} s: {} claimed, {} released, {} client(s) left the bus; {} client(s) stream now",
+                     (now_ns - a.since_ns) / 1'000'000'000, a.claims, a.releases, a.departed, claims_.size());
+    a = ClaimActivity{};
+    a.since_ns = now_ns;
 }
 
 void Frontend::publish(const ProcessResult& result) {

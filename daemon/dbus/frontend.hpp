@@ -40,6 +40,12 @@ public:
     // PropertiesChanged for every property whose value changed since the last call.
     void emit_property_changes();
     std::uint64_t signal_failures() const { return signal_failures_; }
+    // Stream claims and releases are logged at debug level, each one; at info, one summary line per
+    // kClaimSummaryPeriod in which any happened (call once a second or so: the loop's timer). A client
+    // looping ClaimStream/ReleaseStream then costs one line a minute, not hundreds a second, and cannot
+    // push magcald's real warnings past journald's rate limit.
+    void log_stream_summary(std::int64_t now_ns);
+    static constexpr std::int64_t kClaimSummaryPeriodNs = 60'000'000'000;
 
     // Context
     Service& service() override { return service_; }
@@ -72,6 +78,10 @@ private:
     std::map<std::string, std::optional<SensorView>> sensor_cache_;
     std::optional<std::vector<SweepReport>> report_cache_;
     std::uint64_t signal_failures_ = 0;
+    struct ClaimActivity {
+        std::uint64_t claims = 0, releases = 0, departed = 0;   // since the last summary
+        std::int64_t since_ns = 0;                              // 0: no summary yet
+    } claim_activity_;
 };
 
 }  // namespace magcald::dbus

@@ -112,7 +112,9 @@ void Loop::on_timer() {
     process_service();   // also checks sweep timeouts when no sample arrives
     timespec now{};
     clock_gettime(CLOCK_MONOTONIC, &now);
-    frontend_->flush_samples(static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec, 200'000'000);
+    const std::int64_t now_ns = static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
+    frontend_->flush_samples(now_ns, 200'000'000);
+    frontend_->log_stream_summary(now_ns);
     frontend_->emit_property_changes();
     notify_status();
     if (watchdog_) sd_notify(0, "WATCHDOG=1");   // only a loop that turns pings

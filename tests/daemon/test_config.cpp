@@ -348,3 +348,29 @@ TEST(Config, CheckConfigFindsAMissingMagneticModel) {
     EXPECT_EQ(msgs[0].rfind("magcald.conf: magnetic_model: the model \"nosuchmodel\" for [location] is not available", 0), 0u) << msgs[0];
     EXPECT_TRUE(load_config(d.path()).ok());   // the daemon itself still starts (without Hm and declination)
 }
+
+TEST(Config, IioScaleIsMicroteslaPerCountWithinPhysicalBounds) {
+    // Known answers: 0.07692 µT per count (HMC5843 at 1300 counts/G) is taken; 0, −1, 1e308, a string and
+    // the key on an I2C sensor are file:line:key errors.
+    const auto has_prefix = [](const ConfigLoad& l, const std::string& prefix) {
+        for (const std::string& m : messages(l))
+            if (m.rfind(prefix, 0) == 0) return true;
+        return false;
+    };
+    auto c = one_sensor("backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device2\"\niio_scale = 0.07692\n");
+    ASSERT_TRUE(c.ok()) << all(c);
+    EXPECT_EQ(c.config.sensors.at(0).iio_scale, 0.07692);
+    auto unset = one_sensor("backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device2\"\n");
+    EXPECT_FALSE(unset.config.sensors.at(0).iio_scale.has_value());
+    for (const char* v : {"0", "-1", "1e308", "0.00001", "\"0.07\"", "nan", "inf"}) {
+        auto bad = one_sensor(std::string("backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device2\"\niio_scale = ") + v + "\n");
+        EXPECT_FALSE(bad.ok()) << v;
+        EXPECT_TRUE(has_prefix(bad, "sensors.d/s03.conf:3: iio_scale: expected µT per count from 0.0001 to 1000")) << v << ": " << all(bad);
+    }
+    auto stray = one_sensor(sensor_text("s03", 3, 0x70, "iio_scale = 0.07\n"));
+    EXPECT_TRUE(has(stray, "sensors.d/s03.conf:8: iio_scale: only with backend = \"iio\" (this sensor is read over I2C: "
+                           "backend = \"i2c\", the default)")) << all(stray);
+    // A changed iio_scale is a changed sensor for a reload.
+    auto other = one_sensor("backend = \"iio\"\niio_device = \"/sys/bus/iio/devices/iio:device2\"\niio_scale = 0.1\n");
+    EXPECT_EQ(magcald::diff(c.config, other.config).changed, (std::vector<std::string>{"s03"}));
+}
