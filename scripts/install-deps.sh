@@ -15,7 +15,7 @@ PACKAGES=(
   libsystemd-dev systemd
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  dbus-daemon dbus-bin
+  dbus-daemon dbus-bin libglib2.0-bin
   clang libclang-rt-14-dev
   chromium
   python3

@@ -54,12 +54,13 @@ for t in 4294967295 86401 0; do
     grep -q "InvalidArgument\|1 to 86400\|at least 1" <<<"$out" || fail "timeout_s $t: $out"
     log "timeout_s $t: $out"
 done
-# The error name itself (busctl prints only the message): dbus-send shows it.
-out=$(dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.StartCalibrationWithOptions \
-    array:string: dict:string:variant:timeout_s,uint32:4294967295 2>&1) && fail "dbus-send: timeout_s 4294967295 accepted"
+# The error name itself (busctl prints only the message; dbus-send cannot send a{sv}): gdbus shows it.
+command -v gdbus >/dev/null || fail "gdbus (libglib2.0-bin) is needed to see the D-Bus error name"
+out=$(gdbus call --address "$BUS_ADDR" --dest $NAME --object-path $MPATH --method $MIFACE.StartCalibrationWithOptions \
+    "@as []" "{'timeout_s': <@u 4294967295>}" 2>&1) && fail "gdbus: timeout_s 4294967295 accepted"
 grep -q "org.magcald.Error.InvalidArgument" <<<"$out" || fail "timeout_s 4294967295: expected org.magcald.Error.InvalidArgument, got $out"
 grep -q "86400" <<<"$out" || fail "the error does not give the range: $out"
-log "dbus-send timeout_s 4294967295: $out"
+log "gdbus timeout_s 4294967295: $out"
 [ "$(mprop CalibrationState)" = 's "idle"' ] || fail "a refused call changed CalibrationState: $(mprop CalibrationState)"
 mcall StartCalibrationWithOptions 'asa{sv}' 0 1 timeout_s u 86400 || fail "timeout_s 86400 (the maximum) refused"
 [ "$(mprop CalibrationState)" = 's "collecting"' ] || fail "timeout_s 86400 did not start a sweep: $(mprop CalibrationState)"
