@@ -207,6 +207,11 @@ void bad_input(sd_bus* b) {
            {kInvalid});
     expect("StartCalibrationWithOptions({timeout_s: 0})", b, kPath, kIface, "StartCalibrationWithOptions", options_u("timeout_s", 0),
            {kInvalid});
+    // The config's range (1..86400 s): 4294967295 s would be 136 years of a sweep.
+    expect("StartCalibrationWithOptions({timeout_s: 86401})", b, kPath, kIface, "StartCalibrationWithOptions",
+           options_u("timeout_s", 86401), {kInvalid});
+    expect("StartCalibrationWithOptions({timeout_s: 4294967295})", b, kPath, kIface, "StartCalibrationWithOptions",
+           options_u("timeout_s", 4294967295u), {kInvalid});
     expect("NextHeading(90) with nothing collecting", b, kPath, kIface, "NextHeading", dbl(90), {kNotRunning});
     expect("StartCalibration([])", b, kPath, kIface, "StartCalibration", strv({}), {kOk});
     expect("StartCalibration again", b, kPath, kIface, "StartCalibration", strv({}), {"org.magcald.Error.AlreadyRunning"});
