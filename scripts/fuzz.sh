@@ -3,7 +3,8 @@
 #   scripts/fuzz.sh                 # CI: FUZZ_SECONDS (default 30) per target
 #   FUZZ_SECONDS=600 scripts/fuzz.sh  # the longer run whose figures are in RELIABILITY.md
 # Env: FUZZ_BUILD_DIR (build/fuzz), FUZZ_TARGETS (space-separated names, default all that built),
-#      FUZZ_JOBS (parallel targets, default 1: the machine has 2 cores).
+#      FUZZ_JOBS (parallel targets, default 1: the machine has 2 cores), FUZZ_BUILD_ONLY=1 (build the
+#      targets and stop: scripts/test.sh builds them under `nice` beside other stages' tests).
 # Each target starts from its seed corpus tests/fuzz/corpus/<target>/ (read-only) plus a working corpus
 # in the build dir (kept between runs); a crash leaves crash-* in $FUZZ_BUILD_DIR/artifacts/<target>/
 # and makes the script exit 1. A summary line per target: execs, exec/s, coverage (cov/ft), corpus size.
@@ -24,6 +25,7 @@ if [ ! -f "$BUILD/CMakeCache.txt" ]; then
         -DMAGCAL_FUZZ=ON -DMAGCAL_BENCHMARKS=OFF >/dev/null
 fi
 built=()
+[ -n "${FUZZ_BUILD_ONLY:-}" ] && echo "== fuzz: building $TARGETS"
 for t in $TARGETS; do
     if CCACHE_BASEDIR=$SRC CCACHE_NOHASHDIR=true cmake --build "$BUILD" -j"${BUILD_JOBS:-2}" --target "fuzz_$t" >"$BUILD/fuzz_$t.build.log" 2>&1; then
         built+=("$t")
@@ -32,6 +34,8 @@ for t in $TARGETS; do
         [ -n "${FUZZ_ALLOW_MISSING:-}" ] || exit 1
     fi
 done
+
+[ -n "${FUZZ_BUILD_ONLY:-}" ] && { echo "== fuzz: built ${built[*]}"; exit 0; }
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_may_return_null=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}

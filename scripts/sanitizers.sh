@@ -5,14 +5,17 @@
 #      library on private buses. SANITIZE_UNIT_ONLY=1 limits it to the unit-test programs (faster).
 #   2. TSan (-DMAGCAL_TSAN=ON, -O1) in build/tsan: the threaded parts — test_daemon (acquisition
 #      workers, sample queue, Service), test_io (per-bus locks), test_emu (shared emulated hardware).
-# Usage: scripts/sanitizers.sh [asan|tsan|all]   (default all). Exit 0 only when every run is clean.
-# Env: SAN_JOBS (build jobs, default 2), SAN_TEST_JOBS (ctest -j, default 2), SAN_BUILD_ROOT (build/).
+# Usage: scripts/sanitizers.sh [asan|tsan|all|asan-build|asan-test|tsan-build|tsan-test]   (default all).
+# The -build and -test halves let scripts/test.sh build under `nice` beside other stages' tests and run
+# the tests afterwards. Exit 0 only when every run is clean.
+# Env: SAN_JOBS (build jobs, default 2), SAN_TEST_JOBS (ctest -j, default 4: most of the suite waits on
+# sockets and emulated time, as in the main suite), SAN_BUILD_ROOT (build/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SRC=$PWD
 ROOT=${SAN_BUILD_ROOT:-build}
 JOBS=${SAN_JOBS:-2}
-TJOBS=${SAN_TEST_JOBS:-2}
+TJOBS=${SAN_TEST_JOBS:-4}
 WHAT=${1:-all}
 export CCACHE_BASEDIR=$SRC CCACHE_NOHASHDIR=true
 t0=$SECONDS
@@ -32,15 +35,23 @@ unit_targets() {
     done
 }
 
-run_asan() {
-    local B=$ROOT/asan
-    mkdir -p "$ROOT"
-    configure "$B" MAGCAL_SANITIZE
+asan_targets() {
     local targets
     targets=$(unit_targets | tr '\n' ' ')
     if [ -z "${SANITIZE_UNIT_ONLY:-}" ]; then targets="$targets all"; fi
-    echo "== ASan+UBSan: building $targets"
-    cmake --build "$B" -j"$JOBS" --target $targets
+    echo "$targets"
+}
+
+build_asan() {
+    local B=$ROOT/asan
+    mkdir -p "$ROOT"
+    configure "$B" MAGCAL_SANITIZE
+    echo "== ASan+UBSan: building $(asan_targets)"
+    cmake --build "$B" -j"$JOBS" --target $(asan_targets)
+}
+
+test_asan() {
+    local B=$ROOT/asan
     # detect_leaks: the tests must not leak either. The emulation preload is an ASan-built .so loaded
     # before libasan; verify_asan_link_order=0 lets that run (integration only).
     # quarantine_size_mb=64: freed memory is held 64 MiB deep (default 256 MiB) before reuse, still far
@@ -63,17 +74,26 @@ run_asan() {
     echo "== ASan+UBSan passed after $((SECONDS - t0)) s"
 }
 
-run_tsan() {
-    local B=$ROOT/tsan
-    mkdir -p "$ROOT"
-    configure "$B" MAGCAL_TSAN
+tsan_targets() {
     local targets="" t all
     all=" $(unit_targets | tr '\n' ' ') "
     for t in test_daemon test_io test_emu; do
         [[ $all == *" $t "* ]] && targets="$targets $t"
     done
-    echo "== TSan: building$targets"
-    cmake --build "$B" -j"$JOBS" --target $targets
+    echo "$targets"
+}
+
+build_tsan() {
+    local B=$ROOT/tsan
+    mkdir -p "$ROOT"
+    configure "$B" MAGCAL_TSAN
+    echo "== TSan: building $(tsan_targets)"
+    cmake --build "$B" -j"$JOBS" --target $(tsan_targets)
+}
+
+test_tsan() {
+    local B=$ROOT/tsan targets
+    targets=$(tsan_targets)
     export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:report_signal_unsafe=0
     # gcc 12's TSan cannot map its shadow with the kernel's 28+ bits of mmap randomisation: run without
     # ASLR (setarch -R), which changes nothing else.
@@ -96,8 +116,12 @@ run_tsan() {
 }
 
 case $WHAT in
-    asan) run_asan ;;
-    tsan) run_tsan ;;
-    all) run_asan; run_tsan ;;
-    *) echo "usage: $0 [asan|tsan|all]" >&2; exit 2 ;;
+    asan) build_asan; test_asan ;;
+    tsan) build_tsan; test_tsan ;;
+    all) build_asan; test_asan; build_tsan; test_tsan ;;
+    asan-build) build_asan ;;
+    asan-test) test_asan ;;
+    tsan-build) build_tsan ;;
+    tsan-test) test_tsan ;;
+    *) echo "usage: $0 [asan|tsan|all|asan-build|asan-test|tsan-build|tsan-test]" >&2; exit 2 ;;
 esac

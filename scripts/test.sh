@@ -6,58 +6,107 @@
 #   2. the whole suite again under ASan+UBSan (sanitized daemon, CLI and preload library too), the
 #      threaded parts under TSan (scripts/sanitizers.sh);
 #   3. every libFuzzer target for a bounded time (scripts/fuzz.sh, FUZZ_SECONDS each, default 20);
-#   4. the README's first command in a fresh clone of this checkout (scripts/fresh-clone-demo.sh): it
-#      mostly waits for the emulated sweep, so it runs in the background beside steps 2 and 3, and its
-#      build hits the ccache of step 1;
-#   5. the Debian packages (scripts/build-deb.sh, its build hits the ccache of step 1 too: same flags),
-#      linted, installed into a throwaway root and run (scripts/test-deb.sh), also in the background
-#      beside steps 2 and 3. MAGCAL_TEST_DEB=0 leaves them out.
-# ctest runs at -j(2·nproc): the integration tests mostly wait on sockets and emulated time (the daemon
-# takes ~1 % of a core), so two per core overlap their waits; the proof tests stay RUN_SERIAL.
-# MAGCAL_QUICK=1 runs step 1 only (for development).
+#   4. the README's first command in a fresh clone of this checkout (scripts/fresh-clone-demo.sh);
+#   5. the Debian packages (scripts/build-deb.sh), linted, installed into a throwaway root and run
+#      (scripts/test-deb.sh), then installed into a VM booted with Debian's kernel and systemd
+#      (scripts/test-vm.sh). MAGCAL_TEST_DEB=0 leaves packages and VM out, MAGCAL_TEST_VM=0 the VM only.
+#
+# How it fits a 2-core machine (BENCHMARKS.md, "CI time"): the suites mostly wait on sockets and emulated
+# time, so every later stage's *build* runs under `nice -n 19` beside an earlier stage's *tests*: the
+# ASan build beside the main suite, the TSan and fuzzing builds beside the ASan suite. A niced build
+# only takes the CPU the tests leave idle, so the tests see the machine as if alone. The package, VM and
+# fresh-clone stages run in the background from the end of the main build (their builds hit the main
+# build's ccache). At the end a table gives every stage's start, end and length.
+# ctest runs at -j(3·nproc) (CTEST_JOBS) for the same reason: the main suite's tests took 235 s of CPU in
+# 1 011 s of wall time at -j4 (BENCHMARKS.md); the proofs whose verdicts are about time stay RUN_SERIAL.
+# MAGCAL_QUICK=1 runs the build and the main suite only (for development).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-t0=$SECONDS
+source scripts/ci-stages.sh
+trap 'rc=$?; kill $(jobs -p) 2>/dev/null || true; stage_table; exit $rc' EXIT
 TEST_DEB=${MAGCAL_TEST_DEB:-1}
+TEST_VM=${MAGCAL_TEST_VM:-1}
 [ -n "${MAGCAL_QUICK:-}" ] && TEST_DEB=0
-if [ "$TEST_DEB" = 1 ]; then bash scripts/install-deps.sh --packaging; else bash scripts/install-deps.sh; fi
-bash scripts/install-nav-clients.sh   # gpsd and signalk-server for the bridge tests
+NICE=(nice -n 19)
+
+install_deps() {
+    if [ "$TEST_DEB" = 1 ]; then bash scripts/install-deps.sh --packaging; else bash scripts/install-deps.sh; fi
+    bash scripts/install-nav-clients.sh   # gpsd and signalk-server for the bridge tests
+}
+stage deps install_deps
+
 export CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=true
 BUILD=${MAGCAL_BUILD_DIR:-build/test}
-rm -rf "$BUILD"
-source scripts/build-flags.sh   # the package's flags: test what ships, share ccache with demo and .deb
-magcal_build_flags .
-cmake -S . -B "$BUILD" -G Ninja "${MAGCAL_BUILD_FLAGS[@]}"
-env "${MAGCAL_BUILD_ENV[@]}" cmake --build "$BUILD" -j"$(nproc)"
-echo "== build finished after $((SECONDS - t0)) s"
-ctest --test-dir "$BUILD" --output-on-failure -j"$((2 * $(nproc)))" --timeout 600 | tee "$BUILD/ctest.log"
-total=$(sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' "$BUILD/ctest.log" | tail -1)
-echo "== main suite finished after $((SECONDS - t0)) s"
-if [ -z "${MAGCAL_QUICK:-}" ]; then
-  trap 'kill $(jobs -p) 2>/dev/null || true' EXIT   # the background steps end with this script
-  bash scripts/fresh-clone-demo.sh >build/fresh-clone.log 2>&1 &
-  fresh_pid=$!
-  deb_pid=""
-  if [ "$TEST_DEB" = 1 ]; then
-    (bash scripts/build-deb.sh && TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh) >build/deb.log 2>&1 &
-    deb_pid=$!
-  fi
-  rm -rf build/asan build/tsan build/fuzz
-  bash scripts/sanitizers.sh all
-  echo "== sanitizers finished after $((SECONDS - t0)) s"
-  FUZZ_SECONDS=${FUZZ_SECONDS:-20} bash scripts/fuzz.sh
-  echo "== fuzzing finished after $((SECONDS - t0)) s"
-  if [ -n "$deb_pid" ]; then
-    deb_rc=0
-    wait "$deb_pid" || deb_rc=$?
-    grep -E '^(== |build-deb: .* after|PASS|test-deb:)' build/deb.log || true
-    [ $deb_rc -eq 0 ] || { tail -60 build/deb.log; echo "== the Debian packages failed (build/deb.log)"; exit 1; }
-    echo "== Debian packages finished after $((SECONDS - t0)) s"
-  fi
-  fresh_rc=0
-  wait "$fresh_pid" || fresh_rc=$?
-  cat build/fresh-clone.log
-  [ $fresh_rc -eq 0 ] || { echo "== the README's first command failed in a fresh clone"; exit 1; }
-  echo "== fresh-clone demo finished after $((SECONDS - t0)) s"
+main_build() {
+    rm -rf "$BUILD"
+    source scripts/build-flags.sh   # the package's flags: test what ships, share ccache with demo and .deb
+    magcal_build_flags .
+    # The benchmarks are no test's input (scripts/bench.sh builds them in its own folder).
+    cmake -S . -B "$BUILD" -G Ninja "${MAGCAL_BUILD_FLAGS[@]}" -DMAGCAL_BENCHMARKS=OFF
+    env "${MAGCAL_BUILD_ENV[@]}" cmake --build "$BUILD" -j"$(nproc)"
+}
+stage build main_build
+
+main_suite() {
+    ctest --test-dir "$BUILD" --output-on-failure -j"${CTEST_JOBS:-$((3 * $(nproc)))}" --timeout 600 | tee "$BUILD/ctest.log"
+    [ "${PIPESTATUS[0]}" -eq 0 ]
+}
+if [ -n "${MAGCAL_QUICK:-}" ]; then
+    stage "main suite" main_suite
+    total=$(sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' "$BUILD/ctest.log" | tail -1)
+    echo "magcald: ${total:-0} passed, 0 failed"
+    exit 0
 fi
+
+# Background from here: the README's first command in a fresh clone, and the packages (then the VM).
+rm -rf build/asan build/tsan build/fuzz
+stage_bg "fresh-clone demo" build/fresh-clone.log bash scripts/fresh-clone-demo.sh
+fresh_pid=$STAGE_PID
+deb_pid=""
+packages() {
+    "${NICE[@]}" bash scripts/build-deb.sh && TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh
+}
+if [ "$TEST_DEB" = 1 ]; then
+    stage_bg packages build/deb.log packages
+    deb_pid=$STAGE_PID
+fi
+# The ASan build beside the main suite.
+stage_bg "ASan build (niced)" build/asan-build.log "${NICE[@]}" bash scripts/sanitizers.sh asan-build
+asan_build_pid=$STAGE_PID
+
+stage "main suite" main_suite
+total=$(sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' "$BUILD/ctest.log" | tail -1)
+
+# The VM after the packages (it boots the .deb just built); beside the sanitizer stages.
+vm_pid=""
+if [ -n "$deb_pid" ]; then
+    stage_wait "$deb_pid" build/deb.log packages
+    grep -E '^(== |build-deb: .* after|PASS|test-deb:)' build/deb.log || true
+    if [ "$TEST_VM" = 1 ]; then
+        # qemu (TCG) niced like the builds: the suites' timing verdicts come first, the VM's checks
+        # allow for a slow guest.
+        TEST_VM_SKIP_BUILD=1 stage_bg "VM (installed, systemd)" build/vm.log "${NICE[@]}" bash scripts/test-vm.sh
+        vm_pid=$STAGE_PID
+    fi
+fi
+
+stage_wait "$asan_build_pid" build/asan-build.log "ASan build"
+# The TSan and fuzzing builds beside the ASan suite.
+later_builds() {
+    "${NICE[@]}" bash scripts/sanitizers.sh tsan-build
+    FUZZ_BUILD_ONLY=1 "${NICE[@]}" bash scripts/fuzz.sh
+}
+stage_bg "TSan + fuzz builds (niced)" build/later-builds.log later_builds
+later_pid=$STAGE_PID
+stage "ASan+UBSan suite" bash scripts/sanitizers.sh asan-test
+stage_wait "$later_pid" build/later-builds.log "TSan + fuzz builds"
+stage "TSan" bash scripts/sanitizers.sh tsan-test
+FUZZ_SECONDS=${FUZZ_SECONDS:-20} stage fuzzing bash scripts/fuzz.sh
+
+if [ -n "$vm_pid" ]; then
+    stage_wait "$vm_pid" build/vm.log "the VM stage"
+    grep -E '^(== |PASS|FAIL|test-vm:)' build/vm.log || true
+fi
+stage_wait "$fresh_pid" build/fresh-clone.log "the README's first command in a fresh clone"
+cat build/fresh-clone.log
 echo "magcald: ${total:-0} passed, 0 failed"

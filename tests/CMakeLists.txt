@@ -4,6 +4,13 @@ include(GoogleTest)
 
 set(MAGCAL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
+# Each test program compiles as a few unity files of up to 8 sources: GoogleTest, GoogleMock and Eigen
+# are parsed once a batch instead of once a file (the test programs are ~100 of the build's ~220
+# compiles and the heaviest ones). Test programs only: nothing that ships, the demo or the package
+# builds, so their ccache sharing across folders (by relative paths) is untouched; unity files name
+# their sources by absolute path. Off for editing one test at a time: -DMAGCAL_UNITY_TESTS=OFF.
+option(MAGCAL_UNITY_TESTS "Build each test program as unity batches" ON)
+
 # magcal_test(MODULE DEPS...): builds tests/MODULE/*.cpp into test_MODULE and registers each TEST.
 function(magcal_test module)
   cmake_parse_arguments(T "" "" "DEPS" ${ARGN})
@@ -12,6 +19,7 @@ function(magcal_test module)
     return()
   endif()
   add_executable(test_${module} ${_src})
+  set_target_properties(test_${module} PROPERTIES UNITY_BUILD ${MAGCAL_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 8)
   target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${module} PRIVATE ${T_DEPS} GTest::gtest_main GTest::gmock magcal_warnings)
   target_compile_definitions(test_${module} PRIVATE

@@ -15,6 +15,8 @@
 
 namespace magcald::test {
 
+inline const double kHm = magcal::Vec3(16.5, 4.0, 52.9).norm();   // |field| of the emulated paper platform, µT
+
 class EmulatedBusFactory final : public BusFactory {
 public:
     explicit EmulatedBusFactory(magcal::io::BusRegistry::Opener opener) : opener_(std::move(opener)) {}

@@ -11,6 +11,7 @@
 #include "core/acquisition.hpp"
 #include "acquisition_helpers.hpp"
 #include "emulated_platform.hpp"
+#include "sample_period.hpp"
 
 using namespace magcald;
 using magcald::test::drain_for;
@@ -20,7 +21,7 @@ using magcald::test::RunningAcquisition;
 
 namespace {
 
-constexpr std::int64_t kPeriod = 20'000'000;   // 50 Hz
+using magcald::test::kPeriod;
 
 // Every `every`-th data read (a write_read) sleeps `stall` before it answers.
 class StallingBus final : public magcal::io::I2cBus {

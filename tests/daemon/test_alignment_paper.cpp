@@ -10,6 +10,7 @@
 #include "core/calibration_session.hpp"
 #include "emulation/simulator.hpp"
 #include "heading/frames.hpp"
+#include "sample_period.hpp"
 
 using namespace magcald;
 using magcal::Mat3;
@@ -17,7 +18,7 @@ using magcal::Vec3;
 
 namespace {
 
-constexpr std::int64_t kPeriod = 20'000'000;   // 50 Hz
+using magcald::test::kPeriod;
 
 struct Rig {
     std::vector<magcal::emu::SensorTruth> truth;

@@ -14,6 +14,7 @@
 #include "core/calibration_session.hpp"
 #include "core/store.hpp"
 #include "emulation/simulator.hpp"
+#include "sample_period.hpp"
 
 using namespace magcald;
 using magcal::Mat3;
@@ -21,7 +22,7 @@ using magcal::Vec3;
 
 namespace {
 
-constexpr std::int64_t kPeriod = 20'000'000;   // 50 Hz
+using magcald::test::kPeriod;
 const Vec3 kField(16.5, 4.0, 52.9);
 
 SweepOptions mode_options(CalibrationMode mode) {

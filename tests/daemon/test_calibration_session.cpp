@@ -8,6 +8,7 @@
 
 #include "core/calibration_session.hpp"
 #include "emulation/simulator.hpp"
+#include "sample_period.hpp"
 
 using namespace magcald;
 using magcal::Mat3;
@@ -15,7 +16,7 @@ using magcal::Vec3;
 
 namespace {
 
-constexpr std::int64_t kPeriod = 20'000'000;   // 50 Hz
+using magcald::test::kPeriod;
 
 Mat3 sqrtm_spd(const Mat3& m) {
     Eigen::SelfAdjointEigenSolver<Mat3> es(m);

@@ -33,7 +33,7 @@ using magcal::Vec3;
 
 namespace {
 
-const double kHm = Vec3(16.5, 4.0, 52.9).norm();
+using magcald::test::kHm;
 
 std::string message(const magcal::Status& st) { return st ? std::string() : st.error().message; }
 

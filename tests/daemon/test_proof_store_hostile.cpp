@@ -30,11 +30,10 @@ using magcald::test::count_files;
 
 namespace {
 
-CalibrationRecord record(int k, const std::string& sensor) { return test::chain_record(k, sensor); }
 
 std::vector<std::pair<std::string, CalibrationRecord>> next_of(const Store& store, const std::vector<std::string>& sensors) {
     std::vector<std::pair<std::string, CalibrationRecord>> out;
-    for (const auto& s : sensors) out.emplace_back(s, record(chain_of(*store.load(s)) + 1, s));
+    for (const auto& s : sensors) out.emplace_back(s, test::chain_record(chain_of(*store.load(s)) + 1, s));
     return out;
 }
 
@@ -57,10 +56,10 @@ TEST(ProofStoreHostile, WriterRefusesAFileTheReaderWouldRefuse) {
     // file in force and its history stay, and the next save works.
     TempDir d;
     Store store(d / "state", 5);
-    ASSERT_TRUE(store.save("p0", record(1, "p0")));
-    ASSERT_TRUE(store.save("p0", record(2, "p0")));
+    ASSERT_TRUE(store.save("p0", test::chain_record(1, "p0")));
+    ASSERT_TRUE(store.save("p0", test::chain_record(2, "p0")));
     const std::string before = read_file(d / "state/p0.json");
-    CalibrationRecord huge = record(3, "p0");
+    CalibrationRecord huge = test::chain_record(3, "p0");
     huge.provenance.origin = "import";
     huge.provenance.import_source = std::string(limits::kCalibrationFileBytes + 1, 'a');
     auto st = store.save("p0", huge);
@@ -68,7 +67,7 @@ TEST(ProofStoreHostile, WriterRefusesAFileTheReaderWouldRefuse) {
     EXPECT_EQ(st.error().code, "storage_failed");
     EXPECT_NE(st.error().message.find(std::to_string(limits::kCalibrationFileBytes)), std::string::npos) << st.error().message;
     EXPECT_EQ(read_file(d / "state/p0.json"), before);
-    ASSERT_TRUE(store.save("p0", record(3, "p0")));
+    ASSERT_TRUE(store.save("p0", test::chain_record(3, "p0")));
     auto f = store.load("p0");
     ASSERT_TRUE(f) << f.error().message;
     EXPECT_EQ(chain_of(*f), 3);
@@ -83,7 +82,7 @@ TEST(ProofStoreHostile, SaveAllOnAFullDiskChangesNothing) {
     const std::vector<std::string> sensors = {"p0", "p1", "p2"};
     Store store(d / "state", 20);
     for (int k = 1; k <= 8; ++k)
-        for (const auto& s : sensors) ASSERT_TRUE(store.save(s, record(k, s)));
+        for (const auto& s : sensors) ASSERT_TRUE(store.save(s, test::chain_record(k, s)));
     std::map<std::string, std::string> before;
     for (const auto& s : sensors) before[s] = read_file(d / "state" / (s + ".json"));
     // Room for about one new file (each is ~16 kB here), not for three.
@@ -157,7 +156,7 @@ TEST(ProofStoreHostile, SaveAllKilledAnywhereIsAllOldOrAllNewAfterTheNextStart) 
 TEST(ProofStoreHostile, UntrustedStateFilesAreNeitherReadNorReplaced) {
     TempDir d;
     Store store(d / "state", 5);
-    ASSERT_TRUE(store.save("p9", record(1, "p9")));
+    ASSERT_TRUE(store.save("p9", test::chain_record(1, "p9")));
     const std::string valid = read_file(d / "state/p9.json");
     // A link to a file the daemon should never read through (as /etc/shadow would be).
     d.write("secret", "root:$6$...:19000:0:99999:7:::\n");
@@ -188,7 +187,7 @@ TEST(ProofStoreHostile, UntrustedStateFilesAreNeitherReadNorReplaced) {
         EXPECT_EQ(f.error().code, "untrusted") << c.sensor;
         EXPECT_NE(f.error().message.find(c.why), std::string::npos) << c.sensor << ": " << f.error().message;
         EXPECT_NE(f.error().message.find(path.string()), std::string::npos) << f.error().message;
-        auto st = store.save(c.sensor, record(2, c.sensor));
+        auto st = store.save(c.sensor, test::chain_record(2, c.sensor));
         EXPECT_FALSE(st) << c.sensor << ": an untrusted file was replaced";
         EXPECT_EQ(std::filesystem::symlink_status(path).type(), before.type()) << c.sensor;
         EXPECT_EQ(std::filesystem::symlink_status(path).permissions(), before.permissions()) << c.sensor;
@@ -200,7 +199,7 @@ TEST(ProofStoreHostile, UntrustedStateFilesAreNeitherReadNorReplaced) {
 TEST(ProofStoreHostile, RollbackFarBeyondTheHistorySaysHowManyThereAre) {
     TempDir d;
     Store store(d / "state", 5);
-    for (int k = 1; k <= 3; ++k) ASSERT_TRUE(store.save("p0", record(k, "p0")));
+    for (int k = 1; k <= 3; ++k) ASSERT_TRUE(store.save("p0", test::chain_record(k, "p0")));
     auto r = store.rollback("p0", std::int64_t{1} << 31);
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().code, "invalid_argument");

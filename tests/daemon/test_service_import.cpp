@@ -25,7 +25,7 @@ using magcal::Vec3;
 
 namespace {
 
-const double kHm = Vec3(16.5, 4.0, 52.9).norm();
+using magcald::test::kHm;
 
 }  // namespace
 

@@ -10,7 +10,7 @@
 namespace magcal::emu {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 const Vec3 kCalgaryField{15.85, 3.75, 52.66};   // WMM2025 at 51.08 N, 114.13 W, 1100 m, 2026-12-12 (µT)
 
 // Fraction of an equal-area grid (nz bands uniform in z × 2nz azimuth sectors) that the field
@@ -54,7 +54,7 @@ TEST(SimTrajectory, SweepTurnsAtRate) {
     const auto path = make_sweep(60.0, 5, kCalgaryField);
     const double dt = 0.02;
     for (double t = 0; t < 100; t += 0.37) {
-        const double rate = path->attitude(t).angularDistance(path->attitude(t + dt)) / dt / kDeg;
+        const double rate = path->attitude(t).angularDistance(path->attitude(t + dt)) / dt / kRadPerDeg;
         EXPECT_NEAR(rate, 60.0, 0.6) << "t " << t;
     }
 }
@@ -76,8 +76,8 @@ TEST(SimTrajectory, SweepIsDeterministicPerSeed) {
 TEST(SimTrajectory, YawRateAndWrap) {
     const auto path = make_yaw(30.0, 10.0);
     const Vec3 x2 = axis_in_ned(path->attitude(2.0), Vec3::UnitX());
-    EXPECT_NEAR(x2.x(), std::cos(70 * kDeg), 1e-12);
-    EXPECT_NEAR(x2.y(), std::sin(70 * kDeg), 1e-12);
+    EXPECT_NEAR(x2.x(), std::cos(70 * kRadPerDeg), 1e-12);
+    EXPECT_NEAR(x2.y(), std::sin(70 * kRadPerDeg), 1e-12);
     EXPECT_NEAR(x2.z(), 0.0, 1e-12);
     EXPECT_NEAR(path->attitude(12.0).angularDistance(path->attitude(0.0)), 0.0, 1e-9);
     EXPECT_NEAR((axis_in_ned(path->attitude(5.5), Vec3::UnitZ()) - Vec3::UnitZ()).norm(), 0.0, 1e-12);
@@ -88,7 +88,7 @@ TEST(SimTrajectory, YawRateAndWrap) {
 // Known answers for the aerospace ZYX convention (platform → NED).
 TEST(SimTrajectory, RpyConventionAndStill) {
     EXPECT_NEAR((rpy_deg_to_quat({0, 0, 90}) * Vec3::UnitX() - Vec3::UnitY()).norm(), 0.0, 1e-12);   // yaw 90: nose east
-    EXPECT_NEAR((rpy_deg_to_quat({0, 30, 0}) * Vec3::UnitX() - Vec3(std::cos(30 * kDeg), 0, -std::sin(30 * kDeg))).norm(),
+    EXPECT_NEAR((rpy_deg_to_quat({0, 30, 0}) * Vec3::UnitX() - Vec3(std::cos(30 * kRadPerDeg), 0, -std::sin(30 * kRadPerDeg))).norm(),
                 0.0, 1e-12);                                                                           // pitch up: nose up (−z)
     EXPECT_NEAR((rpy_deg_to_quat({90, 0, 0}) * Vec3::UnitY() - Vec3::UnitZ()).norm(), 0.0, 1e-12);   // roll 90: right wing down
     const auto still = make_still({5, -10, 200});
@@ -110,9 +110,9 @@ TEST(SimTrajectory, PhasesRunInOrderAndSweepStartsContinuously) {
     EXPECT_LT(path->attitude(15.0 - 1e-6).angularDistance(path->attitude(15.0 + 1e-6)), 1e-4);   // continuous
     double max_rate = 0;
     for (double t = 15.0; t < 200.0; t += 0.05)   // the last phase continues forever, never jumps
-        max_rate = std::max(max_rate, path->attitude(t).angularDistance(path->attitude(t + 0.01)) / 0.01 / kDeg);
+        max_rate = std::max(max_rate, path->attitude(t).angularDistance(path->attitude(t + 0.01)) / 0.01 / kRadPerDeg);
     EXPECT_LT(max_rate, 2.6 * 60.0);
-    EXPECT_NEAR(path->attitude(150.0).angularDistance(path->attitude(150.02)) / 0.02 / kDeg, 60.0, 0.6);
+    EXPECT_NEAR(path->attitude(150.0).angularDistance(path->attitude(150.02)) / 0.02 / kRadPerDeg, 60.0, 0.6);
 }
 
 }  // namespace

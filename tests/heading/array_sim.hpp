@@ -23,6 +23,7 @@
 namespace magcal::test {
 
 inline constexpr double kHmc5843Gain1 = 1300.0;   // counts per gauss at gain 1
+inline constexpr double kDeg = std::numbers::pi / 180.0;   // radians per degree
 inline const Vec3 kFieldNed{16.5, 4.0, 52.9};      // the simulator's default field (µT), D = +13.62°
 
 inline double declination_deg(const Vec3& f) { return std::atan2(f.y(), f.x()) * 180.0 / std::numbers::pi; }
@@ -196,6 +197,12 @@ inline CalibratedArray calibrated_screw_array() {
     }
     const Mat3 b = estimate_boresight(consensus, attitude, kFieldNed).rotation;
     for (auto& s : c.sensors) s.alignment = b * s.alignment;
+    return c;
+}
+
+// The calibrated screw array, made once per test program (the fit of twelve sensors is not free).
+inline const CalibratedArray& calibrated() {
+    static const CalibratedArray c = calibrated_screw_array();
     return c;
 }
 

@@ -12,7 +12,6 @@ using namespace magcal;
 using namespace magcal::test;
 
 namespace {
-constexpr double kDeg = std::numbers::pi / 180.0;
 Mat3 rot(double deg, const Vec3& axis) { return Eigen::AngleAxisd(deg * kDeg, axis.normalized()).toRotationMatrix(); }
 }  // namespace
 

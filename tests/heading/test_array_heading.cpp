@@ -10,15 +10,6 @@
 using namespace magcal;
 using namespace magcal::test;
 
-namespace {
-
-const CalibratedArray& calibrated() {
-    static const CalibratedArray c = calibrated_screw_array();
-    return c;
-}
-
-}  // namespace
-
 TEST(ArrayHeading, TiltCompensatedArrayFollowsTruthOnASmoothPath) {
     // The calibrated screw array along the simulator's smooth random rotation path (tilts of any size),
     // gravity from the true attitude. Known answer: the true yaw; tolerance from the noise: twelve sensors

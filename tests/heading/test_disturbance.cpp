@@ -12,10 +12,6 @@ using namespace magcal::test;
 
 namespace {
 
-const CalibratedArray& calibrated() {
-    static const CalibratedArray c = calibrated_screw_array();
-    return c;
-}
 
 // Frames of a level turn in which the Earth field is replaced by `field_ned` for every sensor.
 std::vector<ArrayFrame> turn_in_field(const Vec3& field_ned, std::uint64_t seed) {

@@ -12,7 +12,6 @@
 using namespace magcal;
 
 namespace {
-constexpr double kDeg = std::numbers::pi / 180.0;
 Vec3 level_field(double psi_deg, double h = 17.0, double z = 52.9) {
     return {h * std::cos(psi_deg * kDeg), -h * std::sin(psi_deg * kDeg), z};   // frames.hpp, E = 0
 }

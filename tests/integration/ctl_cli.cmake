@@ -25,4 +25,4 @@ foreach(_case fit_good_text fit_good_json fit_estimated fit_model fit_units fit_
   set_tests_properties(ctl.${_case} PROPERTIES FIXTURES_REQUIRED ctl_data)
 endforeach()
 # Chromium missing: the rendering part reports "skipped" (exit 77) instead of failing.
-set_tests_properties(ctl.report_render PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(ctl.report_render PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 COST 35)   # COST: see daemon_tests.cmake

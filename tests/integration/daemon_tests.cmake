@@ -23,6 +23,14 @@ foreach(_s level roll_given roll_assumed heading)
   add_test(NAME daemon.level_${_s} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_level.sh ${_s})
   set_tests_properties(daemon.level_${_s} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 200 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
 endforeach()
+# COST (seconds measured in a -j4 run): ctest starts the costliest first, so the long waits on emulated
+# time overlap the hundreds of short tests instead of trailing after them (a fresh build folder has no
+# CTestCostData.txt to learn it from).
+foreach(_s level roll_given roll_assumed heading)
+  set_tests_properties(daemon.level_${_s} PROPERTIES COST 130)
+endforeach()
+set_tests_properties(daemon.qmc daemon.transfer daemon.sweep PROPERTIES COST 65)
+set_tests_properties(daemon.properties PROPERTIES COST 35)
 
 # systemd/: the unit passes `systemd-analyze verify` silently (it exits 0 even on unknown keys, so any
 # output is a failure; toolchain.md §4), and the sysusers.d file creates the magcald user.

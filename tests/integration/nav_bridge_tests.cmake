@@ -14,6 +14,9 @@ foreach(_t stream gpsd signalk fault)
   set_tests_properties(bridge.${_t} PROPERTIES ENVIRONMENT "${_bridge_env}" TIMEOUT 120 SKIP_RETURN_CODE 77
                        LABELS "integration;bridge")
 endforeach()
+set_tests_properties(bridge.signalk PROPERTIES COST 110)   # COST: see daemon_tests.cmake
+set_tests_properties(bridge.stream PROPERTIES COST 75)
+set_tests_properties(bridge.gpsd bridge.fault PROPERTIES COST 50)
 add_test(NAME systemd.verify_bridge_unit
          COMMAND sh -c "out=$(\"$1\" verify --man=no \"$2\" 2>&1); rc=$?; if [ -n \"$out\" ] || [ $rc -ne 0 ]; then printf '%s\\n' \"$out\"; exit 1; fi; echo 'systemd-analyze verify: silent, rc 0'"
                  verify ${SYSTEMD_ANALYZE_EXECUTABLE} ${MAGCALD_BRIDGE_VERIFY_UNIT})

@@ -23,7 +23,7 @@ std::uint8_t control_of(const emu::EmulatedRootBus& raw, std::uint8_t addr) {
     return 0xff;
 }
 
-io::HmcConfig cfg() {
+io::HmcConfig hmc_cfg() {
     io::HmcConfig c;
     c.rate_hz = 50;
     return c;
@@ -34,7 +34,7 @@ io::HmcConfig cfg() {
 TEST(Tca9548a, NeverMoreThanOneChannelEnabledAcrossMuxes) {
     Rig rig;
     std::vector<std::unique_ptr<io::Hmc58xx>> chips;
-    for (int i = 0; i < 12; ++i) chips.push_back(std::make_unique<io::Hmc58xx>(rig.sensor_bus(i), cfg(), rig.clock()));
+    for (int i = 0; i < 12; ++i) chips.push_back(std::make_unique<io::Hmc58xx>(rig.sensor_bus(i), hmc_cfg(), rig.clock()));
     for (auto& c : chips) ASSERT_TRUE(c->init().ok());
     rig.t += 0.1;
     // Two full cycles in a scrambled order; after every access at most one channel of both muxes is on.
@@ -49,8 +49,8 @@ TEST(Tca9548a, NeverMoreThanOneChannelEnabledAcrossMuxes) {
 
 TEST(Tca9548a, SelectsOneChannelAndDeselectsTheOtherMux) {
     Rig rig;
-    io::Hmc58xx a(rig.sensor_bus(3), cfg(), rig.clock());    // 0x70 ch 3
-    io::Hmc58xx b(rig.sensor_bus(10), cfg(), rig.clock());   // 0x71 ch 2
+    io::Hmc58xx a(rig.sensor_bus(3), hmc_cfg(), rig.clock());    // 0x70 ch 3
+    io::Hmc58xx b(rig.sensor_bus(10), hmc_cfg(), rig.clock());   // 0x71 ch 2
     ASSERT_TRUE(a.identify().ok());
     EXPECT_EQ(control_of(rig.raw(), 0x70), 0x08);
     EXPECT_EQ(control_of(rig.raw(), 0x71), 0x00);
@@ -62,10 +62,10 @@ TEST(Tca9548a, SelectsOneChannelAndDeselectsTheOtherMux) {
 TEST(Tca9548a, DirectAccessDeselectsEveryMux) {
     Rig rig;
     auto root = rig.buses->root("/dev/i2c-1").value();
-    io::Hmc58xx a(rig.sensor_bus(2), cfg(), rig.clock());
+    io::Hmc58xx a(rig.sensor_bus(2), hmc_cfg(), rig.clock());
     ASSERT_TRUE(a.identify().ok());
     // Nothing sits at 0x1e on bus 1's root segment, so with the muxes off nobody answers.
-    io::Hmc58xx direct(root->direct(), cfg(), rig.clock());
+    io::Hmc58xx direct(root->direct(), hmc_cfg(), rig.clock());
     auto s = direct.identify();
     EXPECT_EQ(s.error().code, "no_ack");
     EXPECT_EQ(enabled_channels(rig.raw()), 0);
@@ -76,8 +76,8 @@ TEST(Tca9548a, TwoEnabledChipsCorruptEachOtherAsWiredAnd) {
     rig.field = [](std::size_t i, double, std::uint64_t) {
         return i == 0 ? Vec3(21.0, 0, 0) : Vec3(22.0, 0, 0);   // 273 and 286 counts
     };
-    io::Hmc58xx s0(rig.sensor_bus(0), cfg(), rig.clock());
-    io::Hmc58xx s1(rig.sensor_bus(1), cfg(), rig.clock());
+    io::Hmc58xx s0(rig.sensor_bus(0), hmc_cfg(), rig.clock());
+    io::Hmc58xx s1(rig.sensor_bus(1), hmc_cfg(), rig.clock());
     ASSERT_TRUE(s0.init().ok() && s1.init().ok());
     rig.t += 0.1;
     // Bypass the layer: enable channels 0 and 1 together (what the layer never does).
@@ -106,7 +106,7 @@ TEST(Tca9548a, SelectionTakesEffectAtStop) {
 TEST(Tca9548a, ReselectsAfterAnyError) {
     Rig rig;
     auto root = rig.buses->root("/dev/i2c-1").value();
-    io::Hmc58xx a(rig.sensor_bus(4), cfg(), rig.clock());
+    io::Hmc58xx a(rig.sensor_bus(4), hmc_cfg(), rig.clock());
     ASSERT_TRUE(a.init().ok());
     rig.t += 0.1;
     ASSERT_TRUE(a.read().ok());
@@ -133,7 +133,7 @@ TEST(Tca9548a, ReselectsAfterAnyError) {
 TEST(Tca9548a, MuxSelectErrorIsAttributedToTheMux) {
     Rig rig;
     rig.raw().set_fault(emu::BusFault{ETIMEDOUT, 1});   // every transaction times out
-    io::Hmc58xx a(rig.sensor_bus(0), cfg(), rig.clock());
+    io::Hmc58xx a(rig.sensor_bus(0), hmc_cfg(), rig.clock());
     auto s = a.identify();
     EXPECT_EQ(s.error().code, "timeout");
     EXPECT_NE(s.error().message.find("at mux 0x7"), std::string::npos) << s.error().message;

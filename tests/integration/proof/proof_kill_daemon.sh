@@ -8,7 +8,7 @@
 # (never a mix, never missing, never moved aside as corrupt). The daemon's next start cleans the temp
 # files a kill left. Figures: rounds, files seen old/new, rounds that left a temp file (kill mid-write).
 source "$(dirname "$0")/harness.sh"
-: "${STORE_TOOL:?}"
+: "${STORE_TOOL:?}" "${ROLLBACK_CLIENT:?}"
 ROUNDS=${KILL_ROUNDS:-200}
 start_bus
 write_config
@@ -17,10 +17,8 @@ names=$(sensor_names)
 cp -r "$STATE" "$WORK/ref"
 "$STORE_TOOL" toggled "$WORK/ref" "$WORK/toggled" || fail "computing the rolled-back versions"
 
-toggler() {   # Rollback(1) on the given sensors, round robin, until killed
-    while :; do
-        for s in "$@"; do "${BUSCTL[@]}" call "$NAME" "$MPATH/sensors/$s" "$SIFACE" Rollback u 1 >/dev/null 2>&1 || true; done
-    done
+toggler() {   # Rollback(1) on the given sensors, round robin, until killed (one process, no busctl per call)
+    exec "$ROLLBACK_CLIENT" "$BUS_ADDR" "$@"
 }
 read -ra all <<<"$(echo $names)"
 old_total=0 new_total=0 mid_write=0 changed_rounds=0
