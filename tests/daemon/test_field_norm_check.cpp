@@ -9,7 +9,7 @@
 using magcald::FieldNormCheck;
 
 namespace {
-constexpr double kHm = 55.12;
+constexpr double kModelHm = 55.12;
 constexpr std::int64_t kStep = 100'000'000;   // 10 Hz
 }  // namespace
 
@@ -17,20 +17,20 @@ TEST(FieldNormCheck, AHundredTimesSmallIsWarnedAboutAfterOneWindow) {
     FieldNormCheck c;
     std::int64_t t = 0;
     bool changed = false;
-    for (int k = 0; k < 51; ++k, t += kStep) changed = c.add(0.38 + 0.01 * (k % 3), t, kHm) || changed;
+    for (int k = 0; k < 51; ++k, t += kStep) changed = c.add(0.38 + 0.01 * (k % 3), t, kModelHm) || changed;
     EXPECT_TRUE(changed);
     ASSERT_FALSE(c.warning().empty());
     EXPECT_NE(c.warning().find("below the reference field 55.1 µT"), std::string::npos) << c.warning();
     // Scaled right again (iio_scale set, a reload): the warning clears after the next window.
     changed = false;
-    for (int k = 0; k < 51; ++k, t += kStep) changed = c.add(kHm, t, kHm) || changed;
+    for (int k = 0; k < 51; ++k, t += kStep) changed = c.add(kModelHm, t, kModelHm) || changed;
     EXPECT_TRUE(changed);
     EXPECT_TRUE(c.warning().empty());
 }
 
 TEST(FieldNormCheck, TooLargeIsWarnedAboutToo) {
     FieldNormCheck c;
-    for (int k = 0; k < 51; ++k) c.add(5512.0, k * kStep, kHm);   // gauss taken as µT ×100
+    for (int k = 0; k < 51; ++k) c.add(5512.0, k * kStep, kModelHm);   // gauss taken as µT ×100
     EXPECT_NE(c.warning().find("above the reference field"), std::string::npos) << c.warning();
 }
 
@@ -40,12 +40,12 @@ TEST(FieldNormCheck, HardIronAsLargeAsTheFieldDoesNotWarnWhileTurning) {
     FieldNormCheck c;
     for (int k = 0; k < 600; ++k) {
         const double a = 2 * M_PI * k / 60.0;   // one turn in 6 s
-        const double x = kHm * std::cos(a) + 52.0, y = kHm * std::sin(a);
-        EXPECT_FALSE(c.add(std::hypot(x, y), k * kStep, kHm));
+        const double x = kModelHm * std::cos(a) + 52.0, y = kModelHm * std::sin(a);
+        EXPECT_FALSE(c.add(std::hypot(x, y), k * kStep, kModelHm));
     }
     EXPECT_TRUE(c.warning().empty());
     // A short glitch (a magnet passing) inside a window changes nothing either.
-    for (int k = 600; k < 700; ++k) c.add(k % 50 == 0 ? 0.1 : kHm, k * kStep, kHm);
+    for (int k = 600; k < 700; ++k) c.add(k % 50 == 0 ? 0.1 : kModelHm, k * kStep, kModelHm);
     EXPECT_TRUE(c.warning().empty());
 }
 
