@@ -56,6 +56,10 @@ public:
 
     int number() const { return number_; }
     void set_nack_errno(int e) { nack_errno_ = e; }      // ENXIO (default) or EREMOTEIO
+    // An SMBus-only adapter (a PC SMBus controller, the kernel's i2c-stub): the preload answers I2C_FUNCS
+    // without I2C_FUNC_I2C and refuses I2C_RDWR and plain read()/write() (config/emulation.md bus.adapter).
+    void set_smbus_only(bool on) { smbus_only_ = on; }
+    bool smbus_only() const { return smbus_only_; }
     void set_fault(BusFault f) { fault_ = f; }
     std::uint64_t transactions() const { return transactions_; }
     const std::vector<Tca9548aModel>& muxes() const { return muxes_; }
@@ -74,6 +78,7 @@ private:
     std::vector<Tca9548aModel> muxes_;
     std::vector<Slot> chips_;
     int nack_errno_ = ENXIO;
+    bool smbus_only_ = false;
     BusFault fault_;
     std::uint64_t transactions_ = 0;
 };

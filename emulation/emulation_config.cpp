@@ -241,11 +241,16 @@ private:
     }
 
     EmulatedBus parse_bus(const toml::table& t, const EmulationConfig& c) {
-        check_keys(t, "bus", {"number", "muxes", "sensor"});
+        check_keys(t, "bus", {"number", "adapter", "muxes", "sensor"});
         EmulatedBus bus;
         const toml::node* num = t.get("number");
         if (!num) fail(t, "bus.number", "missing (expected the N of /dev/i2c-N)");
         bus.number = static_cast<int>(integer_in(*num, "bus.number", 0, 1023, "an integer in 0..1023 (the N of /dev/i2c-N)"));
+        if (const toml::node* n = t.get("adapter")) {
+            const std::string a = string_of(*n, "bus.adapter");
+            if (a != "i2c" && a != "smbus") fail(*n, "bus.adapter", "expected \"i2c\" or \"smbus\" (got \"" + a + "\")");
+            bus.smbus_only = a == "smbus";
+        }
         if (const toml::node* n = t.get("muxes")) {
             const toml::array* a = n->as_array();
             if (!a) fail(*n, "bus.muxes", "expected an array of TCA9548A addresses (0x70..0x77)");

@@ -35,6 +35,7 @@ struct EmulatedSensor {
 
 struct EmulatedBus {
     int number = 1;                             // answers /dev/i2c-N and /dev/i2c/N
+    bool smbus_only = false;                    // adapter = "smbus": I2C_FUNCS as i2c-stub's, no I2C_RDWR
     std::vector<std::uint8_t> muxes;            // TCA9548A addresses on this bus
     std::vector<EmulatedSensor> sensors;
 };

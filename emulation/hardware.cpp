@@ -46,6 +46,7 @@ Result<std::unique_ptr<Hardware>> Hardware::create(const EmulationConfig& cfg, R
     for (const auto& b : cfg.buses) {
         auto bus = std::make_shared<EmulatedRootBus>(
             b.number, EmulatedRootBus::Hooks{[st] { st->lock(); }, [st] { st->unlock(); }, [st] { return st->now_s(); }});
+        bus->set_smbus_only(b.smbus_only);
         for (std::uint8_t m : b.muxes) {
             if (m < 0x70 || m > 0x77) {
                 char buf[96];

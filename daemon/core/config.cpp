@@ -4,8 +4,11 @@
 
 #include "limits.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
@@ -143,7 +146,10 @@ void parse_global_table(const toml::table& root, const std::string& file, Config
         TableReader r(*t, file, "daemon", static_cast<int>(t->source().begin.line), errors);
         if (auto v = r.string("state_dir", "an absolute directory path")) {
             if (v->empty() || (*v)[0] != '/') r.error("state_dir", fmt::format("expected an absolute directory path (got \"{}\")", *v));
-            else cfg.daemon.state_dir = *v;
+            else {
+                cfg.daemon.state_dir = *v;
+                cfg.daemon.state_dir_set = true;
+            }
         }
         if (auto v = r.one_of("log_level", {"trace", "debug", "info", "warn", "error", "critical", "off"})) cfg.daemon.log_level = *v;
         if (auto v = r.string("control_group", "a group name")) {
@@ -317,8 +323,44 @@ struct SensorLines {
     int name = 0, device = 0, address = 0;
 };
 
+// Two spellings of one I2C bus would make two workers drive one adapter and each sensor read whatever
+// chip the other selected. Same bus: the same path once normalised (bus_path_key), or, where both nodes
+// exist, the same character device (st_rdev).
+bool same_bus(const std::string& a, const std::string& b) {
+    if (bus_path_key(a) == bus_path_key(b)) return true;
+    struct stat sa {}, sb {};
+    return ::stat(a.c_str(), &sa) == 0 && ::stat(b.c_str(), &sb) == 0 && S_ISCHR(sa.st_mode) && S_ISCHR(sb.st_mode) &&
+           sa.st_rdev == sb.st_rdev;
+}
+
+void check_bus_aliases(const std::vector<SensorConfig>& sensors, const std::map<std::string, SensorLines>& lines,
+                       std::vector<ConfigMessage>& errors) {
+    auto line_of = [&](const SensorConfig& s) {
+        auto it = lines.find(s.source);
+        return it == lines.end() ? 0 : it->second.device;
+    };
+    std::vector<const SensorConfig*> firsts;   // the first sensor of every distinct spelling
+    for (const SensorConfig& s : sensors) {
+        if (s.backend != SensorBackend::i2c) continue;
+        bool seen = false;
+        for (const SensorConfig* f : firsts) {
+            if (f->device == s.device) { seen = true; break; }
+            if (same_bus(f->device, s.device)) {
+                errors.push_back({s.source, line_of(s), "device",
+                                  fmt::format("\"{}\" is the same bus as \"{}\" of {} ({}:{}); expected one spelling per bus "
+                                              "(write \"{}\" in both)",
+                                              s.device, f->device, f->name, f->source, line_of(*f), bus_path_key(f->device))});
+                seen = true;
+                break;
+            }
+        }
+        if (!seen) firsts.push_back(&s);
+    }
+}
+
 void check_cross_sensor(std::vector<SensorConfig>& sensors, const std::map<std::string, SensorLines>& lines,
                         std::vector<ConfigMessage>& errors) {
+    check_bus_aliases(sensors, lines, errors);
     std::map<std::string, const SensorConfig*> by_name;
     std::map<std::string, const SensorConfig*> by_location;
     auto line_of = [&](const SensorConfig& s, int SensorLines::*m) {
@@ -362,6 +404,16 @@ SensorLines lines_of(const toml::table& t) {
 }
 
 }  // namespace
+
+std::string bus_path_key(const std::string& device) {
+    std::string p = std::filesystem::path(device).lexically_normal().string();   // "//" and "/./" collapse
+    while (p.size() > 1 && p.back() == '/') p.pop_back();
+    static const std::string kUdevDir = "/dev/i2c/";   // udev's /dev/i2c/N names the adapter /dev/i2c-N
+    if (p.rfind(kUdevDir, 0) == 0 && p.size() > kUdevDir.size() &&
+        p.find_first_not_of("0123456789", kUdevDir.size()) == std::string::npos)
+        p = "/dev/i2c-" + p.substr(kUdevDir.size());
+    return p;
+}
 
 std::string SensorConfig::location() const {
     if (backend == SensorBackend::iio) return "iio " + iio_device;
@@ -426,11 +478,22 @@ ConfigLoad parse_config(const std::string& global_text, const std::string& globa
     return out;
 }
 
-ConfigLoad load_config(const std::filesystem::path& dir) {
+ConfigLoad load_config(const std::filesystem::path& dir) { return load_config(dir, std::getenv("STATE_DIRECTORY")); }
+
+ConfigLoad load_config(const std::filesystem::path& dir, const char* state_directory) {
     ConfigLoad out;
     std::string why;
-    std::optional<std::string> global = read_text(dir / "magcald.conf", why);
-    if (!global) out.errors.push_back({"magcald.conf", 0, "", fmt::format("{} ({})", why, (dir / "magcald.conf").string())});
+    // No magcald.conf at all is not an error: every key has a built-in default (the commented file the
+    // package ships says which). A file that exists but cannot be read or parsed still is.
+    std::error_code missing_ec;
+    std::optional<std::string> global;
+    if (std::filesystem::symlink_status(dir / "magcald.conf", missing_ec).type() == std::filesystem::file_type::not_found) {
+        out.global_missing = true;
+        global = std::string();
+    } else {
+        global = read_text(dir / "magcald.conf", why);
+        if (!global) out.errors.push_back({"magcald.conf", 0, "", fmt::format("{} ({})", why, (dir / "magcald.conf").string())});
+    }
     std::vector<std::pair<std::string, std::string>> sensors;
     const std::filesystem::path sd = dir / "sensors.d";
     std::error_code ec;
@@ -464,6 +527,11 @@ ConfigLoad load_config(const std::filesystem::path& dir) {
     out.config = std::move(parsed.config);
     out.errors.insert(out.errors.end(), parsed.errors.begin(), parsed.errors.end());
     out.config.directory = dir;
+    if (!out.config.daemon.state_dir_set && state_directory && state_directory[0] == '/') {
+        std::string first(state_directory);
+        first = first.substr(0, first.find(':'));
+        out.config.daemon.state_dir = first;
+    }
     return out;
 }
 

@@ -30,7 +30,8 @@ struct DbusConfig {
 };
 
 struct DaemonConfig {
-    std::string state_dir = "/var/lib/magcald";
+    std::string state_dir = "/var/lib/magcald";   // unless magcald.conf sets it: $STATE_DIRECTORY (systemd's StateDirectory=) when set
+    bool state_dir_set = false;                    // state_dir was given in magcald.conf
     std::string log_level = "info";      // trace | debug | info | warn | error | critical | off
     std::string control_group = "magcal";  // may start/cancel/accept/reset; root always may
 };
@@ -111,12 +112,17 @@ struct ConfigMessage {
 struct ConfigLoad {
     Config config;                        // meaningful only when ok()
     std::vector<ConfigMessage> errors;
+    bool global_missing = false;          // DIR/magcald.conf does not exist: built-in defaults for every global key
     bool ok() const { return errors.empty(); }
     std::string summary() const;          // all messages, one per line
 };
 
 // Reads DIR/magcald.conf and DIR/sensors.d/*.conf. A missing sensors.d is an error (no sensors).
+// `state_directory`: the value of $STATE_DIRECTORY (systemd's StateDirectory=; the first of a
+// colon-separated list), the state directory when magcald.conf gives no daemon.state_dir; nullptr or
+// empty = the built-in default. Without the argument the process environment is read.
 ConfigLoad load_config(const std::filesystem::path& dir);
+ConfigLoad load_config(const std::filesystem::path& dir, const char* state_directory);
 
 // For `magcald --check-config`: every message, empty when the configuration is valid. Beyond
 // load_config() it also checks that the magnetic model a [location] needs can be found.
@@ -138,6 +144,11 @@ struct ConfigDiff {
     bool empty() const { return added.empty() && removed.empty() && changed.empty() && !globals_changed && !bus_changed; }
 };
 ConfigDiff diff(const Config& before, const Config& after);
+
+// One name per I2C bus for comparisons: "//" and "/./" collapse (lexically), and udev's "/dev/i2c/N" is
+// "/dev/i2c-N". Two sensors whose device paths have the same key, or name the same character device
+// (st_rdev, where both exist), are on one bus: the configuration must spell it once.
+std::string bus_path_key(const std::string& device);
 
 // The chip's selectable output rates (io::chip_table()), for messages and validation; empty for an unknown chip.
 std::vector<double> allowed_rates_hz(const std::string& chip);

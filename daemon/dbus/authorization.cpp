@@ -8,6 +8,7 @@
 #include <optional>
 
 #include <sdbus-c++/Error.h>
+#include <sdbus-c++/IProxy.h>
 #include <sdbus-c++/Message.h>
 #include <spdlog/spdlog.h>
 
@@ -41,34 +42,53 @@ std::vector<std::uint32_t> database_groups(uid_t uid) {
     return {gids.begin(), gids.end()};
 }
 
-CallerCredentials credentials_of(const sdbus::Message& call) {
+// The bus daemon's answer is short and local: a second is plenty, and a wedged bus must not hold the loop.
+constexpr std::uint64_t kCredentialsTimeoutUs = 2'000'000;
+
+CallerCredentials credentials_of(sdbus::IProxy& bus_driver, const sdbus::Message& call) {
+    auto query = bus_driver.createMethodCall("org.freedesktop.DBus", "GetConnectionCredentials");
+    query << call.getSender();
+    auto reply = query.send(kCredentialsTimeoutUs);   // sd_bus_call: fine from a handler on the loop thread
+    std::map<std::string, sdbus::Variant> creds;
+    reply >> creds;
+    return credentials_from_bus(creds);
+}
+
+}  // namespace
+
+CallerCredentials credentials_from_bus(const std::map<std::string, sdbus::Variant>& reply) {
     CallerCredentials c;
-    c.uid = call.getCredsUid();
-    c.gid = call.getCredsGid();
-    try {
-        auto gids = call.getCredsSupplementaryGids();
-        c.groups.assign(gids.begin(), gids.end());
+    auto uid = reply.find("UnixUserID");
+    if (uid == reply.end() || !uid->second.containsValueOfType<std::uint32_t>())
+        throw sdbus::Error(error::kAccessDenied, "the bus reported no UnixUserID for the caller");
+    c.uid = uid->second.get<std::uint32_t>();
+    auto groups = reply.find("UnixGroupIDs");
+    if (groups != reply.end() && groups->second.containsValueOfType<std::vector<std::uint32_t>>()) {
+        c.groups = groups->second.get<std::vector<std::uint32_t>>();
         c.groups_known = true;
-    } catch (const sdbus::Error&) {
+    } else {
+        // An older bus (dbus-daemon < 1.12, or a kernel without SO_PEERGROUPS) reports no groups: fall
+        // back to the groups the user database gives the uid. That misses groups a process gained or
+        // dropped itself (setgroups), so it may admit a member who dropped the group; it never admits
+        // a uid the database does not list in the control group.
         c.groups = database_groups(c.uid);
     }
     return c;
 }
 
-}  // namespace
-
 bool may_control(const CallerCredentials& caller, const std::string& control_group) {
     if (caller.uid == 0) return true;
     auto gid = group_id(control_group);
     if (!gid) return false;
-    if (caller.gid == *gid) return true;
+    if (caller.gid && *caller.gid == *gid) return true;
     return std::find(caller.groups.begin(), caller.groups.end(), *gid) != caller.groups.end();
 }
 
-void require_control(const sdbus::Message& call, const std::string& control_group, const char* action) {
+void require_control(sdbus::IProxy& bus_driver, const sdbus::Message& call, const std::string& control_group,
+                     const char* action) {
     CallerCredentials caller;
     try {
-        caller = credentials_of(call);
+        caller = credentials_of(bus_driver, call);
     } catch (const sdbus::Error& e) {
         spdlog::warn("{}: denied to {}: credentials unavailable ({})", action, call.getSender(), e.getMessage());
         throw sdbus::Error(error::kAccessDenied,

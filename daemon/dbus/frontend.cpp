@@ -14,6 +14,7 @@ namespace magcald::dbus {
 
 Frontend::Frontend(sdbus::IConnection& connection, Service& service, std::string version)
     : connection_(connection), service_(service), version_(std::move(version)) {
+    bus_driver_ = sdbus::createProxy(connection_, "org.freedesktop.DBus", "/org/freedesktop/DBus");
     manager_ = std::make_unique<ManagerObject>(connection_, *this);
     // A client that leaves the bus (exit, crash, killed) loses its stream claim.
     name_owner_match_ = connection_.addMatch(
@@ -23,6 +24,7 @@ Frontend::Frontend(sdbus::IConnection& connection, Service& service, std::string
 
 Frontend::~Frontend() {
     name_owner_match_.reset();
+    bus_driver_.reset();
     sensors_.clear();
     manager_.reset();
 }
@@ -96,7 +98,7 @@ const SweepReport* Frontend::sweep_report(const std::string& name) {
 void Frontend::state_changed() { begin_iteration(); }
 
 void Frontend::require_control(const sdbus::Message& call, const char* action) {
-    dbus::require_control(call, service_.config().daemon.control_group, action);
+    dbus::require_control(*bus_driver_, call, service_.config().daemon.control_group, action);
 }
 
 void Frontend::claim_stream(const sdbus::Message& call) {

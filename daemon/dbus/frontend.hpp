@@ -57,6 +57,7 @@ private:
     void on_name_owner_changed(sdbus::Message& msg);
 
     sdbus::IConnection& connection_;
+    std::unique_ptr<sdbus::IProxy> bus_driver_;   // org.freedesktop.DBus: the callers' credentials
     Service& service_;
     std::string version_;
     std::unique_ptr<ManagerObject> manager_;

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <sdbus-c++/sdbus-c++.h>
@@ -23,6 +24,7 @@
 #include "frontend.hpp"
 #include "names.hpp"
 #include "service.hpp"
+#include "state_lock.hpp"
 
 namespace magcald {
 namespace {
@@ -64,6 +66,7 @@ private:
 
     LoopOptions options_;
     Config config_;
+    std::optional<StateLock> state_lock_;   // held for the whole run: one magcald per state directory
     std::unique_ptr<sdbus::IConnection> bus_;
     std::unique_ptr<Service> service_;
     std::unique_ptr<dbus::Frontend> frontend_;
@@ -126,6 +129,16 @@ void Loop::reload() {
         spdlog::error("reload refused: the running configuration stays in force");
         return;
     }
+    // A new state directory is locked before the Service touches it; the old lock is kept until then.
+    std::optional<StateLock> new_lock;
+    if (load.config.daemon.state_dir != service_->config().daemon.state_dir) {
+        auto lock = StateLock::acquire(load.config.daemon.state_dir);
+        if (!lock) {
+            spdlog::error("reload refused: {} (the running configuration stays in force)", lock.error().message);
+            return;
+        }
+        new_lock.emplace(std::move(*lock));
+    }
     std::string old_bus = service_->config().dbus.bus;
     std::string level = load.config.daemon.log_level;
     magcal::Status st = service_->reload(std::move(load.config));
@@ -133,6 +146,7 @@ void Loop::reload() {
         spdlog::error("reload refused: {} (the running configuration stays in force)", st.error().message);
         return;
     }
+    if (new_lock) state_lock_ = std::move(new_lock);
     if (service_->config().dbus.bus != old_bus)
         spdlog::warn("reload: [dbus] bus changed; that takes effect at the next restart");
     apply_log_level(level);
@@ -172,6 +186,17 @@ int Loop::run() {
         }
         signal_fd_ = sigfd.fd;
         timer_fd_ = timerfd.fd;
+    }
+
+    // Before the store is prepared (temporary files removed, a journal recovered) and before any bus is
+    // opened: a second instance must change nothing of the running one's.
+    {
+        auto lock = StateLock::acquire(config_.daemon.state_dir);
+        if (!lock) {
+            spdlog::critical("magcald: not starting: {}", lock.error().message);
+            return 1;
+        }
+        state_lock_.emplace(std::move(*lock));
     }
 
     try {

@@ -52,6 +52,10 @@ void setup_logging() {
     spdlog::set_default_logger(logger);
 }
 
+// A configuration that cannot be loaded: the unit's RestartPreventExitStatus= names it, so a broken
+// configuration stops the unit with its messages in the journal instead of a restart loop (EX_CONFIG).
+constexpr int kExitConfig = 78;
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -83,9 +87,12 @@ int main(int argc, char** argv) {
     magcald::ConfigLoad load = magcald::load_config(config_dir);
     if (!load.ok()) {
         for (const auto& m : load.errors) spdlog::critical("{}", m.to_string());
-        spdlog::critical("magcald: configuration in {} is invalid; not starting", config_dir);
-        return 1;
+        spdlog::critical("magcald: configuration in {} is invalid; not starting (exit status {}: the unit does not restart)",
+                         config_dir, kExitConfig);
+        return kExitConfig;
     }
+    if (load.global_missing)
+        spdlog::warn("no {}/magcald.conf: running on the built-in defaults (config/README.md lists them)", config_dir);
     magcald::LoopOptions options;
     options.config_dir = config_dir;
     return magcald::run_daemon(std::move(load.config), options);

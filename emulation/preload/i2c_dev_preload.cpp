@@ -196,6 +196,23 @@ int rdwr(EmulatedRootBus& bus, const i2c_rdwr_ioctl_data* d) {
     return static_cast<int>(d->nmsgs);
 }
 
+// bus.adapter = "smbus": what the kernel's i2c-stub offers (i2cdetect -F on Debian 12's 6.1): quick,
+// send/receive byte, byte and word data, I2C block read/write. No I2C_RDWR, no SMBus block, no process call.
+constexpr unsigned long kSmbusOnlyFuncs = I2C_FUNC_SMBUS_QUICK | I2C_FUNC_SMBUS_BYTE | I2C_FUNC_SMBUS_BYTE_DATA |
+                                          I2C_FUNC_SMBUS_WORD_DATA | I2C_FUNC_SMBUS_I2C_BLOCK;
+
+bool smbus_size_offered(std::uint32_t size) {
+    switch (size) {
+        case I2C_SMBUS_QUICK:
+        case I2C_SMBUS_BYTE:
+        case I2C_SMBUS_BYTE_DATA:
+        case I2C_SMBUS_WORD_DATA:
+        case I2C_SMBUS_I2C_BLOCK_DATA:
+        case I2C_SMBUS_I2C_BLOCK_BROKEN: return true;
+        default: return false;
+    }
+}
+
 int emulated_ioctl(int fd, unsigned long request, void* arg) {
     FdInfo info = fd_info(fd);
     switch (request) {
@@ -213,12 +230,16 @@ int emulated_ioctl(int fd, unsigned long request, void* arg) {
         case I2C_TIMEOUT: return 0;
         case I2C_FUNCS:
             if (!arg) return fail(EFAULT);
-            *static_cast<unsigned long*>(arg) = I2C_FUNC_I2C | I2C_FUNC_SMBUS_EMUL;
+            *static_cast<unsigned long*>(arg) = info.bus->smbus_only() ? kSmbusOnlyFuncs : I2C_FUNC_I2C | I2C_FUNC_SMBUS_EMUL;
             return 0;
-        case I2C_RDWR: return rdwr(*info.bus, static_cast<const i2c_rdwr_ioctl_data*>(arg));
+        case I2C_RDWR:
+            // An adapter without master_xfer: i2c_transfer() answers -EOPNOTSUPP.
+            if (info.bus->smbus_only()) return fail(EOPNOTSUPP);
+            return rdwr(*info.bus, static_cast<const i2c_rdwr_ioctl_data*>(arg));
         case I2C_SMBUS: {
             const auto* d = static_cast<const i2c_smbus_ioctl_data*>(arg);
             if (!d) return fail(EFAULT);
+            if (info.bus->smbus_only() && !smbus_size_offered(d->size)) return fail(EOPNOTSUPP);
             const int err = preload::smbus_transfer(*info.bus, info.addr, d->read_write, d->command, d->size, d->data);
             log_truth();
             return err ? fail(err) : 0;
@@ -229,6 +250,7 @@ int emulated_ioctl(int fd, unsigned long request, void* arg) {
 
 ssize_t emulated_transfer(int fd, void* buf, size_t count, bool is_read) {
     FdInfo info = fd_info(fd);
+    if (info.bus->smbus_only()) return fail(EOPNOTSUPP);   // i2c_master_send/recv need master_xfer too
     if (count > 8192) count = 8192;   // i2c-dev's cap for plain read()/write()
     I2cMessage m{static_cast<std::uint8_t>(info.addr), is_read, static_cast<std::uint8_t*>(buf), count};
     const io::I2cError e = info.bus->transfer(std::span(&m, 1));

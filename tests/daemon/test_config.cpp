@@ -3,6 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
+#include <sstream>
+#include <regex>
+#include <fstream>
+
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 
 #include "core/config.hpp"
 #include "core/toml_reader.hpp"
@@ -279,9 +286,10 @@ TEST(Config, MissingFilesAndDirectories) {
     TempDir d;
     auto none = load_config(d.path());
     auto msgs = messages(none);
-    ASSERT_EQ(msgs.size(), 2u) << all(none);
-    EXPECT_EQ(msgs[0].rfind("magcald.conf: ", 0), 0u) << msgs[0];
-    EXPECT_EQ(msgs[1].rfind("sensors.d: missing directory", 0), 0u) << msgs[1];
+    // No magcald.conf is no error (built-in defaults); no sensors.d is.
+    ASSERT_EQ(msgs.size(), 1u) << all(none);
+    EXPECT_TRUE(none.global_missing);
+    EXPECT_EQ(msgs[0].rfind("sensors.d: missing directory", 0), 0u) << msgs[0];
     d.write("magcald.conf", kGlobal);
     std::filesystem::create_directories(d / "sensors.d");
     auto empty = load_config(d.path());
@@ -347,4 +355,170 @@ TEST(Config, CheckConfigFindsAMissingMagneticModel) {
     ASSERT_EQ(msgs.size(), 1u);
     EXPECT_EQ(msgs[0].rfind("magcald.conf: magnetic_model: the model \"nosuchmodel\" for [location] is not available", 0), 0u) << msgs[0];
     EXPECT_TRUE(load_config(d.path()).ok());   // the daemon itself still starts (without Hm and declination)
+}
+
+namespace {
+
+// The global tables and their keys as the parser itself lists them in its "unknown key" message.
+std::vector<std::string> accepted_keys(const std::string& table) {
+    const std::string probe = table.empty() ? "zz_probe = 1\n" : "[" + table + "]\nzz_probe = 1\n";
+    ConfigLoad c = parse_config(probe, "magcald.conf", {{"sensors.d/s03.conf", sensor_text("s03", 3)}});
+    for (const std::string& m : messages(c)) {
+        auto at = m.find("unknown key; expected one of ");
+        if (at == std::string::npos) continue;
+        std::vector<std::string> keys;
+        std::stringstream list(m.substr(at + 29));
+        for (std::string k; std::getline(list, k, ',');) {
+            while (!k.empty() && k.front() == ' ') k.erase(0, 1);
+            keys.push_back(k);
+        }
+        return keys;
+    }
+    return {};
+}
+
+std::string read_file(const std::filesystem::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+const std::filesystem::path kShippedDefaults = std::filesystem::path(MAGCAL_SOURCE_DIR) / "config/etc/magcald.conf";
+
+// The shipped file with its default lines ("#key = value", "#[table]": no space after '#') uncommented.
+std::string uncommented_defaults() {
+    std::stringstream in(read_file(kShippedDefaults)), out;
+    const std::regex default_line(R"(^#(\[[a-z_]+\]|[a-z_]+ = .*)$)");
+    for (std::string line; std::getline(in, line);) out << (std::regex_match(line, default_line) ? line.substr(1) : line) << '\n';
+    return out.str();
+}
+
+}  // namespace
+
+// Known answer: the built-in defaults (a default-constructed Config). The package's /etc/magcald/magcald.conf
+// shows every key commented out with its default; uncommented, it must load to exactly those values, and
+// every key the parser accepts must appear in it, so the file cannot drift from the code.
+TEST(Config, ShippedCommentedDefaultsAreTheBuiltInDefaults) {
+    const magcald::Config def;
+    // As shipped (all commented) it loads to the defaults; uncommented, too.
+    for (const std::string& text : {read_file(kShippedDefaults), uncommented_defaults()}) {
+        ConfigLoad c = parse_config(text, "magcald.conf", {{"sensors.d/s03.conf", sensor_text("s03", 3)}});
+        ASSERT_TRUE(c.ok()) << all(c) << text;
+        const magcald::Config& got = c.config;
+        EXPECT_FALSE(got.location.has_value());
+        EXPECT_FALSE(got.field_norm_uT.has_value());
+        EXPECT_EQ(got.magnetic_model.name, def.magnetic_model.name);
+        EXPECT_EQ(got.magnetic_model.path, def.magnetic_model.path);
+        EXPECT_EQ(got.dbus.bus, def.dbus.bus);
+        EXPECT_EQ(got.daemon.state_dir, def.daemon.state_dir);
+        EXPECT_EQ(got.daemon.log_level, def.daemon.log_level);
+        EXPECT_EQ(got.daemon.control_group, def.daemon.control_group);
+        const auto &a = got.calibration, &b = def.calibration;
+        EXPECT_EQ(a.auto_accept, b.auto_accept);
+        EXPECT_EQ(a.timeout_s, b.timeout_s);
+        EXPECT_EQ(a.min_samples, b.min_samples);
+        EXPECT_EQ(a.min_coverage, b.min_coverage);
+        EXPECT_EQ(a.min_spacing_deg, b.min_spacing_deg);
+        EXPECT_EQ(a.max_samples, b.max_samples);
+        EXPECT_EQ(a.outlier_sigma, b.outlier_sigma);
+        EXPECT_EQ(a.history, b.history);
+        EXPECT_EQ(a.apply_alignment, b.apply_alignment);
+        EXPECT_TRUE(got.acquisition == def.acquisition);
+    }
+    // Every table and key the parser accepts is in the file (a default line, or an example for the keys
+    // without a default: [location], [field], magnetic_model.path).
+    const std::string text = read_file(kShippedDefaults);
+    std::vector<std::string> tables = accepted_keys("");
+    ASSERT_EQ(tables.size(), 7u);
+    for (const std::string& t : tables) {
+        EXPECT_TRUE(std::regex_search(text, std::regex("(^|\n)# ?\\[" + t + "\\]"))) << "no [" << t << "] in the defaults file";
+        std::vector<std::string> keys = accepted_keys(t);
+        EXPECT_FALSE(keys.empty()) << t;
+        for (const std::string& k : keys)
+            EXPECT_TRUE(std::regex_search(text, std::regex("(^|\n)# ?" + k + " = "))) << t << "." << k << " is not in the defaults file";
+    }
+}
+
+// The example the package puts in /etc/magcald/sensors.d is ignored there (not *.conf) and, copied to
+// s00.conf as it says, is a valid sensor.
+TEST(Config, ShippedSensorExampleIsIgnoredUntilCopied) {
+    const std::string example = read_file(std::filesystem::path(MAGCAL_SOURCE_DIR) / "config/etc/sensors.d/00-example.conf.example");
+    ASSERT_FALSE(example.empty());
+    TempDir d;
+    d.write("sensors.d/00-example.conf.example", example);
+    EXPECT_TRUE(has(load_config(d.path()), "sensors.d: no sensor files; expected one *.conf file per sensor"));
+    d.write("sensors.d/s00.conf", example);
+    ConfigLoad c = load_config(d.path());
+    ASSERT_TRUE(c.ok()) << all(c);
+    ASSERT_EQ(c.config.sensors.size(), 1u);
+    EXPECT_EQ(c.config.sensors[0].name, "s00");
+    EXPECT_EQ(c.config.sensors[0].location(), "/dev/i2c-1 addr 0x1e");
+}
+
+// Known answer: no magcald.conf = the built-in defaults, not an error (the package once failed to start
+// without one). $STATE_DIRECTORY (systemd's StateDirectory=) is the state directory unless the file sets one.
+TEST(Config, NoGlobalFileRunsOnDefaultsAndStateDirectoryComesFromSystemd) {
+    TempDir d;
+    d.write("sensors.d/s03.conf", sensor_text("s03", 3));
+    ConfigLoad c = load_config(d.path(), nullptr);
+    ASSERT_TRUE(c.ok()) << all(c);
+    EXPECT_TRUE(c.global_missing);
+    EXPECT_EQ(c.config.daemon.state_dir, "/var/lib/magcald");
+    EXPECT_EQ(c.config.dbus.bus, "system");
+    EXPECT_EQ(load_config(d.path(), "/run/x/state").config.daemon.state_dir, "/run/x/state");
+    EXPECT_EQ(load_config(d.path(), "/var/lib/magcald2:/var/lib/other").config.daemon.state_dir, "/var/lib/magcald2");
+    EXPECT_EQ(load_config(d.path(), "relative").config.daemon.state_dir, "/var/lib/magcald");
+    d.write("magcald.conf", "[daemon]\nstate_dir = \"/srv/magcald\"\n");
+    ConfigLoad set = load_config(d.path(), "/run/x/state");
+    ASSERT_TRUE(set.ok()) << all(set);
+    EXPECT_FALSE(set.global_missing);
+    EXPECT_EQ(set.config.daemon.state_dir, "/srv/magcald");   // the administrator's file wins
+}
+
+// Known answer: /dev/i2c-1, /dev/i2c/1, /dev//i2c-1 and /dev/./i2c-1 are one bus; two sensors that spell it
+// differently are refused at the second one's device line, naming the first's file and line.
+TEST(Config, OneBusTwoSpellingsIsRefused) {
+    EXPECT_EQ(magcald::bus_path_key("/dev/i2c/1"), "/dev/i2c-1");
+    EXPECT_EQ(magcald::bus_path_key("/dev//i2c-1"), "/dev/i2c-1");
+    EXPECT_EQ(magcald::bus_path_key("/dev/./i2c-1"), "/dev/i2c-1");
+    EXPECT_EQ(magcald::bus_path_key("/dev/i2c-10"), "/dev/i2c-10");
+    EXPECT_EQ(magcald::bus_path_key("/dev/i2c/by-name"), "/dev/i2c/by-name");
+    auto on = [](const std::string& name, const std::string& device, int channel) {
+        std::string t = sensor_text(name, channel);
+        return t.replace(t.find("/dev/i2c-1"), 10, device);
+    };
+    for (const std::string alias : {"/dev/i2c/1", "/dev//i2c-1", "/dev/./i2c-1"}) {
+        ConfigLoad c = parse_config(kGlobal, "magcald.conf",
+                                    {{"sensors.d/s00.conf", on("s00", "/dev/i2c-1", 0)}, {"sensors.d/s01.conf", on("s01", alias, 0)}});
+        EXPECT_TRUE(has(c, "sensors.d/s01.conf:2: device: \"" + alias +
+                               "\" is the same bus as \"/dev/i2c-1\" of s00 (sensors.d/s00.conf:2); expected one spelling per bus "
+                               "(write \"/dev/i2c-1\" in both)"))
+            << all(c);
+    }
+    // One spelling, or another bus: fine.
+    EXPECT_TRUE(parse_config(kGlobal, "magcald.conf",
+                             {{"sensors.d/s00.conf", on("s00", "/dev/i2c-1", 0)}, {"sensors.d/s01.conf", on("s01", "/dev/i2c-1", 1)}})
+                    .ok());
+    EXPECT_TRUE(parse_config(kGlobal, "magcald.conf",
+                             {{"sensors.d/s00.conf", on("s00", "/dev/i2c-1", 0)}, {"sensors.d/s01.conf", on("s01", "/dev/i2c-11", 0)}})
+                    .ok());
+}
+
+// Known answer: two nodes of one character device (same st_rdev, 89:7 = i2c-7) are one bus whatever their names.
+TEST(Config, OneBusTwoNodesIsRefused) {
+    TempDir d;
+    const std::string a = (d / "bus-a").string(), b = (d / "bus-b").string(), c = (d / "bus-c").string();
+    if (::mknod(a.c_str(), S_IFCHR | 0600, makedev(89, 7)) != 0 || ::mknod(b.c_str(), S_IFCHR | 0600, makedev(89, 7)) != 0 ||
+        ::mknod(c.c_str(), S_IFCHR | 0600, makedev(89, 8)) != 0)
+        GTEST_SKIP() << "mknod needs CAP_MKNOD";
+    auto on = [](const std::string& name, const std::string& device) {
+        std::string t = sensor_text(name, 0);
+        return t.replace(t.find("/dev/i2c-1"), 10, device);
+    };
+    ConfigLoad same = parse_config(kGlobal, "magcald.conf", {{"sensors.d/s00.conf", on("s00", a)}, {"sensors.d/s01.conf", on("s01", b)}});
+    EXPECT_TRUE(has(same, "sensors.d/s01.conf:2: device: \"" + b + "\" is the same bus as \"" + a +
+                              "\" of s00 (sensors.d/s00.conf:2); expected one spelling per bus (write \"" + a + "\" in both)"))
+        << all(same);
+    EXPECT_TRUE(parse_config(kGlobal, "magcald.conf", {{"sensors.d/s00.conf", on("s00", a)}, {"sensors.d/s01.conf", on("s01", c)}}).ok());
 }

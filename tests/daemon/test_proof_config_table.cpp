@@ -114,7 +114,9 @@ std::vector<Row> rows() {
         {"duplicate key in a file", [](TempDir& d) { base(d, kGlobal, sensor("s01", 1, "gain = 2\n")); },
          "sensors.d/s01.conf", 8, "", ""},
         // ---- missing ----
-        {"no magcald.conf", [](TempDir& d) { d.write("sensors.d/s00.conf", sensor("s00", 0)); },
+        // (no magcald.conf at all is valid: built-in defaults, ConfigLoad::global_missing; test_config.cpp)
+        {"magcald.conf a dangling symlink", [](TempDir& d) { d.write("sensors.d/s00.conf", sensor("s00", 0));
+                                                             ::symlink("/nonexistent/magcald.conf", (d / "magcald.conf").c_str()); },
          "magcald.conf", 0, "", "No such file or directory"},
         {"no sensors.d", [](TempDir& d) { d.write("magcald.conf", kGlobal); },
          "sensors.d", 0, "", "missing directory"},

@@ -153,6 +153,19 @@ std::string with_sensor_line(const std::string& line) {
 
 // Known answers: each bad file is rejected with code bad_emulation_file and a message naming the file,
 // the line and the key, and what was expected.
+// Known answers: bus.adapter defaults to "i2c" (plain I2C), "smbus" makes an SMBus-only adapter.
+TEST(EmulationConfigParse, BusAdapterKind) {
+    auto plain = parse_emulation("[[bus]]\nnumber = 1\n", "a.toml");
+    ASSERT_TRUE(plain.ok()) << plain.error().message;
+    EXPECT_FALSE(plain->buses[0].smbus_only);
+    auto i2c = parse_emulation("[[bus]]\nnumber = 1\nadapter = \"i2c\"\n", "a.toml");
+    ASSERT_TRUE(i2c.ok()) << i2c.error().message;
+    EXPECT_FALSE(i2c->buses[0].smbus_only);
+    auto smbus = parse_emulation("[[bus]]\nnumber = 1\nadapter = \"smbus\"\n", "a.toml");
+    ASSERT_TRUE(smbus.ok()) << smbus.error().message;
+    EXPECT_TRUE(smbus->buses[0].smbus_only);
+}
+
 TEST(EmulationConfigParse, BadFilesNameFileLineAndKey) {
     const std::string dup_sensor = with_sensor_line("name = \"a\"") + "[[bus.sensor]]\nmux = 0x70\nchannel = 0\n";
     const BadCase cases[] = {
@@ -188,6 +201,8 @@ TEST(EmulationConfigParse, BadFilesNameFileLineAndKey) {
         {"channel without mux", "[[bus]]\nnumber = 1\n[[bus.sensor]]\nchannel = 2\n",
          "bad.toml:4: bus.sensor.channel: a channel needs a mux"},
         {"address is a mux", with_sensor_line("address = 0x70"), "bad.toml:9: bus.sensor.address: 0x70 is a mux address on this bus"},
+        {"adapter unknown", "[[bus]]\nnumber = 1\nadapter = \"spi\"\n", "bad.toml:3: bus.adapter: expected \"i2c\" or \"smbus\" (got \"spi\")"},
+        {"adapter not a string", "[[bus]]\nnumber = 1\nadapter = true\n", "bad.toml:3: bus.adapter: expected a string"},
         {"duplicate mux", "[[bus]]\nnumber = 1\nmuxes = [0x70, 0x70]\n", "bad.toml:3: bus.muxes: duplicate mux address 0x70"},
         {"mux range", "[[bus]]\nnumber = 1\nmuxes = [0x20]\n", "bad.toml:3: bus.muxes: expected TCA9548A addresses in 0x70..0x77"},
         {"duplicate bus", "[[bus]]\nnumber = 1\n[[bus]]\nnumber = 1\n", "bad.toml:3: bus.number: duplicate bus 1"},

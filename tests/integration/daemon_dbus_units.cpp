@@ -4,6 +4,7 @@
 
 #include <grp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -50,6 +51,54 @@ TEST(Authorization, OthersAreDenied) {
     // An unknown control group admits only root.
     EXPECT_FALSE(may_control(CallerCredentials{65534, 100, {100}, true}, "no-such-group-xyz"));
     EXPECT_FALSE(may_control(CallerCredentials{65534, 100, {100}, true}, ""));
+}
+
+// GetConnectionCredentials answers a{sv}; the decision uses UnixUserID and UnixGroupIDs only.
+TEST(Authorization, CredentialsFromTheBusReply) {
+    std::map<std::string, sdbus::Variant> reply{{"UnixUserID", sdbus::Variant(std::uint32_t{65534})},
+                                                {"UnixGroupIDs", sdbus::Variant(std::vector<std::uint32_t>{100, 5})},
+                                                {"ProcessID", sdbus::Variant(std::uint32_t{4242})}};
+    CallerCredentials c = credentials_from_bus(reply);
+    EXPECT_EQ(c.uid, 65534u);
+    EXPECT_EQ(c.groups, (std::vector<std::uint32_t>{100, 5}));
+    EXPECT_TRUE(c.groups_known);
+    EXPECT_FALSE(c.gid.has_value());   // the bus does not say which group is primary
+    std::string users = group_name_of(100);
+    if (!users.empty()) EXPECT_TRUE(may_control(c, users));
+
+    // Root by uid, whatever the groups.
+    EXPECT_TRUE(may_control(credentials_from_bus({{"UnixUserID", sdbus::Variant(std::uint32_t{0})},
+                                                  {"UnixGroupIDs", sdbus::Variant(std::vector<std::uint32_t>{})}}),
+                            "no-such-group-xyz"));
+    // An empty group list is known and empty: uid 65534 without groups is no member of gid 0's group.
+    CallerCredentials none = credentials_from_bus({{"UnixUserID", sdbus::Variant(std::uint32_t{65534})},
+                                                   {"UnixGroupIDs", sdbus::Variant(std::vector<std::uint32_t>{})}});
+    EXPECT_TRUE(none.groups_known);
+    EXPECT_TRUE(none.groups.empty());
+    const group* g0 = getgrgid(0);
+    if (g0) EXPECT_FALSE(may_control(none, g0->gr_name));   // no default gid 0 sneaks in
+}
+
+TEST(Authorization, NoGroupsFromTheBusFallsBackToTheUserDatabase) {
+    // Known answer: root's database groups (getgrouplist("root", 0)) hold gid 0.
+    CallerCredentials c = credentials_from_bus({{"UnixUserID", sdbus::Variant(std::uint32_t{0})}});
+    EXPECT_FALSE(c.groups_known);
+    EXPECT_NE(std::find(c.groups.begin(), c.groups.end(), 0u), c.groups.end());
+}
+
+TEST(Authorization, ReplyWithoutOrWithAWrongUidIsDenied) {
+    auto denied = [](const std::map<std::string, sdbus::Variant>& reply) {
+        try {
+            credentials_from_bus(reply);
+        } catch (const sdbus::Error& e) {
+            return e.getName() == std::string(error::kAccessDenied);
+        }
+        return false;
+    };
+    EXPECT_TRUE(denied({}));
+    EXPECT_TRUE(denied({{"UnixGroupIDs", sdbus::Variant(std::vector<std::uint32_t>{0})}}));
+    EXPECT_TRUE(denied({{"UnixUserID", sdbus::Variant(std::string("0"))}}));   // wrong type
+    EXPECT_TRUE(denied({{"UnixUserID", sdbus::Variant(std::int32_t{0})}}));     // 'i', not 'u'
 }
 
 TEST(ChangeTracker, FirstSnapshotIsTheBaseline) {

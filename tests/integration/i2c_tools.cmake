@@ -51,3 +51,15 @@ foreach(_suite Paper Faults)
       TIMEOUT 60 LABELS "integration;hw")
   endforeach()
 endforeach()
+
+# LinuxI2cBus on an SMBus-only adapter (the kernel's i2c-stub, PC SMBus controllers): tests/data/emulation/smbus.toml.
+add_executable(i2c_smbus_preload ${CMAKE_CURRENT_LIST_DIR}/i2c_smbus_preload.cpp)
+target_link_libraries(i2c_smbus_preload PRIVATE magcal_io magcal_emu GTest::gtest_main magcal_warnings ${CMAKE_DL_LIBS})
+add_dependencies(i2c_smbus_preload magcal_emu_preload)
+foreach(_t AdapterWithoutI2cOpensOnTheSmbusPath HmcBehindAMuxAndQmcReadExactlyOneBlockPerSample)
+  add_test(NAME i2c_tools.smbus.${_t} COMMAND i2c_smbus_preload --gtest_filter=Smbus.${_t})
+  set_tests_properties(i2c_tools.smbus.${_t} PROPERTIES
+    ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:magcal_emu_preload>;MAGCALD_EMULATION=${PROJECT_SOURCE_DIR}/tests/data/emulation/smbus.toml;MAGCALD_EMULATION_STATE=${_hw_work}/state-smbus-${_t}"
+    FAIL_REGULAR_EXPRESSION "0 tests from 0 test suites ran"
+    TIMEOUT 60 LABELS "integration;hw")
+endforeach()
