@@ -4,7 +4,8 @@
 #   2. dpkg-deb --info: the dependencies are computed (${shlibs:Depends}: libc6, libsdbus-c++1, ...), and
 #      debian/control names no library by hand;
 #   3. dpkg-deb --contents: every file where Debian 12's policy and the README put it, the preload
-#      library only in magcald-emulation;
+#      library only in magcald-emulation; in /etc only magcald.conf (commented defaults) and the
+#      sensors.d example, both listed in the conffiles;
 #   4. lintian: no error and no warning (each one fixed or overridden with a comment in debian/);
 #   5. a throwaway Debian 12 root (mmdebstrap, no systemd running, like a chroot or container):
 #      `apt-get install ./magcald_*.deb ./magcald-emulation_*.deb` succeeds, the maintainer scripts
@@ -69,7 +70,16 @@ for f in "/usr/lib/$MA/magcald/libmagcald-emu-preload.so" /usr/share/magcald-emu
     grep -qx "$f" build/deb/magcald-emulation.contents || fail "magcald-emulation lacks $f"
 done
 ! grep -q 'emu-preload\|magcald-emulation/' build/deb/magcald.contents || fail "magcald carries emulation files"
-! grep -q '^/etc/' build/deb/magcald.contents || fail "magcald ships files in /etc (the configuration is the administrator's)"
+# /etc: only the commented defaults and the sensors.d example, both conffiles (an administrator's edit
+# survives upgrades); never a sensor (*.conf in sensors.d) and not bridge.conf (its unit is not enabled).
+etc_files=$(grep '^/etc/.*[^/]$' build/deb/magcald.contents | sort | tr '\n' ' ')
+[ "$etc_files" = "/etc/magcald/magcald.conf /etc/magcald/sensors.d/00-example.conf.example " ] ||
+    fail "magcald's files in /etc are: $etc_files"
+grep -qx /etc/magcald/sensors.d/ build/deb/magcald.contents || fail "magcald lacks the directory /etc/magcald/sensors.d/"
+conffiles=$(dpkg-deb --info "$DEB" conffiles 2>/dev/null | sort | tr '\n' ' ')
+[ "$conffiles" = "/etc/magcald/magcald.conf /etc/magcald/sensors.d/00-example.conf.example " ] ||
+    fail "magcald's conffiles are: '$conffiles'"
+echo "/etc: magcald.conf and sensors.d/00-example.conf.example, both conffiles"
 echo "$(wc -l <build/deb/magcald.contents) + $(wc -l <build/deb/magcald-emulation.contents) paths, all in place"
 
 # ---- 4 ----------------------------------------------------------------------------------------------
@@ -114,6 +124,11 @@ in_root id -nG magcald | grep -qw i2c || fail "magcald is not in group i2c: $(in
 [ -L "$ROOT/etc/systemd/system/multi-user.target.wants/magcald.service" ] || fail "magcald.service is not enabled"
 [ -L "$ROOT/etc/systemd/system/dbus-org.magcald.Magcald1.service" ] || fail "the D-Bus alias of the unit is not enabled"
 in_root sh -c 'ls /etc/magcald/sensors.d/*.conf' >/dev/null 2>&1 && fail "the package put sensors in /etc/magcald/sensors.d"
+cmp -s "$ROOT/etc/magcald/magcald.conf" config/etc/magcald.conf || fail "the installed /etc/magcald/magcald.conf is not config/etc/magcald.conf"
+# What a new user does first: one sensor file next to the shipped magcald.conf passes --check-config.
+cp "$ROOT/etc/magcald/sensors.d/00-example.conf.example" "$ROOT/etc/magcald/sensors.d/s00.conf"
+in_root /usr/sbin/magcald --config /etc/magcald --check-config || fail "the shipped magcald.conf + the example sensor fail --check-config"
+rm "$ROOT/etc/magcald/sensors.d/s00.conf"
 echo "installed without a running systemd: users magcald (in i2c) and magcal created, unit enabled, not started"
 
 step "the installed magcald on the installed magcald-emulation"

@@ -34,6 +34,10 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/install/magcald-bridge.service DESTINA
 cmake_path(GET MAGCALD_BRIDGE_CONF PARENT_PATH _bridge_conf_dir)
 cmake_path(GET MAGCALD_BRIDGE_CONF FILENAME _bridge_conf_name)
 install(FILES ${PROJECT_SOURCE_DIR}/config/bridge.conf DESTINATION ${_bridge_conf_dir} RENAME ${_bridge_conf_name})
+# /etc/magcald/magcald.conf: every key commented out with its built-in default (the daemon also starts
+# without it); sensors.d/ with an example that is not read (not *.conf). Conffiles in the package.
+install(FILES ${PROJECT_SOURCE_DIR}/config/etc/magcald.conf DESTINATION /etc/magcald)
+install(FILES ${PROJECT_SOURCE_DIR}/config/etc/sensors.d/00-example.conf.example DESTINATION /etc/magcald/sensors.d)
 install(FILES magcald.sysusers.conf DESTINATION ${MAGCALD_SYSUSERS_DIR} RENAME magcald.conf)
 install(FILES 60-magcald-i2c.rules DESTINATION ${MAGCALD_UDEV_RULES_DIR})
 

@@ -64,7 +64,9 @@ TEST(Authorization, CredentialsFromTheBusReply) {
     EXPECT_TRUE(c.groups_known);
     EXPECT_FALSE(c.gid.has_value());   // the bus does not say which group is primary
     std::string users = group_name_of(100);
-    if (!users.empty()) EXPECT_TRUE(may_control(c, users));
+    if (!users.empty()) {
+        EXPECT_TRUE(may_control(c, users));
+    }
 
     // Root by uid, whatever the groups.
     EXPECT_TRUE(may_control(credentials_from_bus({{"UnixUserID", sdbus::Variant(std::uint32_t{0})},
@@ -76,7 +78,9 @@ TEST(Authorization, CredentialsFromTheBusReply) {
     EXPECT_TRUE(none.groups_known);
     EXPECT_TRUE(none.groups.empty());
     const group* g0 = getgrgid(0);
-    if (g0) EXPECT_FALSE(may_control(none, g0->gr_name));   // no default gid 0 sneaks in
+    if (g0) {
+        EXPECT_FALSE(may_control(none, g0->gr_name));   // no default gid 0 sneaks in
+    }
 }
 
 TEST(Authorization, NoGroupsFromTheBusFallsBackToTheUserDatabase) {

@@ -52,6 +52,10 @@ rc=0
 out=$("$MAGCALD" --config "$bad" 2>&1) || rc=$?
 [ $rc -ne 0 ] || fail "magcald started with an invalid config"
 grep -qE 'sensors\.d/s03\.conf:[0-9]+: rate_hz: expected' <<<"$out" || fail "daemon's message: $out"
+# Exit 78 (EX_CONFIG), which the unit's RestartPreventExitStatus= names: a bad configuration stops the
+# unit instead of restarting it every RestartSec.
+[ $rc -eq 78 ] || fail "magcald exited $rc on an invalid config (expected 78, the unit's RestartPreventExitStatus)"
+grep -qx 'RestartPreventExitStatus=78' "$SOURCE_DIR/systemd/magcald.service.in" || fail "the unit does not name exit 78"
 log "magcald itself refuses it (exit $rc)"
 
 # SIGHUP: invalid -> refused, daemon keeps running; valid -> applied.

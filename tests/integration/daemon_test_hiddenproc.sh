@@ -1,6 +1,7 @@
 #!/bin/bash
 # The caller's credentials come from the bus (GetConnectionCredentials), not from /proc/<caller>: magcald
-# runs as an unprivileged uid (65533) in a mount namespace whose /proc is mounted hidepid=invisible — what
+# runs as an unprivileged uid (user "daemon", uid 1 on Debian: dbus-daemon refuses a uid the user
+# database does not know) in a mount namespace whose /proc is mounted hidepid=invisible — what
 # the unit's User=magcald + ProtectProc=invisible give it — so it cannot see its callers' processes.
 # Known answers: root's CancelCalibration -> org.magcald.Error.NotRunning (allowed, nothing to cancel);
 # uid 65534 with group "users" (gid 100) as a supplementary group may start and cancel a sweep; uid 65534
@@ -10,7 +11,8 @@ unshare -m sh -c 'mount -t proc -o hidepid=invisible proc /proc' 2>/dev/null ||
     { echo "SKIP: cannot mount a private /proc with hidepid=invisible here"; exit 77; }
 source "$(dirname "$0")/daemon_harness.sh"
 
-DAEMON_UID=65533
+DAEMON_UID=$(getent passwd daemon | cut -d: -f3)
+[ -n "$DAEMON_UID" ] && [ "$DAEMON_UID" != 0 ] && [ "$DAEMON_UID" != 65534 ] || fail "no user 'daemon' to run magcald as"
 CONTROL_GROUP=users
 gid=$(getent group "$CONTROL_GROUP" | cut -d: -f3)
 [ -n "$gid" ] || fail "group $CONTROL_GROUP does not exist on this machine"

@@ -180,8 +180,11 @@ TEST(Smbus, HmcBehindAMuxAndQmcReadExactlyOneBlockPerSample) {
         int hmc_reads = 0;
         for (const Call& c : hcalls) hmc_reads += c.read_write == I2C_SMBUS_READ;
         EXPECT_EQ(hmc_reads, 1) << "the sample was not read as one block";
-        for (const Call& c : hcalls)
-            if (c.read_write == I2C_SMBUS_WRITE) EXPECT_EQ(c.size, static_cast<std::uint32_t>(I2C_SMBUS_BYTE)) << "only the mux select writes";
+        for (const Call& c : hcalls) {
+            if (c.read_write == I2C_SMBUS_WRITE) {
+                EXPECT_EQ(c.size, static_cast<std::uint32_t>(I2C_SMBUS_BYTE)) << "only the mux select writes";
+            }
+        }
         EXPECT_EQ(block_reads(qcalls, 0x00, 7), 1);
         int qmc_reads = 0;
         for (const Call& c : qcalls) qmc_reads += c.read_write == I2C_SMBUS_READ;
