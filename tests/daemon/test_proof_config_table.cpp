@@ -116,7 +116,7 @@ std::vector<Row> rows() {
         // ---- missing ----
         // (no magcald.conf at all is valid: built-in defaults, ConfigLoad::global_missing; test_config.cpp)
         {"magcald.conf a dangling symlink", [](TempDir& d) { d.write("sensors.d/s00.conf", sensor("s00", 0));
-                                                             ::symlink("/nonexistent/magcald.conf", (d / "magcald.conf").c_str()); },
+                                                             EXPECT_EQ(::symlink("/nonexistent/magcald.conf", (d / "magcald.conf").c_str()), 0); },
          "magcald.conf", 0, "", "No such file or directory"},
         {"no sensors.d", [](TempDir& d) { d.write("magcald.conf", kGlobal); },
          "sensors.d", 0, "", "missing directory"},

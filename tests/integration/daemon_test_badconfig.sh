@@ -43,6 +43,10 @@ expect_bad "syntax error" '^sensors\.d/s06\.conf:[0-9]+' \
     "echo 'mounting = [[1,0,0],[0,1,0]' >> sensors.d/s06.conf"
 expect_bad "duplicate sensor location" 's00|s07' \
     "sed -e 's/^name = .*/name = \"s99\"/' sensors.d/s00.conf > sensors.d/s99.conf"
+expect_bad "one bus, two spellings" '^sensors\.d/s01\.conf:[0-9]+: device: "/dev/i2c/1" is the same bus as "/dev/i2c-1" of s00 \(sensors\.d/s00\.conf:[0-9]+\)' \
+    "sed -i 's|^device = .*|device = \"/dev/i2c/1\"|' sensors.d/s01.conf"
+expect_bad "one bus, a doubled slash" '^sensors\.d/s02\.conf:[0-9]+: device: "/dev//i2c-1" is the same bus' \
+    "sed -i 's|^device = .*|device = \"/dev//i2c-1\"|' sensors.d/s02.conf"
 expect_bad "missing sensors.d" 'sensors\.d' "rm -rf sensors.d"
 expect_bad "not a text file" 's08\.conf' "printf 'name = \"s08\"\0\1\2' > sensors.d/s08.conf"
 
