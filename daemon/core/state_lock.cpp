@@ -32,8 +32,14 @@ magcal::Result<StateLock> StateLock::acquire(const std::filesystem::path& dir) {
     const std::filesystem::path path = dir / kFileName;
     // O_NOFOLLOW: a symlink planted in the directory cannot make us truncate another file.
     int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
-    if (fd < 0)
-        return magcal::Error{"storage_failed", fmt::format("cannot open the lock file {}: {}", path.string(), std::strerror(errno))};
+    if (fd < 0) {
+        const int err = errno;
+        // A directory this process cannot write is one it cannot damage either (Store::prepare cannot
+        // remove or rename anything there): the caller may run without the lock.
+        const bool unwritable = err == EROFS || err == EACCES || err == EPERM;
+        return magcal::Error{unwritable ? "unwritable" : "storage_failed",
+                             fmt::format("cannot open the lock file {}: {}", path.string(), std::strerror(err))};
+    }
     if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
         const int err = errno;
         std::string pid = err == EWOULDBLOCK ? holder_pid(fd) : std::string();

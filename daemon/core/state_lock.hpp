@@ -17,7 +17,9 @@ public:
 
     // Creates DIR (as Store::prepare would) and the lock file if missing, locks it without waiting and
     // writes this process's pid into it. Error code "locked" when another process holds it (the message
-    // names the file and the holder's pid when the file gives one), "storage_failed" otherwise.
+    // names the file and the holder's pid when the file gives one); "unwritable" when the lock file
+    // cannot be created because the directory is read-only or not ours to write (then this process
+    // cannot change the directory either); "storage_failed" otherwise.
     static magcal::Result<StateLock> acquire(const std::filesystem::path& dir);
 
     StateLock(StateLock&& other) noexcept;

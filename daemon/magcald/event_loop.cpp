@@ -192,11 +192,15 @@ int Loop::run() {
     // opened: a second instance must change nothing of the running one's.
     {
         auto lock = StateLock::acquire(config_.daemon.state_dir);
-        if (!lock) {
+        if (lock) {
+            state_lock_.emplace(std::move(*lock));
+        } else if (lock.error().code == "unwritable") {
+            // Calibrations cannot be stored either (the Service says so); nothing there can be damaged.
+            spdlog::warn("{}: running without the state directory's lock", lock.error().message);
+        } else {
             spdlog::critical("magcald: not starting: {}", lock.error().message);
             return 1;
         }
-        state_lock_.emplace(std::move(*lock));
     }
 
     try {

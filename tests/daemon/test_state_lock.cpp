@@ -2,6 +2,7 @@
 // description, so a second acquire in this same process meets the first as another instance would.
 #include <gtest/gtest.h>
 
+#include <sys/mount.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -56,4 +57,24 @@ TEST(StateLock, SymlinkIsNotFollowed) {
     ASSERT_FALSE(lock);
     EXPECT_EQ(lock.error().code, "storage_failed");
     EXPECT_EQ(slurp(d / "victim"), "keep me\n");
+}
+
+// A read-only state directory: no lock file can be made, and the code says why ("unwritable"), so the
+// daemon may run without one (it cannot change that directory either). As root (which ignores mode bits)
+// the directory is a read-only tmpfs; otherwise a mode 0555 directory.
+TEST(StateLock, UnwritableDirectoryIsToldApart) {
+    TempDir d;
+    const auto dir = d / "state";
+    std::filesystem::create_directories(dir);
+    bool mounted = false;
+    if (::geteuid() == 0) {
+        if (::mount("tmpfs", dir.c_str(), "tmpfs", MS_RDONLY, "size=64k") != 0) GTEST_SKIP() << "cannot mount a read-only tmpfs";
+        mounted = true;
+    } else {
+        std::filesystem::permissions(dir, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+    }
+    auto lock = StateLock::acquire(dir);
+    if (mounted) ::umount2(dir.c_str(), MNT_DETACH);
+    ASSERT_FALSE(lock);
+    EXPECT_EQ(lock.error().code, "unwritable") << lock.error().message;
 }
