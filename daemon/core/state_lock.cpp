@@ -30,8 +30,10 @@ magcal::Result<StateLock> StateLock::acquire(const std::filesystem::path& dir) {
     std::filesystem::create_directories(dir, ec);
     if (ec) return magcal::Error{"storage_failed", fmt::format("cannot create the state directory {}: {}", dir.string(), ec.message())};
     const std::filesystem::path path = dir / kFileName;
-    // O_NOFOLLOW: a symlink planted in the directory cannot make us truncate another file.
-    int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    // O_NOFOLLOW: a symlink planted in the directory cannot make us truncate another file. The held
+    // descriptor is read-only (flock needs no write access), so it never keeps the file system from being
+    // remounted read-only; the pid is written through a second, short-lived descriptor.
+    int fd = ::open(path.c_str(), O_RDONLY | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
     if (fd < 0) {
         const int err = errno;
         // A directory this process cannot write is one it cannot damage either (Store::prepare cannot
@@ -51,11 +53,14 @@ magcal::Result<StateLock> StateLock::acquire(const std::filesystem::path& dir) {
                                                    dir.string(), path.string(),
                                                    pid.empty() ? std::string("another process") : "pid " + pid)};
     }
+    // The pid is for the loser's message only: the lock is held whether or not it can be written (a
+    // file system remounted read-only since the last run keeps the old one, and the loser then names
+    // a pid that may be stale).
     const std::string me = fmt::format("{}\n", ::getpid());
-    if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, me.data(), me.size(), 0) != static_cast<ssize_t>(me.size())) {
-        const int err = errno;
-        ::close(fd);
-        return magcal::Error{"storage_failed", fmt::format("cannot write the lock file {}: {}", path.string(), std::strerror(err))};
+    const int wfd = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC | O_NOFOLLOW);
+    if (wfd >= 0) {
+        (void)!::write(wfd, me.data(), me.size());
+        ::close(wfd);
     }
     return StateLock(fd, path);
 }
