@@ -43,6 +43,10 @@ expect_bad "syntax error" '^sensors\.d/s06\.conf:[0-9]+' \
     "echo 'mounting = [[1,0,0],[0,1,0]' >> sensors.d/s06.conf"
 expect_bad "duplicate sensor location" 's00|s07' \
     "sed -e 's/^name = .*/name = \"s99\"/' sensors.d/s00.conf > sensors.d/s99.conf"
+expect_bad "one bus, two spellings" '^sensors\.d/s01\.conf:[0-9]+: device: "/dev/i2c/1" is the same bus as "/dev/i2c-1" of s00 \(sensors\.d/s00\.conf:[0-9]+\)' \
+    "sed -i 's|^device = .*|device = \"/dev/i2c/1\"|' sensors.d/s01.conf"
+expect_bad "one bus, a doubled slash" '^sensors\.d/s02\.conf:[0-9]+: device: "/dev//i2c-1" is the same bus' \
+    "sed -i 's|^device = .*|device = \"/dev//i2c-1\"|' sensors.d/s02.conf"
 expect_bad "missing sensors.d" 'sensors\.d' "rm -rf sensors.d"
 expect_bad "not a text file" 's08\.conf' "printf 'name = \"s08\"\0\1\2' > sensors.d/s08.conf"
 
@@ -52,6 +56,10 @@ rc=0
 out=$("$MAGCALD" --config "$bad" 2>&1) || rc=$?
 [ $rc -ne 0 ] || fail "magcald started with an invalid config"
 grep -qE 'sensors\.d/s03\.conf:[0-9]+: rate_hz: expected' <<<"$out" || fail "daemon's message: $out"
+# Exit 78 (EX_CONFIG), which the unit's RestartPreventExitStatus= names: a bad configuration stops the
+# unit instead of restarting it every RestartSec.
+[ $rc -eq 78 ] || fail "magcald exited $rc on an invalid config (expected 78, the unit's RestartPreventExitStatus)"
+grep -qx 'RestartPreventExitStatus=78' "$SOURCE_DIR/systemd/magcald.service.in" || fail "the unit does not name exit 78"
 log "magcald itself refuses it (exit $rc)"
 
 # SIGHUP: invalid -> refused, daemon keeps running; valid -> applied.
