@@ -22,10 +22,8 @@
 namespace magcald {
 namespace {
 
-bool valid_name(const std::string& s) {
-    if (s.empty() || s.size() > 32) return false;
-    return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
-}
+// The sensor-name rule, shared with the store and magcalctl (lib/model/validate.hpp).
+bool valid_name(const std::string& s) { return magcal::valid_sensor_name(s); }
 
 // A 3-element numeric array.
 std::optional<std::vector<double>> numbers(TableReader& r, const toml::node& n, std::string_view key, std::size_t count) {

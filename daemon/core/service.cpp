@@ -11,7 +11,6 @@
 #include <map>
 #include <span>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <fmt/format.h>
@@ -290,28 +289,12 @@ public:
         if (source.size() > limits::kSourceBytes)
             return Status::fail(errc::invalid_argument, fmt::format("the source of the calibration for {} is {} bytes; at most {} are accepted",
                                                                     name, source.size(), limits::kSourceBytes));
-        const Mat3& c = cal.correction;
-        if (!c.allFinite() || !cal.bias_uT.allFinite() || !std::isfinite(cal.field_norm_uT) || !std::isfinite(cal.sigma_uT))
-            return Status::fail(errc::invalid_argument, fmt::format("the calibration for {} has a NaN or infinite number", name));
-        // Physical ranges: refused whatever `force` says (force overrides a verdict, never a range).
-        if (cal.field_norm_uT != 0 && !(cal.field_norm_uT >= limits::kFieldNormMinUT && cal.field_norm_uT <= limits::kFieldNormMaxUT))
-            return Status::fail(errc::invalid_argument, fmt::format("the field norm {:g} µT of the calibration for {} is outside {:g}..{:g} µT "
-                                                                    "(0 = magcald's); no magnetic field on Earth is that",
-                                                                    cal.field_norm_uT, name, limits::kFieldNormMinUT, limits::kFieldNormMaxUT));
-        if (cal.bias_uT.cwiseAbs().maxCoeff() > limits::kBiasMaxUT)
-            return Status::fail(errc::invalid_argument, fmt::format("a bias component of the calibration for {} exceeds {:g} µT, far beyond "
-                                                                    "any magnetometer's range", name, limits::kBiasMaxUT));
-        if (c.cwiseAbs().maxCoeff() > 1e3)
-            return Status::fail(errc::invalid_argument, fmt::format("the correction for {} has an element beyond ±1000; a correction "
-                                                                    "scales by about 1", name));
-        if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-6 * std::max(1.0, c.cwiseAbs().maxCoeff()) ||
-            Eigen::LLT<Mat3>(c).info() != Eigen::Success)
-            return Status::fail(errc::invalid_argument, fmt::format("the correction for {} is not a symmetric positive definite matrix "
-                                                                    "(h = correction·(raw − bias), A⁻¹ row-major)", name));
-        if (cal.sigma_uT < 0) return Status::fail(errc::invalid_argument, fmt::format("the σ̂ for {} is negative", name));
-        if (cal.field_norm_uT > 0 && cal.sigma_uT > cal.field_norm_uT)
-            return Status::fail(errc::invalid_argument, fmt::format("the σ̂ {:g} µT for {} is larger than the field it measures ({:g} µT)",
-                                                                    cal.sigma_uT, name, cal.field_norm_uT));
+        // Finite, physical ranges, a symmetric positive-definite correction: magcal::validate_import, the
+        // rule magcalctl's dry run and the store apply too. Refused whatever `force` says (force overrides
+        // a verdict, never a range).
+        if (Status st = magcal::validate_import(cal); !st)
+            return Status::fail(errc::invalid_argument, fmt::format("the calibration for {}: {}", name, st.error().message));
+        const Mat3 c = cal.correction;
         cal.correction = 0.5 * (c + c.transpose());
         const bool have_hm = std::isfinite(field_.norm_uT) && field_.norm_uT > 0;
         if (!(cal.field_norm_uT > 0)) {

@@ -212,7 +212,8 @@ public:
     // A sensor whose new result has no alignment (a one-sensor sweep) keeps its previous alignment.
     magcal::Status accept_calibration(const std::vector<std::string>& names, bool force = false);
     // Applies and stores a calibration made elsewhere (magcalctl import), judged like a sweep result:
-    // invalid_argument, whatever force says: `source` longer than limits::kSourceBytes, a field norm outside
+    // invalid_argument, whatever force says: `source` longer than limits::kSourceBytes, or what
+    //   magcal::validate_import refuses (lib/model/validate.hpp): a field norm outside
     //   limits::kFieldNorm{Min,Max}UT (0 = unknown), a bias component beyond limits::kBiasMaxUT, σ̂ > Hm;
     // invalid_argument: a non-finite number, a correction that is not symmetric positive definite, σ̂ < 0,
     //   no field norm (calibration.field_norm_uT ≤ 0 and the daemon's Hm unknown: then the daemon's is used);

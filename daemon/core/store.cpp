@@ -13,7 +13,6 @@
 #include <cstring>
 #include <ctime>
 
-#include <Eigen/Cholesky>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -203,14 +202,10 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     r.calibration.correction = mat(member(j, "correction", where), where + ".correction");
     r.calibration.field_norm_uT = num(j, "field_norm_uT", where);
     r.calibration.sigma_uT = num(j, "sigma_uT", where);
-    const magcal::Mat3& c = r.calibration.correction;
-    if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, c.cwiseAbs().maxCoeff()))
-        throw Bad{where + ".correction is not symmetric"};
-    if (Eigen::LLT<magcal::Mat3>(c).info() != Eigen::Success || c.determinant() <= 0)
-        throw Bad{where + ".correction is not positive definite"};
+    // The one rule (lib/model/validate.hpp) the service applied before storing; and a stored calibration
+    // always has its Hm (an import without one took the daemon's).
+    if (magcal::Status st = magcal::validate(r.calibration); !st) throw Bad{where + ": " + st.error().message};
     if (!(r.calibration.field_norm_uT > 0)) throw Bad{where + ".field_norm_uT is not positive"};
-    if (r.calibration.sigma_uT < 0) throw Bad{where + ".sigma_uT is negative"};
-    if (r.calibration.bias_uT.cwiseAbs().maxCoeff() > 1e4) throw Bad{where + ".bias_uT is beyond any sensor's range"};
 
     const std::string pw = where + ".provenance";
     const json& pj = member(j, "provenance", where);
@@ -293,12 +288,8 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     return r;
 }
 
-bool valid_sensor_name(const std::string& s) {
-    if (s.empty() || s.size() > 32) return false;
-    for (char c : s)
-        if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
-    return true;
-}
+// The configuration's rule (lib/model/validate.hpp): a name is also this directory's file name.
+bool valid_sensor_name(const std::string& s) { return magcal::valid_sensor_name(s); }
 
 std::string errno_text(int e) { return std::strerror(e); }
 

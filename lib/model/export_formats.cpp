@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <map>
 
+#include "model/validate.hpp"
+
 namespace magcal {
 namespace {
 
@@ -43,10 +45,10 @@ Error import_error(std::string_view source, int line, const std::string& what) {
 Status check_exportable(const SensorCalibration& s, bool needs_symmetric) {
     const Calibration& c = s.calibration;
     if (!c.correction.allFinite() || !c.bias_uT.allFinite() || !std::isfinite(c.field_norm_uT) || !std::isfinite(c.sigma_uT))
-        return Status::fail("not_finite", "calibration of '" + s.sensor + "' holds a NaN or infinite number");
+        return Status::fail("not_finite", "calibration of '" + escaped_name(s.sensor) + "' holds a NaN or infinite number");
     const double asym = (c.correction - c.correction.transpose()).norm();
     if (needs_symmetric && asym > 1e-9 * std::max(1.0, c.correction.norm()))
-        return Status::fail("not_symmetric", "correction of '" + s.sensor +
+        return Status::fail("not_symmetric", "correction of '" + escaped_name(s.sensor) +
                                                  "' is not symmetric; this format holds a symmetric matrix only");
     return {};
 }
@@ -102,7 +104,7 @@ std::string export_matlab(std::span<const SensorCalibration> cals) {
     for (std::size_t i = 0; i < cals.size(); ++i) {
         const MatlabMagcal m = to_matlab_magcal(cals[i].calibration);
         const std::string id = matlab_identifier(cals[i].sensor, i);
-        out += "% sensor " + cals[i].sensor + "\n";
+        out += "% sensor " + escaped_name(cals[i].sensor) + "\n";
         out += id + ".A = " + matlab_matrix(m.A) + ";\n";
         out += id + ".b = [ " + num(m.b(0)) + " " + num(m.b(1)) + " " + num(m.b(2)) + " ];\n";
         out += id + ".expmfs = " + num(m.expmfs_uT) + ";\n";
@@ -118,6 +120,7 @@ public:
 
     Result<std::vector<SensorCalibration>> read() {
         while (skip_space_and_comments()) {
+            statement_line_ = line_;
             std::string_view ident = identifier();
             if (ident.empty()) return import_error(source_, line_, "cannot read '" + printable(rest_of_line()) + "'");
             skip_blanks();
@@ -147,7 +150,7 @@ public:
             if (!entry.have_A || !entry.have_b)
                 return import_error(source_, line_, "'" + (prefix.empty() ? std::string("A/b") : prefix) +
                                                         "' needs both A and b");
-            found.push_back({entry.order, {entry.name, from_matlab_magcal(entry.m, entry.sigma)}});
+            found.push_back({entry.order, {entry.name, from_matlab_magcal(entry.m, entry.sigma), entry.line}});
         }
         std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
         std::vector<SensorCalibration> out;
@@ -163,6 +166,7 @@ private:
         bool have_A = false, have_b = false;
         std::string name;
         std::size_t order = 0;
+        int line = 0;  // of its first statement
     };
 
     static bool is_ours(std::string_view ident) {
@@ -269,6 +273,7 @@ private:
         if (inserted) {
             e.name = have_pending_name_ ? pending_name_ : prefix;
             e.order = entries_.size();
+            e.line = statement_line_;
             have_pending_name_ = false;
         }
         if (field == "A") {
@@ -290,6 +295,7 @@ private:
     std::string_view source_;
     std::size_t pos_ = 0;
     int line_ = 1;
+    int statement_line_ = 1;
     std::map<std::string, Entry> entries_;
     std::string pending_name_;
     bool have_pending_name_ = false;
@@ -302,6 +308,7 @@ struct ParamSlot {
     std::array<bool, 9> have{};
     std::string sensor;
     double field_norm_uT = 0.0, sigma_uT = 0.0;
+    int line = 0;  // its first line (metadata or parameter)
 };
 
 // Parameter name -> (slot, index into ParamSlot::v), or false.
@@ -360,6 +367,7 @@ Result<ImportedCalibrations> import_params(std::string_view text, std::string_vi
                 double slot_d = 0.0;
                 if (auto it = kv.find("slot"); it != kv.end() && parse_double(it->second, slot_d) && slot_d >= 0 && slot_d < 8) {
                     ParamSlot& s = slots[std::size_t(slot_d)];
+                    if (s.line == 0) s.line = line_no;
                     if (auto n = kv.find("sensor"); n != kv.end() && n->second != "-") s.sensor = n->second;  // "-": unnamed
                     if (auto f = kv.find("field_norm_uT"); f != kv.end()) parse_double(f->second, s.field_norm_uT);
                     if (auto g = kv.find("sigma_uT"); g != kv.end()) parse_double(g->second, s.sigma_uT);
@@ -385,6 +393,7 @@ Result<ImportedCalibrations> import_params(std::string_view text, std::string_vi
             if (t + 1 >= tokens.size() || !parse_double(tokens[t + 1], v))
                 return import_error(source, line_no, std::string(tokens[t]) + " has no finite value");
             ParamSlot& s = slots[slot];
+            if (s.line == 0) s.line = line_no;
             s.v[index] = v;
             s.have[index] = true;
             break;
@@ -402,14 +411,14 @@ Result<ImportedCalibrations> import_params(std::string_view text, std::string_vi
         Calibration c = format == ExportFormat::ardupilot
                             ? from_ardupilot(ArduPilotCompass{ofs, dia, odi}, s.field_norm_uT, s.sigma_uT)
                             : from_px4(Px4Mag{ofs, dia, odi}, s.field_norm_uT, s.sigma_uT);
-        out.calibrations.push_back({s.sensor, c});
+        out.calibrations.push_back({s.sensor, c, s.line});
     }
     if (out.calibrations.empty()) return import_error(source, std::max(1, line_no), "no calibration parameters found");
     return out;
 }
 
 std::string slot_comment(std::size_t slot, const SensorCalibration& s) {
-    return "# magcald: slot=" + std::to_string(slot) + " sensor=" + (s.sensor.empty() ? "-" : s.sensor) +
+    return "# magcald: slot=" + std::to_string(slot) + " sensor=" + (s.sensor.empty() ? "-" : escaped_name(s.sensor)) +
            " field_norm_uT=" + num(s.calibration.field_norm_uT) + " sigma_uT=" + num(s.calibration.sigma_uT) + "\n";
 }
 

@@ -22,6 +22,7 @@ namespace magcal {
 struct SensorCalibration {
     std::string sensor;  // magcald sensor name ("" when unknown)
     Calibration calibration;
+    int source_line = 0;  // the line of the file it was read from where it starts (0: not read from a file)
 };
 
 // MATLAB magcal with row vectors: C = (D − b)·A.
@@ -56,7 +57,8 @@ Calibration from_px4(const Px4Mag& p, double field_norm_uT = 0.0, double sigma_u
 enum class ExportFormat { matlab, ardupilot, px4 };
 std::optional<ExportFormat> parse_export_format(std::string_view name);  // "matlab" | "ardupilot" | "px4"
 
-// Text for the tool; errors: "not_symmetric" (ArduPilot/PX4 hold a symmetric matrix only),
+// Text for the tool; sensor names are written through escaped_name() (model/validate.hpp), so a name
+// can never end a comment line or forge a parameter or a statement in the tool's file. Errors: "not_symmetric" (ArduPilot/PX4 hold a symmetric matrix only),
 // "too_many_sensors" (ArduPilot has 3 compass slots, PX4 4), "not_finite".
 Result<std::string> export_text(ExportFormat format, std::span<const SensorCalibration> calibrations);
 

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "model/export_formats.hpp"
+#include "model/validate.hpp"
 
 using namespace magcal;
 
@@ -197,4 +198,43 @@ TEST(ExportFormats, ImportErrorsAndParamVariants) {
 
     EXPECT_FALSE(import_text("", "e").ok());
     EXPECT_FALSE(import_text("\x01\x02garbage ]]]", "g").ok());
+}
+
+// A sensor name is written through escaped_name(): whatever it holds, every line of the exported file is
+// a comment or one of the format's own statements (known answer: no "system(" line in the .m file, no
+// ARMING_CHECK/COMPASS_USE parameter in the .param file), and reading the file back gives the escaped name.
+TEST(ExportFormats, ASensorNameCannotAddALine) {
+    const std::vector<SensorCalibration> cals{
+        {"s00\nsystem('id')\r\n% x", sample_calibration()},
+        {"s01\nARMING_CHECK,0\nCOMPASS_USE,0 sensor=z field_norm_uT=1\n#", sample_calibration()}};
+    struct Case {
+        ExportFormat format;
+        std::vector<std::string> allowed;   // line prefixes
+    };
+    for (const Case& k : {Case{ExportFormat::matlab, {"%", "sensor_", "s00", "s01"}}, Case{ExportFormat::ardupilot, {"#", "COMPASS_"}},
+                          Case{ExportFormat::px4, {"#", "param set CAL_MAG"}}}) {
+        auto text = export_text(k.format, cals);
+        ASSERT_TRUE(text) << text.error().message;
+        std::size_t pos = 0;
+        while (pos < text->size()) {
+            const std::size_t end = text->find('\n', pos);
+            const std::string line = text->substr(pos, end - pos);
+            pos = end + 1;
+            EXPECT_EQ(line.find('\r'), std::string::npos) << line;
+            bool ok = false;
+            for (const auto& p : k.allowed) ok = ok || line.rfind(p, 0) == 0;
+            EXPECT_TRUE(ok) << "format " << int(k.format) << ": " << line;
+            if (line.rfind("%", 0) != 0 && line.rfind("#", 0) != 0) {   // a statement: only the format's own
+                EXPECT_EQ(line.find("system("), std::string::npos) << line;
+                EXPECT_NE(line.rfind("ARMING_CHECK", 0), 0u) << line;
+                EXPECT_NE(line.rfind("COMPASS_USE", 0), 0u) << line;
+            }
+        }
+        auto back = import_text(*text);
+        ASSERT_TRUE(back) << back.error().message;
+        ASSERT_EQ(back->calibrations.size(), 2u);
+        EXPECT_EQ(back->calibrations[0].sensor, escaped_name(cals[0].sensor));
+        EXPECT_EQ(back->calibrations[1].sensor, escaped_name(cals[1].sensor));
+        EXPECT_NEAR(back->calibrations[1].calibration.field_norm_uT, 56.7, 1e-9);   // not the forged field_norm_uT=1
+    }
 }
