@@ -6,6 +6,8 @@ file(GLOB _magcalctl_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM _magcalctl_src ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(magcalctl_commands STATIC ${_magcalctl_src})
 target_include_directories(magcalctl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The daemon's limits table (daemon/core/limits.hpp, header only): magcalctl reads calibration files by it.
+target_include_directories(magcalctl_commands PRIVATE ${PROJECT_SOURCE_DIR}/daemon)
 # Online subcommands (cmd_online_*.cpp) talk D-Bus through the generated proxies (magcald_client).
 target_link_libraries(magcalctl_commands
   PUBLIC magcal_fit magcal_heading magcal_geo magcal_report magcal_model magcal_common magcald_client

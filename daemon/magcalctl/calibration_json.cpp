@@ -2,12 +2,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cerrno>
+#include <cstdlib>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+
+#include "core/limits.hpp"
+#include "model/validate.hpp"
 
 namespace magcald {
 namespace {
@@ -21,6 +25,80 @@ constexpr std::string_view kConvention =
 
 Error json_error(std::string_view source, const std::string& what) {
     return Error{"bad_json", std::string(source) + ": " + what};
+}
+
+// One pass over a JSON text before nlohmann sees it, in constant memory: nesting depth, the number of
+// values and every number's range, each refused with its line. Also the line each calibration object
+// starts on (the elements of a top-level array, of a top-level "calibrations" array, or the top object).
+// Anything else malformed is left to nlohmann, which then reports it with its byte offset.
+struct JsonShape {
+    std::vector<int> calibration_lines;
+};
+
+Result<JsonShape> scan_json(std::string_view text, std::string_view source) {
+    auto at = [&](int line, const std::string& what) {
+        return Error{"bad_json", std::string(source) + ":" + std::to_string(line) + ": " + what};
+    };
+    JsonShape shape;
+    std::array<char, limits::kCalibrationJsonDepth + 1> open{};  // '{' or '[' per level
+    std::size_t depth = 0, values = 0, list_depth = 0;            // list_depth: the calibrations array's level
+    int line = 1, top_object_line = 0;
+    std::string_view top_key, last_string;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+            continue;
+        }
+        if (c == ' ' || c == '\t' || c == '\r' || c == ',') continue;
+        if (c == ':') {
+            if (depth == 1 && open[1] == '{') top_key = last_string;
+            continue;
+        }
+        if (c == ']' || c == '}') {
+            if (depth == 0) return shape;  // nlohmann says what is wrong
+            if (depth == list_depth) list_depth = 0;
+            --depth;
+            continue;
+        }
+        if (++values > limits::kCalibrationJsonValues)
+            return at(line, "more than " + std::to_string(limits::kCalibrationJsonValues) + " JSON values; not a calibration file");
+        if (c == '[' || c == '{') {
+            if (depth == list_depth && list_depth > 0 && c == '{') shape.calibration_lines.push_back(line);
+            if (depth == 0 && c == '{') top_object_line = line;
+            if (depth == limits::kCalibrationJsonDepth)
+                return at(line, "nested deeper than " + std::to_string(limits::kCalibrationJsonDepth) + " levels; not a calibration file");
+            open[++depth] = c;
+            if (c == '[' && list_depth == 0 && (depth == 1 || (depth == 2 && top_key == "calibrations"))) list_depth = depth;
+            continue;
+        }
+        if (c == '"') {
+            const std::size_t start = i + 1;
+            for (++i; i < text.size() && text[i] != '"'; ++i)
+                if (text[i] == '\\') ++i;
+                else if (text[i] == '\n') return shape;  // not JSON: nlohmann's message
+            if (i >= text.size()) return shape;
+            last_string = text.substr(start, i - start);
+            continue;
+        }
+        std::size_t end = i;
+        while (end < text.size() && std::string_view("-+.eE0123456789").find(text[end]) != std::string_view::npos) ++end;
+        if (end > i) {
+            // strtod, as nlohmann converts: an overflow is ±inf (no measurement is), an underflow 0 (harmless).
+            const std::string token(text.substr(i, end - i));
+            char* stop = nullptr;
+            const double v = std::strtod(token.c_str(), &stop);
+            if (stop == token.c_str() + token.size() && std::isinf(v))
+                return at(line, "the number " + token.substr(0, 40) + " is beyond the range of a double");
+            i = end - 1;
+            continue;
+        }
+        while (end < text.size() && std::isalpha(static_cast<unsigned char>(text[end]))) ++end;  // true, false, null
+        if (end == i) return shape;  // a character JSON does not have: nlohmann's message
+        i = end - 1;
+    }
+    if (shape.calibration_lines.empty() && top_object_line > 0) shape.calibration_lines.push_back(top_object_line);
+    return shape;
 }
 
 bool read_vec3(const json& j, magcal::Vec3& v) {
@@ -96,6 +174,8 @@ std::string calibrations_to_json(const std::vector<magcal::SensorCalibration>& c
 }
 
 Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::string_view text, std::string_view source) {
+    auto shape = scan_json(text, source);
+    if (!shape) return shape.error();
     json doc;
     try {
         doc = json::parse(text.begin(), text.end());
@@ -104,22 +184,28 @@ Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::strin
         const std::size_t upto = std::min<std::size_t>(e.byte, text.size());
         const long line = 1 + std::count(text.begin(), text.begin() + long(upto > 0 ? upto - 1 : 0), '\n');
         return Error{"bad_json", std::string(source) + ":" + std::to_string(line) + ": not valid JSON"};
+    } catch (const json::exception& e) {  // the scan refuses what else nlohmann throws for; never a raw message
+        return Error{"bad_json", std::string(source) + ":1: not a JSON text magcalctl can read"};
     }
     const json* list = &doc;
     if (doc.is_object() && doc.contains("calibrations")) list = &doc["calibrations"];
     std::vector<magcal::SensorCalibration> out;
-    if (list->is_array()) {
-        for (std::size_t i = 0; i < list->size(); ++i) {
-            auto c = one_from_json((*list)[i], source, i);
-            if (!c) return c.error();
-            out.push_back(std::move(c.value()));
-        }
-    } else {
-        auto c = one_from_json(*list, source, 0);
+    const std::vector<int>& lines = shape->calibration_lines;
+    auto read_one = [&](const json& j, std::size_t i) -> magcal::Status {
+        const int line = i < lines.size() ? lines[i] : 1;
+        auto c = one_from_json(j, std::string(source) + ":" + std::to_string(line), i);
         if (!c) return c.error();
+        c->source_line = line;
         out.push_back(std::move(c.value()));
+        return {};
+    };
+    if (list->is_array()) {
+        for (std::size_t i = 0; i < list->size(); ++i)
+            if (auto st = read_one((*list)[i], i); !st) return st.error();
+    } else if (auto st = read_one(*list, 0); !st) {
+        return st.error();
     }
-    if (out.empty()) return json_error(source, "no calibration in the file");
+    if (out.empty()) return json_error(std::string(source) + ":1", "no calibration in the file");
     return out;
 }
 
@@ -132,19 +218,25 @@ Result<std::vector<magcal::SensorCalibration>> read_calibrations(std::string_vie
     return std::move(imported->calibrations);
 }
 
-magcal::Status validate_calibration(const magcal::SensorCalibration& s) {
-    const auto& c = s.calibration;
-    const std::string who = s.sensor.empty() ? "calibration" : "calibration of '" + s.sensor + "'";
-    if (!c.correction.allFinite() || !c.bias_uT.allFinite() || !std::isfinite(c.field_norm_uT) || !std::isfinite(c.sigma_uT))
-        return magcal::Status::fail("not_finite", who + " holds a NaN or infinite number");
-    if ((c.correction - c.correction.transpose()).norm() > 1e-6 * std::max(1.0, c.correction.norm()))
-        return magcal::Status::fail("not_symmetric", who + ": the correction matrix must be symmetric");
-    Eigen::SelfAdjointEigenSolver<magcal::Mat3> es(0.5 * (c.correction + c.correction.transpose()));
-    if (es.eigenvalues().minCoeff() <= 0)
-        return magcal::Status::fail("not_positive_definite", who + ": the correction matrix must be positive definite");
-    if (c.field_norm_uT < 0 || c.sigma_uT < 0)
-        return magcal::Status::fail("negative", who + ": field_norm_uT and sigma_uT must not be negative");
+magcal::Status check_calibrations(const std::vector<magcal::SensorCalibration>& calibrations, std::string_view source) {
+    for (std::size_t i = 0; i < calibrations.size(); ++i) {
+        const magcal::SensorCalibration& s = calibrations[i];
+        const std::string where = std::string(source) + ":" + std::to_string(std::max(1, s.source_line)) + ": ";
+        if (!s.sensor.empty() && !magcal::valid_sensor_name(s.sensor))
+            return magcal::Status::fail("bad_name", where + "calibration " + std::to_string(i + 1) + ": the sensor name \"" +
+                                                        magcal::escaped_name(s.sensor) + "\" is not a sensor name (letters, digits and _, at most " +
+                                                        std::to_string(magcal::kSensorNameBytes) + " bytes; the configuration's rule)");
+        if (magcal::Status st = magcal::validate_import(s.calibration); !st)
+            return magcal::Status::fail(st.error().code, where + "calibration " + std::to_string(i + 1) +
+                                                             (s.sensor.empty() ? "" : " (sensor " + s.sensor + ")") + ": " + st.error().message);
+    }
     return {};
+}
+
+Result<std::vector<magcal::SensorCalibration>> read_calibration_file(const std::string& path) {
+    auto text = read_text_file(path, limits::kCalibrationFileBytes);
+    if (!text) return text.error();
+    return read_calibrations(*text, path);
 }
 
 Result<std::string> read_text_file(const std::string& path, std::size_t max_bytes, std::size_t max_line_bytes) {

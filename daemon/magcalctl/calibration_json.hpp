@@ -17,7 +17,9 @@ namespace magcald {
 
 std::string calibrations_to_json(const std::vector<magcal::SensorCalibration>& calibrations);
 
-// Error code "bad_json", message "SOURCE: what" (nlohmann's byte position kept in the message).
+// Error code "bad_json", message "SOURCE:LINE: what". Bounded before nlohmann builds anything: at most
+// limits::kCalibrationJsonDepth levels of nesting and limits::kCalibrationJsonValues values (a scan of the
+// text, constant memory), every number finite as a double; each calibration keeps the line it starts on.
 magcal::Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::string_view text,
                                                                               std::string_view source);
 
@@ -25,8 +27,14 @@ magcal::Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(st
 magcal::Result<std::vector<magcal::SensorCalibration>> read_calibrations(std::string_view text,
                                                                          std::string_view source);
 
-// Checks a calibration can be used: finite, correction symmetric positive definite, Hm ≥ 0.
-magcal::Status validate_calibration(const magcal::SensorCalibration& c);
+// The daemon's own checks, before anything is sent: a sensor name (when given) by the configuration's rule
+// (magcal::valid_sensor_name) and the numbers by magcal::validate_import, the function ImportCalibration
+// applies. Error "SOURCE:LINE: calibration N (sensor NAME): what" (code = validate's reason, or "bad_name"), names escaped.
+magcal::Status check_calibrations(const std::vector<magcal::SensorCalibration>& calibrations, std::string_view source);
+
+// A calibration file (import, export --from, report --calibration): at most limits::kCalibrationFileBytes,
+// the daemon's own cap for a calibration file, then read_calibrations().
+magcal::Result<std::vector<magcal::SensorCalibration>> read_calibration_file(const std::string& path);
 
 // Whole file into a string; error code "unreadable" with "FILE: reason". Reads at most max_bytes (and,
 // when max_line_bytes > 0, no line longer than that): a FIFO, a device (/dev/zero) or a stream without

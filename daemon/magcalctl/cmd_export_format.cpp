@@ -11,6 +11,7 @@
 
 #include "calibration_json.hpp"
 #include "commands.hpp"
+#include "model/validate.hpp"
 
 namespace magcald {
 namespace {
@@ -53,8 +54,8 @@ std::vector<magcal::SensorCalibration> pick(std::vector<magcal::SensorCalibratio
         auto it = std::find_if(all.begin(), all.end(), [&](const auto& c) { return c.sensor == n; });
         if (it == all.end()) {
             std::string have;
-            for (const auto& c : all) have += (have.empty() ? "" : ", ") + (c.sensor.empty() ? "(unnamed)" : c.sensor);
-            fail("export", "no sensor '" + n + "' in " + where + " (it has: " + have + ")");
+            for (const auto& c : all) have += (have.empty() ? "" : ", ") + (c.sensor.empty() ? "(unnamed)" : magcal::escaped_name(c.sensor));
+            fail("export", "no sensor '" + magcal::escaped_name(n) + "' in " + where + " (it has: " + have + ")");
         }
         out.push_back(*it);
     }
@@ -68,10 +69,10 @@ void run_export(ExportArgs a) {
     }
     std::vector<magcal::SensorCalibration> cals;
     if (!a.from.empty()) {
-        auto text = read_text_file(a.from);
-        if (!text) fail("export", text.error().message);
-        auto read = read_calibrations(*text, a.from);
+        auto read = read_calibration_file(a.from);
         if (!read) fail("export", read.error().message);
+        // The daemon's rules on what leaves too: a name that is no sensor name is never written into a file.
+        if (auto st = check_calibrations(*read, a.from); !st) fail("export", st.error().message);
         cals = pick(std::move(read.value()), a.sensors, a.from);
     } else if (export_source()) {
         auto got = export_source()(a.sensors);
@@ -100,7 +101,7 @@ std::string describe(const magcal::SensorCalibration& s) {
                   "sensor %s\n  bias_uT      %10.4f %10.4f %10.4f\n  correction   %10.6f %10.6f %10.6f\n"
                   "               %10.6f %10.6f %10.6f\n               %10.6f %10.6f %10.6f\n"
                   "  field_norm   %.4f uT   sigma %.4f uT\n",
-                  s.sensor.empty() ? "(unnamed)" : s.sensor.c_str(), c.bias_uT.x(), c.bias_uT.y(), c.bias_uT.z(),
+                  s.sensor.empty() ? "(unnamed)" : magcal::escaped_name(s.sensor).c_str(), c.bias_uT.x(), c.bias_uT.y(), c.bias_uT.z(),
                   c.correction(0, 0), c.correction(0, 1), c.correction(0, 2), c.correction(1, 0), c.correction(1, 1),
                   c.correction(1, 2), c.correction(2, 0), c.correction(2, 1), c.correction(2, 2), c.field_norm_uT,
                   c.sigma_uT);
@@ -108,9 +109,7 @@ std::string describe(const magcal::SensorCalibration& s) {
 }
 
 void run_import(const ImportArgs& a) {
-    auto text = read_text_file(a.file);
-    if (!text) fail("import", text.error().message);
-    auto read = read_calibrations(*text, a.file);
+    auto read = read_calibration_file(a.file);
     if (!read) fail("import", read.error().message);
     std::vector<magcal::SensorCalibration> cals = std::move(read.value());
     if (!a.names.empty()) {
@@ -119,8 +118,8 @@ void run_import(const ImportArgs& a) {
                                std::to_string(a.names.size()) + " --sensor name(s) were given");
         for (std::size_t i = 0; i < cals.size(); ++i) cals[i].sensor = a.names[i];
     }
-    for (const auto& c : cals)
-        if (auto st = validate_calibration(c); !st) fail("import", a.file + ": " + st.error().message);
+    // The daemon's own checks (the name rule, magcal::validate_import), with or without --dry-run.
+    if (auto st = check_calibrations(cals, a.file); !st) fail("import", st.error().message);
 
     const bool send = import_sink() && !a.dry_run;
     if (send) {

@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "calibration_json.hpp"
+#include "core/limits.hpp"
 #include "cmd_fit.hpp"
 #include "commands.hpp"
 
@@ -90,16 +91,16 @@ magcal::report::SensorReport offline_report(const ReportArgs& a) {
     r.raw_uT = samples->xyz;
 
     if (!a.calibration.empty()) {
-        auto text = read_text_file(a.calibration);
+        auto text = read_text_file(a.calibration, limits::kCalibrationFileBytes);   // as read_calibration_file
         if (!text) fail(text.error().message);
-        auto cals = read_calibrations(*text, a.calibration);
+        auto cals = read_calibrations(*text, a.calibration);   // bounded: the parses of *text below are too
         if (!cals) fail(cals.error().message);
         auto it = cals->begin();
         if (!a.calibration_sensor.empty()) {
             it = std::find_if(cals->begin(), cals->end(), [&](const auto& c) { return c.sensor == a.calibration_sensor; });
             if (it == cals->end()) fail("no sensor '" + a.calibration_sensor + "' in " + a.calibration);
         }
-        if (auto st = validate_calibration(*it); !st) fail(a.calibration + ": " + st.error().message);
+        if (auto st = check_calibrations({*it}, a.calibration); !st) fail(st.error().message);
         r.calibration = it->calibration;
         r.field_norm_uT = a.fit.field_norm_uT.value_or(r.calibration.field_norm_uT);
         if (!(r.field_norm_uT > 0)) fail(a.calibration + " gives no field norm; add --field-norm UT");

@@ -20,7 +20,8 @@ endfunction()
 ctl_cli_test(setup)
 set_tests_properties(ctl.setup PROPERTIES FIXTURES_SETUP ctl_data)
 foreach(_case fit_good_text fit_good_json fit_estimated fit_model fit_units fit_columns fit_bad_file
-              fit_rejected fit_usage fit_judgement fit_mode_level_json export_roundtrip report_render report_errors completion)
+              fit_rejected fit_usage fit_judgement fit_mode_level_json export_roundtrip import_names import_checks import_bounded
+              report_render report_errors completion)
   ctl_cli_test(${_case})
   set_tests_properties(ctl.${_case} PROPERTIES FIXTURES_REQUIRED ctl_data)
 endforeach()

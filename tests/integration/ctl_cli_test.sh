@@ -184,6 +184,106 @@ export_roundtrip)
     run 1 "$CTL" import not_spd.m
     grep -q "symmetric" err.txt || fail "non-symmetric import accepted: $(cat err.txt)"
     ;;
+import_names)
+    # Known answer: a sensor name is the configuration's rule (letters, digits, _, ≤ 32 bytes) on import and
+    # export. A name holding newlines is refused by export (no .m file with a system(...) line, no .param
+    # file with ARMING_CHECK,0 / COMPASS_USE,0) and by import --dry-run, with the name shown escaped on
+    # one line; `<script>…` and `../../etc/x` are refused like the daemon refuses them.
+    run 0 "$CTL" fit --json --field-norm 55.558 "$W/good.csv"
+    cp out.txt fit.json
+    python3 - fit.json <<'PY' || fail "writing the hostile files"
+import json, sys
+fit = json.load(open(sys.argv[1]))
+names = {"newline_m": "s00\nsystem('touch pwned')\n% x", "newline_param": "s00\nARMING_CHECK,0\nCOMPASS_USE,0\n#",
+         "script": "<script>alert(1)</script>", "dots": "../../etc/x", "long": "s" * 33}
+for file, name in names.items():
+    c = dict(fit); c["sensor"] = name
+    json.dump({"format": "magcald-calibration", "version": 1, "calibrations": [c]}, open(file + ".json", "w"), indent=2)
+PY
+    for f in matlab ardupilot px4; do
+        for src in newline_m newline_param; do
+            rm -f "out.$f"
+            run 1 "$CTL" export --from "$src.json" --format "$f" --out "out.$f"
+            [ ! -e "out.$f" ] || fail "export $f of $src wrote $(cat "out.$f")"
+            grep -q "^magcalctl export: $src.json:[0-9]*: calibration 1: the sensor name \"s00\\\\x0a.*\" is not a sensor name" err.txt ||
+                fail "export $f $src: $(cat err.txt)"
+            [ "$(wc -l <err.txt)" -eq 1 ] || fail "the name was not escaped: $(cat err.txt)"
+        done
+    done
+    for src in newline_m newline_param script dots long; do
+        run 1 "$CTL" import --dry-run "$src.json"
+        grep -q "^magcalctl import: $src.json:[0-9]*: calibration 1: the sensor name \"[^\"]*\" is not a sensor name" err.txt ||
+            fail "import --dry-run $src: $(cat err.txt)"
+        [ "$(wc -l <err.txt)" -eq 1 ] && ! grep -q '[<>]' err.txt || fail "the name was not escaped: $(cat err.txt)"
+        [ ! -s out.txt ] || fail "import --dry-run $src printed $(cat out.txt)"
+    done
+    # --sensor names the calibrations: the same rule applies to them.
+    run 1 "$CTL" import --dry-run --sensor 'a;b' fit.json
+    grep -q 'the sensor name "a\\x3bb" is not a sensor name' err.txt || fail "--sensor a;b: $(cat err.txt)"
+    run 0 "$CTL" import --dry-run --sensor s07 fit.json
+    grep -q '^sensor s07$' out.txt || fail "a good name: $(cat out.txt)"
+    ;;
+import_checks)
+    # Known answers: every refusal is "FILE:LINE: ..." with the line computed from where the text is, and
+    # the dry run refuses what the daemon's ImportCalibration refuses (magcal::validate_import, the same
+    # function): 1e400 (line 4), a bias of 1e300 µT in the second calibration (line 8), a field norm of
+    # 1e308 µT, σ̂ above Hm, a singular correction, and the same in a MATLAB file (line 3).
+    printf '{"calibrations": [\n {"sensor": "s00",\n  "bias_uT": [1, 2, 3],\n  "correction": [[1e400, 0, 0], [0, 1, 0], [0, 0, 1]]}]}\n' >overflow.json
+    run 1 "$CTL" import --dry-run overflow.json
+    grep -qx 'magcalctl import: overflow.json:4: the number 1e400 is beyond the range of a double' err.txt || fail "1e400: $(cat err.txt)"
+    run 1 "$CTL" export --from overflow.json
+    grep -q '^magcalctl export: overflow.json:4: ' err.txt || fail "export 1e400: $(cat err.txt)"
+    good='"bias_uT": [1, 2, 3], "correction": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "field_norm_uT": 50, "sigma_uT": 0.4'
+    printf '{"format": "magcald-calibration", "version": 1,\n "calibrations": [\n  {"sensor": "s00",\n   %s},\n' "$good" >bias.json
+    printf '\n\n\n  {"sensor": "s01",\n   "bias_uT": [1e300, 0, 0], "correction": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}]}\n' >>bias.json
+    run 1 "$CTL" import --dry-run bias.json
+    grep -qx 'magcalctl import: bias.json:8: calibration 2 (sensor s01): a bias component (bias_uT) exceeds 10000 µT, far beyond any magnetometer.s range' err.txt ||
+        fail "bias 1e300: $(cat err.txt)"
+    for bad in '"field_norm_uT": 1e308|the field norm (field_norm_uT) 1e+308 µT is outside 1..200' '"sigma_uT": 60, "field_norm_uT": 50|σ̂ (sigma_uT) 60 µT is larger than the field' ; do
+        printf '[{"sensor": "s00", "bias_uT": [1, 2, 3], "correction": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], %s}]\n' "${bad%%|*}" >range.json
+        run 1 "$CTL" import --dry-run range.json
+        grep -qF "range.json:1: calibration 1 (sensor s00): ${bad#*|}" err.txt || fail "${bad%%|*}: $(cat err.txt)"
+    done
+    printf '[{"sensor": "s00", "bias_uT": [1, 2, 3], "correction": [[1, 0, 0], [0, 1, 0], [0, 0, 1e-5]]}]\n' >singular.json
+    run 1 "$CTL" import --dry-run singular.json
+    grep -qF 'singular.json:1: calibration 1 (sensor s00): the correction is singular' err.txt || fail "singular: $(cat err.txt)"
+    printf '%% a MATLAB file\nA = [1 0 0; 0 1 0; 0 0 1];\nb = [1e300 0 0];\n' >bias.m
+    # (the line of a MATLAB calibration is its first statement's)
+    run 1 "$CTL" import --dry-run bias.m
+    grep -qF 'bias.m:2: calibration 1: a bias component (bias_uT) exceeds' err.txt || fail "bias.m: $(cat err.txt)"
+    ;;
+import_bounded)
+    # Known answers: calibration files are read like the daemon reads its own, at most 4 MiB, and a JSON text
+    # is scanned before it is parsed: at most 16 levels of nesting and 262 144 values. Before: 60 MiB of '['
+    # (under the old 64 MiB cap) took 2.35-4.6 GB RSS for 9-25 s; 4 MiB of '[' 321 MB, of '{"a":' 148 MB,
+    # of "0," 75 MB. Now each is refused at once with its reason, at under 64 MB peak RSS (getrusage).
+    # One python3 (a start costs up to a second on a loaded machine) writes the files and runs each command;
+    # RUSAGE_CHILDREN's ru_maxrss is the largest peak of the commands run so far, so each check bounds them all.
+    python3 - "$CTL" <<'PY' >out.txt 2>&1 || { cat out.txt >&2; fail "a file was not refused at once and small"; }
+import os, resource, subprocess, sys
+# Written in 1 MiB pieces: a child's peak counts the parent it was forked from, which stays small so.
+MiB = 1 << 20
+files = {"nest60.json": (["[" * MiB] * 60, "larger than 4194304 bytes; not read"),
+         "nest4.json": (["[" * MiB] * 3 + ["[" * (MiB - 64)], "nested deeper than 16 levels"),
+         "obj4.json": (['{"a":' * (MiB // 5)] * 4, "nested deeper than 16 levels"),
+         "flat4.json": (["["] + ["0," * (MiB // 2)] * 3 + ["0," * (MiB // 2 - 64) + "0]"], "more than 262144 JSON values")}
+bad = 0
+for name, (pieces, reason) in files.items():
+    with open(name, "w") as f:
+        for piece in pieces:
+            f.write(piece)
+    del pieces
+    for sub in (["import", "--dry-run"], ["export", "--from"]):
+        p = subprocess.run([sys.argv[1]] + sub + [name], capture_output=True, text=True, timeout=60)
+        rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        ok = p.returncode == 1 and name in p.stderr and reason in p.stderr and rss < 65536
+        bad += not ok
+        print(f"{'ok' if ok else 'FAIL'} {' '.join(sub)} {name}: exit {p.returncode}, peak RSS <= {rss} kB: {p.stderr.strip()}")
+    os.remove(name)
+sys.exit(1 if bad else 0)
+PY
+    cat out.txt
+    ;;
 fit_mode_level_json)
     # Known answers for `fit --mode level --json` on a level turn of the screw configuration (simulator
     # field: Hm 55.558 µT, inclination 72.18°, declination 13.62°):
