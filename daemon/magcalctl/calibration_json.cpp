@@ -218,16 +218,31 @@ Result<std::vector<magcal::SensorCalibration>> read_calibrations(std::string_vie
     return std::move(imported->calibrations);
 }
 
-magcal::Status check_calibrations(const std::vector<magcal::SensorCalibration>& calibrations, std::string_view source) {
+namespace {
+
+std::string where_in(std::string_view source, const magcal::SensorCalibration& s) {
+    return std::string(source) + ":" + std::to_string(std::max(1, s.source_line)) + ": ";
+}
+
+}  // namespace
+
+magcal::Status check_sensor_names(const std::vector<magcal::SensorCalibration>& calibrations, std::string_view source) {
     for (std::size_t i = 0; i < calibrations.size(); ++i) {
         const magcal::SensorCalibration& s = calibrations[i];
-        const std::string where = std::string(source) + ":" + std::to_string(std::max(1, s.source_line)) + ": ";
         if (!s.sensor.empty() && !magcal::valid_sensor_name(s.sensor))
-            return magcal::Status::fail("bad_name", where + "calibration " + std::to_string(i + 1) + ": the sensor name \"" +
+            return magcal::Status::fail("bad_name", where_in(source, s) + "calibration " + std::to_string(i + 1) + ": the sensor name \"" +
                                                         magcal::escaped_name(s.sensor) + "\" is not a sensor name (letters, digits and _, at most " +
                                                         std::to_string(magcal::kSensorNameBytes) + " bytes; the configuration's rule)");
+    }
+    return {};
+}
+
+magcal::Status check_calibrations(const std::vector<magcal::SensorCalibration>& calibrations, std::string_view source) {
+    if (magcal::Status st = check_sensor_names(calibrations, source); !st) return st;
+    for (std::size_t i = 0; i < calibrations.size(); ++i) {
+        const magcal::SensorCalibration& s = calibrations[i];
         if (magcal::Status st = magcal::validate_import(s.calibration); !st)
-            return magcal::Status::fail(st.error().code, where + "calibration " + std::to_string(i + 1) +
+            return magcal::Status::fail(st.error().code, where_in(source, s) + "calibration " + std::to_string(i + 1) +
                                                              (s.sensor.empty() ? "" : " (sensor " + s.sensor + ")") + ": " + st.error().message);
     }
     return {};

@@ -31,6 +31,8 @@ magcal::Result<std::vector<magcal::SensorCalibration>> read_calibrations(std::st
 // (magcal::valid_sensor_name) and the numbers by magcal::validate_import, the function ImportCalibration
 // applies. Error "SOURCE:LINE: calibration N (sensor NAME): what" (code = validate's reason, or "bad_name"), names escaped.
 magcal::Status check_calibrations(const std::vector<magcal::SensorCalibration>& calibrations, std::string_view source);
+// Only the name rule (import that sends: the daemon applies validate_import itself and answers InvalidArgument).
+magcal::Status check_sensor_names(const std::vector<magcal::SensorCalibration>& calibrations, std::string_view source);
 
 // A calibration file (import, export --from, report --calibration): at most limits::kCalibrationFileBytes,
 // the daemon's own cap for a calibration file, then read_calibrations().

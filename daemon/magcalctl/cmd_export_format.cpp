@@ -118,17 +118,20 @@ void run_import(const ImportArgs& a) {
                                std::to_string(a.names.size()) + " --sensor name(s) were given");
         for (std::size_t i = 0; i < cals.size(); ++i) cals[i].sensor = a.names[i];
     }
-    // The daemon's own checks (the name rule, magcal::validate_import), with or without --dry-run.
-    if (auto st = check_calibrations(cals, a.file); !st) fail("import", st.error().message);
-
+    // The daemon's own checks: the name rule always; magcal::validate_import here when nothing will be sent
+    // (--dry-run, no daemon connection, an unnamed calibration), else by the daemon itself (ImportCalibration
+    // calls it and answers InvalidArgument with the same words).
     const bool send = import_sink() && !a.dry_run;
+    const bool unnamed = std::any_of(cals.begin(), cals.end(), [](const auto& c) { return c.sensor.empty(); });
+    if (auto st = send && !unnamed ? check_sensor_names(cals, a.file) : check_calibrations(cals, a.file); !st)
+        fail("import", st.error().message);
     if (send) {
         for (const auto& c : cals)
             if (c.sensor.empty()) fail("import", a.file + ": a calibration has no sensor name; name them with --sensor");
         std::error_code ec;
         const std::filesystem::path file = std::filesystem::absolute(a.file, ec);
         const std::string source = "magcalctl import " + (ec ? a.file : file.lexically_normal().string());
-        if (auto st = import_sink()(cals, source, a.force); !st) fail("import", st.error().message);
+        if (auto st = import_sink()(cals, source, a.force); !st) fail("import", a.file + ": " + st.error().message);
     }
     if (a.json) {
         std::cout << calibrations_to_json(cals) << "\n";

@@ -42,8 +42,7 @@ inline constexpr double kFieldNormMaxUT = 200.0;
 // above; |b| components ≤ kBiasMaxUT; σ̂ ≥ 0; Hm ≥ 0. Error code = the reason: not_finite,
 // not_symmetric, not_positive_definite, singular, correction_out_of_range, bias_out_of_range,
 // negative_sigma, negative_field_norm; the message is a clause naming the field ("a bias component
-// (bias_uT) exceeds ...") to be
-// prefixed by whose calibration it is.
+// (bias_uT) exceeds ...") for the caller to prefix with whose calibration it is.
 Status validate(const Calibration& c);
 
 // validate() plus what a calibration handed in from outside (ImportCalibration, magcalctl import) must
