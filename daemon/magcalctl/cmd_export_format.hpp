@@ -9,6 +9,10 @@
 //     Reads FILE (format detected: JSON, MATLAB, ArduPilot, PX4), checks every calibration and shows it;
 //     with a daemon connection (set_import_daemon_sink) it is handed to the daemon unless --dry-run.
 //     --sensor names the calibrations in order (parameter files know no sensor names).
+// Files are read as calibration_json.hpp's read_calibration_file says (4 MiB, bounded JSON); names obey
+// the daemon's rule (magcal::valid_sensor_name) in both commands, and the numbers magcal::validate_import
+// (the dry run applies it here; a real import leaves it to the daemon, which calls the same function).
+// Every refusal is "FILE:LINE: ..." with names escaped.
 // Exit codes: 0 ok, 1 unreadable/invalid file, unknown sensor, or a format that cannot hold the data.
 #include <functional>
 #include <string>

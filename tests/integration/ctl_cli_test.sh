@@ -247,6 +247,10 @@ import_checks)
     printf '[{"sensor": "s00", "bias_uT": [1, 2, 3], "correction": [[1, 0, 0], [0, 1, 0], [0, 0, 1e-5]]}]\n' >singular.json
     run 1 "$CTL" import --dry-run singular.json
     grep -qF 'singular.json:1: calibration 1 (sensor s00): the correction is singular' err.txt || fail "singular: $(cat err.txt)"
+    # An underflow is 0 (as nlohmann reads it), no error; a good file passes with its lines.
+    printf '[{"sensor": "s00", "bias_uT": [1, 2, 3], "correction": [[1, 1e-400, 0], [1e-400, 1, 0], [0, 0, 1]], "field_norm_uT": 50}]\n' >tiny.json
+    run 0 "$CTL" import --dry-run tiny.json
+    grep -q '^sensor s00$' out.txt || fail "1e-400: $(cat out.txt err.txt)"
     printf '%% a MATLAB file\nA = [1 0 0; 0 1 0; 0 0 1];\nb = [1e300 0 0];\n' >bias.m
     # (the line of a MATLAB calibration is its first statement's)
     run 1 "$CTL" import --dry-run bias.m
