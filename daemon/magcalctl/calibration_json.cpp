@@ -3,7 +3,6 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <array>
 #include <cerrno>
 #include <cstdlib>
 #include <cmath>
@@ -40,8 +39,8 @@ Result<JsonShape> scan_json(std::string_view text, std::string_view source) {
         return Error{"bad_json", std::string(source) + ":" + std::to_string(line) + ": " + what};
     };
     JsonShape shape;
-    std::array<char, limits::kCalibrationJsonDepth + 1> open{};  // '{' or '[' per level
-    std::size_t depth = 0, values = 0, list_depth = 0;            // list_depth: the calibrations array's level
+    std::size_t depth = 0, values = 0, list_depth = 0;  // list_depth: the calibrations array's level
+    char top = 0;                                       // the top-level value's '{' or '['
     int line = 1, top_object_line = 0;
     std::string_view top_key, last_string;
     for (std::size_t i = 0; i < text.size(); ++i) {
@@ -52,7 +51,7 @@ Result<JsonShape> scan_json(std::string_view text, std::string_view source) {
         }
         if (c == ' ' || c == '\t' || c == '\r' || c == ',') continue;
         if (c == ':') {
-            if (depth == 1 && open[1] == '{') top_key = last_string;
+            if (depth == 1 && top == '{') top_key = last_string;
             continue;
         }
         if (c == ']' || c == '}') {
@@ -68,7 +67,7 @@ Result<JsonShape> scan_json(std::string_view text, std::string_view source) {
             if (depth == 0 && c == '{') top_object_line = line;
             if (depth == limits::kCalibrationJsonDepth)
                 return at(line, "nested deeper than " + std::to_string(limits::kCalibrationJsonDepth) + " levels; not a calibration file");
-            open[++depth] = c;
+            if (++depth == 1) top = c;
             if (c == '[' && list_depth == 0 && (depth == 1 || (depth == 2 && top_key == "calibrations"))) list_depth = depth;
             continue;
         }
@@ -184,7 +183,7 @@ Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::strin
         const std::size_t upto = std::min<std::size_t>(e.byte, text.size());
         const long line = 1 + std::count(text.begin(), text.begin() + long(upto > 0 ? upto - 1 : 0), '\n');
         return Error{"bad_json", std::string(source) + ":" + std::to_string(line) + ": not valid JSON"};
-    } catch (const json::exception& e) {  // the scan refuses what else nlohmann throws for; never a raw message
+    } catch (const json::exception&) {  // the scan refuses what else nlohmann throws for; never a raw message
         return Error{"bad_json", std::string(source) + ":1: not a JSON text magcalctl can read"};
     }
     const json* list = &doc;
