@@ -21,7 +21,7 @@ inline constexpr std::size_t kConfigFileBytes = 1 << 20;
 // One calibration file, read and written: 100 history entries with covariance are ~300 kB.
 inline constexpr std::size_t kCalibrationFileBytes = 4 << 20;
 // magcalctl's calibration files (import, export --from, report --calibration): the same 4 MiB, and before
-// a JSON text is parsed, at most this nesting (the deepest magcald file, a store file's deviation card,
+// a JSON text is parsed (magcal::scan_json; the store's own files too), at most this nesting (the deepest magcald file, a store file's deviation card,
 // has 6 levels) and this many values (numbers, strings, literals, arrays, objects: a store file with 100
 // history entries and covariances holds ~30 000). A DOM value costs nlohmann ~16 bytes plus its
 // containers, so a file at both limits stays within tens of MB instead of the ~40 bytes per input byte

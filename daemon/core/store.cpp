@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "common/json_scan.hpp"
 #include "limits.hpp"
 
 namespace magcald {
@@ -369,6 +370,10 @@ std::string serialize_calibration_file(const SensorFile& file) {
 Result<SensorFile> parse_calibration_file(std::string_view text) {
     auto corrupt = [](const std::string& why) { return Error{"corrupt", why}; };
     if (text.size() > kMaxFileBytes) return corrupt(fmt::format("file too large ({} bytes)", text.size()));
+    // Bounded like magcalctl's calibration files before a DOM is built: 4 MiB of "[[[…" is no record.
+    if (const magcal::JsonScan scan = magcal::scan_json(text, {limits::kCalibrationJsonDepth, limits::kCalibrationJsonValues});
+        !scan.error.empty())
+        return corrupt(fmt::format("line {}: {}", scan.error_line, scan.error));
     json j = json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/false);
     if (j.is_discarded()) return corrupt("not valid JSON");
     try {

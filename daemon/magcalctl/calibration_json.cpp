@@ -4,11 +4,11 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdlib>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 
+#include "common/json_scan.hpp"
 #include "core/limits.hpp"
 #include "model/validate.hpp"
 
@@ -24,80 +24,6 @@ constexpr std::string_view kConvention =
 
 Error json_error(std::string_view source, const std::string& what) {
     return Error{"bad_json", std::string(source) + ": " + what};
-}
-
-// One pass over a JSON text before nlohmann sees it, in constant memory: nesting depth, the number of
-// values and every number's range, each refused with its line. Also the line each calibration object
-// starts on (the elements of a top-level array, of a top-level "calibrations" array, or the top object).
-// Anything else malformed is left to nlohmann, which then reports it with its byte offset.
-struct JsonShape {
-    std::vector<int> calibration_lines;
-};
-
-Result<JsonShape> scan_json(std::string_view text, std::string_view source) {
-    auto at = [&](int line, const std::string& what) {
-        return Error{"bad_json", std::string(source) + ":" + std::to_string(line) + ": " + what};
-    };
-    JsonShape shape;
-    std::size_t depth = 0, values = 0, list_depth = 0;  // list_depth: the calibrations array's level
-    char top = 0;                                       // the top-level value's '{' or '['
-    int line = 1, top_object_line = 0;
-    std::string_view top_key, last_string;
-    for (std::size_t i = 0; i < text.size(); ++i) {
-        const char c = text[i];
-        if (c == '\n') {
-            ++line;
-            continue;
-        }
-        if (c == ' ' || c == '\t' || c == '\r' || c == ',') continue;
-        if (c == ':') {
-            if (depth == 1 && top == '{') top_key = last_string;
-            continue;
-        }
-        if (c == ']' || c == '}') {
-            if (depth == 0) return shape;  // nlohmann says what is wrong
-            if (depth == list_depth) list_depth = 0;
-            --depth;
-            continue;
-        }
-        if (++values > limits::kCalibrationJsonValues)
-            return at(line, "more than " + std::to_string(limits::kCalibrationJsonValues) + " JSON values; not a calibration file");
-        if (c == '[' || c == '{') {
-            if (depth == list_depth && list_depth > 0 && c == '{') shape.calibration_lines.push_back(line);
-            if (depth == 0 && c == '{') top_object_line = line;
-            if (depth == limits::kCalibrationJsonDepth)
-                return at(line, "nested deeper than " + std::to_string(limits::kCalibrationJsonDepth) + " levels; not a calibration file");
-            if (++depth == 1) top = c;
-            if (c == '[' && list_depth == 0 && (depth == 1 || (depth == 2 && top_key == "calibrations"))) list_depth = depth;
-            continue;
-        }
-        if (c == '"') {
-            const std::size_t start = i + 1;
-            for (++i; i < text.size() && text[i] != '"'; ++i)
-                if (text[i] == '\\') ++i;
-                else if (text[i] == '\n') return shape;  // not JSON: nlohmann's message
-            if (i >= text.size()) return shape;
-            last_string = text.substr(start, i - start);
-            continue;
-        }
-        std::size_t end = i;
-        while (end < text.size() && std::string_view("-+.eE0123456789").find(text[end]) != std::string_view::npos) ++end;
-        if (end > i) {
-            // strtod, as nlohmann converts: an overflow is ±inf (no measurement is), an underflow 0 (harmless).
-            const std::string token(text.substr(i, end - i));
-            char* stop = nullptr;
-            const double v = std::strtod(token.c_str(), &stop);
-            if (stop == token.c_str() + token.size() && std::isinf(v))
-                return at(line, "the number " + token.substr(0, 40) + " is beyond the range of a double");
-            i = end - 1;
-            continue;
-        }
-        while (end < text.size() && std::isalpha(static_cast<unsigned char>(text[end]))) ++end;  // true, false, null
-        if (end == i) return shape;  // a character JSON does not have: nlohmann's message
-        i = end - 1;
-    }
-    if (shape.calibration_lines.empty() && top_object_line > 0) shape.calibration_lines.push_back(top_object_line);
-    return shape;
 }
 
 bool read_vec3(const json& j, magcal::Vec3& v) {
@@ -173,8 +99,11 @@ std::string calibrations_to_json(const std::vector<magcal::SensorCalibration>& c
 }
 
 Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::string_view text, std::string_view source) {
-    auto shape = scan_json(text, source);
-    if (!shape) return shape.error();
+    // Bounded before nlohmann builds anything (common/json_scan.hpp), with the line each calibration starts on.
+    const magcal::JsonScan shape =
+        magcal::scan_json(text, {limits::kCalibrationJsonDepth, limits::kCalibrationJsonValues}, "calibrations");
+    if (!shape.error.empty())
+        return Error{"bad_json", std::string(source) + ":" + std::to_string(shape.error_line) + ": " + shape.error};
     json doc;
     try {
         doc = json::parse(text.begin(), text.end());
@@ -189,7 +118,7 @@ Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::strin
     const json* list = &doc;
     if (doc.is_object() && doc.contains("calibrations")) list = &doc["calibrations"];
     std::vector<magcal::SensorCalibration> out;
-    const std::vector<int>& lines = shape->calibration_lines;
+    const std::vector<int>& lines = shape.element_lines;
     auto read_one = [&](const json& j, std::size_t i) -> magcal::Status {
         const int line = i < lines.size() ? lines[i] : 1;
         auto c = one_from_json(j, std::string(source) + ":" + std::to_string(line), i);

@@ -10,6 +10,7 @@
 #include <random>
 #include <thread>
 
+#include "core/limits.hpp"
 #include "core/store.hpp"
 #include "temp_dir.hpp"
 
@@ -291,4 +292,20 @@ TEST(Store, KillDuringWritesLeavesOldOrNew) {
     int files = 0;
     for (auto& e : std::filesystem::directory_iterator(d.path())) (void)e, ++files;
     EXPECT_EQ(files, 1);
+}
+
+// Known answer: a state file is bounded like magcalctl's calibration files before a DOM is built
+// (common/json_scan.hpp): 4 MiB of '[' is refused at level 17 ("line 1: nested deeper than 16 levels",
+// ~10 MB), not parsed into ~320 MB first; a file at the value limit is refused by its count.
+TEST(Store, ADeeplyNestedOrHugeFileIsRefusedBeforeItIsParsed) {
+    auto r = parse_calibration_file(std::string(limits::kCalibrationFileBytes - 1, '['));
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, "corrupt");
+    EXPECT_EQ(r.error().message, "line 1: nested deeper than 16 levels");
+    std::string flat = "[";
+    for (std::size_t i = 0; i < limits::kCalibrationJsonValues; ++i) flat += "0,";
+    flat += "0]";
+    r = parse_calibration_file(flat);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().message, "line 1: more than 262144 JSON values");
 }
