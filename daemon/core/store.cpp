@@ -13,11 +13,11 @@
 #include <cstring>
 #include <ctime>
 
-#include <Eigen/Cholesky>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "common/json_scan.hpp"
 #include "limits.hpp"
 
 namespace magcald {
@@ -203,14 +203,10 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     r.calibration.correction = mat(member(j, "correction", where), where + ".correction");
     r.calibration.field_norm_uT = num(j, "field_norm_uT", where);
     r.calibration.sigma_uT = num(j, "sigma_uT", where);
-    const magcal::Mat3& c = r.calibration.correction;
-    if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, c.cwiseAbs().maxCoeff()))
-        throw Bad{where + ".correction is not symmetric"};
-    if (Eigen::LLT<magcal::Mat3>(c).info() != Eigen::Success || c.determinant() <= 0)
-        throw Bad{where + ".correction is not positive definite"};
+    // The one rule (lib/model/validate.hpp) the service applied before storing; and a stored calibration
+    // always has its Hm (an import without one took the daemon's).
+    if (magcal::Status st = magcal::validate(r.calibration); !st) throw Bad{where + ": " + st.error().message};
     if (!(r.calibration.field_norm_uT > 0)) throw Bad{where + ".field_norm_uT is not positive"};
-    if (r.calibration.sigma_uT < 0) throw Bad{where + ".sigma_uT is negative"};
-    if (r.calibration.bias_uT.cwiseAbs().maxCoeff() > 1e4) throw Bad{where + ".bias_uT is beyond any sensor's range"};
 
     const std::string pw = where + ".provenance";
     const json& pj = member(j, "provenance", where);
@@ -293,12 +289,8 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     return r;
 }
 
-bool valid_sensor_name(const std::string& s) {
-    if (s.empty() || s.size() > 32) return false;
-    for (char c : s)
-        if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
-    return true;
-}
+// The configuration's rule (lib/model/validate.hpp): a name is also this directory's file name.
+bool valid_sensor_name(const std::string& s) { return magcal::valid_sensor_name(s); }
 
 std::string errno_text(int e) { return std::strerror(e); }
 
@@ -378,6 +370,10 @@ std::string serialize_calibration_file(const SensorFile& file) {
 Result<SensorFile> parse_calibration_file(std::string_view text) {
     auto corrupt = [](const std::string& why) { return Error{"corrupt", why}; };
     if (text.size() > kMaxFileBytes) return corrupt(fmt::format("file too large ({} bytes)", text.size()));
+    // Bounded like magcalctl's calibration files before a DOM is built: 4 MiB of "[[[…" is no record.
+    if (const magcal::JsonScan scan = magcal::scan_json(text, {limits::kCalibrationJsonDepth, limits::kCalibrationJsonValues});
+        !scan.error.empty())
+        return corrupt(fmt::format("line {}: {}", scan.error_line, scan.error));
     json j = json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/false);
     if (j.is_discarded()) return corrupt("not valid JSON");
     try {

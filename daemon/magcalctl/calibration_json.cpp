@@ -2,12 +2,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+
+#include "common/json_scan.hpp"
+#include "core/limits.hpp"
+#include "model/validate.hpp"
 
 namespace magcald {
 namespace {
@@ -96,6 +99,11 @@ std::string calibrations_to_json(const std::vector<magcal::SensorCalibration>& c
 }
 
 Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::string_view text, std::string_view source) {
+    // Bounded before nlohmann builds anything (common/json_scan.hpp), with the line each calibration starts on.
+    const magcal::JsonScan shape =
+        magcal::scan_json(text, {limits::kCalibrationJsonDepth, limits::kCalibrationJsonValues}, "calibrations");
+    if (!shape.error.empty())
+        return Error{"bad_json", std::string(source) + ":" + std::to_string(shape.error_line) + ": " + shape.error};
     json doc;
     try {
         doc = json::parse(text.begin(), text.end());
@@ -104,22 +112,28 @@ Result<std::vector<magcal::SensorCalibration>> calibrations_from_json(std::strin
         const std::size_t upto = std::min<std::size_t>(e.byte, text.size());
         const long line = 1 + std::count(text.begin(), text.begin() + long(upto > 0 ? upto - 1 : 0), '\n');
         return Error{"bad_json", std::string(source) + ":" + std::to_string(line) + ": not valid JSON"};
+    } catch (const json::exception&) {  // the scan refuses what else nlohmann throws for; never a raw message
+        return Error{"bad_json", std::string(source) + ":1: not a JSON text magcalctl can read"};
     }
     const json* list = &doc;
     if (doc.is_object() && doc.contains("calibrations")) list = &doc["calibrations"];
     std::vector<magcal::SensorCalibration> out;
-    if (list->is_array()) {
-        for (std::size_t i = 0; i < list->size(); ++i) {
-            auto c = one_from_json((*list)[i], source, i);
-            if (!c) return c.error();
-            out.push_back(std::move(c.value()));
-        }
-    } else {
-        auto c = one_from_json(*list, source, 0);
+    const std::vector<int>& lines = shape.element_lines;
+    auto read_one = [&](const json& j, std::size_t i) -> magcal::Status {
+        const int line = i < lines.size() ? lines[i] : 1;
+        auto c = one_from_json(j, std::string(source) + ":" + std::to_string(line), i);
         if (!c) return c.error();
+        c->source_line = line;
         out.push_back(std::move(c.value()));
+        return {};
+    };
+    if (list->is_array()) {
+        for (std::size_t i = 0; i < list->size(); ++i)
+            if (auto st = read_one((*list)[i], i); !st) return st.error();
+    } else if (auto st = read_one(*list, 0); !st) {
+        return st.error();
     }
-    if (out.empty()) return json_error(source, "no calibration in the file");
+    if (out.empty()) return json_error(std::string(source) + ":1", "no calibration in the file");
     return out;
 }
 
@@ -132,19 +146,40 @@ Result<std::vector<magcal::SensorCalibration>> read_calibrations(std::string_vie
     return std::move(imported->calibrations);
 }
 
-magcal::Status validate_calibration(const magcal::SensorCalibration& s) {
-    const auto& c = s.calibration;
-    const std::string who = s.sensor.empty() ? "calibration" : "calibration of '" + s.sensor + "'";
-    if (!c.correction.allFinite() || !c.bias_uT.allFinite() || !std::isfinite(c.field_norm_uT) || !std::isfinite(c.sigma_uT))
-        return magcal::Status::fail("not_finite", who + " holds a NaN or infinite number");
-    if ((c.correction - c.correction.transpose()).norm() > 1e-6 * std::max(1.0, c.correction.norm()))
-        return magcal::Status::fail("not_symmetric", who + ": the correction matrix must be symmetric");
-    Eigen::SelfAdjointEigenSolver<magcal::Mat3> es(0.5 * (c.correction + c.correction.transpose()));
-    if (es.eigenvalues().minCoeff() <= 0)
-        return magcal::Status::fail("not_positive_definite", who + ": the correction matrix must be positive definite");
-    if (c.field_norm_uT < 0 || c.sigma_uT < 0)
-        return magcal::Status::fail("negative", who + ": field_norm_uT and sigma_uT must not be negative");
+namespace {
+
+std::string where_in(std::string_view source, const magcal::SensorCalibration& s) {
+    return std::string(source) + ":" + std::to_string(std::max(1, s.source_line)) + ": ";
+}
+
+}  // namespace
+
+magcal::Status check_sensor_names(const std::vector<magcal::SensorCalibration>& calibrations, std::string_view source) {
+    for (std::size_t i = 0; i < calibrations.size(); ++i) {
+        const magcal::SensorCalibration& s = calibrations[i];
+        if (!s.sensor.empty() && !magcal::valid_sensor_name(s.sensor))
+            return magcal::Status::fail("bad_name", where_in(source, s) + "calibration " + std::to_string(i + 1) + ": the sensor name \"" +
+                                                        magcal::escaped_name(s.sensor) + "\" is not a sensor name (letters, digits and _, at most " +
+                                                        std::to_string(magcal::kSensorNameBytes) + " bytes; the configuration's rule)");
+    }
     return {};
+}
+
+magcal::Status check_calibrations(const std::vector<magcal::SensorCalibration>& calibrations, std::string_view source) {
+    if (magcal::Status st = check_sensor_names(calibrations, source); !st) return st;
+    for (std::size_t i = 0; i < calibrations.size(); ++i) {
+        const magcal::SensorCalibration& s = calibrations[i];
+        if (magcal::Status st = magcal::validate_import(s.calibration); !st)
+            return magcal::Status::fail(st.error().code, where_in(source, s) + "calibration " + std::to_string(i + 1) +
+                                                             (s.sensor.empty() ? "" : " (sensor " + s.sensor + ")") + ": " + st.error().message);
+    }
+    return {};
+}
+
+Result<std::vector<magcal::SensorCalibration>> read_calibration_file(const std::string& path) {
+    auto text = read_text_file(path, limits::kCalibrationFileBytes);
+    if (!text) return text.error();
+    return read_calibrations(*text, path);
 }
 
 Result<std::string> read_text_file(const std::string& path, std::size_t max_bytes, std::size_t max_line_bytes) {
