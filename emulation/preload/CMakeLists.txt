@@ -11,5 +11,6 @@ target_link_options(magcal_emu_preload PRIVATE -Wl,--exclude-libs,ALL -Wl,-z,def
 if(MAGCAL_INSTALL_EMULATION)
   install(TARGETS magcal_emu_preload LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/magcald)
   install(FILES ${PROJECT_SOURCE_DIR}/config/emulation/paper-platform.toml ${PROJECT_SOURCE_DIR}/config/emulation/single.toml
+          ${PROJECT_SOURCE_DIR}/config/emulation/i2c-stub.toml
           DESTINATION ${CMAKE_INSTALL_DATADIR}/magcald-emulation)
 endif()
