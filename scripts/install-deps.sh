@@ -2,7 +2,8 @@
 # Installs the Debian 12 packages magcald needs to build, test and run its demo.
 # Idempotent and non-interactive; needs root (or sudo) and Debian's package mirrors.
 #   --packaging  also what the Debian package build and its tests use (scripts/build-deb.sh,
-#                scripts/test-deb.sh): debhelper, lintian, mmdebstrap. scripts/test.sh installs them here,
+#                scripts/test-deb.sh, scripts/test-vm.sh): debhelper, lintian, mmdebstrap, and for the VM
+#                qemu-system-x86, qemu-utils, e2fsprogs. scripts/test.sh installs them here,
 #                before anything runs in the background, so no two apt-get runs ever overlap.
 set -euo pipefail
 
@@ -21,7 +22,7 @@ PACKAGES=(
   python3
 )
 if [ "${1:-}" = --packaging ]; then
-  PACKAGES+=(dpkg-dev debhelper fakeroot lintian mmdebstrap)
+  PACKAGES+=(dpkg-dev debhelper fakeroot lintian mmdebstrap qemu-system-x86 qemu-utils e2fsprogs)
 fi
 
 missing=()

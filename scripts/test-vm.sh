@@ -130,6 +130,7 @@ if chroot "$root" dpkg --verify systemd | grep systemd-tmpfiles; then
 fi
 echo "customize: the real systemd-tmpfiles is back ($(chroot "$root" dpkg -S /bin/systemd-tmpfiles))"
 
+rm -f "$root/etc/dpkg/dpkg.cfg.d/99mmdebstrap"   # --dpkgopt's force-conf*: for the image build only
 echo magcald-vm >"$root/etc/hostname"
 printf '127.0.0.1 localhost magcald-vm\n::1 localhost ip6-localhost ip6-loopback\n' >"$root/etc/hosts"
 echo '/dev/vda / ext4 rw,errors=remount-ro 0 1' >"$root/etc/fstab"
@@ -178,7 +179,7 @@ build_image() {   # build_image DIR: the ext4 image, kernel and initrd in DIR
     mkdir -p "$root" "$part" "$cache"
     write_hooks "$part/hooks"
     mmdebstrap --quiet --mode=root --variant=apt --format=directory --skip=essential/unlink \
-        --aptopt='Dpkg::Options { "--force-confdef"; "--force-confold"; }' \
+        --dpkgopt=force-confdef --dpkgopt=force-confold \
         --include="$PACKAGES" \
         --setup-hook='mkdir -p "$1/var/cache/apt/archives/"' \
         --setup-hook="sync-in $cache /var/cache/apt/archives/" \

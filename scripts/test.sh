@@ -11,7 +11,10 @@
 #      build hits the ccache of step 1;
 #   5. the Debian packages (scripts/build-deb.sh, its build hits the ccache of step 1 too: same flags),
 #      linted, installed into a throwaway root and run (scripts/test-deb.sh), also in the background
-#      beside steps 2 and 3. MAGCAL_TEST_DEB=0 leaves them out.
+#      beside steps 2 and 3, followed in that same background job by
+#   6. the packages installed in a Debian 12 VM under a real systemd, system bus and kernel
+#      (scripts/test-vm.sh: qemu, i2c-stub, the hmc5843 IIO driver), output in build/vm.log.
+#      MAGCAL_TEST_DEB=0 leaves 5 and 6 out, MAGCAL_TEST_VM=0 only 6.
 # ctest runs at -j(2·nproc): the integration tests mostly wait on sockets and emulated time (the daemon
 # takes ~1 % of a core), so two per core overlap their waits; the proof tests stay RUN_SERIAL.
 # MAGCAL_QUICK=1 runs step 1 only (for development).
@@ -19,6 +22,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 t0=$SECONDS
 TEST_DEB=${MAGCAL_TEST_DEB:-1}
+TEST_VM=${MAGCAL_TEST_VM:-1}
 [ -n "${MAGCAL_QUICK:-}" ] && TEST_DEB=0
 if [ "$TEST_DEB" = 1 ]; then bash scripts/install-deps.sh --packaging; else bash scripts/install-deps.sh; fi
 bash scripts/install-nav-clients.sh   # gpsd and signalk-server for the bridge tests
@@ -39,7 +43,10 @@ if [ -z "${MAGCAL_QUICK:-}" ]; then
   fresh_pid=$!
   deb_pid=""
   if [ "$TEST_DEB" = 1 ]; then
-    (bash scripts/build-deb.sh && TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh) >build/deb.log 2>&1 &
+    # exit 1: the packages failed, 3: the VM test failed
+    { (bash scripts/build-deb.sh && TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh) >build/deb.log 2>&1 || exit 1
+      [ "$TEST_VM" = 1 ] || exit 0
+      TEST_VM_SKIP_BUILD=1 bash scripts/test-vm.sh >build/vm.log 2>&1 || exit 3; } &
     deb_pid=$!
   fi
   rm -rf build/asan build/tsan build/fuzz
@@ -51,8 +58,16 @@ if [ -z "${MAGCAL_QUICK:-}" ]; then
     deb_rc=0
     wait "$deb_pid" || deb_rc=$?
     grep -E '^(== |build-deb: .* after|PASS|test-deb:)' build/deb.log || true
+    if [ $deb_rc -eq 3 ]; then
+      grep -E '^(== |   |PASS|test-vm:)' build/vm.log || true
+      echo "== the VM test failed (build/vm.log)"; exit 1
+    fi
     [ $deb_rc -eq 0 ] || { tail -60 build/deb.log; echo "== the Debian packages failed (build/deb.log)"; exit 1; }
     echo "== Debian packages finished after $((SECONDS - t0)) s"
+    if [ "$TEST_VM" = 1 ]; then
+      grep -E '^(== |   |PASS|test-vm:)' build/vm.log || true
+      echo "== VM test finished after $((SECONDS - t0)) s"
+    fi
   fi
   fresh_rc=0
   wait "$fresh_pid" || fresh_rc=$?

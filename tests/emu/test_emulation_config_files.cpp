@@ -96,5 +96,33 @@ TEST(EmulationConfigFiles, PaperPlatformSensorsAgreeInPlatformFrame) {
     }
 }
 
+// Known answers for the VM's file (magcald-stub-feeder): an HMC5883L behind mux 0x70 ch 0 at 0x1e, a
+// QMC5883L at 0x0d and an HMC5843 at 0x1f (the addresses of `modprobe i2c-stub chip_addr=...` in
+// tests/vm/guest.sh), each with hard iron; a 120-s sweep then a 60-s level turn, repeating every 180 s.
+TEST(EmulationConfigFiles, I2cStubFileHasTheVmsThreeChips) {
+    const EmulationConfig c = load("config/emulation/i2c-stub.toml");
+    ASSERT_EQ(c.buses.size(), 1u);
+    EXPECT_EQ(c.buses[0].muxes, (std::vector<std::uint8_t>{0x70}));
+    const auto& s = c.buses[0].sensors;
+    ASSERT_EQ(s.size(), 3u);
+    EXPECT_EQ(s[0].chip, "hmc5883l");
+    EXPECT_EQ(s[0].address, 0x1e);
+    EXPECT_EQ(*s[0].mux, 0x70);
+    EXPECT_EQ(s[1].chip, "qmc5883l");
+    EXPECT_EQ(s[1].address, 0x0d);
+    EXPECT_FALSE(s[1].mux.has_value());
+    EXPECT_EQ(s[2].chip, "hmc5843");
+    EXPECT_EQ(s[2].address, 0x1f);
+    for (const auto& e : s) {
+        EXPECT_GT(e.b_uT.norm(), 5.0) << e.name;
+        EXPECT_NEAR(e.noise_uT, 0.3, 1e-12) << e.name;
+    }
+    ASSERT_EQ(c.phases.size(), 2u);
+    EXPECT_EQ(c.phases[0].kind, Phase::Kind::sweep);
+    EXPECT_EQ(c.phases[0].seconds, 120.0);
+    EXPECT_EQ(c.phases[1].kind, Phase::Kind::yaw);
+    EXPECT_EQ(c.phases[1].seconds * c.phases[1].rate_dps, 360.0);   // one whole turn: back where the sweep starts
+}
+
 }  // namespace
 }  // namespace magcal::emu

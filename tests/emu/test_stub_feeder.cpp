@@ -160,9 +160,9 @@ TEST(StubFeeder, TheTrajectoryRepeatsEveryCycle) {
         for (double t = t_from; t < t_end; t += 0.01) f->tick(t);
         return std::array<int, 3>{stub.be(0x1e, 0x03), stub.be(0x1e, 0x05), stub.be(0x1e, 0x07)};
     };
-    const auto first = counts_at(1.0, 0.0);     // the measurement made at 0.8 s (origin 0 + (2 + 6)/10)
-    const auto half = counts_at(5.85, 1.0);     // at 5.8 s: half a turn later
-    const auto again = counts_at(10.85, 5.85);  // at 10.8 s = 0.8 s of the next cycle
+    const auto first = counts_at(1.0, 0.0);     // the measurement made at 0.9 s (origin 0 + (2 + 7)/10)
+    const auto half = counts_at(5.95, 1.0);     // at 5.9 s: half a turn later
+    const auto again = counts_at(10.95, 5.95);  // at 10.9 s = 0.9 s of the next cycle
     EXPECT_EQ(again, first);
     EXPECT_NEAR(half[0], -first[0], 1);
     EXPECT_NEAR(half[1], -first[1], 1);
