@@ -14,6 +14,7 @@ namespace magcald::dbus {
 
 Frontend::Frontend(sdbus::IConnection& connection, Service& service, std::string version)
     : connection_(connection), service_(service), version_(std::move(version)) {
+    bus_driver_ = sdbus::createProxy(connection_, "org.freedesktop.DBus", "/org/freedesktop/DBus");
     manager_ = std::make_unique<ManagerObject>(connection_, *this);
     // A client that leaves the bus (exit, crash, killed) loses its stream claim.
     name_owner_match_ = connection_.addMatch(
@@ -23,6 +24,7 @@ Frontend::Frontend(sdbus::IConnection& connection, Service& service, std::string
 
 Frontend::~Frontend() {
     name_owner_match_.reset();
+    bus_driver_.reset();
     sensors_.clear();
     manager_.reset();
 }
@@ -33,7 +35,8 @@ void Frontend::on_name_owner_changed(sdbus::Message& msg) {
         msg >> name >> old_owner >> new_owner;
         if (!new_owner.empty() || claims_.erase(name) == 0) return;
         service_.release_client(name);
-        spdlog::info("stream client {} left the bus; its claim is released", name);
+        spdlog::debug("stream client {} left the bus; its claim is released", name);
+        ++claim_activity_.departed;
         state_changed();
     } catch (const std::exception& e) {   // signal handlers must not throw either
         spdlog::warn("NameOwnerChanged: {}", e.what());
@@ -96,7 +99,7 @@ const SweepReport* Frontend::sweep_report(const std::string& name) {
 void Frontend::state_changed() { begin_iteration(); }
 
 void Frontend::require_control(const sdbus::Message& call, const char* action) {
-    dbus::require_control(call, service_.config().daemon.control_group, action);
+    dbus::require_control(*bus_driver_, call, service_.config().daemon.control_group, action);
 }
 
 void Frontend::claim_stream(const sdbus::Message& call) {
@@ -104,7 +107,8 @@ void Frontend::claim_stream(const sdbus::Message& call) {
     if (claims_.count(client)) return;   // one claim per connection
     throw_if_failed(service_.claim_stream(client));
     claims_.insert(client);
-    spdlog::info("stream claimed by {} ({} client(s))", client, claims_.size());
+    spdlog::debug("stream claimed by {} ({} client(s))", client, claims_.size());
+    ++claim_activity_.claims;
 }
 
 void Frontend::release_stream(const sdbus::Message& call) {
@@ -113,7 +117,19 @@ void Frontend::release_stream(const sdbus::Message& call) {
         throw sdbus::Error(error::kNotRunning, "ReleaseStream: this connection (" + client + ") holds no stream claim");
     throw_if_failed(service_.release_stream(client));
     claims_.erase(client);
-    spdlog::info("stream released by {} ({} client(s))", client, claims_.size());
+    spdlog::debug("stream released by {} ({} client(s))", client, claims_.size());
+    ++claim_activity_.releases;
+}
+
+void Frontend::log_stream_summary(std::int64_t now_ns) {
+    ClaimActivity& a = claim_activity_;
+    if (a.since_ns == 0) a.since_ns = now_ns;
+    if (now_ns - a.since_ns < kClaimSummaryPeriodNs) return;
+    if (a.claims + a.releases + a.departed > 0)
+        spdlog::info("stream claims in the last {} s: {} claimed, {} released, {} client(s) left the bus; {} client(s) stream now",
+                     (now_ns - a.since_ns) / 1'000'000'000, a.claims, a.releases, a.departed, claims_.size());
+    a = ClaimActivity{};
+    a.since_ns = now_ns;
 }
 
 void Frontend::publish(const ProcessResult& result) {
