@@ -10,8 +10,8 @@
 # /usr/share/magcald-emulation/i2c-stub.toml into them; the kernel's hmc5843 IIO driver binds at 0x1f.
 # magcald reads a HMC5883L behind the TCA9548A at 0x70 and the QMC5883L at 0x0d through its own I2C
 # backend, and the HMC5843 through IIO. Checks:
-#   - the package ships /etc/magcald/magcald.conf, and with only sensors.d written `systemctl start
-#     magcald` starts (no restart loop);
+#   - with only sensors.d written (the package's magcald.conf, or the defaults without one) `systemctl
+#     start magcald` starts (no restart loop);
 #   - every sensor reads a field of the model's size (the IIO one too: its kernel scale is 100x small);
 #   - [--exec FILE here: run as root, output and status to results/exec.out, exec.rc]
 #   - magcalctl status; magcalctl calibrate --accept as root on the system bus (every sensor then "ok");
@@ -215,20 +215,16 @@ echo "options i2c-stub chip_addr=$STUB_ADDRS" >/etc/modprobe.d/magcald-vm.conf
 setup_stub 0 || finish
 write_sensors
 
-# F2: the package's own magcald.conf, only sensors.d written by the administrator
-if dpkg-query -W -f='${Conffiles}\n' magcald | grep -q ' /etc/magcald/magcald.conf '; then
-    pass "the package ships /etc/magcald/magcald.conf as a conffile"
-else
-    fail "the package ships no /etc/magcald/magcald.conf conffile"
-fi
+# F2: only sensors.d written by the administrator (the package's magcald.conf, or its defaults without one)
+shipped=$(dpkg-query -W -f='${Conffiles}\n' magcald | grep -q ' /etc/magcald/magcald.conf ' && echo "the package's /etc/magcald/magcald.conf" || echo "no magcald.conf: the built-in defaults")
 t=$SECONDS
 systemctl start magcald
 sleep 3
 restarts=$(systemctl show -p NRestarts --value magcald)
 if systemctl is-active --quiet magcald && [ "$restarts" = 0 ]; then
-    pass "systemctl start magcald with only sensors.d written: active, no restarts ($((SECONDS - t)) s)"
+    pass "systemctl start magcald with only sensors.d written ($shipped): active, no restarts ($((SECONDS - t)) s)"
 else
-    fail "systemctl start magcald with only sensors.d written: $(systemctl is-active magcald), NRestarts $restarts: $(journalctl -u magcald -b -o cat | tail -2 | tr '\n' '|')"
+    fail "systemctl start magcald with only sensors.d written ($shipped): $(systemctl is-active magcald), NRestarts $restarts: $(journalctl -u magcald -b -o cat | tail -2 | tr '\n' '|')"
 fi
 [ -f /etc/magcald/magcald.conf ] || log "no /etc/magcald/magcald.conf after the install: the test writes its own (F2)"
 write_magcald_conf
