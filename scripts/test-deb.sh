@@ -65,7 +65,8 @@ for f in /usr/sbin/magcald /usr/bin/magcalctl /usr/share/bash-completion/complet
     grep -qx "$f" build/deb/magcald.contents || fail "magcald lacks $f"
 done
 for f in "/usr/lib/$MA/magcald/libmagcald-emu-preload.so" /usr/share/magcald-emulation/paper-platform.toml \
-         /usr/share/magcald-emulation/single.toml /usr/share/doc/magcald-emulation/copyright; do
+         /usr/share/magcald-emulation/single.toml /usr/share/magcald-emulation/i2c-stub.toml \
+         /usr/libexec/magcald-emulation/magcald-stub-feeder /usr/share/doc/magcald-emulation/copyright; do
     grep -qx "$f" build/deb/magcald-emulation.contents || fail "magcald-emulation lacks $f"
 done
 ! grep -q 'emu-preload\|magcald-emulation/' build/deb/magcald.contents || fail "magcald carries emulation files"

@@ -2,7 +2,8 @@
 // Plays the chips of an emulation file into the kernel's i2c-stub (emulation/stub_feeder.hpp) until
 // SIGTERM or SIGINT: the platform turns along the file's trajectory (repeating), each chip model
 // follows the configuration written into the stub and writes its measurements back. --start-at S starts
-// the trajectory S seconds in (e.g. at the level turns after the sweep). Load the stub first with the file's addresses, e.g. `modprobe i2c-stub chip_addr=0x0d,0x1e,0x1f,0x70`.
+// the trajectory S seconds in (e.g. at the level turns after the sweep). Load the stub first with the
+// file's addresses, e.g. `modprobe i2c-stub chip_addr=0x0d,0x1e,0x1f,0x70`.
 // Exit codes: 0 stopped by a signal, 1 the file or the device could not be used, 2 usage.
 #include <csignal>
 #include <cstdio>

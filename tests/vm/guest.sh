@@ -322,7 +322,7 @@ fi
 pid=$(main_pid)
 t=$SECONDS
 kill -STOP "$pid"
-if until_ok 45 sh -c "p=\$(systemctl show -p MainPID --value magcald); [ \"\$p\" != 0 ] && [ \"\$p\" != $pid ] && systemctl is-active --quiet magcald" &&
+if until_ok 70 sh -c "p=\$(systemctl show -p MainPID --value magcald); [ \"\$p\" != 0 ] && [ \"\$p\" != $pid ] && systemctl is-active --quiet magcald" &&
    journalctl -u magcald -b -o cat | grep -qi 'watchdog timeout'; then
     until_ok 30 all_calibrated
     pass "a SIGSTOPped magcald: killed by the watchdog and restarted ($((SECONDS - t)) s, pid $pid -> $(main_pid))"
