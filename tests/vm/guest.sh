@@ -87,7 +87,7 @@ setup_stub() {   # setup_stub START_AT: modules, feeder (trajectory START_AT s i
         [ -n "$IIO" ] || sleep 0.5
     done
     [ -n "$IIO" ] || { fail "hmc5843 IIO: no iio:device named hmc5843 after new_device at 0x1f: $(dmesg | tail -3)"; return 1; }
-    log "stub on $DEV, feeder running ($(journalctl -u magcald-stub-feeder -b -o cat | head -1)), IIO $IIO (scale $(cat "$IIO/in_magn_scale"))"
+    log "stub on $DEV, feeder running ($(journalctl -u magcald-stub-feeder -b -o cat | grep -m1 "^magcald-stub-feeder:")), IIO $IIO (scale $(cat "$IIO/in_magn_scale"))"
 }
 
 write_sensors() {
@@ -142,7 +142,7 @@ STATE_CHANGING=(
     "$OBJ org.magcald.Manager1 CancelCalibration"
     "$OBJ org.magcald.Manager1 AcceptCalibration as 0"
     "$OBJ org.magcald.Manager1 ForceAcceptCalibration as 0"
-    "$OBJ org.magcald.Manager1 ImportCalibration sadaddsb hmc 3 0 0 0 9 1 0 0 0 1 0 0 0 1 56 0.3 vm false"
+    "$OBJ org.magcald.Manager1 ImportCalibration sadadddsb hmc 3 0 0 0 9 1 0 0 0 1 0 0 0 1 56 0.3 vm false"
     "$OBJ org.magcald.Manager1 SetAttitude ddd 0 0 1"
     "$OBJ/sensors/hmc org.magcald.Sensor1 ResetCalibration"
     "$OBJ/sensors/hmc org.magcald.Sensor1 Rollback u 1"
