@@ -31,7 +31,7 @@
 #   (build/vm/run/console-N.log, build/vm/run/share/results/) are always kept.
 # Env: TEST_VM_SKIP_BUILD=1 (use the .deb files in MAGCAL_DEB_OUT as they are; default: scripts/build-deb.sh
 #   first), MAGCAL_DEB_OUT (default build/deb), MAGCAL_VM_DIR (default build/vm), MAGCAL_VM_BOOT_TIMEOUT
-#   (seconds per boot, default 420), MAGCAL_VM_MEMORY (default 1536M), MAGCAL_DEBIAN_MIRROR.
+#   (seconds per boot, default 900: TCG on a loaded 2-core machine is slow), MAGCAL_VM_MEMORY (default 1536M), MAGCAL_DEBIAN_MIRROR.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SRC=$PWD
@@ -56,7 +56,7 @@ die() { echo "test-vm: FAILED: $*" >&2; exit 1; }
 
 VM_DIR=${MAGCAL_VM_DIR:-$SRC/build/vm}
 DEB_DIR=${MAGCAL_DEB_OUT:-$SRC/build/deb}
-BOOT_TIMEOUT=${MAGCAL_VM_BOOT_TIMEOUT:-420}
+BOOT_TIMEOUT=${MAGCAL_VM_BOOT_TIMEOUT:-900}
 MEMORY=${MAGCAL_VM_MEMORY:-1536M}
 MIRROR=${MAGCAL_DEBIAN_MIRROR:-http://deb.debian.org/debian}
 VERSION=$(sed -n 's/^project(magcald VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)

@@ -70,7 +70,7 @@ setup_stub() {   # setup_stub START_AT: modules, feeder (trajectory START_AT s i
     DEV=/dev/i2c-$BUS
     systemctl reset-failed magcald-stub-feeder 2>/dev/null
     systemd-run --quiet --unit=magcald-stub-feeder --property=Restart=on-failure \
-        "$FEEDER" --device "$DEV" --start-at "$1" || { fail "magcald-stub-feeder: systemd-run failed"; return 1; }
+        "$FEEDER" --device "$DEV" --start-at "$1" --tick-hz 100 || { fail "magcald-stub-feeder: systemd-run failed"; return 1; }
     if ! until_ok 20 sh -c "[ \"\$(i2cget -f -y $BUS 0x1f 0x0a)\" = 0x48 ] && [ \"\$(i2cget -f -y $BUS 0x0d 0x0d)\" = 0xff ]"; then
         fail "magcald-stub-feeder: the stub chips never showed their IDs: $(journalctl -u magcald-stub-feeder -b -o cat | tail -3)"
         return 1
