@@ -45,10 +45,9 @@ until_ok() { local end=$((SECONDS + $1)); shift; until "$@" >/dev/null 2>&1; do 
 
 FEEDER=/usr/libexec/magcald-emulation/magcald-stub-feeder
 STUB_ADDRS=0x0d,0x1e,0x1f,0x70
-SENSORS="hmc qmc iio"
 OBJ=/org/magcald/Magcald1
 status_json() { magcalctl status --json 2>/dev/null; }
-sensor_field() { status_json | jq -r --arg n "$1" ".sensors[] | select(.name == \$n) | .$2"; }
+
 all_states_are() {   # all_states_are STATE...: every sensor in one of these states
     local s states
     states=$(status_json | jq -r '.sensors[].state' | sort -u) || return 1
