@@ -56,6 +56,7 @@ all_states_are() {   # all_states_are STATE...: every sensor in one of these sta
 }
 all_calibrated() { [ "$(status_json | jq '[.sensors[] | select(.state == "ok" and .calibration_age_s != null)] | length')" = 3 ]; }
 main_pid() { systemctl show -p MainPID --value magcald; }
+biases() { status_json | jq -c '[.sensors[] | {name, bias_uT}] | sort_by(.name)'; }
 
 # ---- the stub, the feeder and the IIO driver (both boots) ----------------------------------------------
 setup_stub() {   # setup_stub START_AT: modules, feeder (trajectory START_AT s in), hmc5843 IIO at 0x1f
@@ -130,6 +131,9 @@ log_level = "info"
 
 [calibration]
 timeout_s = 150
+# The sweep ends at min_samples; the outlier refit may then drop a few (the IIO driver reads x, y and z
+# one by one, so a fast turn mixes neighbouring samples) and below 300 the verdict is "poor": a margin.
+min_samples = 340
 EOF
 }
 
@@ -152,7 +156,7 @@ if [ "$BOOT" -ge 2 ]; then
     before=$(cat "$ST/biases.json" 2>/dev/null)
     setup_stub 120 || finish   # level turns at once: a heading for the bridge
     if until_ok 60 all_calibrated; then
-        after=$(status_json | jq -c '[.sensors[] | {name, bias_uT}] | sort_by(.name)')
+        after=$(biases)
         if [ -n "$before" ] && [ "$after" = "$before" ]; then
             pass "reboot: magcald started at boot, every sensor calibrated with the same bias as before ($after)"
         else
@@ -264,7 +268,7 @@ if out=$(timeout 200 magcalctl calibrate --accept 2>&1) && until_ok 10 all_calib
 else
     fail "magcalctl calibrate --accept as root ($((SECONDS - t)) s): $(tail -6 <<<"$out" | tr '\n' '|')"
 fi
-status_json | jq -c '[.sensors[] | {name, bias_uT}] | sort_by(.name)' >"$ST/biases.json"
+biases >"$ST/biases.json"
 
 # nobody: reads yes, changes no
 if runuser -u nobody -- magcalctl status >/dev/null 2>&1 &&
@@ -280,10 +284,13 @@ for call in "${STATE_CHANGING[@]}"; do
         allowed+="${call#* org.magcald.} -> ${out:-ok}; "
     fi
 done
-if [ -z "$allowed" ] && all_calibrated; then
+now=$(biases)
+if [ -z "$allowed" ] && [ "$now" = "$(cat "$ST/biases.json")" ]; then
     pass "as nobody: all ${#STATE_CHANGING[@]} state-changing methods denied, the calibrations untouched"
-else
+elif [ -n "$allowed" ]; then
     fail "as nobody: not denied: $allowed"
+else
+    fail "as nobody: the calibrations changed: $(cat "$ST/biases.json") -> $now"
 fi
 
 # a member of group magcal
@@ -294,7 +301,7 @@ if out=$(runuser -u navapp -- busctl call org.magcald.Magcald1 $OBJ org.magcald.
 else
     fail "as a member of group magcal: ${out:-} ${out2:-}"
 fi
-until_ok 10 all_calibrated || fail "after the cancelled sweep: not every sensor calibrated"
+[ "$(biases)" = "$(cat "$ST/biases.json")" ] || fail "after the cancelled sweep: the calibrations changed: $(biases)"
 
 # reload applies a changed rate_hz
 pid=$(main_pid)
