@@ -39,7 +39,14 @@ T0=$SECONDS
 log() { printf '[boot %d %4ds] %s\n' "$BOOT" "$((SECONDS - T0))" "$*"; }
 pass() { log "PASS $*"; echo "PASS $*" >>"$R/checks"; }
 fail() { log "FAIL $*"; echo "FAIL $*" >>"$R/checks"; }
-finish() { log "done"; journalctl -b --no-pager -o short-monotonic >"$R/journal-$BOOT.txt" 2>&1; touch "$R/boot-$BOOT.done"; sync; exit 0; }
+finish() {
+    log "done"
+    { systemd-analyze time; systemd-analyze blame --no-pager | head -12; } >"$R/boot-$BOOT.analyze" 2>&1
+    journalctl -b --no-pager -o short-monotonic >"$R/journal-$BOOT.txt" 2>&1
+    touch "$R/boot-$BOOT.done"
+    sync
+    exit 0
+}
 # until SECONDS CMD...: retry CMD every 0.5 s until it succeeds or SECONDS pass
 until_ok() { local end=$((SECONDS + $1)); shift; until "$@" >/dev/null 2>&1; do [ $SECONDS -lt $end ] || return 1; sleep 0.5; done; }
 
