@@ -219,8 +219,9 @@ else
     fail "dpkg -i: $(tail -5 "$R/dpkg-install.log" | tr '\n' '|')"
     finish
 fi
-# From now on the stub is there at every boot, as a board's I2C controller would be.
-echo i2c-stub >/etc/modules-load.d/magcald-vm.conf
+# From now on the stub is there at every boot, as a board's I2C controller would be. qemu's PIIX4 SMBus
+# first, so the numbering stays (loaded early, the stub took i2c-0 and PIIX4 i2c-1 on the second boot).
+printf '%s\n' i2c_piix4 i2c-stub >/etc/modules-load.d/magcald-vm.conf
 echo "options i2c-stub chip_addr=$STUB_ADDRS" >/etc/modprobe.d/magcald-vm.conf
 setup_stub 0 || finish
 write_sensors
