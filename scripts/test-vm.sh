@@ -6,7 +6,7 @@
 #   bash scripts/test-vm.sh [--exec FILE [--only-exec]] [--keep]
 #
 #   1. the image (cached): mmdebstrap --variant=apt of bookworm with systemd-sysv, dbus, udev, kmod,
-#      i2c-tools, linux-image-amd64, initramfs-tools, procps, gpsd, jq and the computed Depends of
+#      i2c-tools, linux-image-amd64, initramfs-tools, procps, gpsd, jq, libnss-systemd and the computed Depends of
 #      magcald and magcald-emulation (so the .deb files install offline inside), turned into an ext4 image
 #      (mkfs.ext4 -d) with the kernel and a small initrd beside it, in build/vm/image-KEY (KEY: a hash of the
 #      package list and of this script's image recipe; reused while it matches). The apt cache is kept in
@@ -83,7 +83,9 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # ---- image recipe (everything from here to the end marker is part of the image's cache key) ------------
-BASE_PACKAGES="systemd-sysv dbus udev kmod i2c-tools linux-image-amd64 initramfs-tools procps gpsd jq"
+# libnss-systemd (priority standard, on every standard install): without it dbus-daemon drops the
+# connection of a DynamicUser= service (magcald-bridge) to the system bus.
+BASE_PACKAGES="systemd-sysv dbus udev kmod i2c-tools linux-image-amd64 initramfs-tools procps gpsd jq libnss-systemd"
 depends_of() {   # the first alternative of each Depends entry, without versions
     dpkg-deb --field "$1" Depends | tr ',' '\n' | sed 's/|.*//; s/(.*)//; s/[[:space:]]//g' | grep -v '^$'
 }
