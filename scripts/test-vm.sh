@@ -6,10 +6,10 @@
 #   bash scripts/test-vm.sh [--exec FILE [--only-exec]] [--keep]
 #
 #   1. the image (cached): mmdebstrap --variant=apt of bookworm with systemd-sysv, dbus, udev, kmod,
-#      i2c-tools, linux-image-amd64, initramfs-tools, procps, gpsd, jq, libnss-systemd and the computed Depends of
-#      magcald and magcald-emulation (so the .deb files install offline inside), turned into an ext4 image
-#      (mkfs.ext4 -d) with the kernel and a small initrd beside it, in build/vm/image-KEY (KEY: a hash of the
-#      package list and of this script's image recipe; reused while it matches). The apt cache is kept in
+#      i2c-tools, linux-image-amd64, initramfs-tools, procps, gpsd, jq, libnss-systemd and the computed
+#      Depends of magcald and magcald-emulation (so the .deb files install offline inside), turned into an
+#      ext4 image (mkfs.ext4 -d) with the kernel and a small initrd beside it, in build/vm/image-KEY
+#      (KEY: a hash of the package list and of this script's image recipe; reused while it matches). The apt cache is kept in
 #      build/vm/apt-cache between builds (sync-in/sync-out hooks). systemd-tmpfiles is diverted to a
 #      no-op while the maintainer scripts run in the root (it once cleaned this machine's shared /tmp) and
 #      restored afterwards; the build fails unless the real binary is back;
@@ -43,7 +43,7 @@ while [ $# -gt 0 ]; do
         --exec=*) EXEC_FILE=${1#--exec=}; shift ;;
         --only-exec) ONLY_EXEC=1; shift ;;
         --keep) KEEP=1; shift ;;
-        -h|--help) sed -n '2,37p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,35p' "$0"; exit 0 ;;
         *) echo "test-vm: unknown argument $1 (usage: $0 [--exec FILE [--only-exec]] [--keep])" >&2; exit 2 ;;
     esac
 done
