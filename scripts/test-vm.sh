@@ -177,7 +177,10 @@ EOF
 
 build_image() {   # build_image DIR: the ext4 image, kernel and initrd in DIR
     local dir=$1 root=$1.root part=$1.partial cache=$VM_DIR/apt-cache
-    rm -rf "$root" "$part"
+    # An interrupted mmdebstrap can leave proc, sys, devpts and dev/shm mounted in the root: never
+    # remove through a mount (and never cross into another file system).
+    if grep -q " $root/" /proc/mounts; then die "file systems still mounted under $root (umount them first): $(grep " $root/" /proc/mounts | cut -d' ' -f2 | tr '\n' ' ')"; fi
+    rm -rf --one-file-system "$root" "$part"
     mkdir -p "$root" "$part" "$cache"
     write_hooks "$part/hooks"
     mmdebstrap --quiet --mode=root --variant=apt --format=directory --skip=essential/unlink \
@@ -194,7 +197,7 @@ build_image() {   # build_image DIR: the ext4 image, kernel and initrd in DIR
     local mb
     mb=$(du -sm "$root" | cut -f1)
     mkfs.ext4 -q -F -L magcald-vm -d "$root" "$part/root.ext4" "$((mb + mb / 4 + 400))M"
-    [ "$KEEP" = 1 ] || rm -rf "$root"
+    [ "$KEEP" = 1 ] || rm -rf --one-file-system "$root"
     rm -rf "$dir"
     mv "$part" "$dir"
 }
