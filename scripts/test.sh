@@ -105,7 +105,7 @@ FUZZ_SECONDS=${FUZZ_SECONDS:-20} stage fuzzing bash scripts/fuzz.sh
 
 if [ -n "$vm_pid" ]; then
     stage_wait "$vm_pid" build/vm.log "the VM stage"
-    grep -E '^(== |PASS|FAIL|test-vm:)' build/vm.log || true
+    grep -E '^(== |   |PASS|FAIL|test-vm:)' build/vm.log || true
 fi
 stage_wait "$fresh_pid" build/fresh-clone.log "the README's first command in a fresh clone"
 cat build/fresh-clone.log
