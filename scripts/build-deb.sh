@@ -108,7 +108,8 @@ if ! mountpoint -q "$ROOT/proc"; then
     mount -t proc proc "$ROOT/proc"
     mounted+=("$ROOT/proc")
 fi
-cp /etc/resolv.conf "$ROOT/etc/resolv.conf" 2>/dev/null || true
+source scripts/root-files.sh
+copy_resolv_conf "$ROOT"
 in_root() { chroot "$ROOT" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root LANG=C.UTF-8 \
     DEBIAN_FRONTEND=noninteractive "$@"; }
 copy_source "$ROOT/build/magcald"

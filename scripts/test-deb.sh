@@ -107,7 +107,8 @@ mkdir -p "$ROOT"
 tar -C "$ROOT" -xf "$BASE"
 mount -t proc proc "$ROOT/proc"
 trap 'umount -l "$ROOT/proc" 2>/dev/null || true' EXIT
-cp /etc/resolv.conf "$ROOT/etc/resolv.conf" 2>/dev/null || true
+source scripts/root-files.sh
+copy_resolv_conf "$ROOT"
 mkdir -p "$ROOT/test/debs" "$ROOT/test/tests" "$ROOT/test/scripts"
 cp "$DEB" "$EMU" "$ROOT/test/debs/"
 cp -r tests/packaging "$ROOT/test/tests/"

@@ -11,3 +11,6 @@ if(NOT MAGCAL_INSTALL_EMULATION)   # the check is of the default install
                    noemu ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}/emulation/preload/cmake_install.cmake)
   set_tests_properties(packaging.no_emulation_default PROPERTIES LABELS "packaging")
 endif()
+#   packaging.resolv_conf_no_follow the package scripts copy resolv.conf into a root without following its links
+add_test(NAME packaging.resolv_conf_no_follow COMMAND bash ${PROJECT_SOURCE_DIR}/tests/packaging/resolv_conf_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(packaging.resolv_conf_no_follow PROPERTIES LABELS "packaging" SKIP_RETURN_CODE 77)
