@@ -7,21 +7,7 @@
 #      naming the range; 86400 (the configuration's maximum) starts a sweep
 [ "$(id -u)" = 0 ] || { echo "SKIP: running a client as another uid (setpriv) needs root"; exit 77; }
 source "$(dirname "$0")/harness.sh"
-SYSTEM_DEFAULTS='  <policy context="default">
-    <allow user="*"/>
-    <deny own="*"/>
-    <deny send_type="method_call"/>
-    <allow send_type="signal"/>
-    <allow send_requested_reply="true" send_type="method_return"/>
-    <allow send_requested_reply="true" send_type="error"/>
-    <allow receive_type="method_call"/>
-    <allow receive_type="method_return"/>
-    <allow receive_type="error"/>
-    <allow receive_type="signal"/>
-    <allow send_destination="org.freedesktop.DBus" send_interface="org.freedesktop.DBus"/>
-    <allow send_destination="org.freedesktop.DBus" send_interface="org.freedesktop.DBus.Introspectable"/>
-  </policy>'
-launch_private_bus "$WORK/bus.conf" "$BUS_SOCKET" system "$SYSTEM_DEFAULTS
+launch_private_bus "$WORK/bus.conf" "$BUS_SOCKET" system "$SYSTEM_BUS_POLICY
   <include>$SOURCE_DIR/dbus/org.magcald.Magcald1.conf</include>" || fail "dbus-daemon did not start with the policy"
 write_config
 start_magcald
