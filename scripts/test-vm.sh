@@ -235,6 +235,8 @@ fi
 qemu-img create -q -f qcow2 -b "$IMG/root.ext4" -F raw "$RUN/overlay.qcow2"
 
 boot_times=()
+QEMU_PID=""
+trap '[ -z "$QEMU_PID" ] || kill "$QEMU_PID" 2>/dev/null || true' EXIT   # a stopped script stops its VM
 boot() {   # boot N: one boot of the overlay, until the VM powers off (or the timeout)
     local n=$1 t0=$SECONDS started="" pid rc=0
     qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp 2 -m "$MEMORY" -nodefaults -display none \
@@ -244,6 +246,7 @@ boot() {   # boot N: one boot of the overlay, until the VM powers off (or the ti
         -virtfs "local,path=$RUN/share,mount_tag=share,security_model=none" \
         -device virtio-rng-pci -nic none &
     pid=$!
+    QEMU_PID=$pid
     while kill -0 "$pid" 2>/dev/null; do
         if [ -z "$started" ] && [ -f "$RUN/share/results/boot-$n.started" ]; then
             started=$((SECONDS - t0))
@@ -258,6 +261,7 @@ boot() {   # boot N: one boot of the overlay, until the VM powers off (or the ti
         sleep 1
     done
     wait "$pid" 2>/dev/null || true
+    QEMU_PID=""
     boot_times+=("boot $n: to test ${started:-?} s, whole $((SECONDS - t0)) s")
     [ -f "$RUN/share/results/boot-$n.done" ] || { echo "   boot $n: the guest script did not finish (console: $RUN/console-$n.log)" >&2; rc=1; }
     return $rc
