@@ -122,6 +122,7 @@ in_root apt-get install -y -q --no-install-recommends "/test/debs/$(basename "$D
 grep -E '^magcald: ' build/deb-install/apt-install.log || true
 in_root getent passwd magcald >/dev/null || fail "no user magcald after install (sysusers)"
 in_root getent group magcal >/dev/null || fail "no group magcal after install (sysusers)"
+in_root getent passwd magcald-bridge >/dev/null || fail "no user magcald-bridge after install (sysusers)"
 in_root id -nG magcald | grep -qw i2c || fail "magcald is not in group i2c: $(in_root id -nG magcald)"
 [ -L "$ROOT/etc/systemd/system/multi-user.target.wants/magcald.service" ] || fail "magcald.service is not enabled"
 [ -L "$ROOT/etc/systemd/system/dbus-org.magcald.Magcald1.service" ] || fail "the D-Bus alias of the unit is not enabled"

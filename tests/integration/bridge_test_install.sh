@@ -1,6 +1,6 @@
 #!/bin/bash
 # `cmake --install` ships the bridge: /usr/sbin/magcald-bridge, its unit (ExecStart running the installed
-# binary on /etc/magcald/bridge.conf, DynamicUser, no devices, only AF_UNIX/AF_INET/AF_INET6) and the
+# binary on /etc/magcald/bridge.conf, its own static user magcald-bridge, no devices, only AF_UNIX/AF_INET/AF_INET6) and the
 # example /etc/magcald/bridge.conf; the installed unit verifies silently; magcald's own unit keeps
 # PrivateNetwork=yes.
 set -euo pipefail
@@ -17,7 +17,7 @@ for f in /usr/sbin/magcald-bridge /lib/systemd/system/magcald-bridge.service /et
     echo "installed $f"
 done
 grep -qx 'ExecStart=/usr/sbin/magcald-bridge --config /etc/magcald/bridge.conf' "$unit" || fail "$(grep ExecStart "$unit")"
-for line in DynamicUser=yes PrivateDevices=yes DevicePolicy=closed 'RestrictAddressFamilies=AF_UNIX AF_INET AF_INET6'; do
+for line in User=magcald-bridge PrivateDevices=yes DevicePolicy=closed 'RestrictAddressFamilies=AF_UNIX AF_INET AF_INET6'; do
     grep -qx "$line" "$unit" || fail "the bridge unit lacks $line"
 done
 grep -qx PrivateNetwork=yes "$DEST/lib/systemd/system/magcald.service" || fail "magcald.service lost PrivateNetwork=yes"

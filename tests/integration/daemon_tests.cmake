@@ -41,6 +41,6 @@ set_tests_properties(systemd.verify_unit PROPERTIES LABELS "integration;systemd"
 add_test(NAME systemd.install_layout COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_install.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(systemd.install_layout PROPERTIES LABELS "integration;systemd")
 add_test(NAME systemd.sysusers_dry_run
-         COMMAND sh -c "root=$(mktemp -d) && out=$(\"$1\" --dry-run --root=\"$root\" \"$2\" 2>&1); rc=$?; rm -rf \"$root\"; printf '%s\\n' \"$out\"; [ $rc -eq 0 ] && printf '%s' \"$out\" | grep -q \"Creating user 'magcald'\" && printf '%s' \"$out\" | grep -q \"Creating group 'magcal'\""
+         COMMAND sh -c "root=$(mktemp -d) && out=$(\"$1\" --dry-run --root=\"$root\" \"$2\" 2>&1); rc=$?; rm -rf \"$root\"; printf '%s\\n' \"$out\"; [ $rc -eq 0 ] && printf '%s' \"$out\" | grep -q \"Creating user 'magcald'\" && printf '%s' \"$out\" | grep -q \"Creating group 'magcal'\" && printf '%s' \"$out\" | grep -q \"Creating user 'magcald-bridge'\""
                  sysusers ${SYSTEMD_SYSUSERS_EXECUTABLE} ${PROJECT_SOURCE_DIR}/systemd/magcald.sysusers.conf)
 set_tests_properties(systemd.sysusers_dry_run PROPERTIES LABELS "integration;systemd")

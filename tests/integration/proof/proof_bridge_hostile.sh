@@ -2,7 +2,7 @@
 # magcald-bridge against a hostile local user and a careless operator (RELIABILITY.md, "Hostile and
 # careless use", round 2, the bridge's rows), on a private bus with the system bus's default policy plus
 # the shipped dbus/org.magcald.Magcald1.conf; the bridge runs as uid 1 (unprivileged, as its unit's
-# DynamicUser), the forger (proof_bridge_forge) as uid 65534. Still platform, yaw 100°, NMEA at 50 Hz.
+# magcald-bridge user), the forger (proof_bridge_forge) as uid 65534. Still platform, yaw 100°, NMEA at 50 Hz.
 #   1  unicast Samples with heading 235.5 at 100 Hz, PropertiesChanged(Declination) -30 and 1e300, and a
 #      NameOwnerChanged naming the forger: every HDT/HDG sent is magcald's (within 1°), every variation
 #      is magcald's Declination; each kind of forgery logged once
@@ -56,7 +56,7 @@ EOT
 }
 write_bridge_conf
 chmod 644 "$BRIDGE_CONF"
-BRIDGE_AS=(setpriv --reuid=1 --regid=1 --clear-groups)   # unprivileged, as the unit's DynamicUser (uid 1 exists: dbus-daemon refuses uids it cannot look up)
+BRIDGE_AS=(setpriv --reuid=1 --regid=1 --clear-groups)   # unprivileged, as the unit's magcald-bridge user (uid 1 exists: dbus-daemon refuses uids it cannot look up)
 start_bridge
 wait_heading 10
 read -r mag tru dec <<<"$(magcald_headings 4)"
