@@ -144,7 +144,11 @@ void judge_calibration(CalibrationReport& rep, const CalibratorOptions& o, doubl
 namespace {
 
 void judge(CalibrationReport& rep, const EllipsoidFit& f, const CalibratorOptions& o, bool have_samples) {
-    const std::int64_t n = rep.used_samples;
+    // The count is of the samples the sweep collected (the fitted ones and the outliers removed from
+    // them): how long the platform was turned is what min/recommended_samples ask of the person holding
+    // it. The outliers have their own rule (outliers_removed, too_many_outliers); counting only the
+    // inliers made a sweep that stopped at exactly 300 "poor" when the refit dropped one spike (VM test).
+    const std::int64_t n = rep.used_samples + rep.outliers_removed;
     if (n < o.min_samples)
         add_reason(rep, "too_few_samples",
                    std::to_string(n) + " samples are too few for a trustworthy fit (at least " +

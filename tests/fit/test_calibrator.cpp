@@ -161,6 +161,21 @@ TEST(Calibrator, SpikesAreRemovedAndTheFitRecovers) {
     EXPECT_NEAR(rep.sigma_uT, 0.39, 0.03);
 }
 
+TEST(Calibrator, ASweepOfRecommendedSamplesWithOneSpikeIsNotTooFew) {
+    // Known answer: recommended_samples (300) samples, one of them a spike the refit removes → 299 fitted,
+    // yet the sweep collected its 300: no too_few_samples warning, so the verdict stays good (a daemon
+    // sweep ends at exactly its sample count; the VM test saw such a sweep judged poor).
+    std::mt19937_64 rng(29);
+    const CalibratorOptions o = with_hm();
+    auto x = test::synth(rng, o.recommended_samples - 1, 0.39);
+    x.push_back(x[7] + Vec3(30.0, -20.0, 10.0));
+    const auto rep = calibrate(x, o);
+    EXPECT_EQ(rep.outliers_removed, 1);
+    EXPECT_EQ(rep.used_samples, o.recommended_samples - 1);
+    EXPECT_FALSE(rep.has_reason("too_few_samples"));
+    EXPECT_EQ(rep.verdict, Verdict::good);
+}
+
 TEST(Calibrator, NoiseFreeDataLosesNoSamples) {
     // Known answer: σ = 0 → σ̂ = 0, nothing removed as an outlier, truth recovered to 1e-6.
     std::mt19937_64 rng(29);
