@@ -138,9 +138,6 @@ log_level = "info"
 
 [calibration]
 timeout_s = 150
-# The sweep ends at min_samples; the outlier refit may then drop a few (the IIO driver reads x, y and z
-# one by one, so a fast turn mixes neighbouring samples) and below 300 the verdict is "poor": a margin.
-min_samples = 340
 EOF
 }
 
