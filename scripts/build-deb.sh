@@ -11,7 +11,8 @@
 # runs in a Debian 12 chroot (made once with mmdebstrap, kept in build/cross-arm64/root, amd64 + arm64
 # dpkg architectures) with crossbuild-essential-arm64 and the multiarch :arm64 -dev packages.
 # The source is copied (without build/ and .git) so the work tree gets no debian/ build litter.
-# Env: DEB_JOBS (parallel jobs, default nproc), MAGCAL_CROSS_ROOT (the chroot), MAGCAL_DEB_OUT
+# Env: MAGCAL_DEB_OPTIONS (more DEB_BUILD_OPTIONS; scripts/test.sh passes noautodbgsym: the -dbgsym
+# package's xz compression took ~90 s of CPU and no test reads it), DEB_JOBS (parallel jobs, default nproc), MAGCAL_CROSS_ROOT (the chroot), MAGCAL_DEB_OUT
 # (default build/deb). Exit 0 with the .deb paths printed; 1 when a step failed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -76,7 +77,7 @@ if [ "$ARCH" = "$HOST_ARCH" ]; then
     copy_source "$WORK/magcald"
     ccache_env
     export CCACHE_BASEDIR=$WORK/magcald CCACHE_NOHASHDIR=true
-    (cd "$WORK/magcald" && DEB_BUILD_OPTIONS="nocheck parallel=$JOBS" dpkg-buildpackage -us -uc -b) \
+    (cd "$WORK/magcald" && DEB_BUILD_OPTIONS="nocheck parallel=$JOBS ${MAGCAL_DEB_OPTIONS:-}" dpkg-buildpackage -us -uc -b) \
         >"$WORK/build.log" 2>&1 || { tail -40 "$WORK/build.log"; echo "build-deb: dpkg-buildpackage failed (log $WORK/build.log)" >&2; exit 1; }
     collect "$WORK"
     exit 0

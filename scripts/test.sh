@@ -63,8 +63,8 @@ rm -rf build/asan build/tsan build/fuzz
 stage_bg "fresh-clone demo" build/fresh-clone.log bash scripts/fresh-clone-demo.sh
 fresh_pid=$STAGE_PID
 deb_pid=""
-packages() {
-    "${NICE[@]}" bash scripts/build-deb.sh && TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh
+packages() {   # no -dbgsym package: no test reads it, and compressing it was ~90 s of CPU
+    MAGCAL_DEB_OPTIONS=noautodbgsym "${NICE[@]}" bash scripts/build-deb.sh && TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh
 }
 if [ "$TEST_DEB" = 1 ]; then
     stage_bg packages build/deb.log packages
