@@ -12,10 +12,10 @@
 #      (scripts/test-vm.sh). MAGCAL_TEST_DEB=0 leaves packages and VM out, MAGCAL_TEST_VM=0 the VM only.
 #
 # How it fits a 2-core machine (BENCHMARKS.md, "CI time"): the suites mostly wait on sockets and emulated
-# time, so every later stage's *build* runs under `nice -n 19` beside an earlier stage's *tests*: the
-# ASan build beside the main suite, the TSan and fuzzing builds beside the ASan suite. A niced build
-# only takes the CPU the tests leave idle, so the tests see the machine as if alone. The package, VM and
-# fresh-clone stages run in the background from the end of the main build (their builds hit the main
+# time, so every later stage's *build* runs niced beside an earlier stage's *tests*: the ASan build beside
+# the main suite, the TSan and fuzzing builds and the VM beside the ASan suite. A niced build takes
+# mostly the CPU the tests leave idle, so the tests see the machine nearly as if alone. The packages and
+# the fresh-clone demo run in the background from the end of the main build (their builds hit the main
 # build's ccache). At the end a table gives every stage's start, end and length.
 # ctest runs at -j(3·nproc) (CTEST_JOBS) for the same reason: the main suite's tests took 235 s of CPU in
 # 1 011 s of wall time at -j4 (BENCHMARKS.md); the proofs whose verdicts are about time stay RUN_SERIAL.
@@ -27,7 +27,11 @@ trap 'rc=$?; kill $(jobs -p) 2>/dev/null || true; stage_table; exit $rc' EXIT
 TEST_DEB=${MAGCAL_TEST_DEB:-1}
 TEST_VM=${MAGCAL_TEST_VM:-1}
 [ -n "${MAGCAL_QUICK:-}" ] && TEST_DEB=0
-NICE=(nice -n 19)
+# Priorities follow the critical path (build -> ASan build -> ASan suite -> TSan -> fuzzing): the suites'
+# tests at 0, the builds of the next stages at 10 (a test that wakes gets ~90 % of a contended core), the
+# packages at 19 (off the path: they only have to end before the run does).
+NICE=(nice -n 10)
+NICE_BG=(nice -n 19)
 
 install_deps() {
     if [ "$TEST_DEB" = 1 ]; then bash scripts/install-deps.sh --packaging; else bash scripts/install-deps.sh; fi
@@ -64,39 +68,38 @@ stage_bg "fresh-clone demo" build/fresh-clone.log bash scripts/fresh-clone-demo.
 fresh_pid=$STAGE_PID
 deb_pid=""
 packages() {   # no -dbgsym package: no test reads it, and compressing it was ~90 s of CPU
-    MAGCAL_DEB_OPTIONS=noautodbgsym "${NICE[@]}" bash scripts/build-deb.sh && TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh
+    MAGCAL_DEB_OPTIONS=noautodbgsym "${NICE_BG[@]}" bash scripts/build-deb.sh && TEST_DEB_SKIP_BUILD=1 bash scripts/test-deb.sh
 }
 if [ "$TEST_DEB" = 1 ]; then
     stage_bg packages build/deb.log packages
     deb_pid=$STAGE_PID
 fi
 # The ASan build beside the main suite.
-stage_bg "ASan build (niced)" build/asan-build.log "${NICE[@]}" bash scripts/sanitizers.sh asan-build
+stage_bg "ASan build (nice 10)" build/asan-build.log "${NICE[@]}" bash scripts/sanitizers.sh asan-build
 asan_build_pid=$STAGE_PID
 
 stage "main suite" main_suite
 total=$(sed -n 's/.*tests failed out of \([0-9]*\).*/\1/p' "$BUILD/ctest.log" | tail -1)
 
-# The VM after the packages (it boots the .deb just built); beside the sanitizer stages.
+stage_wait "$asan_build_pid" build/asan-build.log "ASan build"
+# The VM after the packages (it boots the .deb just built), beside the ASan suite, which mostly waits:
+# beside the ASan build it took half the CPU of the critical path. qemu (TCG) at the builds' priority,
+# so the suite's timing verdicts come first; the VM's checks allow for a slow guest.
 vm_pid=""
 if [ -n "$deb_pid" ]; then
     stage_wait "$deb_pid" build/deb.log packages
     grep -E '^(== |build-deb: .* after|PASS|test-deb:)' build/deb.log || true
     if [ "$TEST_VM" = 1 ]; then
-        # qemu (TCG) niced like the builds: the suites' timing verdicts come first, the VM's checks
-        # allow for a slow guest.
         TEST_VM_SKIP_BUILD=1 stage_bg "VM (installed, systemd)" build/vm.log "${NICE[@]}" bash scripts/test-vm.sh
         vm_pid=$STAGE_PID
     fi
 fi
-
-stage_wait "$asan_build_pid" build/asan-build.log "ASan build"
 # The TSan and fuzzing builds beside the ASan suite.
 later_builds() {
     "${NICE[@]}" bash scripts/sanitizers.sh tsan-build
     FUZZ_BUILD_ONLY=1 "${NICE[@]}" bash scripts/fuzz.sh
 }
-stage_bg "TSan + fuzz builds (niced)" build/later-builds.log later_builds
+stage_bg "TSan + fuzz builds (nice 10)" build/later-builds.log later_builds
 later_pid=$STAGE_PID
 stage "ASan+UBSan suite" bash scripts/sanitizers.sh asan-test
 stage_wait "$later_pid" build/later-builds.log "TSan + fuzz builds"
