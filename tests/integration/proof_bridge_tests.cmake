@@ -7,4 +7,4 @@ target_link_libraries(proof_bridge_forge PRIVATE PkgConfig::SYSTEMD magcal_warni
 add_test(NAME proof.bridge_hostile COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/proof/proof_bridge_hostile.sh)
 set_tests_properties(proof.bridge_hostile PROPERTIES
   ENVIRONMENT "${MAGCAL_DAEMON_TEST_ENV};BRIDGE=$<TARGET_FILE:magcald-bridge>;FORGE=$<TARGET_FILE:proof_bridge_forge>"
-  TIMEOUT 150 SKIP_RETURN_CODE 77 LABELS "integration;proof;bridge" RUN_SERIAL TRUE)
+  TIMEOUT 150 SKIP_RETURN_CODE 77 LABELS "integration;proof;bridge" RUN_SERIAL TRUE COST 100)   # rates and CPU: alone
