@@ -27,12 +27,17 @@ configure() {   # configure DIR OPTION
         -D"$2"=ON -DMAGCAL_BENCHMARKS=OFF >"$1.configure.log" 2>&1 || { cat "$1.configure.log"; exit 1; }
 }
 # Test programs that exist in this checkout (one per tests/<module> with sources).
+# A folder without sources (tests/vm, tests/packaging) is no program; the function's own status is 0 either
+# way (a last folder without sources once made it return ls's 2, and `set -o pipefail` ended the ASan suite
+# silently with exit 2).
 unit_targets() {
+    local d m
     for d in tests/*/; do
         m=$(basename "$d")
         case $m in integration|fuzz|data) continue ;; esac
-        ls "$d"*.cpp >/dev/null 2>&1 && echo "test_$m"
+        if compgen -G "$d*.cpp" >/dev/null; then echo "test_$m"; fi
     done
+    return 0
 }
 
 asan_targets() {
