@@ -20,6 +20,11 @@ function(magcal_test module)
   endif()
   add_executable(test_${module} ${_src})
   set_target_properties(test_${module} PROPERTIES UNITY_BUILD ${MAGCAL_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 8)
+  if(MAGCAL_UNITY_TESTS)
+    # A unity file #includes the test sources, so g++ takes each for a header and warns that a TEST_F
+    # fixture in its anonymous namespace gives the test class internal linkage: true, and meant.
+    target_compile_options(test_${module} PRIVATE -Wno-subobject-linkage)
+  endif()
   target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${module} PRIVATE ${T_DEPS} GTest::gtest_main GTest::gmock magcal_warnings)
   target_compile_definitions(test_${module} PRIVATE
