@@ -67,7 +67,11 @@ test_asan() {
     # proof.load bounds the daemon's RSS growth under load: the quarantine (64 MiB) plus as much again
     # for ASan's per-thread caches and size-class regions. LeakSanitizer checks leaks at exit.
     export PROOF_RSS_GROWTH_KB=131072
-    export BRIDGE_RSS_GROWTH_KB=65536   # bridge.fault's flood, for the same reason
+    export BRIDGE_RSS_GROWTH_KB=131072  # bridge.fault's flood, proof.bridge_hostile's 22 MB batch: the same reason
+    # Absolute RSS bounds, for an ASan-built program's larger start (shadow, quarantine): proof.iio_tree
+    # (100 MB plain; 161 MB measured under ASan) and ctl.import_bounded (64 MiB plain; ~100 MB at start).
+    # proof.bridge_hostile's peak (64 MiB, the unit's MemoryMax, plain; 133 MB under ASan).
+    export PROOF_RSS_LIMIT_KB=262144 CTL_RSS_LIMIT_KB=196608 BRIDGE_HWM_LIMIT_KB=262144
     # Only the unit tests of the programs built here (their gtest names start with "<module>."); other
     # ctest entries (ctl.*, docs.*, integration) need binaries this pass does not build.
     local modules label

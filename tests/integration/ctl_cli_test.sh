@@ -271,6 +271,8 @@ files = {"nest60.json": (["[" * MiB] * 60, "larger than 4194304 bytes; not read"
          "nest4.json": (["[" * MiB] * 3 + ["[" * (MiB - 64)], "nested deeper than 16 levels"),
          "obj4.json": (['{"a":' * (MiB // 5)] * 4, "nested deeper than 16 levels"),
          "flat4.json": (["["] + ["0," * (MiB // 2)] * 3 + ["0," * (MiB // 2 - 64) + "0]"], "more than 262144 JSON values")}
+# 64 MiB, or CTL_RSS_LIMIT_KB (scripts/sanitizers.sh: an ASan-built magcalctl starts at ~100 MB).
+limit_kb = int(os.environ.get("CTL_RSS_LIMIT_KB", "65536"))
 bad = 0
 for name, (pieces, reason) in files.items():
     with open(name, "w") as f:
@@ -280,7 +282,7 @@ for name, (pieces, reason) in files.items():
     for sub in (["import", "--dry-run"], ["export", "--from"]):
         p = subprocess.run([sys.argv[1]] + sub + [name], capture_output=True, text=True, timeout=60)
         rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-        ok = p.returncode == 1 and name in p.stderr and reason in p.stderr and rss < 65536
+        ok = p.returncode == 1 and name in p.stderr and reason in p.stderr and rss < limit_kb
         bad += not ok
         print(f"{'ok' if ok else 'FAIL'} {' '.join(sub)} {name}: exit {p.returncode}, peak RSS <= {rss} kB: {p.stderr.strip()}")
     os.remove(name)

@@ -132,9 +132,14 @@ done
 hwm=$(status_kb "$BRIDGE_PID" VmHWM)
 log "row 2: 250 000 entries: VmRSS $rss0 -> $rss1 KiB, VmHWM $hwm KiB"
 [ $((rss1 - rss0)) -lt "${BRIDGE_RSS_GROWTH_KB:-4096}" ] || fail "row 2: VmRSS grew by $((rss1 - rss0)) KiB"
-[ "$hwm" -lt 65536 ] || fail "row 2: VmHWM $hwm KiB is above MemoryMax=64M"
+[ "$hwm" -lt "${BRIDGE_HWM_LIMIT_KB:-65536}" ] || fail "row 2: VmHWM $hwm KiB is above ${BRIDGE_HWM_LIMIT_KB:-65536} KiB (the unit's MemoryMax=64M; BRIDGE_HWM_LIMIT_KB under ASan)"
 [ $((hwm - hwm0)) -gt 10000 ] || fail "row 2: the 22 MB message never reached the bridge (VmHWM $hwm0 -> $hwm KiB): the test tested nothing"
-python3 "$CLIENT" nmea-tcp "$TCP" 1 >"$WORK/after2.json"
+# The stream resumes: a second of HDT at 50 Hz, within 8 tries (a sanitized bridge may still be
+# decoding the 22 MB message it then drops).
+for _ in 1 2 3 4 5 6 7 8; do
+    python3 "$CLIENT" nmea-tcp "$TCP" 1 >"$WORK/after2.json"
+    [ "$(j "$WORK/after2.json" 'd["count"].get("HDT", 0)')" -ge 30 ] && break
+done
 [ "$(j "$WORK/after2.json" 'd["count"].get("HDT", 0)')" -ge 30 ] || fail "row 2: no stream afterwards: $(cat "$WORK/after2.json")"
 
 # ---- row 3: clients that never read or read 1 byte/s; one address holding many ----

@@ -74,7 +74,7 @@ c0=$(samples s00); g0=$(samples good)
 sleep 1
 [ "$(samples s00)" -gt "$c0" ] && [ "$(samples good)" -gt "$g0" ] || fail "s00 or good stopped reading beside the hostile tree"
 rss=$(rss_kb "$MAGCALD_PID")
-[ "$rss" -lt 100000 ] || fail "magcald RSS $rss kB after reading the hostile tree"
+[ "$rss" -lt "${PROOF_RSS_LIMIT_KB:-100000}" ] || fail "magcald RSS $rss kB after reading the hostile tree"
 log "every hostile device faulted naming its file; good and s00 read on; RSS $rss kB"
 grep -q "bad_alloc\|terminate" "$LOG" && fail "the log shows an abort: $(grep -m1 'bad_alloc\|terminate' "$LOG")"
 
