@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "emulation/platform.hpp"
+#include "preload_emulation.hpp"
 #include "io/bus_registry.hpp"
 #include "io/chips.hpp"
 #include "io/hmc58xx.hpp"
@@ -26,37 +27,7 @@ using namespace magcal;
 
 namespace {
 
-double mono_s() {
-    timespec ts{};
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-// The emulation the preload library answers from (parsed here too, for the truth).
-struct Emulation {
-    emu::EmulationConfig cfg;
-    std::unique_ptr<emu::Platform> platform;
-    double t0 = 0;   // CLOCK_MONOTONIC just before the first open: ≤ the emulation's epoch
-    Emulation() {
-        const char* path = std::getenv("MAGCALD_EMULATION");
-        const char* state = std::getenv("MAGCALD_EMULATION_STATE");
-        if (!path || !state || !std::getenv("LD_PRELOAD")) {
-            ADD_FAILURE() << "run me through ctest: LD_PRELOAD, MAGCALD_EMULATION and MAGCALD_EMULATION_STATE must be set";
-            return;
-        }
-        std::ifstream in(path);
-        std::stringstream ss;
-        ss << in.rdbuf();
-        auto c = emu::parse_emulation(ss.str(), path);
-        EXPECT_TRUE(c.ok()) << c.error().message;
-        if (!c) return;
-        cfg = c.value();
-        platform = std::make_unique<emu::Platform>(cfg);
-        ::unlink(state);   // a fresh emulated world: its clock starts at our first open
-        t0 = mono_s();
-    }
-    double t() const { return mono_s() - t0; }
-};
+using Emulation = test::PreloadEmulation;
 
 io::HmcConfig cfg5843() {
     io::HmcConfig c;

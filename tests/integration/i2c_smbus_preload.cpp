@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "emulation/platform.hpp"
+#include "preload_emulation.hpp"
 #include "io/bus_registry.hpp"
 #include "io/hmc58xx.hpp"
 #include "io/linux_i2c_bus.hpp"
@@ -69,27 +70,7 @@ extern "C" int ioctl(int fd, unsigned long request, ...) {
 
 namespace {
 
-struct Emulation {
-    emu::EmulationConfig cfg;
-    std::unique_ptr<emu::Platform> platform;
-    Emulation() {
-        const char* path = std::getenv("MAGCALD_EMULATION");
-        const char* state = std::getenv("MAGCALD_EMULATION_STATE");
-        if (!path || !state || !std::getenv("LD_PRELOAD")) {
-            ADD_FAILURE() << "run me through ctest: LD_PRELOAD, MAGCALD_EMULATION and MAGCALD_EMULATION_STATE must be set";
-            return;
-        }
-        std::ifstream in(path);
-        std::stringstream ss;
-        ss << in.rdbuf();
-        auto c = emu::parse_emulation(ss.str(), path);
-        EXPECT_TRUE(c.ok()) << c.error().message;
-        if (!c) return;
-        cfg = c.value();
-        platform = std::make_unique<emu::Platform>(cfg);
-        ::unlink(state);   // a fresh emulated world
-    }
-};
+using Emulation = test::PreloadEmulation;
 
 std::array<std::int32_t, 3> expected_counts(const Emulation& e, std::size_t sensor, double counts_per_uT) {
     const Vec3 v = e.platform->raw_field_uT(sensor, 0.1, 0) * counts_per_uT;
