@@ -59,6 +59,28 @@ double seconds_of(const std::function<void()>& f) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// A safety net, not the assertion: without abandonment the call under test would wait for the blocked
+// read forever, so after 8 s the net releases it (and the test then fails on its own checks).
+class SafetyNet {
+public:
+    explicit SafetyNet(BlockingFactory& f)
+        : net_([&f, done = done_.get_future()] {
+              done.wait_for(std::chrono::seconds(8));
+              f.release();
+          }) {}
+    ~SafetyNet() {
+        done_.set_value();
+        net_.join();
+    }
+
+private:
+    std::promise<void> done_;
+    std::thread net_;
+};
+
+// How long a stop may take with one worker blocked: the bounded wait, and a second for the rest.
+const double kStopLimitS = std::chrono::duration<double>(Acquisition::kStopWait).count() + 1.0;
+
 }  // namespace
 
 TEST(AcquisitionStuck, AWorkerBlockedInASystemCallIsAbandonedNotJoined) {
@@ -77,13 +99,8 @@ TEST(AcquisitionStuck, AWorkerBlockedInASystemCallIsAbandonedNotJoined) {
     drain_until(q, ev, [&] { return factory->entered.load(); }, 10);
     ASSERT_TRUE(factory->entered.load());
 
-    // A safety net, not the assertion: without abandonment configure() would wait for the read forever.
-    std::promise<void> finished;
-    std::thread net([&, f = finished.get_future()] {
-        f.wait_for(std::chrono::seconds(8));
-        factory->release();
-    });
-    const double limit = std::chrono::duration<double>(Acquisition::kStopWait).count() + 1.0;
+    SafetyNet net(*factory);
+    const double limit = kStopLimitS;
     // The reload that removes the stuck bus (x00's config gone): s00 keeps its worker.
     const double removed_s = seconds_of([&] { acq.configure(acquired({sensors[0]})); });
     EXPECT_LT(removed_s, limit) << "configure() waited for a worker blocked in a system call";
@@ -100,8 +117,6 @@ TEST(AcquisitionStuck, AWorkerBlockedInASystemCallIsAbandonedNotJoined) {
     q.drain(ev);
     EXPECT_EQ(std::count_if(ev.begin(), ev.end(), [](const AcqEvent& e) { return e.sensor_id == 101; }), 0)
         << "an abandoned worker queued events for a sensor that is gone";
-    finished.set_value();
-    net.join();
 }
 
 TEST(AcquisitionStuck, StopDoesNotWaitForeverForABlockedWorker) {
@@ -115,18 +130,12 @@ TEST(AcquisitionStuck, StopDoesNotWaitForeverForABlockedWorker) {
     std::vector<AcqEvent> ev;
     drain_until(q, ev, [&] { return factory->entered.load(); }, 10);
     ASSERT_TRUE(factory->entered.load());
-    std::promise<void> finished;
-    std::thread net([&, f = finished.get_future()] {
-        f.wait_for(std::chrono::seconds(8));
-        factory->release();
-    });
-    const double limit = std::chrono::duration<double>(Acquisition::kStopWait).count() + 1.0;
+    SafetyNet net(*factory);
+    const double limit = kStopLimitS;
     const double stop_s = seconds_of([&] { acq.reset(); });   // SIGTERM's path: Service::stop -> ~Acquisition
     EXPECT_LT(stop_s, limit) << "stop() waited for a worker blocked in a system call";
     EXPECT_FALSE(factory->returned.load());
     factory->release();
-    finished.set_value();
-    net.join();
     for (int i = 0; i < 100 && !factory->returned.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     std::this_thread::sleep_for(std::chrono::milliseconds(100));   // the worker frees itself (ASan: no leak, no use after free)
 }
