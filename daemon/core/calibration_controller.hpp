@@ -14,7 +14,7 @@
 
 #include "calibration_session.hpp"
 #include "field_reference.hpp"
-#include "service.hpp"
+#include "service_types.hpp"
 
 namespace magcald {
 

@@ -10,12 +10,10 @@
 // The loop: poll(wake_fd(), POLLIN) -> process(); also call process() at least once a second (timeouts
 // of a sweep are checked there even when no sample arrives), then emit result.batches as the samples
 // signal (only while streaming()), and PropertiesChanged for result.changed_sensors / manager_changed.
+// The types it shares with those parts and with the D-Bus layer (errc, views, requests, batches) are
+// in service_types.hpp.
 //
-// Command errors are magcal::Status with Error::code one of the errc:: names below; they map 1:1 to
-// D-Bus error names (org.magcald.Error.UnknownSensor, ...AlreadyRunning, ...NotRunning,
-// ...InvalidArgument, ...NotAllowed, ...StorageFailed). Messages are sentences a person can act on.
-//
-// Sentinels: every double that is unknown is NaN (field, heading, accuracy, age, ...). Live values
+// Live values
 // (Field, RawField, Heading, the manager's headings) are NaN once stale: no sample for max(1 s, 3
 // periods), which is normal while the chips idle because nobody streams and no sweep runs.
 // One SampleBatch holds the samples of one deadline stamp that one process() call found; a cycle that
@@ -33,24 +31,13 @@
 
 #include "common/result.hpp"
 #include "common/types.hpp"
-#include "calibration_session.hpp"   // SweepState
 #include "config.hpp"
-#include "field_reference.hpp"
-#include "sensor_counters.hpp"
+#include "service_types.hpp"
 #include "store.hpp"
 #include "fit/calibrator.hpp"
 #include "model/calibration.hpp"
 
 namespace magcald {
-
-namespace errc {
-inline constexpr const char* unknown_sensor = "unknown_sensor";
-inline constexpr const char* already_running = "already_running";
-inline constexpr const char* not_running = "not_running";
-inline constexpr const char* invalid_argument = "invalid_argument";
-inline constexpr const char* not_allowed = "not_allowed";      // poor result without force, rejected result, disabled sensor
-inline constexpr const char* storage_failed = "storage_failed";
-}  // namespace errc
 
 class BusFactory;      // acquisition.hpp
 class Acquisition;
@@ -73,113 +60,6 @@ struct ServiceOptions {
     std::optional<std::filesystem::path> magnetic_model_dir;  // overrides model search (tests)
     bool acquire = true;                        // false: no worker threads (command tests)
     std::string software_version;               // empty: the project version magcald_core was built with
-};
-
-enum class SensorState { ok, faulted, uncalibrated, calibrating, disabled };
-const char* to_string(SensorState state);      // "ok", "faulted", "uncalibrated", "calibrating", "disabled"
-
-
-struct SensorView {
-    std::string name;
-    SensorState state = SensorState::uncalibrated;
-    std::string device;                         // "/dev/i2c-1"
-    std::string location;                       // "/dev/i2c-1 mux 0x70 ch 0 addr 0x1e"
-    double rate_hz = 0.0;
-    magcal::Vec3 field_platform_uT;             // calibrated, platform frame; NaN when unknown/stale
-    magcal::Vec3 raw_sensor_uT;                 // raw, sensor frame; NaN when unknown/stale
-    double heading_deg = 0.0;                   // magnetic, this sensor alone, [0, 360); NaN when unknown
-    std::int64_t last_sample_ns = 0;            // monotonic stamp of the values above, 0 = none
-    bool calibrated = false;
-    magcal::Vec3 bias_uT = magcal::Vec3::Zero();         // in force (zero when uncalibrated)
-    magcal::Mat3 correction = magcal::Mat3::Identity();  // A⁻¹ in force, row-major when flattened
-    double sigma_uT = 0.0;                      // of the calibration in force; NaN when uncalibrated
-    double coverage = 0.0;                      // live during a sweep, else of the calibration in force
-    std::optional<magcal::Verdict> verdict;     // of the last sweep result / calibration; none: neither
-    std::vector<std::string> reasons;
-    std::vector<std::string> missing_regions;   // during a sweep
-    double calibration_age_s = 0.0;             // NaN when uncalibrated
-    double alignment_deg = 0.0;                 // NaN when no alignment stored
-    bool disturbed = false;                     // last sample's norm departs from Hm beyond noise
-    std::string fault;                          // last error text when faulted (or storage problem)
-    SensorCounters counters;
-    bool realtime = false;                      // its bus worker runs with a real-time priority
-    // The calibration in force: its mode (none when uncalibrated), the parameters its data determined
-    // and its deviation card (store.hpp). A finished, not yet accepted sweep shows its own.
-    std::optional<CalibrationMode> calibration_mode;
-    std::vector<std::string> determined;
-    DeviationCard deviation;
-};
-
-struct ManagerView {
-    SweepState calibration_state = SweepState::idle;
-    std::string calibration_failure;            // reason when failed
-    double calibration_progress = 0.0;          // 0..1
-    std::vector<std::string> calibration_sensors;   // selected by the running/last sweep
-    double field_norm_uT = 0.0;                 // Hm in use; NaN when unknown (to be estimated)
-    FieldNormSource field_norm_source = FieldNormSource::estimated;   // of field_norm_uT
-    double declination_deg = 0.0;               // NaN when no location
-    double inclination_deg = 0.0;               // NaN when no location
-    double heading_deg = 0.0;                   // array magnetic heading; NaN when unknown
-    double true_heading_deg = 0.0;              // heading + declination; NaN when either unknown
-    double heading_accuracy_deg = 0.0;          // 1-σ; NaN when unknown
-    std::optional<magcal::Vec3> gravity_platform;   // last SetAttitude
-    std::vector<std::string> sensors;           // names, config order (sorted)
-    std::uint64_t dropped_events = 0;           // queue overruns (the loop fell behind)
-    std::string field_warning;                  // e.g. outside the model's validity
-    std::optional<CalibrationMode> calibration_mode;   // of the running/last sweep (none before the first)
-    std::vector<double> calibration_heading_done;   // mode heading: the holds recorded so far
-};
-
-// StartCalibrationWithOptions: mode sphere (the full sweep), level (full turns about the vertical) or
-// heading (holds at known headings; heading_deg: the heading held now, recorded by AcceptCalibration
-// unless NextHeading recorded it). timeout_s: instead of [calibration] timeout_s.
-struct CalibrationRequest {
-    CalibrationMode mode = CalibrationMode::sphere;
-    std::optional<double> heading_deg;
-    std::optional<double> timeout_s;
-};
-
-// One acquisition cycle of one root bus: every sensor read at the same deadline.
-struct SampleBatch {
-    std::int64_t t_ns = 0;                      // acquisition cycle (deadline grid point), CLOCK_MONOTONIC ns
-    struct Entry {
-        std::string sensor;
-        magcal::Vec3 field_platform_uT;         // calibrated (identity when uncalibrated), platform frame
-        magcal::Vec3 raw_sensor_uT;
-        double heading_deg = 0.0;               // NaN when unknown
-        bool calibrated = false;
-    };
-    std::vector<Entry> entries;
-    double array_heading_deg = 0.0;             // NaN when unknown
-};
-
-struct ProcessResult {
-    std::vector<SampleBatch> batches;           // filled only while streaming() (or when asked)
-    std::set<std::string> changed_sensors;      // state/verdict/calibration/coverage changed
-    bool manager_changed = false;               // calibration state/progress/field changed
-    bool calibration_finished = false;          // the sweep left `collecting` in this call
-    // Every cycle stamped before this is whole: each bus worker has queued all its events up to here
-    // (its watermark), so a batch with t_ns < complete_before_ns will not grow any more.
-    std::int64_t complete_before_ns = 0;
-};
-
-// The per-sensor result of the last sweep, for magcalctl's result table.
-struct SweepReport {
-    std::string name;
-    magcal::Verdict verdict = magcal::Verdict::rejected;
-    std::vector<std::string> reasons, explanations;
-    magcal::Vec3 bias_uT = magcal::Vec3::Zero();
-    magcal::Mat3 correction = magcal::Mat3::Identity();
-    double sigma_uT = 0, residual_rms_uT = 0, coverage = 0;
-    int samples = 0, used_samples = 0;
-    double alignment_deg = 0.0;                 // NaN when none
-    bool accepted = false;
-};
-
-// The raw samples the last sweep fitted for one sensor (sensor frame, µT), for the calibration report.
-struct SweepSamples {
-    std::vector<double> t_s;                    // seconds since the sweep started
-    std::vector<magcal::Vec3> raw_uT;
 };
 
 class Service {
