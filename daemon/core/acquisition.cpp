@@ -184,13 +184,26 @@ private:
           timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK), "timerfd_create")),
           wake_fd_(checked_fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK), "eventfd")) {
         for (AcquiredSensor& s : sensors) slots_.push_back(make_slot(std::move(s)));
+        pass_.reserve(2 * slots_.size() + 8);
     }
 
     // Every event goes through here: an abandoned worker queues nothing (its sensors may be gone or
-    // driven by a successor).
+    // driven by a successor). Samples wait in pass_ and go with the pass's watermark (one hand-over,
+    // one wake-up of the loop per cycle); any other event flushes them first, so the order stays.
     void emit(const AcqEvent& ev) {
-        std::lock_guard lock(link_mu_);
-        if (!abandoned_) queue_.push(ev);
+        if (ev.kind == AcqEventKind::sample) {
+            pass_.push_back(ev);   // reserved: no allocation once the pass has been as long once
+            return;
+        }
+        pass_.push_back(ev);
+        flush_pass();
+    }
+    void flush_pass() {
+        {
+            std::lock_guard lock(link_mu_);
+            if (!abandoned_) queue_.push_all(pass_);
+        }
+        pass_.clear();
     }
     bool abandoned() const {
         std::lock_guard lock(link_mu_);
@@ -613,6 +626,7 @@ private:
     double bus_retry_s_ = 0;
     std::int64_t bus_retry_ns_ = 0;
     std::vector<Slot> slots_;
+    std::vector<AcqEvent> pass_;               // this pass's samples, not handed over yet (worker thread)
     std::optional<std::vector<AcquiredSensor>> pending_;   // guarded by mu_
     // Guards what the loop thread reads (health) or hands over (pending_). Priority inheritance: the
     // worker may be real-time and the loop is not.

@@ -1,7 +1,9 @@
 #pragma once
 // Cycle assembly: the events the bus workers queued, walked as acquisition cycles (the events of one
 // deadline stamp: a bus's sensors are read together), and how far the cycles are whole (each worker's
-// watermark). Loop thread only; the scratch vectors are reused, no allocation per sample.
+// watermark), then the pieces of one cycle (from several buses, or from two drains) merged into one
+// whole SampleBatch, held until the watermarks pass it. Loop thread only; the scratch vectors and the
+// batches are reused, no allocation per sample.
 #include <cstdint>
 #include <span>
 #include <utility>
@@ -9,6 +11,7 @@
 
 #include "acquisition.hpp"
 #include "sample_queue.hpp"
+#include "service_types.hpp"
 
 namespace magcald {
 
@@ -50,6 +53,24 @@ private:
     std::vector<AcqEvent> events_;                                     // scratch of drain()
     std::vector<std::pair<std::uint32_t, std::int64_t>> watermarks_;   // bus worker id -> its latest watermark
     std::vector<std::uint32_t> live_buses_;                            // scratch of complete_before()
+};
+
+// Cycles being assembled for the stream: pieces of one stamp merged into one batch, released whole.
+class CycleBuffer {
+public:
+    // The pending batch of cycle t_ns (created empty, its headings NaN, when it is the first piece).
+    SampleBatch& piece(std::int64_t t_ns);
+    // Moves every pending cycle stamped before complete_before_ns (whole), or before stale_before_ns (a
+    // stalled bus: sent without its part), to the end of `out`, oldest first.
+    void release(std::int64_t complete_before_ns, std::int64_t stale_before_ns, std::vector<SampleBatch>& out);
+    // Takes back the batches of an earlier release (their memory is reused) and empties `out`.
+    void recycle(std::vector<SampleBatch>& out);
+    void clear();                               // nobody streams: drop what is pending
+    bool empty() const { return pending_.empty(); }
+
+private:
+    std::vector<SampleBatch> pending_;          // by t_ns, ascending
+    std::vector<SampleBatch> spare_;            // emptied batches that keep their entries' capacity
 };
 
 }  // namespace magcald

@@ -20,18 +20,24 @@ SampleQueue::~SampleQueue() {
     if (efd_ >= 0) ::close(efd_);
 }
 
-void SampleQueue::push(const AcqEvent& event) {
+void SampleQueue::push(const AcqEvent& event) { push_all(std::span<const AcqEvent>(&event, 1)); }
+
+void SampleQueue::push_all(std::span<const AcqEvent> events) {
+    if (events.empty()) return;
     bool was_empty;
     {
         std::lock_guard lock(mu_);
         was_empty = size_ == 0;
-        if (size_ == ring_.size()) {   // the loop fell behind: overwrite the oldest
-            head_ = (head_ + 1) % ring_.size();
-            --size_;
-            ++dropped_;
+        for (const AcqEvent& event : events) {
+            if (size_ == ring_.size()) {   // the loop fell behind: overwrite the oldest
+                head_ = (head_ + 1) % ring_.size();
+                --size_;
+                ++dropped_;
+            }
+            ring_[(head_ + size_) % ring_.size()] = event;
+            ++size_;
         }
-        ring_[(head_ + size_) % ring_.size()] = event;
-        ++size_;
+        if (was_empty) ++wakeups_;
     }
     // One wake-up per batch: the loop drains everything it finds.
     if (was_empty) {
@@ -51,6 +57,11 @@ void SampleQueue::drain(std::vector<AcqEvent>& out) {
     for (std::size_t i = 0; i < size_; ++i) out.push_back(ring_[(head_ + i) % ring_.size()]);
     head_ = 0;
     size_ = 0;
+}
+
+std::uint64_t SampleQueue::wakeups() const {
+    std::lock_guard lock(mu_);
+    return wakeups_;
 }
 
 std::uint64_t SampleQueue::dropped() const {

@@ -1,9 +1,12 @@
 #pragma once
 // Hand-over from the acquisition threads to the loop thread: a bounded ring of events behind a mutex,
-// plus an eventfd that becomes readable when something is queued. When the loop falls behind, the
+// plus an eventfd that becomes readable when something is queued. A bus worker hands over a whole pass
+// (its samples and its watermark) with one push_all(): one lock and at most one wake-up of the loop per
+// acquisition cycle. When the loop falls behind, the
 // oldest events are overwritten and counted (acquisition never blocks on the loop).
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "common/types.hpp"
@@ -39,15 +42,18 @@ public:
     int fd() const { return efd_; }
 
     void push(const AcqEvent& event);          // any thread; never blocks for long
+    void push_all(std::span<const AcqEvent> events);   // in order, under one lock, one wake-up at most
     // Moves everything queued into `out` (appended) and clears the eventfd. Loop thread.
     void drain(std::vector<AcqEvent>& out);
     std::uint64_t dropped() const;             // events overwritten because the loop fell behind
+    std::uint64_t wakeups() const;             // eventfd writes so far: how often the loop was woken
 
 private:
     mutable PiMutex mu_;   // shared with real-time acquisition workers
     std::vector<AcqEvent> ring_;
     std::size_t head_ = 0, size_ = 0;
     std::uint64_t dropped_ = 0;
+    std::uint64_t wakeups_ = 0;
     int efd_ = -1;
 };
 

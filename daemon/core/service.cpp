@@ -25,6 +25,7 @@
 #include "field_norm_check.hpp"
 #include "field_reference.hpp"
 #include "heading_pipeline.hpp"
+#include "heading/heading.hpp"
 #include "limits.hpp"
 #include "sample_queue.hpp"
 #include "store.hpp"
@@ -415,6 +416,8 @@ public:
         claims_.erase(client);
         update_active();
     }
+    bool holds_stream(const std::string& client) const { return claims_.count(client) > 0; }
+    unsigned stream_clients() const { return static_cast<unsigned>(claims_.size()); }
 
     Status reload(Config next) {
         ConfigDiff d = diff(config_, next);
@@ -450,6 +453,7 @@ public:
             changed_.insert(c.name);
         }
         std::sort(sensors_.begin(), sensors_.end(), [](const Sensor& a, const Sensor& b) { return a.config.name < b.config.name; });
+        reindex();
         resolve_field();
         rebuild_estimator();
         if (acquisition_ && acquisition_changed) {   // fault handling or priority changed: new bus workers
@@ -468,24 +472,33 @@ public:
     }
 
     // ---- loop ----
-    ProcessResult process() {
-        ProcessResult out;
+    // One pass over what the bus workers queued: every sample handled once (its sensor found by id),
+    // one heading estimate per cycle, and, while someone streams, the cycle's entries written once into
+    // the batch that goes out whole.
+    void process(ProcessResult& out) {
+        stream_.recycle(out.batches);
+        out.changed_sensors.clear();
+        out.manager_changed = false;
+        out.calibration_finished = false;
         const bool stream = !claims_.empty();
+        if (!stream) stream_.clear();
         cycles_.drain(
             queue_, [&](const AcqEvent& e) { return handle(e); },
             [&](std::int64_t t, std::span<const AcqEvent> cycle) {
                 estimate_heading();
-                if (stream) out.batches.push_back(make_batch(t, cycle));
+                if (stream) add_to_batch(t, cycle);
             });
-        if (calibration_.tick(options_.clock->monotonic_ns())) on_sweep_end(out);
-        for (const SweepSensorProgress& p : calibration_.sensor_progress()) {
-            Sensor* s = find(p.name);
-            if (s && std::abs(p.coverage - s->reported_coverage) >= 0.01) {
-                s->reported_coverage = p.coverage;
-                changed_.insert(p.name);
-                manager_changed_ = true;
+        const std::int64_t now = options_.clock->monotonic_ns();
+        if (calibration_.tick(now)) on_sweep_end(out);
+        if (calibration_.collecting())
+            for (const SweepSensorProgress& p : calibration_.sensor_progress()) {
+                Sensor* s = find(p.name);
+                if (s && std::abs(p.coverage - s->reported_coverage) >= 0.01) {
+                    s->reported_coverage = p.coverage;
+                    changed_.insert(p.name);
+                    manager_changed_ = true;
+                }
             }
-        }
         for (Sensor& s : sensors_) {
             SensorState st = state_of(s);
             if (st != s.reported) {
@@ -494,11 +507,11 @@ public:
             }
         }
         out.complete_before_ns = cycles_.complete_before(acquisition_.get());
-        out.changed_sensors.insert(changed_.begin(), changed_.end());
+        if (stream) stream_.release(out.complete_before_ns, now - kCycleMaxWaitNs, out.batches);
+        if (!changed_.empty()) out.changed_sensors.insert(changed_.begin(), changed_.end());
         changed_.clear();
         out.manager_changed = manager_changed_ || out.manager_changed;
         manager_changed_ = false;
-        return out;
     }
 
     bool streaming() const { return !claims_.empty(); }
@@ -589,7 +602,27 @@ public:
         m.gravity_platform = gravity_;
         for (const Sensor& s : sensors_) m.sensors.push_back(s.config.name);
         m.dropped_events = queue_.dropped();
+        m.disturbance = disturbance();
         return m;
+    }
+
+    // Over the sensors that read (not disabled, not faulted): none flagged, some (local), or all (external).
+    Disturbance disturbance() const {
+        int reading = 0, disturbed = 0;
+        const std::int64_t now = options_.clock->monotonic_ns();
+        for (const Sensor& s : sensors_) {
+            const SensorState st = state_of(s);
+            if (st == SensorState::disabled || st == SensorState::faulted) continue;
+            ++reading;
+            if (s.disturbed && s.last_ns > 0 && now - s.last_ns < stale_after_ns(s)) ++disturbed;
+        }
+        if (disturbed == 0) return Disturbance::none;
+        return disturbed == reading ? Disturbance::external : Disturbance::local;
+    }
+
+    const std::string& sensor_name(std::uint32_t id) const {
+        static const std::string none;
+        return id < names_by_id_.size() ? names_by_id_[id] : none;
     }
 
     std::vector<SweepReport> sweep_report() const { return calibration_.report(); }
@@ -629,8 +662,19 @@ private:
         Sensor s;
         s.id = next_id_++;
         s.config = c;
+        if (names_by_id_.size() <= s.id) names_by_id_.resize(s.id + 1);
+        names_by_id_[s.id] = c.name;
         sensors_.push_back(std::move(s));
+        reindex();
     }
+
+    // index_of_id_[id]: the sensor's place in sensors_ (kNoSensor once removed by a reload).
+    static constexpr std::uint32_t kNoSensor = 0xffffffff;
+    void reindex() {
+        index_of_id_.assign(next_id_, kNoSensor);
+        for (std::size_t k = 0; k < sensors_.size(); ++k) index_of_id_[sensors_[k].id] = static_cast<std::uint32_t>(k);
+    }
+    std::uint32_t index_of(std::uint32_t id) const { return id < index_of_id_.size() ? index_of_id_[id] : kNoSensor; }
 
     void load_calibration(Sensor& s, std::vector<std::string>& problems) {
         s.record.reset();
@@ -692,11 +736,9 @@ private:
 
     // Returns true for a usable sample.
     bool handle(const AcqEvent& e) {
-        Sensor* s = nullptr;
-        std::size_t index = 0;
-        for (std::size_t k = 0; k < sensors_.size(); ++k)
-            if (sensors_[k].id == e.sensor_id) s = &sensors_[k], index = k;
-        if (!s) return false;   // a sensor removed by a reload
+        const std::uint32_t index = index_of(e.sensor_id);
+        if (index == kNoSensor) return false;   // a sensor removed by a reload
+        Sensor* s = &sensors_[index];
         switch (e.kind) {
             case AcqEventKind::faulted:
                 s->faulted = true;
@@ -720,17 +762,17 @@ private:
         }
         s->raw = e.raw_uT;
         s->last_ns = e.read_ns;
-        const magcal::Calibration cal = s->record ? s->record->calibration : magcal::Calibration::identity();
-        s->field_platform = s->to_platform() * cal.apply(e.raw_uT);
+        const Vec3 calibrated = s->record ? s->record->calibration.apply(e.raw_uT) : e.raw_uT;
+        s->field_platform = s->to_platform() * calibrated;
         // Calibrated norm when calibrated (iron removed), else raw: field_norm_check.hpp says why 2×.
-        if (s->norm_check.add(cal.apply(e.raw_uT).norm(), e.read_ns, field_.norm_uT)) {
+        if (s->norm_check.add(calibrated.norm(), e.read_ns, field_.norm_uT)) {
             if (s->norm_check.warning().empty())
                 spdlog::info("sensor {} ({}): field norm back within 2× of the reference field", s->config.name, s->config.location());
             else
                 spdlog::warn("sensor {} ({}): {}", s->config.name, s->config.location(), s->norm_check.warning());
             changed_.insert(s->config.name);
         }
-        headings_.set_reading(index, cal.apply(e.raw_uT), s->record.has_value());
+        headings_.set_reading(index, calibrated, s->record.has_value());
         calibration_.add(s->config.name, e.t_ns, e.raw_uT);
         return true;
     }
@@ -757,19 +799,23 @@ private:
         }
     }
 
-    SampleBatch make_batch(std::int64_t t, std::span<const AcqEvent> cycle) const {
-        SampleBatch b;
-        b.t_ns = t;
+    // The cycle's samples, as handled just now, into the stream's batch of stamp t (merged with the
+    // pieces of other buses); the array heading of this cycle's estimate, and the true heading from it.
+    void add_to_batch(std::int64_t t, std::span<const AcqEvent> cycle) {
+        SampleBatch& b = stream_.piece(t);
         for (const AcqEvent& e : cycle) {
             if (e.kind != AcqEventKind::sample) continue;
-            for (const Sensor& s : sensors_)
-                if (s.id == e.sensor_id) {
-                    b.entries.push_back({s.config.name, s.field_platform, s.raw, s.heading_deg, s.record.has_value()});
-                    break;
-                }
+            const std::uint32_t k = index_of(e.sensor_id);
+            if (k == kNoSensor) continue;
+            const Sensor& s = sensors_[k];
+            b.entries.push_back({s.id, s.field_platform, s.raw, s.heading_deg, s.record.has_value(), s.disturbed});
         }
-        b.array_heading_deg = headings_.array_heading_deg();
-        return b;
+        const double heading = headings_.array_heading_deg();
+        if (!std::isnan(heading)) {
+            b.array_heading_deg = heading;
+            b.true_heading_deg = std::isnan(field_.declination_deg) ? kNaN : magcal::true_heading(heading, field_.declination_deg);
+            b.heading_accuracy_deg = headings_.result().sigma_deg;
+        }
     }
 
     // When and where a calibration was made: shared by sweeps and imports.
@@ -840,6 +886,9 @@ private:
 
     std::unique_ptr<Acquisition> acquisition_;
     CycleAssembly cycles_;
+    CycleBuffer stream_;                        // cycles being assembled for the stream
+    std::vector<std::uint32_t> index_of_id_;    // sensor id -> its index in sensors_
+    std::vector<std::string> names_by_id_;      // sensor id -> name; kept after a removal (pending batches)
     CalibrationController calibration_;
     std::map<std::string, int> claims_;
     std::optional<Vec3> gravity_;
@@ -874,7 +923,15 @@ void Service::release_client(const std::string& c) { impl_->release_client(c); }
 bool Service::streaming() const { return impl_->streaming(); }
 Status Service::reload(Config c) { return impl_->reload(std::move(c)); }
 int Service::wake_fd() const { return impl_->queue_.fd(); }
-ProcessResult Service::process() { return impl_->process(); }
+ProcessResult Service::process() {
+    ProcessResult r;
+    impl_->process(r);
+    return r;
+}
+void Service::process(ProcessResult& result) { impl_->process(result); }
+const std::string& Service::sensor_name(std::uint32_t id) const { return impl_->sensor_name(id); }
+bool Service::holds_stream(const std::string& c) const { return impl_->holds_stream(c); }
+unsigned Service::stream_clients() const { return impl_->stream_clients(); }
 const Config& Service::config() const { return impl_->config_; }
 std::vector<std::string> Service::sensor_names() const {
     std::vector<std::string> out;

@@ -16,8 +16,9 @@
 // Live values
 // (Field, RawField, Heading, the manager's headings) are NaN once stale: no sample for max(1 s, 3
 // periods), which is normal while the chips idle because nobody streams and no sweep runs.
-// One SampleBatch holds the samples of one deadline stamp that one process() call found; a cycle that
-// straddles two process() calls comes as two batches with the same t_ns.
+// One SampleBatch holds the samples of one deadline stamp, whole: it goes out once every bus worker's
+// watermark has passed it (or after kCycleMaxWaitNs without a stalled bus's part, which may then follow
+// as a second batch with the same t_ns).
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -118,6 +119,8 @@ public:
     magcal::Status release_stream(const std::string& client_id);
     void release_client(const std::string& client_id);
     bool streaming() const;
+    bool holds_stream(const std::string& client_id) const;   // it holds at least one claim
+    unsigned stream_clients() const;                          // clients holding a claim
     // Reload: the caller validates (load_config) and passes a valid Config; Service diffs and applies.
     // Unchanged sensors keep streaming. Refused (invalid_argument) while a sweep collects and the
     // sweep's sensors change. A dbus.bus change is not applied (needs a restart; logged).
@@ -126,10 +129,15 @@ public:
     // ---- the loop ----
     int wake_fd() const;
     ProcessResult process();
+    // The same into `result`, reusing its memory: the loop's form (no allocation per sample).
+    void process(ProcessResult& result);
 
     // ---- read-only views ----
     const Config& config() const;
     std::vector<std::string> sensor_names() const;   // config order
+    // The name of the sensor with SampleBatch::Entry::sensor `id` ("" for none); kept after a reload
+    // removed it.
+    const std::string& sensor_name(std::uint32_t id) const;
     bool has_sensor(const std::string& name) const;
     std::optional<SensorView> sensor(const std::string& name) const;
     std::vector<SensorView> sensors() const;

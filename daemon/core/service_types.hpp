@@ -35,6 +35,9 @@ inline constexpr const char* storage_failed = "storage_failed";
 }  // namespace errc
 
 enum class SensorState { ok, faulted, uncalibrated, calibrating, disabled };
+// The manager's Disturbance: no reading flagged, some of them (a local source near those sensors), or
+// every one that reads (the field itself is disturbed, or the whole platform is near iron).
+enum class Disturbance { none, local, external };
 const char* to_string(SensorState state);      // "ok", "faulted", "uncalibrated", "calibrating", "disabled"
 
 
@@ -87,6 +90,7 @@ struct ManagerView {
     std::string field_warning;                  // e.g. outside the model's validity
     std::optional<CalibrationMode> calibration_mode;   // of the running/last sweep (none before the first)
     std::vector<double> calibration_heading_done;   // mode heading: the holds recorded so far
+    Disturbance disturbance = Disturbance::none;    // over the fresh readings of the sensors not faulted/disabled
 };
 
 // StartCalibrationWithOptions: mode sphere (the full sweep), level (full turns about the vertical) or
@@ -98,27 +102,37 @@ struct CalibrationRequest {
     std::optional<double> timeout_s;
 };
 
-// One acquisition cycle of one root bus: every sensor read at the same deadline.
+// One acquisition cycle, whole: every sensor of every bus read at one deadline stamp (a cycle goes out
+// once each bus worker's watermark has passed it, or after kCycleMaxWaitNs when a bus stalls). Everything
+// the Samples signal carries is computed here, in core; the D-Bus layer only translates.
 struct SampleBatch {
     std::int64_t t_ns = 0;                      // acquisition cycle (deadline grid point), CLOCK_MONOTONIC ns
     struct Entry {
-        std::string sensor;
+        std::uint32_t sensor = 0;               // the sensor's id (stable for the process): Service::sensor_name()
         magcal::Vec3 field_platform_uT;         // calibrated (identity when uncalibrated), platform frame
         magcal::Vec3 raw_sensor_uT;
         double heading_deg = 0.0;               // NaN when unknown
         bool calibrated = false;
+        bool disturbed = false;                 // the disturbance monitor flagged this reading (lib/heading)
     };
     std::vector<Entry> entries;
     double array_heading_deg = 0.0;             // NaN when unknown
+    double true_heading_deg = 0.0;              // array heading + declination; NaN when either is unknown
+    double heading_accuracy_deg = 0.0;          // 1-σ of the array heading; NaN when it is unknown
 };
 
+// A cycle a stalled bus holds back goes out without it after this long.
+inline constexpr std::int64_t kCycleMaxWaitNs = 200'000'000;
+
 struct ProcessResult {
-    std::vector<SampleBatch> batches;           // filled only while streaming() (or when asked)
+    // Whole cycles, oldest first; filled only while streaming(). Service::process(ProcessResult&) reuses
+    // the batches' memory: nothing is allocated per sample once the buffers have grown.
+    std::vector<SampleBatch> batches;
     std::set<std::string> changed_sensors;      // state/verdict/calibration/coverage changed
     bool manager_changed = false;               // calibration state/progress/field changed
     bool calibration_finished = false;          // the sweep left `collecting` in this call
     // Every cycle stamped before this is whole: each bus worker has queued all its events up to here
-    // (its watermark), so a batch with t_ns < complete_before_ns will not grow any more.
+    // (its watermark).
     std::int64_t complete_before_ns = 0;
 };
 

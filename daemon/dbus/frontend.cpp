@@ -33,7 +33,7 @@ void Frontend::on_name_owner_changed(sdbus::Message& msg) {
     try {
         std::string name, old_owner, new_owner;
         msg >> name >> old_owner >> new_owner;
-        if (!new_owner.empty() || claims_.erase(name) == 0) return;
+        if (!new_owner.empty() || !service_.holds_stream(name)) return;
         service_.release_client(name);
         spdlog::debug("stream client {} left the bus; its claim is released", name);
         ++claim_activity_.departed;
@@ -104,20 +104,18 @@ void Frontend::require_control(const sdbus::Message& call, const char* action) {
 
 void Frontend::claim_stream(const sdbus::Message& call) {
     std::string client = call.getSender();
-    if (claims_.count(client)) return;   // one claim per connection
+    if (service_.holds_stream(client)) return;   // one claim per connection
     throw_if_failed(service_.claim_stream(client));
-    claims_.insert(client);
-    spdlog::debug("stream claimed by {} ({} client(s))", client, claims_.size());
+    spdlog::debug("stream claimed by {} ({} client(s))", client, service_.stream_clients());
     ++claim_activity_.claims;
 }
 
 void Frontend::release_stream(const sdbus::Message& call) {
     std::string client = call.getSender();
-    if (!claims_.count(client))
+    if (!service_.holds_stream(client))
         throw sdbus::Error(error::kNotRunning, "ReleaseStream: this connection (" + client + ") holds no stream claim");
     throw_if_failed(service_.release_stream(client));
-    claims_.erase(client);
-    spdlog::debug("stream released by {} ({} client(s))", client, claims_.size());
+    spdlog::debug("stream released by {} ({} client(s))", client, service_.stream_clients());
     ++claim_activity_.releases;
 }
 
@@ -127,43 +125,21 @@ void Frontend::log_stream_summary(std::int64_t now_ns) {
     if (now_ns - a.since_ns < kClaimSummaryPeriodNs) return;
     if (a.claims + a.releases + a.departed > 0)
         spdlog::info("stream claims in the last {} s: {} claimed, {} released, {} client(s) left the bus; {} client(s) stream now",
-                     (now_ns - a.since_ns) / 1'000'000'000, a.claims, a.releases, a.departed, claims_.size());
+                     (now_ns - a.since_ns) / 1'000'000'000, a.claims, a.releases, a.departed, service_.stream_clients());
     a = ClaimActivity{};
     a.since_ns = now_ns;
 }
 
 void Frontend::publish(const ProcessResult& result) {
-    if (claims_.empty()) {
-        pending_.clear();
-        return;
-    }
-    for (const auto& batch : result.batches) {
-        auto [it, fresh] = pending_.try_emplace(batch.t_ns, batch);
-        if (fresh) continue;
-        SampleBatch& cycle = it->second;
-        cycle.entries.insert(cycle.entries.end(), batch.entries.begin(), batch.entries.end());
-        if (!std::isnan(batch.array_heading_deg)) cycle.array_heading_deg = batch.array_heading_deg;
-    }
-    // A cycle goes out as soon as every bus has delivered its part (the watermarks); one that a stalled
-    // bus holds back goes out by age (flush_samples).
-    while (!pending_.empty() && pending_.begin()->first < result.complete_before_ns) {
-        emit_cycle(pending_.begin()->second);
-        pending_.erase(pending_.begin());
-    }
-}
-
-void Frontend::flush_samples(std::int64_t now_ns, std::int64_t max_age_ns) {
-    while (!pending_.empty() && pending_.begin()->first < now_ns - max_age_ns) {
-        if (!claims_.empty()) emit_cycle(pending_.begin()->second);
-        pending_.erase(pending_.begin());
-    }
+    if (!service_.streaming()) return;
+    for (const SampleBatch& batch : result.batches) emit_cycle(batch);
 }
 
 void Frontend::emit_cycle(const SampleBatch& batch) {
     try {
         manager_->emit_batch(batch);
     } catch (const sdbus::Error& e) {   // e.g. LimitsExceeded when the write queue is full
-        if (signal_failures_++ % 1000 == 0) spdlog::warn("Samples signal not sent: {}", e.getMessage());
+        if (emit_failures_++ % 1000 == 0) spdlog::warn("Samples signal not sent: {}", e.getMessage());
     }
 }
 
@@ -172,7 +148,7 @@ void Frontend::emit_property_changes() {
         manager_->emit_changes();
         for (auto& [name, obj] : sensors_) obj->emit_changes();
     } catch (const sdbus::Error& e) {
-        if (signal_failures_++ % 1000 == 0) spdlog::warn("PropertiesChanged not sent: {}", e.getMessage());
+        if (emit_failures_++ % 1000 == 0) spdlog::warn("PropertiesChanged not sent: {}", e.getMessage());
     }
 }
 

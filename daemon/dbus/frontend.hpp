@@ -1,8 +1,10 @@
 #pragma once
 // The D-Bus face of a magcald::Service: the manager object, one object per configured sensor, stream
-// claims tied to the callers' connections (released when a client leaves the bus: NameOwnerChanged),
-// the Samples signal and low-rate PropertiesChanged. Everything runs on the loop thread: the loop calls
-// begin_iteration(), publish() after Service::process(), and emit_property_changes() on its slow timer.
+// claims tied to the callers' connections (one per connection; the Service keeps them, released when a
+// client leaves the bus: NameOwnerChanged), the Samples signal and low-rate PropertiesChanged. It only
+// translates: the Service assembles the cycles and computes every value they carry. Everything runs on
+// the loop thread: the loop calls begin_iteration(), publish() after Service::process(), and
+// emit_property_changes() on its slow timer.
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -32,14 +34,11 @@ public:
     void sync_sensor_objects();
     // Forget the cached views: call once per loop iteration before dispatching.
     void begin_iteration();
-    // Emits the Samples signal, one per acquisition cycle (only while some client holds a claim). Batches
-    // of one cycle (same deadline) that arrive in pieces or from several buses are merged: a cycle is sent
-    // when a newer one begins, or by flush_samples() once it is older than max_age_ns.
+    // Emits the Samples signal, one per whole acquisition cycle of result.batches (only while some
+    // client holds a claim).
     void publish(const ProcessResult& result);
-    void flush_samples(std::int64_t now_ns, std::int64_t max_age_ns);
     // PropertiesChanged for every property whose value changed since the last call.
     void emit_property_changes();
-    std::uint64_t signal_failures() const { return signal_failures_; }
     // Stream claims and releases are logged at debug level, each one; at info, one summary line per
     // kClaimSummaryPeriod in which any happened (call once a second or so: the loop's timer). A client
     // looping ClaimStream/ReleaseStream then costs one line a minute, not hundreds a second, and cannot
@@ -56,7 +55,7 @@ public:
     void require_control(const sdbus::Message& call, const char* action) override;
     void claim_stream(const sdbus::Message& call) override;
     void release_stream(const sdbus::Message& call) override;
-    unsigned stream_clients() const override { return static_cast<unsigned>(claims_.size()); }
+    unsigned stream_clients() const override { return service_.stream_clients(); }
     const std::string& version() const override { return version_; }
 
 private:
@@ -70,15 +69,13 @@ private:
     std::map<std::string, std::unique_ptr<SensorObject>> sensors_;
     void emit_cycle(const SampleBatch& batch);
 
-    std::set<std::string> claims_;   // unique bus names holding a stream claim
-    std::map<std::int64_t, SampleBatch> pending_;   // cycles not sent yet, by deadline
     sdbus::Slot name_owner_match_;
 
     // Per-iteration caches.
     std::optional<ManagerView> manager_cache_;
     std::map<std::string, std::optional<SensorView>> sensor_cache_;
     std::optional<std::vector<SweepReport>> report_cache_;
-    std::uint64_t signal_failures_ = 0;
+    std::uint64_t emit_failures_ = 0;   // signals not sent: one warning per thousand
     struct ClaimActivity {
         std::uint64_t claims = 0, releases = 0, departed = 0;   // since the last summary
         std::int64_t since_ns = 0;                              // 0: no summary yet

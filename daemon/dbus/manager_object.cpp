@@ -13,12 +13,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-double wrap360(double deg) {
-    if (std::isnan(deg)) return deg;
-    double r = std::fmod(deg, 360.0);
-    return r < 0 ? r + 360.0 : r;
-}
-
 sdbus::Struct<double, double, double> location_of(const Config& c) {
     if (!c.location) return {kNaN, kNaN, kNaN};
     return {c.location->lat_deg, c.location->lon_deg, c.location->alt_m};
@@ -53,20 +47,9 @@ ManagerObject::ManagerObject(sdbus::IConnection& connection, Context& context)
 
 ManagerObject::~ManagerObject() { unregisterAdaptor(); }
 
-std::string ManagerObject::disturbance() {
-    int calibrated = 0, disturbed = 0;
-    for (const auto& name : ctx_.service().sensor_names()) {
-        const SensorView* v = ctx_.sensor_view(name);
-        if (!v || v->state == SensorState::disabled || v->state == SensorState::faulted) continue;
-        ++calibrated;
-        if (v->disturbed) ++disturbed;
-    }
-    if (disturbed == 0) return "none";
-    return disturbed == calibrated ? "external" : "local";
-}
-
 ChangeTracker::Snapshot ManagerObject::snapshot() {
-    return properties(ctx_.manager_view(), ctx_.service().config(), disturbance(), ctx_.stream_clients());
+    const ManagerView& m = ctx_.manager_view();
+    return properties(m, ctx_.service().config(), disturbance_name(m.disturbance), ctx_.stream_clients());
 }
 
 ChangeTracker::Snapshot ManagerObject::properties(const ManagerView& m, const Config& config, const std::string& disturbance,
@@ -104,24 +87,25 @@ void ManagerObject::emit_changes() {
     if (!names.empty()) getObject().emitPropertiesChangedSignal(kManagerInterface, names);
 }
 
+// Translation only: every value comes computed with the batch. batch_ keeps its elements (and their
+// strings' capacity) from one signal to the next.
 void ManagerObject::emit_batch(const SampleBatch& batch) {
-    batch_.clear();
-    for (const auto& e : batch.entries) {
+    const auto t_us = static_cast<uint64_t>(batch.t_ns / 1000);
+    batch_.resize(batch.entries.size());
+    for (std::size_t i = 0; i < batch.entries.size(); ++i) {
+        const SampleBatch::Entry& e = batch.entries[i];
         uint32_t flags = e.calibrated ? 0u : kFlagUncalibrated;
         if (std::isnan(e.field_platform_uT.x())) flags |= kFlagOverflow;
-        if (const SensorView* v = ctx_.sensor_view(e.sensor); v && v->disturbed) flags |= kFlagDisturbed;
-        batch_.emplace_back(e.sensor, static_cast<uint64_t>(batch.t_ns / 1000),
-                            sdbus::Struct<double, double, double>{e.field_platform_uT.x(), e.field_platform_uT.y(),
-                                                                  e.field_platform_uT.z()},
-                            sdbus::Struct<double, double, double>{e.raw_sensor_uT.x(), e.raw_sensor_uT.y(),
-                                                                  e.raw_sensor_uT.z()},
-                            e.heading_deg, flags);
+        if (e.disturbed) flags |= kFlagDisturbed;
+        auto& out = batch_[i];
+        std::get<0>(out) = ctx_.service().sensor_name(e.sensor);
+        std::get<1>(out) = t_us;
+        std::get<2>(out) = sdbus::Struct<double, double, double>{e.field_platform_uT.x(), e.field_platform_uT.y(), e.field_platform_uT.z()};
+        std::get<3>(out) = sdbus::Struct<double, double, double>{e.raw_sensor_uT.x(), e.raw_sensor_uT.y(), e.raw_sensor_uT.z()};
+        std::get<4>(out) = e.heading_deg;
+        std::get<5>(out) = flags;
     }
-    const ManagerView& m = ctx_.manager_view();
-    double heading = batch.array_heading_deg;
-    double true_heading = std::isnan(m.declination_deg) ? kNaN : wrap360(heading + m.declination_deg);
-    double accuracy = std::isnan(heading) ? kNaN : m.heading_accuracy_deg;
-    emitSamples(static_cast<uint64_t>(batch.t_ns / 1000), batch_, heading, true_heading, accuracy);
+    emitSamples(t_us, batch_, batch.array_heading_deg, batch.true_heading_deg, batch.heading_accuracy_deg);
 }
 
 // ---- methods ----
@@ -262,7 +246,7 @@ double ManagerObject::HeadingAccuracy() {
     return guarded("HeadingAccuracy", [&] { return ctx_.manager_view().heading_accuracy_deg; });
 }
 std::string ManagerObject::Disturbance() {
-    return guarded("Disturbance", [&] { return disturbance(); });
+    return guarded("Disturbance", [&] { return std::string(disturbance_name(ctx_.manager_view().disturbance)); });
 }
 uint32_t ManagerObject::StreamClients() { return ctx_.stream_clients(); }
 uint64_t ManagerObject::DroppedEvents() {

@@ -32,7 +32,6 @@ public:
 
 private:
     ChangeTracker::Snapshot snapshot();
-    std::string disturbance();
 
     // org.magcald.Manager1
     void StartCalibration(const std::vector<std::string>& sensors) override;

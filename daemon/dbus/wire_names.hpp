@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/field_reference.hpp"
+#include "core/service_types.hpp"
 #include "fit/calibrator.hpp"
 
 namespace magcald::dbus {
@@ -23,6 +24,16 @@ inline const char* field_norm_source_name(FieldNormSource source) {
 // CalibrationMode: "sphere", "level" or "heading"; "" when there is none (uncalibrated, no sweep yet).
 inline std::string calibration_mode_name(const std::optional<magcal::CalibrationMode>& mode) {
     return mode ? std::string(to_string(*mode)) : std::string();
+}
+
+// Disturbance: "none", "local" or "external".
+inline const char* disturbance_name(Disturbance d) {
+    switch (d) {
+        case Disturbance::none: return "none";
+        case Disturbance::local: return "local";
+        case Disturbance::external: return "external";
+    }
+    return "none";
 }
 
 }  // namespace magcald::dbus

@@ -74,12 +74,13 @@ private:
     int timer_fd_ = -1;
     bool watchdog_ = false;
     std::string last_status_;
+    ProcessResult result_;
 };
 
 void Loop::process_service() {
-    ProcessResult r = service_->process();
+    service_->process(result_);   // reused: no allocation per cycle
     frontend_->begin_iteration();
-    frontend_->publish(r);
+    frontend_->publish(result_);
 }
 
 // The acquisition workers probe every chip as they start. READY=1 waits until the Service says every
@@ -116,7 +117,6 @@ void Loop::on_timer() {
     timespec now{};
     clock_gettime(CLOCK_MONOTONIC, &now);
     const std::int64_t now_ns = static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
-    frontend_->flush_samples(now_ns, 200'000'000);
     frontend_->log_stream_summary(now_ns);
     frontend_->emit_property_changes();
     notify_status();
