@@ -1,0 +1,111 @@
+// The sample path from the bus workers to the stream's batches: no allocation per sample once warmed up,
+// one wake-up of the loop per acquisition cycle, whole cycles only.
+//
+// What is counted: every call of the global operator new (and so of every std container and string) made
+// by the test's own thread (the loop thread: poll, Service::process(ProcessResult&) with a stream claimed
+// and the batches it returns). Not counted: the bus workers and the emulated chips (other threads, and
+// their hand-over allocates nothing either: a fixed ring), nor sd-bus's message building, which this
+// binary does not link (the D-Bus adaptor only copies the batch into its reused signal buffer).
+#include <gtest/gtest.h>
+#include <poll.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <new>
+
+#include "service_fixture.hpp"
+#include "temp_dir.hpp"
+
+// GCC 12 inlines the replaced operators into std::allocator and then warns that malloc'd memory is freed
+// by free() "from a mismatched allocation function": a known false positive for replacement operators.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
+namespace {
+std::atomic<long> g_sample_path_allocations{0};
+thread_local bool t_sample_path_counting = false;   // only the loop thread, only inside the measured window
+}  // namespace
+
+void* operator new(std::size_t n) {
+    if (t_sample_path_counting) g_sample_path_allocations.fetch_add(1, std::memory_order_relaxed);
+    if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+    throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace magcald::test {
+namespace {
+
+struct SamplePathCounts {
+    long allocations = 0;
+    std::size_t wakeups = 0;                    // polls that found the queue readable
+    std::map<std::int64_t, std::size_t> cycles;   // stamp -> entries streamed
+};
+
+// Runs the loop (poll on wake_fd, process into one reused result) until `batches` batches came out;
+// counts allocations when `count`.
+void run_sample_path(Service& s, ProcessResult& r, std::size_t batches, bool count, SamplePathCounts& c) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(20);   // safety net only
+    std::size_t seen = 0;
+    while (seen < batches && std::chrono::steady_clock::now() < end) {
+        pollfd p{s.wake_fd(), POLLIN, 0};
+        const bool woke = ::poll(&p, 1, 100) > 0;
+        const long before = g_sample_path_allocations.load();
+        t_sample_path_counting = count;
+        s.process(r);
+        t_sample_path_counting = false;
+        c.allocations += g_sample_path_allocations.load() - before;
+        c.wakeups += woke;
+        for (const SampleBatch& b : r.batches) c.cycles[b.t_ns] += b.entries.size();
+        seen += r.batches.size();
+    }
+}
+
+TEST(SamplePath, NoAllocationPerStreamedCycleAfterWarmUp) {
+    // Known answer: zero calls of operator new on the loop thread over 100 streamed 12-sensor cycles
+    // (the emulated paper platform, calibrated sensors, so the array heading and its disturbance test
+    // run on every cycle).
+    auto rig = EmulatedRig::paper_like(12);
+    TempDir d;
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig));
+    s.start();
+    for (const SensorConfig& c : rig->sensors) ASSERT_TRUE(s.import_calibration(c.name, plausible_calibration(kHm), "test", true));
+    ASSERT_TRUE(s.claim_stream(":1.5"));
+    ProcessResult r;
+    SamplePathCounts warm, measured;
+    run_sample_path(s, r, 50, false, warm);   // buffers grow to their size
+    ASSERT_GE(warm.cycles.size(), 50u);
+    run_sample_path(s, r, 100, true, measured);
+    EXPECT_GE(measured.cycles.size(), 100u);
+    EXPECT_EQ(measured.allocations, 0) << "operator new calls on the loop thread over " << measured.cycles.size() << " cycles";
+    std::size_t entries = 0;
+    for (const auto& [t, n] : measured.cycles) entries += n;
+    EXPECT_GE(entries, 12 * measured.cycles.size() * 9 / 10) << "whole cycles of 12 entries (a missed deadline removes one)";
+    s.stop();
+}
+
+TEST(SamplePath, OneWakeUpOfTheLoopPerCycle) {
+    // Known answer: a bus worker hands a whole pass (12 samples and its watermark) over at once, so the
+    // loop wakes once per 20 ms cycle, not per sample: at most 1.1 wake-ups per cycle (a fault event or a
+    // pass that straddles a poll adds one), and every cycle comes out whole (12 entries, one batch).
+    auto rig = EmulatedRig::paper_like(12);
+    TempDir d;
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig));
+    s.start();
+    ASSERT_TRUE(s.claim_stream(":1.5"));
+    ProcessResult r;
+    SamplePathCounts warm, c;
+    run_sample_path(s, r, 10, false, warm);
+    run_sample_path(s, r, 100, false, c);
+    ASSERT_GE(c.cycles.size(), 100u);
+    EXPECT_LE(static_cast<double>(c.wakeups), 1.1 * static_cast<double>(c.cycles.size()) + 2);
+    std::size_t whole = 0;
+    for (const auto& [t, n] : c.cycles) whole += n == 12;
+    EXPECT_GE(whole, c.cycles.size() * 9 / 10);
+    s.stop();
+}
+
+}  // namespace
+}  // namespace magcald::test
