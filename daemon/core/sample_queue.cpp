@@ -24,11 +24,13 @@ void SampleQueue::push(const AcqEvent& event) { push_all(std::span<const AcqEven
 
 void SampleQueue::push_all(std::span<const AcqEvent> events) {
     if (events.empty()) return;
-    bool was_empty;
+    bool wake = false;
     {
         std::lock_guard lock(mu_);
-        was_empty = size_ == 0;
+        if (size_ == 0) first_ns_ = events.front().t_ns;
+        bool urgent = prompt_.load(std::memory_order_relaxed) || events.back().t_ns - first_ns_ >= kLazyWakeNs;
         for (const AcqEvent& event : events) {
+            urgent |= event.kind != AcqEventKind::sample && event.kind != AcqEventKind::watermark;
             if (size_ == ring_.size()) {   // the loop fell behind: overwrite the oldest
                 head_ = (head_ + 1) % ring_.size();
                 --size_;
@@ -37,10 +39,15 @@ void SampleQueue::push_all(std::span<const AcqEvent> events) {
             ring_[(head_ + size_) % ring_.size()] = event;
             ++size_;
         }
-        if (was_empty) ++wakeups_;
+        urgent |= size_ >= ring_.size() / 2;
+        if (urgent && !signalled_) {
+            signalled_ = true;
+            wake = true;
+            ++wakeups_;
+        }
     }
     // One wake-up per batch: the loop drains everything it finds.
-    if (was_empty) {
+    if (wake) {
         const std::uint64_t one = 1;
         ssize_t rc;
         do rc = ::write(efd_, &one, sizeof one);
@@ -57,6 +64,7 @@ void SampleQueue::drain(std::vector<AcqEvent>& out) {
     for (std::size_t i = 0; i < size_; ++i) out.push_back(ring_[(head_ + i) % ring_.size()]);
     head_ = 0;
     size_ = 0;
+    signalled_ = false;
 }
 
 std::uint64_t SampleQueue::wakeups() const {

@@ -2,8 +2,11 @@
 // Hand-over from the acquisition threads to the loop thread: a bounded ring of events behind a mutex,
 // plus an eventfd that becomes readable when something is queued. A bus worker hands over a whole pass
 // (its samples and its watermark) with one push_all(): one lock and at most one wake-up of the loop per
-// acquisition cycle. When the loop falls behind, the
+// acquisition cycle. While nobody needs every cycle at once (no stream, no sweep: set_prompt(false)),
+// samples may wait up to kLazyWakeNs before they wake the loop (the values they update go stale only
+// after a second); any other event (fault, recovery) wakes it at once. When the loop falls behind, the
 // oldest events are overwritten and counted (acquisition never blocks on the loop).
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -47,6 +50,8 @@ public:
     void drain(std::vector<AcqEvent>& out);
     std::uint64_t dropped() const;             // events overwritten because the loop fell behind
     std::uint64_t wakeups() const;             // eventfd writes so far: how often the loop was woken
+    void set_prompt(bool prompt) { prompt_.store(prompt, std::memory_order_relaxed); }
+    static constexpr std::int64_t kLazyWakeNs = 100'000'000;
 
 private:
     mutable PiMutex mu_;   // shared with real-time acquisition workers
@@ -54,6 +59,9 @@ private:
     std::size_t head_ = 0, size_ = 0;
     std::uint64_t dropped_ = 0;
     std::uint64_t wakeups_ = 0;
+    bool signalled_ = false;          // the eventfd was written since the last drain
+    std::int64_t first_ns_ = 0;       // stamp of the oldest event not drained
+    std::atomic<bool> prompt_{true};
     int efd_ = -1;
 };
 

@@ -704,6 +704,7 @@ private:
     void update_active() {
         const bool active = !claims_.empty() || calibration_.collecting();
         if (acquisition_) acquisition_->set_active(active);
+        queue_.set_prompt(active);   // else (always_on sensors only) samples may wait kLazyWakeNs
     }
 
     SensorState state_of(const Sensor& s) const {

@@ -245,13 +245,16 @@ int Loop::run() {
                  last_status_);
 
     int exit_code = 0;
+    bool bus_due = true;   // sd-bus has work: its fd was ready, its timeout passed, or a burst was cut short
     for (bool running = true; running;) {
         // At most a burst of D-Bus messages per turn, so a flood of callers cannot starve the samples;
         // when the burst was cut short, poll without blocking (sd-bus may hold read messages already).
+        // A turn that only the samples woke skips sd-bus (a read that finds nothing costs a system call).
         bool more = false;
         try {
             frontend_->begin_iteration();
-            for (int i = 0; i < 64 && (more = bus_->processPendingRequest()); ++i) frontend_->begin_iteration();
+            if (bus_due)
+                for (int i = 0; i < 64 && (more = bus_->processPendingRequest()); ++i) frontend_->begin_iteration();
         } catch (const sdbus::Error& e) {
             spdlog::critical("D-Bus connection failed: {}", e.getMessage());
             exit_code = 1;
@@ -262,7 +265,9 @@ int Loop::run() {
                          {service_->wake_fd(), POLLIN, 0},
                          {timer_fd_, POLLIN, 0},
                          {signal_fd_, POLLIN, 0}};
-        int n = ::poll(fds, 4, more ? 0 : pd.getPollTimeout());
+        const int timeout_ms = more ? 0 : pd.getPollTimeout();
+        int n = ::poll(fds, 4, timeout_ms);
+        bus_due = more || n <= 0 || timeout_ms == 0 || fds[0].revents != 0;
         if (n < 0) {
             if (errno == EINTR) continue;
             spdlog::critical("poll: {}", std::strerror(errno));

@@ -107,5 +107,59 @@ TEST(SamplePath, OneWakeUpOfTheLoopPerCycle) {
     s.stop();
 }
 
+TEST(SamplePath, TheCounterSeesTheAllocationsOfANewResultPerCall) {
+    // Known answer: the by-value process() builds a new ProcessResult (its batch vector, each batch's
+    // entries) every call, so the same count over streamed cycles is above zero: the counter can fail.
+    auto rig = EmulatedRig::paper_like(3);
+    TempDir d;
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig));
+    s.start();
+    ASSERT_TRUE(s.claim_stream(":1.5"));
+    long allocations = 0;
+    std::size_t batches = 0;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (batches < 20 && std::chrono::steady_clock::now() < end) {
+        pollfd p{s.wake_fd(), POLLIN, 0};
+        ::poll(&p, 1, 100);
+        const long before = g_sample_path_allocations.load();
+        t_sample_path_counting = true;
+        const std::size_t n = s.process().batches.size();
+        t_sample_path_counting = false;
+        if (n > 0) allocations += g_sample_path_allocations.load() - before, batches += n;
+    }
+    EXPECT_GE(batches, 20u);
+    EXPECT_GT(allocations, 0);
+    s.stop();
+}
+
+TEST(SamplePath, UnclaimedSamplesWakeTheLoopAtMostEveryLazyPeriod) {
+    // Known answer: always_on sensors with no stream and no sweep read 50 cycles a second, but wake the
+    // loop at most every SampleQueue::kLazyWakeNs (100 ms): ≤ 10 wake-ups a second, plus a few for the
+    // start; their values stay fresh (the last sample is younger than its staleness limit, 1 s).
+    auto rig = EmulatedRig::paper_like(3);
+    TempDir d;
+    Config c = sweep_config(*rig, d / "state");
+    for (SensorConfig& sc : c.sensors) sc.always_on = true;
+    Service s(c, rig_options(*rig));
+    s.start();
+    ProcessResult r;
+    SamplePathCounts warm, counted;
+    const auto run_for = [&](double seconds, SamplePathCounts& k) {
+        const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+        while (std::chrono::steady_clock::now() < end) {
+            pollfd p{s.wake_fd(), POLLIN, 0};
+            k.wakeups += ::poll(&p, 1, 20) > 0;
+            s.process(r);
+        }
+    };
+    run_for(0.5, warm);
+    const std::uint64_t samples_before = s.sensor("s00")->counters.samples;
+    run_for(2.0, counted);
+    EXPECT_GE(s.sensor("s00")->counters.samples - samples_before, 80u) << "the chip reads at 50 Hz";
+    EXPECT_LE(counted.wakeups, 2 * 10 + 3u);
+    EXPECT_TRUE(std::isfinite(s.sensor("s00")->raw_sensor_uT.norm()));
+    s.stop();
+}
+
 }  // namespace
 }  // namespace magcald::test
