@@ -357,12 +357,18 @@ CalibrationReport calibrate_core(const MomentAccumulator& acc0, std::span<const 
         so.min_segment = o.min_samples;
         so.expected_noise_uT = o.expected_noise_uT;
         so.conditioning_min = o.conditioning_reject;
+        so.coverage_min = o.coverage_min;
         segs = find_state_segments(kept, so);
     }
     if (segs.empty()) segs.push_back({0, kept.size(), 0.0});
     std::size_t used = 0;
+    // The longest good segment: one whose own ALS fit is usable (finite σ̂) before any that is not.
+    auto better = [&](const StateSegment& x, const StateSegment& y) {
+        const bool gx = std::isfinite(x.sigma_uT), gy = std::isfinite(y.sigma_uT);
+        return gx != gy ? gx : x.end - x.begin > y.end - y.begin;
+    };
     for (std::size_t i = 1; i < segs.size(); ++i)
-        if (segs[i].end - segs[i].begin > segs[used].end - segs[used].begin) used = i;
+        if (better(segs[i], segs[used])) used = i;
     auto at = [&](std::size_t k) { return t.empty() ? double(index[k]) : t[k]; };
     for (std::size_t i = 0; i < segs.size(); ++i) {
         FitSegment f;
