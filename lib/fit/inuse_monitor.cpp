@@ -45,6 +45,7 @@ LearnedHardIron::LearnedHardIron()
 
 InUseMonitor::InUseMonitor(const MonitorCalibration& cal, const MonitorOptions& options) : o_(options) {
     decay_ = std::exp(-1.0 / (std::max(o_.tau_s, 1e-3) * std::max(o_.rate_hz, 1e-3)));
+    for (int k = 1; k <= 3; ++k) chi2_limits_[k] = chi2_limit(k, o_.false_alarm_probability);
     reset(cal);
 }
 
@@ -132,7 +133,7 @@ LearnedHardIron InUseMonitor::learn() const {
         d2 += t * t / ec.eigenvalues()[k];
     }
     r.chi2 = d2;
-    r.chi2_limit = chi2_limit(r.judged_directions, o_.false_alarm_probability);
+    r.chi2_limit = chi2_limits_[r.judged_directions];
     r.significant = d2 > r.chi2_limit;
     r.consistent = r.residual_sigma_uT <= o_.sigma_ratio * sigma_cal;
     return r;

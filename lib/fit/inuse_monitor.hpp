@@ -101,6 +101,7 @@ private:
     Mat3 noise_cov_;        // Σe = σ̂²A⁻¹A⁻ᵀ
     Mat3 cal_cov_h_;        // A⁻¹C_bA⁻ᵀ
     double decay_ = 1.0;
+    double chi2_limits_[4] = {0, 0, 0, 0};  // by degrees of freedom
     // Forgotten sums.
     double w_ = 0, w2_ = 0, sq_ = 0, sq2_ = 0;
     Vec3 s1_ = Vec3::Zero(), s3_ = Vec3::Zero();
