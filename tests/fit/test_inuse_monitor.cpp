@@ -13,6 +13,7 @@
 #include <cstdio>
 
 #include "fit/inuse_monitor.hpp"
+#include "fit/calibrator.hpp"
 #include "monitor_runs.hpp"
 
 namespace magcal {
@@ -102,6 +103,51 @@ TEST(InUseMonitor, AtRestIsUnknown) {
     EXPECT_EQ(m.update(1.0), MonitorHealth::unknown);
     EXPECT_TRUE(m.drift_uT().array().isNaN().all());
     EXPECT_STREQ(to_string(m.health()), "unknown");
+}
+
+}  // namespace
+}  // namespace magcal
+
+namespace magcal {
+namespace {
+
+TEST(InUseMonitor, FittedCalibrationGivesNoFalseDriftingInHalfAnHour) {
+    // Known answer: a calibration fitted (ALS, with its Cramér–Rao covariance) from the first 120 s of
+    // a tumbling run with soft iron, then 30 minutes of the same state: never drifting.
+    for (std::uint64_t seed : {901, 902}) {
+        test::HandSweep s;
+        s.duration_s = 1920;
+        s.rate_hz = 50;
+        s.noise_uT = 0.4;
+        s.tilt_pull = 0.0;
+        s.rate_dps = 40;
+        s.field_uT = test::kMonitorField;
+        s.A << 1.05, 0.02, 0.0, 0.02, 0.97, -0.01, 0.0, -0.01, 1.0;
+        s.seed = seed;
+        const auto r = test::hand_sweep(s);
+        const std::vector<Vec3> sweep(r.x.begin(), r.x.begin() + 6000);
+        CalibratorOptions co;
+        co.field_norm_uT = test::kMonitorField.norm();
+        const auto rep = calibrate(sweep, co);
+        ASSERT_TRUE(rep.fitted && rep.covariance);
+        MonitorCalibration cal;
+        cal.correction = rep.correction;
+        cal.field_norm_uT = rep.field_norm_uT;
+        cal.sigma_uT = rep.sigma_uT;
+        cal.bias_covariance_uT2 = rep.covariance->bottomRightCorner<3, 3>();
+        InUseMonitor m(cal);
+        int drifting = 0;
+        double worst = 0;
+        for (std::size_t k = 6000; k < r.x.size(); ++k) {
+            m.add(rep.correction * (r.x[k] - rep.bias_uT));
+            if (k % 50 == 49) {
+                drifting += m.update(1.0) == MonitorHealth::drifting;
+                if (m.learned().determined) worst = std::max(worst, m.learned().chi2 / m.learned().chi2_limit);
+            }
+        }
+        std::printf("fitted calibration, seed %d: largest d2 / limit %.3f\n", int(seed), worst);
+        EXPECT_EQ(drifting, 0) << seed;
+    }
 }
 
 }  // namespace
