@@ -65,6 +65,9 @@ void ArrayHeadingEstimator::estimate(std::span<const SensorReading> readings, co
     out.disturbance = SensorDisturbance{};
     if (readings.size() != n) return;
 
+    // A sensor votes when its reading is healthy and not excluded (w_ is 0 for the excluded ones).
+    auto votes = [&](std::size_t i) { return healthy_[i] && !out.sensors[i].excluded; };
+
     // 1. Platform-frame vectors and covariances of the healthy sensors.
     std::size_t healthy = 0;
     for (std::size_t i = 0; i < n; ++i) {
@@ -77,7 +80,10 @@ void ArrayHeadingEstimator::estimate(std::span<const SensorReading> readings, co
         const Vec3& h = readings[i].field_sensor_uT;
         r.field_platform_uT = rot * h;
         sigma_[i] = rot * field_covariance(sensors_[i].calibration, covariance_[i], h).total() * rot.transpose();
+        r.covariance_platform = sigma_[i];
         scale2_[i] = std::max(1e-12, sigma_[i].trace() + options_.agreement_floor_uT * options_.agreement_floor_uT);
+        r.excluded = readings[i].excluded;
+        if (r.excluded) continue;
         w_[i] = 1.0;
         ++healthy;
     }
@@ -88,13 +94,13 @@ void ArrayHeadingEstimator::estimate(std::span<const SensorReading> readings, co
     for (int axis = 0; axis < 3; ++axis) {
         std::size_t k = 0;
         for (std::size_t i = 0; i < n; ++i)
-            if (healthy_[i]) scratch_[k++] = out.sensors[i].field_platform_uT(axis);
+            if (votes(i)) scratch_[k++] = out.sensors[i].field_platform_uT(axis);
         m(axis) = median(scratch_, k);
     }
     for (int it = 0; it < options_.max_iterations; ++it) {
         std::size_t k = 0;
         for (std::size_t i = 0; i < n; ++i) {
-            if (!healthy_[i]) continue;
+            if (!votes(i)) continue;
             auto& r = out.sensors[i];
             r.z = (r.field_platform_uT - m).norm() / std::sqrt(scale2_[i]);
             scratch_[k++] = r.z;
@@ -103,7 +109,7 @@ void ArrayHeadingEstimator::estimate(std::span<const SensorReading> readings, co
         Vec3 sum = Vec3::Zero();
         double wsum = 0.0;
         for (std::size_t i = 0; i < n; ++i) {
-            if (!healthy_[i]) continue;
+            if (!votes(i)) continue;
             auto& r = out.sensors[i];
             r.z /= c;
             w_[i] = r.z <= options_.huber_k ? 1.0 : r.z <= options_.reject_z ? options_.huber_k / r.z : 0.0;
@@ -120,7 +126,7 @@ void ArrayHeadingEstimator::estimate(std::span<const SensorReading> readings, co
     // 3. Consensus heading, per-sensor results, uncertainty.
     double wsum = 0.0;
     for (std::size_t i = 0; i < n; ++i)
-        if (healthy_[i]) wsum += w_[i] / scale2_[i];
+        if (votes(i)) wsum += w_[i] / scale2_[i];
     out.field_platform_uT = m;
     out.magnetic_deg = heading_of(m, gravity);
     out.true_deg = true_heading(out.magnetic_deg, reference_.declination_deg);

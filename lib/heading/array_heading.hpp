@@ -19,6 +19,8 @@
 // the platform's axis a (central differences), and σ_model² gains σ_tilt². Near the magnetic poles this
 // term dominates: ∂ψ/∂θ grows like tan I.
 //
+// Excluded sensors (SensorReading::excluded, e.g. `inconsistent` by consistency.hpp) get w_i = 0 from the
+// start: not in the median, not in the mean; no voting sensor left → no heading.
 // Disturbance (disturbance.hpp) per sensor; the outlier flag is w_i = 0. Scope: external when the
 // consensus fails the norm/dip tests or more than external_fraction of the used sensors are flagged;
 // local when only some sensors are flagged.
@@ -43,6 +45,8 @@ struct ArraySensor {
 struct SensorReading {
     Vec3 field_sensor_uT = Vec3::Zero();   // calibrated (Calibration::apply), sensor frame
     bool healthy = true;                   // false: faulted/uncalibrated/overflow, not used at all
+    bool excluded = false;                 // healthy but left out of the consensus (run-time consistency,
+                                           // consistency.hpp): computed and reported, never voting
 };
 
 struct ArrayOptions {
@@ -56,9 +60,11 @@ struct ArrayOptions {
 };
 
 struct SensorHeadingResult {
-    bool used = false;                  // healthy and not rejected
+    bool used = false;                  // healthy, not excluded and not rejected
+    bool excluded = false;              // SensorReading::excluded was set
     double weight = 0.0;                // normalised a_i (0 when not used)
     Vec3 field_platform_uT = Vec3::Zero();
+    Mat3 covariance_platform = Mat3::Zero();   // Σ_i (µT²), the input of consistency.hpp
     double heading_deg = kNaN;          // this sensor alone, magnetic
     double sigma_deg = kNaN;            // its 1-σ
     double disagreement_deg = kNaN;     // wrap_180(heading_i − array heading)

@@ -7,6 +7,7 @@
 #include <new>
 
 #include "array_sim.hpp"
+#include "heading/consistency.hpp"
 
 // GCC 12 inlines the replaced operators into std::allocator and then warns that malloc'd memory is freed
 // by free() "from a mismatched allocation function": a known false positive for replacement operators.
@@ -47,4 +48,20 @@ TEST(NoAllocation, ArrayEstimateAfterTheFirstCall) {
     }
     EXPECT_EQ(g_allocations.load() - before, 0);
     EXPECT_TRUE(std::isfinite(sum));
+}
+
+TEST(NoAllocation, ConsistencyUpdate) {
+    // Known answer: zero calls of operator new in 1000 cycles of twelve sensors (fixed capacity, std::array).
+    ConsistencyMonitor mon(12);
+    std::vector<ConsistencyInput> in(12);
+    for (std::size_t i = 0; i < in.size(); ++i) {
+        in[i].field_platform_uT = Vec3(16.5 + 0.01 * i, 4.0, 52.9);
+        in[i].covariance_platform = 0.16 * Mat3::Identity();
+        in[i].valid = true;
+    }
+    in[5].field_platform_uT.x() += 20;
+    const long before = g_allocations.load();
+    for (int k = 0; k < 1000; ++k) mon.update(in, 0.1);
+    EXPECT_EQ(g_allocations.load() - before, 0);
+    EXPECT_TRUE(mon.result().inconsistent(5));
 }
