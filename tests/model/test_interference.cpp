@@ -13,20 +13,20 @@ using namespace magcal;
 
 namespace {
 
-const Vec3 kFieldNed{16.5, 4.0, 52.9};   // µT, |f| = 55.5
-const Mat3 kA = (Mat3() << 1.05, 0.02, -0.01, 0.02, 0.97, 0.03, -0.01, 0.03, 1.02).finished();   // symmetric
-const Vec3 kB0{12.0, -30.0, 8.0};
+const Vec3 kIfField{16.5, 4.0, 52.9};   // µT, |f| = 55.5
+const Mat3 kIfA = (Mat3() << 1.05, 0.02, -0.01, 0.02, 0.97, 0.03, -0.01, 0.03, 1.02).finished();   // symmetric
+const Vec3 kIfB0{12.0, -30.0, 8.0};
 
 // The field in the sensor frame when the platform has turned by yaw ψ (deg) and tilted by a fixed 10°.
-Vec3 true_field(double yaw_deg) {
+Vec3 if_true_field(double yaw_deg) {
     const Mat3 r = (Eigen::AngleAxisd(yaw_deg * std::numbers::pi / 180, Vec3::UnitZ()) *
                     Eigen::AngleAxisd(10 * std::numbers::pi / 180, Vec3::UnitX())).toRotationMatrix();
-    return r.transpose() * kFieldNed;
+    return r.transpose() * kIfField;
 }
 
 // 120 s at 10 Hz, the platform turning slowly (2°/s), the current stepping every 1.5 s through 0..25 A,
 // raw = A·h + b0 + k·I + σ·n (paper eq. 8 with b = b0 + k·I).
-std::vector<InterferenceSample> session(const Vec3& k, double sigma, std::uint32_t seed, double rate_dps = 2.0) {
+std::vector<InterferenceSample> if_session(const Vec3& k, double sigma, std::uint32_t seed, double rate_dps = 2.0) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> g(0.0, 1.0);
     std::uniform_real_distribution<double> amps(0.0, 25.0);
@@ -38,17 +38,17 @@ std::vector<InterferenceSample> session(const Vec3& k, double sigma, std::uint32
         InterferenceSample s;
         s.t_s = t;
         s.load = current;
-        s.field_uT = kA * true_field(rate_dps * t) + kB0 + k * current + sigma * Vec3(g(rng), g(rng), g(rng));
+        s.field_uT = kIfA * if_true_field(rate_dps * t) + kIfB0 + k * current + sigma * Vec3(g(rng), g(rng), g(rng));
         out.push_back(s);
     }
     return out;
 }
 
-Calibration truth_calibration() {
+Calibration if_truth_calibration() {
     Calibration c;
-    c.correction = kA.inverse();
-    c.bias_uT = kB0;
-    c.field_norm_uT = kFieldNed.norm();
+    c.correction = kIfA.inverse();
+    c.bias_uT = kIfB0;
+    c.field_norm_uT = kIfField.norm();
     return c;
 }
 
@@ -59,7 +59,7 @@ TEST(Interference, SixTenthsMicroteslaPerAmpereCorrectedAtTwentyAmperes) {
     // and within 0.02 µT/A; at 20 A the corrected field A⁻¹(raw − b0 − k̂·20) is within 0.5 µT of the truth,
     // while the uncorrected one is 12 µT off (|A⁻¹k|·20 ≈ 12 µT).
     const Vec3 k = 0.6 * Vec3(2, -1, 2) / 3.0;
-    const auto samples = session(k, 0.39, 3);
+    const auto samples = if_session(k, 0.39, 3);
     const InterferenceFit fit = fit_interference(samples);
     ASSERT_TRUE(fit.determined) << fit.message;
     std::printf("%s; residual %.3f uT\n", fit.message.c_str(), fit.residual_rms_uT);
@@ -67,9 +67,9 @@ TEST(Interference, SixTenthsMicroteslaPerAmpereCorrectedAtTwentyAmperes) {
         EXPECT_NEAR(fit.k(a), k(a), std::max(3 * fit.k_sigma(a), 1e-6));
         EXPECT_NEAR(fit.k(a), k(a), 0.02);
     }
-    const Calibration c = truth_calibration();
-    const Vec3 h = true_field(37.0);
-    const Vec3 raw = kA * h + kB0 + k * 20.0;
+    const Calibration c = if_truth_calibration();
+    const Vec3 h = if_true_field(37.0);
+    const Vec3 raw = kIfA * h + kIfB0 + k * 20.0;
     EXPECT_LT((calibration_at_load(c, fit.k, 20.0).apply(raw) - h).norm(), 0.5);
     EXPECT_NEAR((c.apply(raw) - h).norm(), 12.0, 0.7);
     EXPECT_NEAR(fit.residual_rms_uT, 0.39, 0.05);   // the baseline follows the turn: only noise is left
@@ -82,7 +82,7 @@ TEST(Interference, UncertaintyMatchesTheScatter) {
     Vec3 se = Vec3::Zero(), sig = Vec3::Zero();
     const int runs = 40;
     for (int r = 0; r < runs; ++r) {
-        const InterferenceFit fit = fit_interference(session(k, 0.8, 100 + r));
+        const InterferenceFit fit = fit_interference(if_session(k, 0.8, 100 + r));
         ASSERT_TRUE(fit.determined);
         se += (fit.k - k).cwiseAbs2();
         sig += fit.k_sigma / runs;
@@ -94,7 +94,7 @@ TEST(Interference, UncertaintyMatchesTheScatter) {
 }
 
 TEST(Interference, ConstantLoadOrNoSamplesIsUndetermined) {
-    auto s = session(Vec3(0.6, 0, 0), 0.39, 5);
+    auto s = if_session(Vec3(0.6, 0, 0), 0.39, 5);
     for (auto& x : s) x.load = 10.0;
     EXPECT_FALSE(fit_interference(s).determined);
     EXPECT_FALSE(fit_interference(std::vector<InterferenceSample>{}).determined);
@@ -102,7 +102,7 @@ TEST(Interference, ConstantLoadOrNoSamplesIsUndetermined) {
     // nothing separates the load from the field turning. Known answer: undetermined (load_share ≈ 0), with
     // knots every 5 s and with one linear baseline for the whole window alike; the same with steps on top
     // of the ramp is determined again.
-    auto ramp = session(Vec3(0.6, 0, 0), 0.39, 6);
+    auto ramp = if_session(Vec3(0.6, 0, 0), 0.39, 6);
     for (auto& x : ramp) x.load = x.t_s / 10.0;
     InterferenceOptions wide;
     wide.baseline_knot_s = 200.0;
@@ -120,15 +120,15 @@ TEST(Interference, ArduPilotMotorCompensationSignAndUnits) {
     // COMPASS_MOTCT = 1. Applied the ArduPilot way (field = M(raw + OFS) + MOT·I in mGauss), the field at
     // 20 A equals the truth (1e-9), i.e. the sign cancels the interference.
     Calibration c;
-    c.correction = kA.inverse();
-    c.bias_uT = kB0;
+    c.correction = kIfA.inverse();
+    c.bias_uT = kIfB0;
     const Vec3 k(0.6, -0.2, 0.1);
     const ArduPilotMot m = to_ardupilot_mot(k, c, LoadKind::current_a);
     EXPECT_EQ(m.motct, 2);
     EXPECT_EQ(to_ardupilot_mot(k, c, LoadKind::throttle).motct, 1);
-    const Vec3 h = true_field(100.0);
-    const Vec3 raw_mG = 10.0 * (kA * h + kB0 + 20.0 * k);
-    const Vec3 ap_mG = c.correction * (raw_mG - 10.0 * kB0) + m.mot_mG * 20.0;
+    const Vec3 h = if_true_field(100.0);
+    const Vec3 raw_mG = 10.0 * (kIfA * h + kIfB0 + 20.0 * k);
+    const Vec3 ap_mG = c.correction * (raw_mG - 10.0 * kIfB0) + m.mot_mG * 20.0;
     EXPECT_LT((ap_mG / 10.0 - h).norm(), 1e-9);
     Calibration unit;
     EXPECT_EQ(ardupilot_mot_params(to_ardupilot_mot(Vec3(0.6, 0, 0), unit, LoadKind::current_a), 1),
