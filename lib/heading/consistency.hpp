@@ -21,6 +21,14 @@
 // limits for clear_s of consecutive cycle time → ok. Cycles with fewer than min_sensors valid sensors
 // judge nobody (two sensors cannot tell which one is wrong): counters and state are held.
 //
+// USE, once per acquisition cycle (tests/heading/test_consistency.cpp LocalDisturbanceOfOneOfSixSensors):
+//   readings[i].excluded = monitor.result().inconsistent(i);      // the states of the previous cycle
+//   estimator.estimate(readings, gravity, heading);                // leaves them out of the consensus
+//   inputs[i] = {heading.sensors[i].field_platform_uT, heading.sensors[i].covariance_platform,
+//                readings[i].healthy && heading.sensors[i].field_platform_uT.allFinite()};
+//   monitor.update(inputs, cycle period);
+// The one-cycle lag is harmless: the array heading's own Huber weights already reject a grossly wrong
+// sensor in the cycles before it is declared inconsistent.
 // Fixed capacity (kMaxConsistencySensors), nothing allocated per cycle.
 #include <array>
 #include <cstddef>
