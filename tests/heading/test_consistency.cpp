@@ -157,9 +157,10 @@ TEST(Consistency, LocalDisturbanceOfOneOfSixSensors) {
     // daemon's loop: the array heading uses the exclusion of the previous cycle's states.
     // Known answers: sensor 2 is inconsistent 1 s after the disturbance starts (cycle 59, +1 for a noisy
     // cycle) and ok again ≤ 8 s after it ends (cycle ≤ 249; 3 s of agreement: cycle 199 unless noise breaks
-    // the run); the five others are never inconsistent. The array heading: against the same samples without
-    // the disturbance and the same sensors voting, it moves ≤ 0.5° in every cycle (the disturbance itself
-    // does nothing); against the undisturbed six-sensor heading, its mean over the 12 s moves ≤ 0.5° (what is
+    // the run); the five others are never inconsistent. The array heading: against the five others alone
+    // (the same samples without the disturbance, sensor 2 left out while disturbed), it moves ≤ 0.1° in
+    // every cycle (measured: < 0.001°), also in the second before sensor 2 is declared inconsistent (the
+    // array's Huber weights reject a 25 µT outlier by themselves); against the undisturbed six-sensor heading, its mean over the 12 s moves ≤ 0.5° (what is
     // left is the noise of one sensor fewer: one HMC5843 has ≈ 1.35° per sample at H = 16.5 µT). The mean of
     // sensor 2's θ matches ∠(h + d, h) of the truth within 0.5° (per cycle the noise is ≈ 0.4°).
     const auto& c = calibrated();
@@ -180,6 +181,7 @@ TEST(Consistency, LocalDisturbanceOfOneOfSixSensors) {
         auto r = readings(six, frames[k]);
         auto rc = readings(six, clean[k]);
         for (std::size_t i = 0; i < 6; ++i) r[i].excluded = rc[i].excluded = mon.result().inconsistent(i);
+        if (k >= 50 && k < 170) rc[2].excluded = true;   // the reference: the five others alone
         est.estimate(r, nullptr, h);
         est.estimate(rc, nullptr, same);
         est.estimate(readings(six, clean[k]), nullptr, ref);
@@ -199,7 +201,7 @@ TEST(Consistency, LocalDisturbanceOfOneOfSixSensors) {
         }
     }
     std::printf("disturbed sensor: inconsistent at cycle %d, ok again at %d; array heading moved <= %.3f deg "
-                "(same voters), <= %.3f deg (six clean), mean %.3f deg; mean angle error %.3f deg; "
+                "(against the five others), <= %.3f deg (six clean), mean %.3f deg; mean angle error %.3f deg; "
                 "others inconsistent %d cycles\n",
                 tripped, cleared, worst_same, worst_ref, mean_shift, mean_theta_err, others);
     EXPECT_GE(tripped, 59);
@@ -207,7 +209,7 @@ TEST(Consistency, LocalDisturbanceOfOneOfSixSensors) {
     EXPECT_GE(cleared, 199);
     EXPECT_LE(cleared, 249);
     EXPECT_EQ(others, 0);
-    EXPECT_LE(worst_same, 0.5);
+    EXPECT_LE(worst_same, 0.1);
     EXPECT_LE(std::abs(mean_shift), 0.5);
     EXPECT_LE(std::abs(mean_theta_err), 0.5);
 }
