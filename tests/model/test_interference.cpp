@@ -136,3 +136,15 @@ TEST(Interference, ArduPilotMotorCompensationSignAndUnits) {
     EXPECT_EQ(ardupilot_mot_params(to_ardupilot_mot(Vec3(0, 0.05, 0), unit, LoadKind::throttle), 2),
               "COMPASS_MOTCT 1\nCOMPASS_MOT2_X 0\nCOMPASS_MOT2_Y -0.5\nCOMPASS_MOT2_Z 0\n");
 }
+
+TEST(Interference, CalibratedInputGivesTheCorrectedChange) {
+    // Known answer (interference.hpp, "Input"): fed the calibrated field A⁻¹(raw − b0) instead of raw, the fit
+    // returns A⁻¹k (within 0.02 µT/A), so the daemon must feed raw µT to get b = b0 + k·load.
+    const Vec3 k = 0.6 * Vec3(2, -1, 2) / 3.0;
+    auto samples = if_session(k, 0.39, 3);
+    const Calibration c = if_truth_calibration();
+    for (auto& s : samples) s.field_uT = c.apply(s.field_uT);
+    const InterferenceFit fit = fit_interference(samples);
+    ASSERT_TRUE(fit.determined);
+    EXPECT_LT((fit.k - c.correction * k).cwiseAbs().maxCoeff(), 0.02);
+}
