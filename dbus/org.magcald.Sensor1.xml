@@ -91,6 +91,26 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
+    <!-- Whether the sensor can be trusted at run time (State says whether it reads): "ok" (it agrees with the
+         others), "inconsistent" (its calibrated, platform-frame field disagrees with the robust consensus of the
+         other sensors beyond the limits its own uncertainty and theirs give, for 1 s of consecutive cycles; it is
+         left out of the array heading until it agrees again for 3 s, then "ok"), "drifting" (reserved: its
+         calibration no longer fits its own samples, from the in-use monitoring), or "unknown" (disabled,
+         faulted (State says why: a fault takes precedence), uncalibrated, or not judged yet: the check needs
+         at least 3 calibrated sensors reading, and more than 16 sensors are not checked). The judgement
+         holds while the chips idle (nobody streams); a new calibration, mounting or alignment of the sensor
+         forgets it ("unknown" until the next judged cycle). -->
+    <property name="Health" type="s" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- The disagreement behind Health, against the consensus of the other sensors (this one left out):
+         [angle in degrees between the two field vectors, |field| − |consensus| in µT]; [NaN, NaN] when unknown
+         (Health "unknown", or no fresh sample). Updated at most a few times per second, like Field. -->
+    <property name="Disagreement" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
     <!-- Hard-iron bias b of the calibration in force, µT, sensor frame: 3 values (x, y, z); zeros when
          uncalibrated. h = Correction · (raw − Bias). -->
     <property name="Bias" type="ad" access="read">

@@ -112,6 +112,10 @@ public:
         FieldNormCheck norm_check;                 // a field norm 2× off from Hm: a units error
         std::int64_t last_ns = 0;
         SensorState reported = SensorState::uncalibrated;
+        HealthState reported_health = HealthState::unknown;
+        // The in-use monitor's verdict on this sensor's calibration (sensor_health.hpp's hook for
+        // `drifting`): nothing sets it yet.
+        bool drifting = false;
         double reported_coverage = -1;
         SensorCounters counted_before;   // by bus workers that were replaced (an [acquisition] reload)
 
@@ -485,7 +489,7 @@ public:
         cycles_.drain(
             queue_, [&](const AcqEvent& e) { return handle(e); },
             [&](std::int64_t t, std::span<const AcqEvent> cycle) {
-                estimate_heading();
+                estimate_heading(t);
                 if (stream) add_to_batch(t, cycle);
             });
         const std::int64_t now = options_.clock->monotonic_ns();
@@ -499,10 +503,16 @@ public:
                     manager_changed_ = true;
                 }
             }
-        for (Sensor& s : sensors_) {
+        for (std::size_t k = 0; k < sensors_.size(); ++k) {
+            Sensor& s = sensors_[k];
             SensorState st = state_of(s);
             if (st != s.reported) {
                 s.reported = st;
+                changed_.insert(s.config.name);
+            }
+            if (const HealthState h = health_of(s, k); h != s.reported_health) {
+                log_health_change(s, k, h);
+                s.reported_health = h;
                 changed_.insert(s.config.name);
             }
         }
@@ -541,6 +551,12 @@ public:
         v.field_platform_uT = fresh ? s.field_platform : kNaN3;
         v.heading_deg = fresh ? s.heading_deg : kNaN;
         v.disturbed = fresh && s.disturbed;
+        const std::size_t k = index_of(s.id);   // its place in sensors_ and the heading pipeline
+        v.health = health_of(s, k);
+        if (const magcal::SensorConsistency* c = headings_.consistency(k); c && fresh && v.health != HealthState::unknown) {
+            v.disagreement_angle_deg = c->angle_deg;
+            v.disagreement_length_uT = c->length_uT;
+        }
         v.last_sample_ns = s.last_ns;
         v.calibrated = s.record.has_value();
         if (s.record) {
@@ -604,6 +620,27 @@ public:
         m.dropped_events = queue_.dropped();
         m.disturbance = disturbance();
         return m;
+    }
+
+    // Sensor1.Health of sensors_[k] (sensor_health.hpp): the consistency check's state, unless the sensor
+    // does not read calibrated (a fault takes precedence).
+    HealthState health_of(const Sensor& s, std::size_t k) const {
+        HealthInputs in;
+        const SensorState st = state_of(s);
+        in.reads_calibrated = s.record.has_value() && st != SensorState::disabled && st != SensorState::faulted;
+        if (const magcal::SensorConsistency* c = headings_.consistency(k)) in.consistency = c->state;
+        in.drifting = s.drifting;
+        return health_state(in);
+    }
+
+    void log_health_change(const Sensor& s, std::size_t k, HealthState h) const {
+        const magcal::SensorConsistency* c = headings_.consistency(k);
+        if (h == HealthState::inconsistent && c)
+            spdlog::warn("sensor {} ({}) disagrees with the others: {:.1f}° and {:+.1f} µT from their consensus (limits {:.1f}°, "
+                         "{:.1f} µT); left out of the array heading until it agrees again",
+                         s.config.name, s.config.location(), c->angle_deg, c->length_uT, c->angle_limit_deg, c->length_limit_uT);
+        else if (s.reported_health == HealthState::inconsistent && h == HealthState::ok)
+            spdlog::info("sensor {} ({}) agrees with the others again; back in the array heading", s.config.name, s.config.location());
     }
 
     // Over the sensors that read (not disabled, not faulted): none flagged, some (local), or all (external).
@@ -731,7 +768,11 @@ private:
             a.alignment = s.alignment();
             list.push_back(a);
         }
-        headings_.rebuild(std::move(list), field_.for_heading());
+        // By id: a sensor keeps its consistency judgement unless its calibration, mounting or alignment
+        // changed (or a reload changed the set of sensors).
+        std::vector<std::uint32_t> ids;
+        for (const Sensor& s : sensors_) ids.push_back(s.id);
+        headings_.rebuild(std::move(list), field_.for_heading(), std::move(ids));
     }
 
     // Returns true for a usable sample.
@@ -777,14 +818,15 @@ private:
         return true;
     }
 
-    void estimate_heading() {
+    // cycle_ns: the acquisition cycle's stamp.
+    void estimate_heading(std::int64_t cycle_ns) {
         const std::int64_t now = options_.clock->monotonic_ns();
         // Readings older than their staleness limit do not vote.
         for (std::size_t k = 0; k < sensors_.size() && k < headings_.size(); ++k) {
             const Sensor& s = sensors_[k];
             if (s.faulted || !s.record || now - s.last_ns > stale_after_ns(s)) headings_.exclude(k);
         }
-        headings_.estimate(gravity_, now);
+        headings_.estimate(gravity_, now, cycle_ns);
         const magcal::ArrayHeading& heading = headings_.result();
         for (std::size_t k = 0; k < sensors_.size() && k < heading.sensors.size(); ++k) {
             Sensor& s = sensors_[k];

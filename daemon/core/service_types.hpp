@@ -10,6 +10,7 @@
 //
 // Sentinels: every double that is unknown is NaN (field, heading, accuracy, age, ...).
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <set>
 #include <string>
@@ -18,6 +19,7 @@
 #include "common/types.hpp"
 #include "calibration_session.hpp"   // SweepState
 #include "field_reference.hpp"
+#include "sensor_health.hpp"
 #include "sensor_counters.hpp"
 #include "store.hpp"
 #include "fit/calibrator.hpp"
@@ -62,6 +64,11 @@ struct SensorView {
     double calibration_age_s = 0.0;             // NaN when uncalibrated
     double alignment_deg = 0.0;                 // NaN when no alignment stored
     bool disturbed = false;                     // last sample's norm departs from Hm beyond noise
+    // Run-time trust (sensor_health.hpp) and the disagreement with the others' consensus behind it
+    // (angle °, length difference µT; NaN when unknown: not judged, or no fresh sample).
+    HealthState health = HealthState::unknown;
+    double disagreement_angle_deg = std::numeric_limits<double>::quiet_NaN();
+    double disagreement_length_uT = std::numeric_limits<double>::quiet_NaN();
     std::string fault;                          // last error text when faulted (or storage problem)
     SensorCounters counters;
     bool realtime = false;                      // its bus worker runs with a real-time priority

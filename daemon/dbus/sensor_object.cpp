@@ -64,6 +64,8 @@ ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const Swee
             {"RawField", fp(v.raw_sensor_uT)},
             {"Heading", fp(v.heading_deg)},
             {"Disturbed", fp(v.disturbed)},
+            {"Health", health_name(v.health)},
+            {"Disagreement", fp(v.disagreement_angle_deg) + ',' + fp(v.disagreement_length_uT)},
             {"Bias", fp(v.bias_uT)},
             {"Correction", fp(v.correction)},
             {"Sigma", fp(nan_unless_calibrated(v, v.sigma_uT))},
@@ -161,6 +163,12 @@ double SensorObject::Heading() {
 }
 bool SensorObject::Disturbed() {
     return guarded("Disturbed", [&] { return view().disturbed; });
+}
+std::string SensorObject::Health() {
+    return guarded("Health", [&] { return std::string(health_name(view().health)); });
+}
+std::vector<double> SensorObject::Disagreement() {
+    return guarded("Disagreement", [&] { return std::vector<double>{view().disagreement_angle_deg, view().disagreement_length_uT}; });
 }
 std::vector<double> SensorObject::Bias() {
     return guarded("Bias", [&] { return flat(view().bias_uT); });

@@ -42,6 +42,8 @@ private:
     sdbus::Struct<double, double, double> RawField() override;
     double Heading() override;
     bool Disturbed() override;
+    std::string Health() override;
+    std::vector<double> Disagreement() override;
     std::vector<double> Bias() override;
     std::vector<double> Correction() override;
     double Sigma() override;

@@ -36,4 +36,15 @@ inline const char* disturbance_name(Disturbance d) {
     return "none";
 }
 
+// HealthState (Sensor1.Health): "unknown", "ok", "drifting" or "inconsistent".
+inline const char* health_name(HealthState h) {
+    switch (h) {
+        case HealthState::unknown: return "unknown";
+        case HealthState::ok: return "ok";
+        case HealthState::drifting: return "drifting";
+        case HealthState::inconsistent: return "inconsistent";
+    }
+    return "unknown";
+}
+
 }  // namespace magcald::dbus

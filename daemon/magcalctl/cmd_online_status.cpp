@@ -1,5 +1,6 @@
 // `magcalctl status [--json]`: the daemon, its location and reference field, the array heading, and
-// each sensor's state, verdict, σ̂ and the age of its calibration.
+// each sensor's state, health (and its disagreement with the others), verdict, σ̂ and the age of its
+// calibration.
 #include <cstdio>
 #include <iostream>
 
@@ -25,6 +26,30 @@ std::string age_text(double s) {
 }
 
 nlohmann::ordered_json jnum(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); }
+
+// Sensor1.Disagreement: [angle °, length µT], NaN (or absent, from an older daemon) when unknown.
+double disagreement(const Props& s, std::size_t i) {
+    const auto d = get_doubles(s, "Disagreement");
+    return i < d.size() ? d[i] : std::nan("");
+}
+// Sensor1.Health, "-" when an older daemon has none.
+std::string health(const Props& s) {
+    std::string h = get_string(s, "Health");
+    return h.empty() ? "-" : h;
+}
+// "2.1° +25.3µT", or "-" when unknown; padded to `width` columns (° and µ are two bytes, one column).
+std::string disagreement_text(const Props& s, int width) {
+    const double a = disagreement(s, 0), l = disagreement(s, 1);
+    std::string t = "-";
+    if (std::isfinite(a) && std::isfinite(l)) {
+        char buf[48];
+        std::snprintf(buf, sizeof buf, "%.1f° %+.1fµT", a, l);
+        t = buf;
+        width += 2;
+    }
+    if (static_cast<int>(t.size()) < width) t.append(static_cast<std::size_t>(width) - t.size(), ' ');
+    return t;
+}
 
 int run_status(bool json) {
     Client client(bus_option());
@@ -58,6 +83,9 @@ int run_status(bool json) {
             nlohmann::ordered_json e;
             e["name"] = names[i];
             e["state"] = get_string(s, "State");
+            e["health"] = get_string(s, "Health");
+            e["disagreement_deg"] = jnum(disagreement(s, 0));
+            e["disagreement_uT"] = jnum(disagreement(s, 1));
             e["verdict"] = get_string(s, "Verdict");
             e["reasons"] = get_strings(s, "Reasons");
             e["sigma_uT"] = jnum(get_double(s, "Sigma"));
@@ -91,12 +119,14 @@ int run_status(bool json) {
     std::printf("heading:  %s° magnetic, %s° true, ±%s° (1σ), disturbance %s\n", num(get_double(m, "Heading"), 1).c_str(),
                 num(get_double(m, "TrueHeading"), 1).c_str(), num(get_double(m, "HeadingAccuracy"), 2).c_str(),
                 get_string(m, "Disturbance").c_str());
-    std::printf("\n%-8s %-13s %-9s %9s %8s  %s\n", "sensor", "state", "verdict", "sigma_uT", "age", "device / problem");
+    std::printf("\n%-8s %-13s %-13s %-15s %-9s %9s %8s  %s\n", "sensor", "state", "health", "disagreement", "verdict", "sigma_uT",
+                "age", "device / problem");
     for (std::size_t i = 0; i < names.size(); ++i) {
         const Props& s = sensors[i];
         std::string detail = get_string(s, "FaultReason");
         if (detail.empty()) detail = get_string(s, "Device");
-        std::printf("%-8s %-13s %-9s %9s %8s  %s\n", names[i].c_str(), get_string(s, "State").c_str(),
+        std::printf("%-8s %-13s %-13s %s %-9s %9s %8s  %s\n", names[i].c_str(), get_string(s, "State").c_str(),
+                    health(s).c_str(), disagreement_text(s, 15).c_str(),
                     get_string(s, "Verdict").empty() ? "-" : get_string(s, "Verdict").c_str(),
                     num(get_double(s, "Sigma"), 3).c_str(), age_text(get_double(s, "CalibrationAge")).c_str(),
                     detail.c_str());

@@ -1,0 +1,123 @@
+#!/bin/bash
+# Run-time consistency through the real daemon: six undistorted HMC5843s of the paper platform (still,
+# level, yaw 100°, noise 0.1 µT), identity calibrations imported (no sweep), a stream claim held by
+# `magcalctl watch`, and a local disturbance of s03 of 25 µT on its y axis from platform time 10 s to 22 s
+# ([[platform.event]] with until_s). Known answers:
+#   - s03's Health is "ok" before the disturbance, "inconsistent" from within 3 s of its start until its end,
+#     and "ok" again within 8 s of its end (the check clears after 3 s of agreement); the five others stay "ok"
+#   - its Disagreement during it is the angle and length difference of f + R_s03·(0, 25, 0) against f, the
+#     field in the platform frame (within 0.3° and 0.3 µT)
+#   - the array Heading moves at most 0.5° from its median before the disturbance, throughout
+#   - `magcalctl status --json` says "health": "inconsistent" for s03 then, and the human table too
+# Platform time is measured from just before magcald starts (it creates the world): it runs late by the
+# daemon's start-up (< 1 s), hence the margins.
+source "$(dirname "$0")/daemon_harness.sh"
+: "${MAGCALCTL:?}"
+ctl() { "$MAGCALCTL" --bus "$BUS_ADDR" "$@"; }
+AT=10
+UNTIL=22
+
+start_bus
+python3 - "$SOURCE_DIR/config/emulation/paper-platform.toml" "$AT" "$UNTIL" >"$WORK/world.toml" <<'EOP'
+import sys, tomllib
+src = tomllib.load(open(sys.argv[1], "rb"))
+p = src["platform"]
+loc = p["location"]
+print("[platform]\ntrajectory = \"still\"\nattitude_deg = [0, 0, 100]\nseed = 7")
+print('location = { lat = %r, lon = %r, alt_m = %r, date = "%s" }' % (loc["lat"], loc["lon"], loc["alt_m"], loc["date"]))
+print("field_ned_uT = %r" % p["field_ned_uT"])
+print("\n[[platform.event]]\nat_s = %s\nuntil_s = %s\nsensor = \"s03\"\nb_uT = [0, 25, 0]" % (sys.argv[2], sys.argv[3]))
+bus = src["bus"][0]
+print("\n[[bus]]\nnumber = %d\nmuxes = [%s]" % (bus["number"], ", ".join("0x%02x" % m for m in bus.get("muxes", []))))
+for s in bus["sensor"][:6]:
+    print('\n[[bus.sensor]]\nname = "%s"\nchip = "%s"\nmux = 0x%02x\nchannel = %d' % (s["name"], s["chip"], s["mux"], s["channel"]))
+    print("mounting_rpy_deg = %r\nA = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\nb_uT = [0, 0, 0]\nnoise_uT = 0.1" % s["mounting_rpy_deg"])
+EOP
+EMULATION="$WORK/world.toml"
+write_config
+for f in "$CONF"/sensors.d/*.conf; do
+    case "$(basename "$f" .conf)" in s0[0-5]) ;; *) rm -f "$f" ;; esac
+done
+printf '[acquisition]\nstuck_after_samples = 1000000\n' >>"$CONF/magcald.conf"
+
+T0=$(date +%s.%N)
+start_magcald
+for s in $(sensor_names); do
+    mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 0.1 identity true >/dev/null || fail "ImportCalibration $s failed"
+done
+ctl watch --json --rate 1 --seconds 60 >/dev/null 2>"$WORK/watch.err" &
+WATCH=$!
+trap 'kill $WATCH 2>/dev/null || true; harness_cleanup' EXIT
+now() { python3 -c "import sys; print('%.2f' % (float(sys.argv[1]) - float(sys.argv[2])))" "$(date +%s.%N)" "$T0"; }
+all_ok() { for s in $(sensor_names); do [ "$(sprop "$s" Health)" = 's "ok"' ] || return 1; done; }
+wait_for 8 "every sensor's Health to be ok" all_ok
+log "all six ok at platform t ≈ $(now) s"
+
+# Poll s03's Health, Disagreement and the array Heading until 8 s after the disturbance ends.
+: >"$WORK/trace.txt"
+status_seen=""
+while :; do
+    t=$(now)
+    python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) < float(sys.argv[2]) + 8.5 else 1)" "$t" "$UNTIL" || break
+    printf '%s %s %s %s\n' "$t" "$(sprop s03 Health | awk '{print $2}' | tr -d '"')" \
+        "$(mprop Heading | awk '{print $2}')" "$(sprop s03 Disagreement | awk '{print $3, $4}')" >>"$WORK/trace.txt"
+    if [ -z "$status_seen" ] && python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) > float(sys.argv[2]) + 5 else 1)" "$t" "$AT"; then
+        ctl status --json >"$WORK/status.json" || fail "magcalctl status --json failed"
+        ctl status >"$WORK/status.txt" || fail "magcalctl status failed"
+        for s in s00 s01 s02 s04 s05; do
+            [ "$(sprop "$s" Health)" = 's "ok"' ] || fail "$s is $(sprop "$s" Health) while only s03 is disturbed"
+        done
+        status_seen=1
+    fi
+    sleep 0.2
+done
+all_ok || fail "not every sensor is ok 8.5 s after the disturbance ended"
+
+python3 - "$WORK/trace.txt" "$AT" "$UNTIL" "$EMULATION" <<'EOP' || fail "the consistency check's answers differ (trace in $WORK/trace.txt)"
+import math, statistics, sys, tomllib
+rows = [l.split() for l in open(sys.argv[1]) if l.strip()]
+at, until = float(sys.argv[2]), float(sys.argv[3])
+world = tomllib.load(open(sys.argv[4], "rb"))
+bad = []
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    if not ok: bad.append(what)
+t = [float(r[0]) for r in rows]
+health = [r[1] for r in rows]
+heading = [float(r[2]) for r in rows]
+first_in = next((ti for ti, h in zip(t, health) if h == "inconsistent"), None)
+check(first_in is not None and at <= first_in <= at + 3, "s03 inconsistent from %s s (disturbance from %g s; trip 1 s)" % (first_in, at))
+check(all(h == "ok" for ti, h in zip(t, health) if ti < at), "s03 ok before the disturbance")
+if first_in is not None:
+    during = [h for ti, h in zip(t, health) if first_in <= ti < until - 0.2]
+    check(during and all(h == "inconsistent" for h in during), "s03 inconsistent until the disturbance ends (%d reads)" % len(during))
+back = next((ti for ti, h in zip(t, health) if ti >= until and h == "ok"), None)
+check(back is not None and back <= until + 8, "s03 ok again at %s s, %.1f s after the end (at most 8)" % (back, (back or 0) - until))
+ref = statistics.median(h for ti, h in zip(t, heading) if ti < at)
+dev = max(abs((h - ref + 180) % 360 - 180) if math.isfinite(h) else math.inf for h in heading)
+check(dev <= 0.5, "array heading within %.3f° of %.3f° throughout (at most 0.5°)" % (dev, ref))
+# The expected disagreement: f in the platform frame (level, yaw 100°) against f + Rz(180°)·(0, 25, 0).
+n, e, d = world["platform"]["field_ned_uT"]
+y = math.radians(100)
+f = (math.cos(y) * n + math.sin(y) * e, -math.sin(y) * n + math.cos(y) * e, d)
+v = (f[0], f[1] - 25, f[2])
+norm = lambda a: math.sqrt(sum(x * x for x in a))
+angle = math.degrees(math.acos(sum(a * b for a, b in zip(f, v)) / (norm(f) * norm(v))))
+length = norm(v) - norm(f)
+mid = [(float(r[3]), float(r[4])) for r, ti in zip(rows, t) if at + 2 <= ti < until - 1 and len(r) >= 5]
+if mid:
+    a_med = statistics.median(m[0] for m in mid)
+    l_med = statistics.median(m[1] for m in mid)
+    check(abs(a_med - angle) <= 0.3 and abs(l_med - length) <= 0.3,
+          "Disagreement [%.2f°, %.2f µT] == [%.2f°, %.2f µT] (0.3)" % (a_med, l_med, angle, length))
+else:
+    check(False, "no Disagreement read during the disturbance")
+sys.exit(1 if bad else 0)
+EOP
+grep -A3 '"name": "s03"' "$WORK/status.json" | grep -q '"health": "inconsistent"' ||
+    fail "status --json during the disturbance: $(cat "$WORK/status.json")"
+grep -E '^s03 ' "$WORK/status.txt" | grep -q inconsistent || fail "status table during the disturbance: $(cat "$WORK/status.txt")"
+log "status: $(grep -E '^s03 ' "$WORK/status.txt")"
+kill "$WATCH" 2>/dev/null || true
+wait "$WATCH" 2>/dev/null || true
+log "PASS"
