@@ -44,6 +44,9 @@ public:
     virtual void power_on(double t_s) = 0;     // registers at their power-on values
 
     void set_faults(const SensorFaults& f) { faults_ = f; }
+    // The chip's die temperature (°C) for models with a thermometer (HMC5983, QMC5883L); none: 25 °C.
+    using TemperatureFn = std::function<double()>;
+    void set_temperature_source(TemperatureFn f) { temperature_ = std::move(f); }
     const SensorFaults& faults() const { return faults_; }
 
 protected:
@@ -52,6 +55,7 @@ protected:
     bool stuck_at(double t_s) const { return in_window(faults_.stuck_after_s, t_s); }
     bool overflow_at(double t_s) const { return in_window(faults_.overflow_after_s, t_s); }
     Vec3 field_at(double t_s, std::uint64_t n) const { return field_ ? field_(t_s, n) : Vec3::Zero().eval(); }
+    double temperature_c() const { return temperature_ ? temperature_() : 25.0; }
     template <class T>
     T* model_state() {
         static_assert(sizeof(T) <= sizeof(ChipStateBlock::model), "model state larger than ChipStateBlock::model");
@@ -67,6 +71,7 @@ private:
 
     ChipStateBlock* block_;
     FieldFn field_;
+    TemperatureFn temperature_;
     SensorFaults faults_;
     std::uint64_t seed_, stream_;
     std::uint64_t last_transaction_ = ~std::uint64_t{0};

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <algorithm>
 #include <map>
 #include <set>
 #include <sstream>
@@ -42,6 +43,7 @@ public:
         const toml::array& arr = array_of_tables(*buses, "bus", "[[bus]]");
         for (const toml::node& b : arr) c.buses.push_back(parse_bus(*b.as_table(), c));
         check_unique_buses(arr, c);
+        resolve_events(c);
         return c;
     }
 
@@ -143,7 +145,8 @@ private:
         if (s == "sweep") return Phase::Kind::sweep;
         if (s == "yaw") return Phase::Kind::yaw;
         if (s == "still") return Phase::Kind::still;
-        fail(n, key, "expected \"sweep\", \"yaw\" or \"still\", got \"" + s + "\"");
+        if (s == "drive") return Phase::Kind::drive;
+        fail(n, key, "expected \"sweep\", \"yaw\", \"still\" or \"drive\", got \"" + s + "\"");
     }
 
     void check_rate(const Phase& p, const toml::node& at, const std::string& key) {
@@ -152,9 +155,19 @@ private:
 
     void parse_platform(const toml::table& t, EmulationConfig& c) {
         check_keys(t, "platform",
-                   {"trajectory", "phase", "attitude_deg", "rate_dps", "seed", "field_ned_uT", "location", "truth_log"});
+                   {"trajectory", "phase", "attitude_deg", "rate_dps", "seed", "field_ned_uT", "location", "truth_log",
+                    "speed_mps", "leg_s", "turn_dps", "event", "gnss", "load", "temperature"});
         Vec3 attitude = Vec3::Zero();
         double rate = 60.0;
+        const DriveOptions drive = drive_options(t, "platform", DriveOptions{});
+        if (const toml::node* n = t.get("event")) {
+            const toml::array& arr = array_of_tables(*n, "platform.event", "[[platform.event]]");
+            for (const toml::node& e : arr) pending_events_.push_back(e.as_table());
+        }
+        if (const toml::node* n = t.get("gnss")) c.gnss = parse_gnss(table_of(*n, "platform.gnss"));
+        if (const toml::node* n = t.get("load")) c.load_file = input_file(table_of(*n, "platform.load"), "platform.load");
+        if (const toml::node* n = t.get("temperature"))
+            c.temperature_file = input_file(table_of(*n, "platform.temperature"), "platform.temperature");
         if (const toml::node* n = t.get("attitude_deg")) attitude = vec3(*n, "platform.attitude_deg");
         if (const toml::node* n = t.get("rate_dps")) rate = number(*n, "platform.rate_dps");
         if (const toml::node* n = t.get("seed"))
@@ -166,6 +179,8 @@ private:
                 fail(*n, "platform.field_ned_uT", "expected a field of 1..1000 µT magnitude (Earth: 22..67 µT)");
         }
         if (const toml::node* n = t.get("location")) c.location = parse_location(table_of(*n, "platform.location"));
+        if (c.gnss && !c.location)
+            fail(*t.get("gnss"), "platform.gnss", "needs platform.location (the start of the integrated position)");
         if (const toml::node* n = t.get("truth_log")) {
             c.truth_log = string_of(*n, "platform.truth_log");
             if (c.truth_log.empty()) fail(*n, "platform.truth_log", "expected a file path (omit the key for no log)");
@@ -179,12 +194,14 @@ private:
             if (arr.empty()) fail(*phases, "platform.phase", "expected at least one [[platform.phase]]");
             for (std::size_t k = 0; k < arr.size(); ++k) {
                 const toml::table& pt = *arr.get(k)->as_table();
-                check_keys(pt, "platform.phase", {"trajectory", "seconds", "rate_dps", "attitude_deg"});
+                check_keys(pt, "platform.phase",
+                           {"trajectory", "seconds", "rate_dps", "attitude_deg", "speed_mps", "leg_s", "turn_dps"});
                 Phase p;
+                p.drive = drive_options(pt, "platform.phase", drive);
                 p.rate_dps = rate;
                 p.attitude_rpy_deg = attitude;
                 const toml::node* kind = pt.get("trajectory");
-                if (!kind) fail(pt, "platform.phase.trajectory", "missing (expected \"sweep\", \"yaw\" or \"still\")");
+                if (!kind) fail(pt, "platform.phase.trajectory", "missing (expected \"sweep\", \"yaw\", \"still\" or \"drive\")");
                 p.kind = trajectory_kind(*kind, "platform.phase.trajectory");
                 const bool last = k + 1 == arr.size();
                 if (const toml::node* n = pt.get("seconds")) {
@@ -204,9 +221,105 @@ private:
             p.kind = traj ? trajectory_kind(*traj, "platform.trajectory") : Phase::Kind::still;
             p.rate_dps = rate;
             p.attitude_rpy_deg = attitude;
+            p.drive = drive;
             check_rate(p, t.get("rate_dps") ? *t.get("rate_dps") : static_cast<const toml::node&>(t), "platform.rate_dps");
             c.phases.push_back(p);
         }
+    }
+
+    // speed_mps, leg_s, turn_dps of a drive (in [platform] or a [[platform.phase]]), over `base`.
+    DriveOptions drive_options(const toml::table& t, const std::string& prefix, DriveOptions base) {
+        auto positive = [&](const char* key, double& out) {
+            if (const toml::node* n = t.get(key)) {
+                out = number(*n, join(prefix, key));
+                if (!(out > 0)) fail(*n, join(prefix, key), "expected a number > 0");
+            }
+        };
+        positive("speed_mps", base.speed_mps);
+        positive("leg_s", base.leg_s);
+        positive("turn_dps", base.turn_dps);
+        return base;
+    }
+
+    GnssConfig parse_gnss(const toml::table& t) {
+        check_keys(t, "platform.gnss", {"nmea_udp", "nmea_log", "rate_hz", "course_noise_deg"});
+        GnssConfig g;
+        if (const toml::node* n = t.get("nmea_udp")) {
+            g.nmea_udp = string_of(*n, "platform.gnss.nmea_udp");
+            const auto colon = g.nmea_udp.rfind(':');
+            int port = 0;
+            if (colon == std::string::npos || colon == 0 || std::sscanf(g.nmea_udp.c_str() + colon + 1, "%d", &port) != 1 ||
+                port < 1 || port > 65535 || g.nmea_udp.find_first_not_of("0123456789", colon + 1) != std::string::npos)
+                fail(*n, "platform.gnss.nmea_udp", "expected \"HOST:PORT\" with a port in 1..65535");
+        }
+        if (const toml::node* n = t.get("nmea_log")) {
+            g.nmea_log = string_of(*n, "platform.gnss.nmea_log");
+            if (g.nmea_log.empty()) fail(*n, "platform.gnss.nmea_log", "expected a file path (omit the key for no log)");
+        }
+        if (g.nmea_udp.empty() && g.nmea_log.empty())
+            fail(t, "platform.gnss", "expected nmea_udp = \"HOST:PORT\" and/or nmea_log = \"PATH\"");
+        if (const toml::node* n = t.get("rate_hz")) {
+            g.rate_hz = number(*n, "platform.gnss.rate_hz");
+            if (!(g.rate_hz > 0 && g.rate_hz <= 50)) fail(*n, "platform.gnss.rate_hz", "expected a rate in (0, 50] Hz");
+        }
+        if (const toml::node* n = t.get("course_noise_deg"))
+            g.course_noise_deg = number_at_least(*n, "platform.gnss.course_noise_deg", 0.0);
+        return g;
+    }
+
+    // [platform.load] / [platform.temperature]: { file = "PATH" }.
+    std::string input_file(const toml::table& t, const std::string& prefix) {
+        check_keys(t, prefix, {"file"});
+        const toml::node* n = t.get("file");
+        if (!n) fail(t, prefix + ".file", "missing (expected the path of the file holding the number)");
+        std::string f = string_of(*n, prefix + ".file");
+        if (f.empty()) fail(*n, prefix + ".file", "expected a file path");
+        return f;
+    }
+
+    // [[platform.event]] needs the sensors (parsed after [platform]): resolved at the end.
+    void resolve_events(EmulationConfig& c) {
+        std::vector<const EmulatedSensor*> all;
+        for (const auto& b : c.buses)
+            for (const auto& s : b.sensors) all.push_back(&s);
+        for (const toml::table* tp : pending_events_) {
+            const toml::table& t = *tp;
+            check_keys(t, "platform.event", {"at_s", "until_s", "sensor", "b_uT", "A"});
+            DistortionEvent e;
+            const toml::node* at = t.get("at_s");
+            if (!at) fail(t, "platform.event.at_s", "missing (expected the platform time of the step, s)");
+            e.at_s = number_at_least(*at, "platform.event.at_s", 0.0);
+            if (const toml::node* n = t.get("until_s")) {
+                e.until_s = number(*n, "platform.event.until_s");
+                if (!(*e.until_s > e.at_s)) fail(*n, "platform.event.until_s", "expected a time after at_s");
+            }
+            const toml::node* sn = t.get("sensor");
+            if (!sn) fail(t, "platform.event.sensor", "missing (expected a sensor name)");
+            const std::string name = string_of(*sn, "platform.event.sensor");
+            bool found = false;
+            for (std::size_t i = 0; i < all.size() && !found; ++i)
+                if (all[i]->name == name) {
+                    e.sensor = i;
+                    found = true;
+                }
+            if (!found) fail(*sn, "platform.event.sensor", "no sensor named \"" + name + "\"");
+            if (const toml::node* n = t.get("b_uT")) e.b_uT = vec3(*n, "platform.event.b_uT");
+            if (const toml::node* n = t.get("A")) e.A = distortion(*n, "platform.event.A");
+            if (!e.b_uT && !e.A) fail(t, "platform.event", "expected b_uT and/or A (the new distortion)");
+            c.events.push_back(e);
+        }
+        std::stable_sort(c.events.begin(), c.events.end(),
+                         [](const DistortionEvent& a, const DistortionEvent& b) { return a.at_s < b.at_s; });
+    }
+
+    // A distortion matrix: invertible, positive determinant, singular values in [0.2, 5].
+    Mat3 distortion(const toml::node& n, const std::string& key) {
+        const Mat3 a = mat3(n, key);
+        if (!(a.determinant() > 1e-3)) fail(n, key, "expected an invertible matrix with a positive determinant");
+        const Eigen::JacobiSVD<Mat3> svd(a);
+        const auto sv = svd.singularValues();
+        if (sv(0) > 5.0 || sv(2) < 0.2) fail(n, key, "expected singular values within [0.2, 5]");
+        return a;
     }
 
     EmulationLocation parse_location(const toml::table& t) {
@@ -299,7 +412,8 @@ private:
 
     EmulatedSensor parse_sensor(const toml::table& t, const EmulatedBus& bus, std::size_t global_index) {
         check_keys(t, "bus.sensor",
-                   {"name", "chip", "mux", "channel", "address", "mounting", "mounting_rpy_deg", "A", "b_uT", "noise_uT", "faults"});
+                   {"name", "chip", "mux", "channel", "address", "mounting", "mounting_rpy_deg", "A", "b_uT", "noise_uT", "faults",
+                    "interference_uT_per_A", "tempco_uT_per_C", "t0_c"});
         EmulatedSensor s;
         char def[16];
         std::snprintf(def, sizeof def, "s%02zu", global_index);
@@ -336,14 +450,10 @@ private:
         if (mounting && rpy) fail(*rpy, "bus.sensor.mounting_rpy_deg", "give either mounting or mounting_rpy_deg, not both");
         if (mounting) s.mounting = rotation(*mounting, "bus.sensor.mounting");
         if (rpy) s.mounting = rpy_deg_to_quat(vec3(*rpy, "bus.sensor.mounting_rpy_deg")).toRotationMatrix();
-        if (const toml::node* n = t.get("A")) {
-            s.A = mat3(*n, "bus.sensor.A");
-            const double det = s.A.determinant();
-            if (!(det > 1e-3)) fail(*n, "bus.sensor.A", "expected an invertible matrix with a positive determinant");
-            const Eigen::JacobiSVD<Mat3> svd(s.A);
-            const auto sv = svd.singularValues();
-            if (sv(0) > 5.0 || sv(2) < 0.2) fail(*n, "bus.sensor.A", "expected singular values within [0.2, 5]");
-        }
+        if (const toml::node* n = t.get("A")) s.A = distortion(*n, "bus.sensor.A");
+        if (const toml::node* n = t.get("interference_uT_per_A")) s.interference_uT_per_A = vec3(*n, "bus.sensor.interference_uT_per_A");
+        if (const toml::node* n = t.get("tempco_uT_per_C")) s.tempco_uT_per_C = vec3(*n, "bus.sensor.tempco_uT_per_C");
+        if (const toml::node* n = t.get("t0_c")) s.t0_c = number(*n, "bus.sensor.t0_c");
         if (const toml::node* n = t.get("b_uT")) s.b_uT = vec3(*n, "bus.sensor.b_uT");
         if (const toml::node* n = t.get("noise_uT")) s.noise_uT = number_at_least(*n, "bus.sensor.noise_uT", 0.0);
         if (const toml::node* n = t.get("faults")) s.faults = parse_faults(table_of(*n, "bus.sensor.faults"));
@@ -395,6 +505,7 @@ private:
 
     std::string source_;
     std::set<std::string> names_;
+    std::vector<const toml::table*> pending_events_;
 };
 
 }  // namespace

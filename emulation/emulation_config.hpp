@@ -31,6 +31,28 @@ struct EmulatedSensor {
     Vec3 b_uT = Vec3::Zero();
     double noise_uT = 0.0;
     SensorFaults faults;
+    // In-use disturbances (config/emulation.md): b_eff = b + k·I + c·(T − t0), sensor frame.
+    Vec3 interference_uT_per_A = Vec3::Zero();  // k: per ampere of [platform.load]
+    Vec3 tempco_uT_per_C = Vec3::Zero();        // c: per °C of [platform.temperature]
+    double t0_c = 25.0;
+};
+
+// [[platform.event]]: from at_s on, sensor `sensor` has the given A and/or b (a step); with until_s the
+// distortion in force before the event returns at until_s (a local disturbance).
+struct DistortionEvent {
+    double at_s = 0.0;
+    std::optional<double> until_s;
+    std::size_t sensor = 0;                     // index in file order over all buses
+    std::optional<Vec3> b_uT;
+    std::optional<Mat3> A;
+};
+
+// [platform.gnss]: NMEA sentences of the platform's true course and speed, sent by magcald-emu-gnss.
+struct GnssConfig {
+    std::string nmea_udp;                       // "HOST:PORT", empty = none
+    std::string nmea_log;                       // a file receiving the sentences, empty = none
+    double rate_hz = 5.0;
+    double course_noise_deg = 0.3;
 };
 
 struct EmulatedBus {
@@ -53,6 +75,10 @@ struct EmulationConfig {
     bool field_ned_given = false;               // platform.field_ned_uT was in the file (else the default above)
     std::optional<EmulationLocation> location;  // when given, the field comes from the WMM (resolved by the caller)
     std::string truth_log;                      // empty = none
+    std::vector<DistortionEvent> events;        // sorted by at_s (stable: file order among equal times)
+    std::optional<GnssConfig> gnss;
+    std::string load_file;                      // [platform.load] file: current in A; empty = none (0 A)
+    std::string temperature_file;               // [platform.temperature] file: °C; empty = none (25 °C)
     std::vector<EmulatedBus> buses;
 };
 

@@ -86,6 +86,10 @@ Result<std::unique_ptr<Hardware>> Hardware::create(const EmulationConfig& cfg, R
     return hw;
 }
 
+void Hardware::set_temperature_source(const std::function<double()>& fn) {
+    for (auto& c : chips_) c->set_temperature_source(fn);
+}
+
 EmulatedRootBus* Hardware::bus(int number) { return shared_bus(number).get(); }
 
 std::shared_ptr<EmulatedRootBus> Hardware::shared_bus(int number) {
@@ -133,6 +137,7 @@ Result<EmulatedWorld> build_emulated_world(const std::string& toml_text, const s
         std::move(state));
     if (!hw) return hw.error();
     w.hardware = std::move(hw.value());
+    w.hardware->set_temperature_source([platform] { return platform->temperature_c(); });
     return w;
 }
 

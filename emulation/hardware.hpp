@@ -43,6 +43,8 @@ public:
     ChipModel* chip(std::string_view sensor_name);
     ChipModel* chip(std::size_t sensor_index);
     const std::vector<std::string>& sensor_names() const { return names_; }
+    // Every chip's thermometer reads this (Platform::temperature_c); unset: 25 °C.
+    void set_temperature_source(const std::function<double()>& fn);
     io::BusRegistry::Opener opener();           // for io::BusRegistry, answers the emulated paths
 
     SharedState& state() { return *state_; }

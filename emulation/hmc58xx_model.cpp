@@ -1,5 +1,6 @@
 #include "emulation/hmc58xx_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -90,6 +91,7 @@ std::uint8_t Hmc58xxModel::read_register(std::uint8_t reg) {
         return v;
     }
     if (reg <= 0x0c) return s_->regs[reg];
+    if (variant_ == io::HmcVariant::hmc5983 && (reg == kTempMsb || reg == kTempLsb)) return s_->temp_out[reg - kTempMsb];
     return 0;   // invalid addresses read as 0
 }
 
@@ -97,7 +99,7 @@ void Hmc58xxModel::read(std::span<std::uint8_t> out, double t_s) {
     (void)t_s;
     for (auto& b : out) {
         b = read_register(s_->pointer);
-        s_->pointer = s_->pointer <= 0x0c ? next_pointer(s_->pointer) : 0;
+        s_->pointer = s_->pointer == kTempMsb ? kTempLsb : s_->pointer <= 0x0c ? next_pointer(s_->pointer) : 0;
     }
 }
 
@@ -153,6 +155,12 @@ void Hmc58xxModel::measure(double t_meas_s) {
         const auto u = static_cast<std::uint16_t>(order[i]);
         s_->regs[3 + 2 * i] = static_cast<std::uint8_t>(u >> 8);
         s_->regs[4 + 2 * i] = static_cast<std::uint8_t>(u & 0xff);
+    }
+    if (variant_ == io::HmcVariant::hmc5983 && (s_->regs[r::cra] & kCraTs)) {
+        const double counts = std::clamp(std::round((temperature_c() - 25.0) * 128.0), -32768.0, 32767.0);
+        const auto u = static_cast<std::uint16_t>(static_cast<std::int16_t>(counts));
+        s_->temp_out[0] = static_cast<std::uint8_t>(u >> 8);
+        s_->temp_out[1] = static_cast<std::uint8_t>(u & 0xff);
     }
     s_->rdy = 1;
 }

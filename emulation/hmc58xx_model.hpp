@@ -4,6 +4,8 @@
 // platform's time (first data 2/fDO after a configuration or mode write, then every 1/fDO), the
 // first measurement after a gain change still at the old gain, RDY/LOCK/REN, −4096 on overflow,
 // the self-test bias field (±0.55 G on the 5843, ≈1.1 G on the 5883L), idle/single/continuous,
+// the HMC5983's temperature output (TEMP_OUT at 0x31/0x32, updated with each measurement while CRA's TS
+// bit 7 is set: T = TEMP_OUT/(2^4·8) + 25 °C, i.e. 128 counts per °C in the 16-bit word),
 // and the faults of EmulatedSensor::faults.
 //
 // All mutable state is the plain struct HmcChipState inside a ChipStateBlock (chip_model.hpp).
@@ -21,7 +23,8 @@ struct HmcChipState {
     std::uint8_t data_read_mask;    // data registers (bit i = register 3+i) read since the last unlock
     std::uint8_t active_gain;       // the gain the next measurement is made with
     std::uint8_t rdy;
-    std::uint8_t pad[4];
+    std::uint8_t temp_out[2];       // HMC5983 TEMP_OUT at 0x31 (MSB), 0x32 (LSB)
+    std::uint8_t pad[2];
     double measure_origin_s;        // continuous: data at origin + (2 + k)/fDO
     double single_due_s;            // single measurement due (< 0: none)
     std::int64_t last_index;        // last continuous measurement written (k), −1 none
@@ -43,6 +46,7 @@ public:
     const HmcChipState& state() const { return *s_; }
 
     static constexpr double kSingleMeasurementS = 0.006;   // HMC5883L datasheet: about 6 ms
+    static constexpr std::uint8_t kTempMsb = 0x31, kTempLsb = 0x32, kCraTs = 0x80;   // HMC5983
 
 private:
     void advance(double t_s) override;

@@ -15,6 +15,30 @@ Platform::Platform(EmulationConfig config) : config_(std::move(config)) {
             bus_of_.push_back(bus.number);
         }
     trajectory_ = make_phases(config_.phases, config_.seed, config_.field_ned_uT);
+    events_.resize(sensors_.size());
+    for (const DistortionEvent& e : config_.events)
+        if (e.sensor < sensors_.size()) events_[e.sensor].push_back(e);   // config order is by at_s
+    if (!config_.load_file.empty()) load_ = std::make_unique<InputFile>(config_.load_file, 0.0);
+    if (!config_.temperature_file.empty()) temperature_ = std::make_unique<InputFile>(config_.temperature_file, 25.0);
+}
+
+void Platform::set_input_refresh_interval_s(double s) {
+    if (load_) load_->set_refresh_interval_s(s);
+    if (temperature_) temperature_->set_refresh_interval_s(s);
+}
+
+// Events in time order: a step (no until_s) stays; a disturbance applies only inside [at_s, until_s),
+// over whatever is in force then, so after it the previous distortion returns.
+Platform::Distortion Platform::distortion(std::size_t i, double t_s) const {
+    const EmulatedSensor& s = sensors_.at(i);
+    Distortion d{s.A, s.b_uT};
+    for (const DistortionEvent& e : events_[i]) {
+        if (e.at_s > t_s) break;
+        if (e.until_s && t_s >= *e.until_s) continue;
+        if (e.A) d.A = *e.A;
+        if (e.b_uT) d.b_uT = *e.b_uT;
+    }
+    return d;
 }
 
 std::optional<std::size_t> Platform::find_sensor(int bus, std::optional<std::uint8_t> mux, int channel,
@@ -46,7 +70,15 @@ Vec3 Platform::noise_uT(std::size_t i, std::uint64_t sample_index) const {
 
 Vec3 Platform::raw_field_uT(std::size_t i, double t_s, std::uint64_t sample_index) const {
     const EmulatedSensor& s = sensors_.at(i);
-    return s.A * true_field_sensor_uT(i, t_s) + s.b_uT + noise_uT(i, sample_index);
+    Vec3 raw = noise_uT(i, sample_index);
+    if (events_[i].empty()) raw += s.A * true_field_sensor_uT(i, t_s) + s.b_uT;
+    else {
+        const Distortion d = distortion(i, t_s);
+        raw += d.A * true_field_sensor_uT(i, t_s) + d.b_uT;
+    }
+    if (load_ && !s.interference_uT_per_A.isZero()) raw += s.interference_uT_per_A * load_->value();
+    if (temperature_ && !s.tempco_uT_per_C.isZero()) raw += s.tempco_uT_per_C * (temperature_->value() - s.t0_c);
+    return raw;
 }
 
 }  // namespace magcal::emu

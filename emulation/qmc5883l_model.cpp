@@ -103,9 +103,12 @@ void Qmc5883lModel::measure(double t_meas_s) {
         s_->regs[2 * i] = static_cast<std::uint8_t>(u & 0xff);
         s_->regs[2 * i + 1] = static_cast<std::uint8_t>(u >> 8);
     }
-    // Temperature: relative only on this chip (100 LSB/°C, uncalibrated offset); a fixed 25 °C.
-    s_->regs[r::temperature] = 2500 & 0xff;
-    s_->regs[r::temperature + 1] = 2500 >> 8;
+    // Temperature: 100 LSB/°C; the real chip's offset is not calibrated (relative only): the model's is 0,
+    // so TOUT = 100·T.
+    const double t_counts = std::clamp(std::round(temperature_c() * 100.0), -32768.0, 32767.0);
+    const auto tu = static_cast<std::uint16_t>(static_cast<std::int16_t>(t_counts));
+    s_->regs[r::temperature] = static_cast<std::uint8_t>(tu & 0xff);
+    s_->regs[r::temperature + 1] = static_cast<std::uint8_t>(tu >> 8);
     s_->regs[r::status] = static_cast<std::uint8_t>((s_->regs[r::status] & r::status_dor) | r::status_drdy | (ovl ? r::status_ovl : 0));
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "emulation/simulator.hpp"
 
@@ -71,6 +72,76 @@ private:
     Quat tilt_;
 };
 
+// Drive: a level vehicle on straight legs joined by turns, at constant speed. The schedule (leg lengths,
+// turn angles and senses, from counter-based numbers of the seed) is laid out once, with the heading and
+// position at the start of every piece, so attitude(t) and motion(t) are a binary search plus closed
+// forms (a line, or an arc of radius v/ω). It covers at least 12 h or 20000 pieces; after the last one the
+// vehicle goes straight on.
+class DriveTrajectory final : public Trajectory {
+public:
+    DriveTrajectory(const DriveOptions& o, std::uint64_t seed, double yaw0_deg) : speed_(o.speed_mps) {
+        const double turn_rate = std::max(1e-3, std::abs(o.turn_dps)) * kDeg;
+        const double leg = std::max(0.1, o.leg_s);
+        Piece p{0.0, yaw0_deg * kDeg, 0.0, 0.0, 0.0};
+        constexpr double kCoverS = 12 * 3600.0;
+        constexpr std::size_t kMaxPieces = 20000;
+        for (std::uint64_t k = 0; p.t0 < kCoverS && pieces_.size() < kMaxPieces; ++k) {
+            auto u = [&](std::uint64_t j) { return uniform_from_key(seed, 0xd21e, 4 * k + j); };
+            const bool turn = (k & 1) != 0;
+            double duration;
+            if (turn) {
+                const double angle = (30.0 + 120.0 * u(0)) * kDeg;
+                p.rate = (u(1) < 0.5 ? -1.0 : 1.0) * turn_rate;
+                duration = angle / turn_rate;
+            } else {
+                p.rate = 0.0;
+                duration = leg * (0.5 + u(0));
+            }
+            pieces_.push_back(p);
+            const Motion end = at(p, duration);
+            p = Piece{p.t0 + duration, p.heading + p.rate * duration, end.north_m, end.east_m, 0.0};
+        }
+        p.rate = 0.0;
+        pieces_.push_back(p);   // straight on forever
+    }
+
+    Quat attitude(double t_s) const override {
+        const Piece& p = piece(t_s);
+        return axis_angle(std::remainder(p.heading + p.rate * (t_s - p.t0), 2 * std::numbers::pi), Vec3::UnitZ());
+    }
+    Motion motion(double t_s) const override {
+        const Piece& p = piece(t_s);
+        return at(p, std::max(0.0, t_s - p.t0));
+    }
+
+private:
+    struct Piece {
+        double t0, heading, north, east, rate;   // rate: rad/s, 0 on a leg
+    };
+    const Piece& piece(double t_s) const {
+        auto it = std::upper_bound(pieces_.begin(), pieces_.end(), t_s, [](double t, const Piece& q) { return t < q.t0; });
+        return it == pieces_.begin() ? pieces_.front() : *(it - 1);
+    }
+    Motion at(const Piece& p, double tau) const {
+        Motion m;
+        const double psi = p.heading + p.rate * tau;
+        if (p.rate == 0.0) {
+            m.north_m = p.north + speed_ * tau * std::cos(p.heading);
+            m.east_m = p.east + speed_ * tau * std::sin(p.heading);
+        } else {   // an arc: d(north)/dτ = v·cos ψ, d(east)/dτ = v·sin ψ with ψ = ψ0 + ω·τ
+            const double r = speed_ / p.rate;
+            m.north_m = p.north + r * (std::sin(psi) - std::sin(p.heading));
+            m.east_m = p.east + r * (std::cos(p.heading) - std::cos(psi));
+        }
+        m.speed_mps = speed_;
+        double c = std::fmod(psi / kDeg, 360.0);
+        m.course_deg = c < 0 ? c + 360.0 : c;
+        return m;
+    }
+    double speed_;
+    std::vector<Piece> pieces_;
+};
+
 class StillTrajectory final : public Trajectory {
 public:
     explicit StillTrajectory(const Quat& q) : q_(q) {}
@@ -88,7 +159,7 @@ class PhasedTrajectory final : public Trajectory {
 public:
     PhasedTrajectory(std::vector<Phase> phases, std::uint64_t seed, const Vec3& field_ned) {
         if (phases.empty()) phases.push_back(Phase{});
-        double start = 0.0;
+        double start = 0.0, position_north = 0.0, position_east = 0.0;
         Quat previous_end = rpy_deg_to_quat(phases.front().attitude_rpy_deg);
         for (std::size_t k = 0; k < phases.size(); ++k) {
             const Phase& p = phases[k];
@@ -106,9 +177,17 @@ public:
                     seg.path = std::make_unique<YawTrajectory>(p.rate_dps, p.attitude_rpy_deg);
                     break;
                 case Phase::Kind::still: seg.path = make_still(p.attitude_rpy_deg); break;
+                case Phase::Kind::drive:
+                    seg.path = make_drive(p.drive, mix_seed(seed, k), p.attitude_rpy_deg.z());
+                    break;
             }
             const bool last = k + 1 == phases.size();
             const double length = last ? 0.0 : std::max(0.0, p.seconds);
+            seg.north_m = position_north;
+            seg.east_m = position_east;
+            const Motion end = seg.path->motion(length);
+            position_north += end.north_m;
+            position_east += end.east_m;
             previous_end = seg.at(start + length);
             start += length;
             segments_.push_back(std::move(seg));
@@ -120,6 +199,15 @@ public:
         while (k + 1 < segments_.size() && segments_[k + 1].start_s <= t_s) ++k;
         return segments_[k].at(t_s);
     }
+    Motion motion(double t_s) const override {
+        std::size_t k = 0;
+        while (k + 1 < segments_.size() && segments_[k + 1].start_s <= t_s) ++k;
+        const Segment& seg = segments_[k];
+        Motion m = seg.path->motion(std::max(0.0, t_s - seg.start_s));
+        m.north_m += seg.north_m;
+        m.east_m += seg.east_m;
+        return m;
+    }
 
 private:
     struct Segment {
@@ -127,6 +215,7 @@ private:
         std::unique_ptr<Trajectory> path;
         Quat blend_from = Quat::Identity();
         double blend_s = 0.0;   // 0: no blend
+        double north_m = 0.0, east_m = 0.0;   // where the platform was when the segment began
         Quat at(double t_s) const {
             const double local = std::max(0.0, t_s - start_s);
             const Quat q = path->attitude(local);
@@ -156,6 +245,10 @@ std::unique_ptr<Trajectory> make_sweep(double rate_dps, std::uint64_t seed) {
 
 std::unique_ptr<Trajectory> make_sweep(double rate_dps, std::uint64_t seed, const Vec3& field_ned) {
     return std::make_unique<SweepTrajectory>(rate_dps, seed, field_ned);
+}
+
+std::unique_ptr<Trajectory> make_drive(const DriveOptions& options, std::uint64_t seed, double yaw0_deg) {
+    return std::make_unique<DriveTrajectory>(options, seed, yaw0_deg);
 }
 
 std::unique_ptr<Trajectory> make_yaw(double rate_dps, double yaw0_deg) {

@@ -6,6 +6,9 @@
 namespace magcal::io {
 namespace {
 
+constexpr std::uint8_t kCraTs = 0x80, kTempOutMsb = 0x31;   // HMC5983 (hardware.md §1.9)
+constexpr double kTemperaturePeriodS = 1.0;
+
 std::int16_t be16(const std::uint8_t* p) { return static_cast<std::int16_t>((p[0] << 8) | p[1]); }
 
 // Data registers to X, Y, Z counts (5883L/5983 store X, Z, Y).
@@ -57,8 +60,10 @@ Status Hmc58xx::check_config() const {
 
 std::array<std::uint8_t, 3> Hmc58xx::wanted_registers(std::uint8_t ms, int gain, bool idle) const {
     const auto& info = hmc_variant_info(config_.variant);
+    // HMC5983: TS (bit 7) on, the temperature sensor and the chip's temperature compensation.
+    const std::uint8_t ts = config_.variant == HmcVariant::hmc5983 ? kCraTs : 0;
     const std::uint8_t cra = static_cast<std::uint8_t>(
-        (((config_.averaging_log2 & 3) << 5) | (rate_code_ << 2) | (ms & 3)) & info.cra_writable_mask);
+        (ts | ((config_.averaging_log2 & 3) << 5) | (rate_code_ << 2) | (ms & 3)) & info.cra_writable_mask);
     const std::uint8_t crb = static_cast<std::uint8_t>((gain & 7) << 5);
     const std::uint8_t mr = idle ? hmc_reg::mode_idle : hmc_reg::mode_continuous;
     return {cra, crb, mr};
@@ -137,7 +142,24 @@ Result<MagSample> Hmc58xx::read() {
     const auto counts = decode(d, hmc_variant_info(config_.variant).xzy_order);
     for (std::size_t i = 0; i < 3; ++i) s.counts[i] = counts[i];
     s.overflow = any_overflow(counts);
-    return finish_sample(s, kMicroteslaPerGauss / counts_per_gauss());
+    s = finish_sample(s, kMicroteslaPerGauss / counts_per_gauss());
+    if (config_.variant == HmcVariant::hmc5983) read_temperature(s);
+    return s;
+}
+
+void Hmc58xx::read_temperature(MagSample& s) {
+    const double now = clock_.now_s();
+    // Not while settling: TEMP_OUT is updated with a measurement made with TS set.
+    if (!s.settling && now - temperature_read_s_ >= kTemperaturePeriodS) {
+        const std::uint8_t reg = kTempOutMsb;
+        std::array<std::uint8_t, 2> t{};
+        // A failed read keeps the last value and is tried again with the next sample; the sample itself is good.
+        if (!bus_->write_read(config_.address, std::span(&reg, 1), t)) {
+            temperature_c_ = be16(t.data()) / 128.0 + 25.0;   // 2^4·8 counts per °C, 0 = 25 °C
+            temperature_read_s_ = now;
+        }
+    }
+    s.temperature_c = temperature_c_;
 }
 
 Status Hmc58xx::set_gain(int gain) {

@@ -3,6 +3,9 @@
 // Magnetometer (magnetometer.hpp). The variant comes from config (all answer "H43"); init() checks what it can (CRA averaging bits
 // exist on the 5883 family only). A sensor acquisition is read(): ONE write_read transfer (pointer
 // 0x03, repeated START, 6 bytes), so behind a mux one acquisition is at most one select + one read.
+// The HMC5983 runs with CRA's TS bit (temperature sensor and compensation) set, and its read() also
+// reads TEMP_OUT (0x31 MSB, 0x32 LSB; T = TEMP_OUT/(2^4·8) + 25 °C) at most once per second, on a
+// sample that is not settling: one more transfer per second; every sample carries the last value.
 //
 //     Hmc58xx chip(bus, HmcConfig{.variant = HmcVariant::hmc5843, .gain = 1, .rate_hz = 50});
 //     if (auto s = chip.init(); !s) ...           // identify, configure rate/gain/continuous
@@ -15,6 +18,7 @@
 // One Hmc58xx is used by one thread at a time; the bus below it (RootBus views) may be shared.
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 
 #include "common/result.hpp"
@@ -61,8 +65,12 @@ private:
     Status write_registers(const std::array<std::uint8_t, 3>& regs);
     Status check_config() const;
 
+    void read_temperature(MagSample& s);   // HMC5983 only
+
     HmcConfig config_;
     int rate_code_ = 4;
+    double temperature_c_ = std::numeric_limits<double>::quiet_NaN();
+    double temperature_read_s_ = -1e300;   // driver clock of the last TEMP_OUT read
 };
 
 // The chip table's entry of one variant (chips.cpp).

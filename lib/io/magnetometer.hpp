@@ -12,6 +12,7 @@
 // "wrong_id", "variant_mismatch", "invalid_config", "not_initialised", "unsupported" from the drivers.
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include "common/result.hpp"
@@ -27,6 +28,9 @@ struct MagSample {
     bool settling = false;   // taken before a new configuration (gain, rate, mode) took effect
     bool stuck = false;      // identical to the last stuck_threshold−1 samples: chip not updating
     bool repeated = false;   // identical to the previous sample (read faster than the chip measures?)
+    // The chip's die temperature, °C; NaN for chips without a thermometer (or none read yet). HMC5983:
+    // absolute (datasheet scale and offset); QMC5883L: relative, see qmc5883l.hpp for its anchor.
+    double temperature_c = std::numeric_limits<double>::quiet_NaN();
     bool usable() const { return !overflow && !settling && !stuck; }
 };
 

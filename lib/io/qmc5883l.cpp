@@ -119,13 +119,14 @@ Result<bool> Qmc5883l::check_and_repair() {
 Result<MagSample> Qmc5883l::read() {
     if (Status s = before_read(); !s) return s.error();
     const std::uint8_t reg = qmc_reg::data;
-    std::array<std::uint8_t, 7> d{};
+    std::array<std::uint8_t, 9> d{};
     if (I2cError e = bus_->write_read(config_.address, std::span(&reg, 1), d)) return bus_error(e, "data read");
 
     MagSample s;
     for (std::size_t i = 0; i < 3; ++i) s.counts[i] = le16(&d[2 * i]);
     // OVL belongs to the data just read (it is cleared by the next in-range measurement, not by reads).
     s.overflow = (d[6] & qmc_reg::status_ovl) != 0;
+    s.temperature_c = le16(&d[7]) / 100.0;   // offset taken as 0 (qmc5883l.hpp)
     return finish_sample(s, kMicroteslaPerGauss / counts_per_gauss());
 }
 

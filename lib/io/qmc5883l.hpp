@@ -4,8 +4,13 @@
 // datasheet 1.0): X, Y, Z little-endian at 0x00..0x05, status 0x06 (DRDY, OVL, DOR), temperature
 // 0x07..0x08, control 1 at 0x09 (mode, ODR, range, oversampling), control 2 at 0x0A (INT_ENB,
 // ROL_PNT, SOFT_RST), SET/RESET period 0x0B, chip ID 0x0D (reads 0xFF).
-// A sensor acquisition is read(): ONE write_read transfer (pointer 0x00, repeated START, 7 bytes:
-// the data and the status whose OVL belongs to it). The chip has no self test.
+// A sensor acquisition is read(): ONE write_read transfer (pointer 0x00, repeated START, 9 bytes:
+// the data, the status whose OVL belongs to it, and TOUT). The chip has no self test.
+// Temperature: TOUT (0x07 LSB, 0x08 MSB) has 100 LSB/°C and an offset QST does not calibrate, so it
+// is relative. The driver anchors it by taking that offset as 0: temperature_c = TOUT/100. The value
+// is then off from the true die temperature by a constant of the chip, but that constant is the same
+// across restarts and calibrations, so differences (what a bias temperature coefficient needs) are
+// right; an absolute reading would need a per-chip offset measured against a thermometer.
 //
 //     Qmc5883l chip(bus, QmcConfig{.range_gauss = 2, .oversampling = 512, .rate_hz = 50});
 //     chip.init();  chip.read();  chip.check_and_repair();  chip.set_idle();  chip.set_continuous();
