@@ -22,6 +22,12 @@ Platform::Platform(EmulationConfig config) : config_(std::move(config)) {
     if (!config_.temperature_file.empty()) temperature_ = std::make_unique<InputFile>(config_.temperature_file, 25.0);
 }
 
+bool Platform::moves() const {
+    for (const Phase& p : config_.phases)
+        if (p.kind == Phase::Kind::drive) return true;
+    return false;
+}
+
 void Platform::set_input_refresh_interval_s(double s) {
     if (load_) load_->set_refresh_interval_s(s);
     if (temperature_) temperature_->set_refresh_interval_s(s);

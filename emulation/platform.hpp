@@ -53,6 +53,7 @@ public:
     Distortion distortion(std::size_t i, double t_s) const;
     // Where the platform is and how it moves (trajectory "drive"; else at rest at its start).
     Motion motion(double t_s) const { return trajectory_->motion(t_s); }
+    bool moves() const;   // some phase is a "drive"
     // The current (A) and the temperature (°C) now: the files' numbers, 0 A and 25 °C without them.
     double load_a() const { return load_ ? load_->value() : 0.0; }
     double temperature_c() const { return temperature_ ? temperature_->value() : 25.0; }

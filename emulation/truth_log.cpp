@@ -27,6 +27,7 @@ std::string TruthLogWriter::header() const {
         const std::string& n = platform_.sensor(i).name;
         h += "," + n + "_x_uT," + n + "_y_uT," + n + "_z_uT";
     }
+    if (platform_.moves()) h += ",north_m,east_m,speed_mps,course_deg";
     return h + "\n";
 }
 
@@ -43,6 +44,13 @@ std::string TruthLogWriter::row(double t_s) const {
     append3(line, platform_field, 5);
     for (std::size_t i = 0; i < platform_.sensor_count(); ++i)
         append3(line, platform_.sensor(i).mounting.transpose() * platform_field, 5);
+    if (platform_.moves()) {
+        const Motion m = platform_.motion(t_s);
+        append(line, m.north_m, 3);
+        append(line, m.east_m, 3);
+        append(line, m.speed_mps, 3);
+        append(line, m.course_deg, 4);
+    }
     line.push_back('\n');
     return line;
 }

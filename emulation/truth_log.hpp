@@ -5,6 +5,8 @@
 //   <name>_x_uT, <name>_y_uT, <name>_z_uT  for every sensor        true field h, sensor frame
 // The platform-frame field is the same for all sensors (rigid platform, uniform field), so it is
 // written once; a sensor's own platform-frame view is mounting·h. Numbers are fixed-point, locale-free.
+// A moving platform (a "drive" trajectory) adds, last: north_m, east_m (from the start), speed_mps and
+// course_deg (true; = the heading, yaw_deg in [0, 360)).
 // The writer formats only: the caller owns the stream (lib/ opens no files).
 #include <ostream>
 #include <string>

@@ -176,7 +176,7 @@ TEST(EmulationConfigParse, BadFilesNameFileLineAndKey) {
          "bad.toml:2: platform.trajectroy: unknown key"},
         {"unknown top-level key", "[[bus]]\nnumber = 1\n[daemon]\nx = 1\n", "bad.toml:3: daemon: unknown key"},
         {"bad trajectory", "[platform]\ntrajectory = \"spin\"\n[[bus]]\nnumber = 1\n",
-         "bad.toml:2: platform.trajectory: expected \"sweep\", \"yaw\" or \"still\", got \"spin\""},
+         "bad.toml:2: platform.trajectory: expected \"sweep\", \"yaw\", \"still\" or \"drive\", got \"spin\""},
         {"channel out of range", with_sensor_line("address = 0x1e\n[[bus.sensor]]\nmux = 0x70\nchannel = 8"),
          "bad.toml:12: bus.sensor.channel: expected an integer in 0..7"},
         {"mux not on the bus", with_sensor_line("[[bus.sensor]]\nmux = 0x71\nchannel = 1"),
