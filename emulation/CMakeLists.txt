@@ -6,3 +6,5 @@ target_include_directories(magcal_emu PUBLIC ${PROJECT_SOURCE_DIR})
 add_subdirectory(preload)
 # The chips played into the kernel's i2c-stub (the VM test).
 add_subdirectory(feeder)
+# The emulated GNSS receiver: NMEA of the platform's course, speed and position (the GNSS tests).
+add_subdirectory(gnss)
