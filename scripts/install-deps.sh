@@ -20,6 +20,7 @@ PACKAGES=(
   clang libclang-rt-14-dev
   chromium
   python3
+  gpsd gpsd-clients
 )
 if [ "${1:-}" = --packaging ]; then
   PACKAGES+=(dpkg-dev debhelper fakeroot lintian mmdebstrap qemu-system-x86 qemu-utils e2fsprogs)
