@@ -109,7 +109,7 @@ TEST(Smbus, AdapterWithoutI2cOpensOnTheSmbusPath) {
 
 // Known answers: exact counts of the still, noise-free chips (smbus.toml), the HMC5843 behind mux 0x70
 // channel 3 and the QMC5883L on the bus; each sample is one I2C block read (6 bytes from 0x03 for the
-// HMC5843, 7 from 0x00 for the QMC5883L: data and status), the mux select one send-byte, and no I2C_RDWR.
+// HMC5843, 9 from 0x00 for the QMC5883L: data, status and TOUT), the mux select one send-byte, and no I2C_RDWR.
 TEST(Smbus, HmcBehindAMuxAndQmcReadExactlyOneBlockPerSample) {
     Emulation e;
     ASSERT_TRUE(e.platform);
@@ -166,7 +166,7 @@ TEST(Smbus, HmcBehindAMuxAndQmcReadExactlyOneBlockPerSample) {
                 EXPECT_EQ(c.size, static_cast<std::uint32_t>(I2C_SMBUS_BYTE)) << "only the mux select writes";
             }
         }
-        EXPECT_EQ(block_reads(qcalls, 0x00, 7), 1);
+        EXPECT_EQ(block_reads(qcalls, 0x00, 9), 1);
         int qmc_reads = 0;
         for (const Call& c : qcalls) qmc_reads += c.read_write == I2C_SMBUS_READ;
         EXPECT_EQ(qmc_reads, 1) << "the sample was not read as one block";
