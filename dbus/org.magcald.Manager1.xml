@@ -19,7 +19,7 @@
   Authorization
     Reading properties, ClaimStream/ReleaseStream and the Samples signal are open to every client.
     Methods that change state (StartCalibration, CancelCalibration, AcceptCalibration,
-    ForceAcceptCalibration, ImportCalibration, SetAttitude, and Sensor1.ResetCalibration/Rollback) are
+    ForceAcceptCalibration, AcceptLearned, ImportCalibration, SetAttitude, and Sensor1.ResetCalibration/Rollback) are
     allowed for uid 0 and for members of the configured control group ([daemon] control_group,
     default "magcal"), checked from the caller's credentials by the daemon (and by the system bus
     policy); everyone else gets org.freedesktop.DBus.Error.AccessDenied.
@@ -101,6 +101,17 @@
 
     <!-- Like AcceptCalibration but also applies "poor" results (never "rejected" ones). -->
     <method name="ForceAcceptCalibration">
+      <arg type="as" name="sensors" direction="in"/>
+    </method>
+
+    <!-- With [calibration] learn = "suggest": store the hard iron learned in use (Sensor1.LearnedBias) of these
+         sensors (empty = every sensor that has one) as their calibration in force: the same Correction and
+         field norm, Bias = LearnedBias, provenance origin "learned" (History shows it; Rollback brings the
+         previous one back). Every named sensor is checked first; each is stored through the store's transaction.
+         Errors: UnknownSensor, NotRunning (nothing learned: the sensor is not drifting, learn = "off", or it
+         was stored already), NotAllowed (what was learned is not good enough: the recent samples do not fit one
+         sphere), StorageFailed, AccessDenied. -->
+    <method name="AcceptLearned">
       <arg type="as" name="sensors" direction="in"/>
     </method>
 

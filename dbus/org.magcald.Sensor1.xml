@@ -111,6 +111,22 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
+    <!-- The in-use monitor's estimate of how far the hard iron moved since the calibration in force, µT,
+         sensor frame (x, y, z): the centre of the recent calibrated samples' sphere mapped back through the
+         soft iron. (NaN, NaN, NaN) when unknown (uncalibrated, or the recent motion covers too few
+         directions). Updated once a second. -->
+    <property name="Drift" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- The hard-iron bias learned in use, µT, sensor frame: Bias + Drift while Health is "drifting" and
+         the recent samples fit one sphere well; (NaN, NaN, NaN) otherwise and with [calibration]
+         learn = "off". With learn = "suggest" Manager1.AcceptLearned stores it; with "apply" the daemon
+         does by itself (Bias then takes it and this returns to NaN). -->
+    <property name="LearnedBias" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
     <!-- Hard-iron bias b of the calibration in force, µT, sensor frame: 3 values (x, y, z); zeros when
          uncalibrated. h = Correction · (raw − Bias). -->
     <property name="Bias" type="ad" access="read">

@@ -172,11 +172,12 @@ void parse_global_table(const toml::table& root, const std::string& file, Config
         if (auto v = r.number("outlier_sigma", 0, 100, "a multiple of σ̂ from 0 (no outlier refit) to 100")) c.outlier_sigma = *v;
         if (auto v = r.integer("history", 0, 100)) c.history = static_cast<int>(*v);
         if (auto v = r.boolean("apply_alignment")) c.apply_alignment = *v;
+        if (auto v = r.one_of("learn", {"off", "suggest", "apply"})) c.learn = *v;
         if (c.max_samples < c.min_samples)
             r.error(r.has("max_samples") ? "max_samples" : "min_samples",
                     fmt::format("expected max_samples >= min_samples (got max_samples = {}, min_samples = {})", c.max_samples, c.min_samples));
         r.reject_unknown({"auto_accept", "timeout_s", "min_samples", "min_coverage", "min_spacing_deg", "max_samples",
-                          "outlier_sigma", "history", "apply_alignment"});
+                          "outlier_sigma", "history", "apply_alignment", "learn"});
     }
     if (const toml::table* t = top.subtable("acquisition")) {
         TableReader r(*t, file, "acquisition", static_cast<int>(t->source().begin.line), errors);
@@ -588,7 +589,7 @@ ConfigDiff diff(const Config& before, const Config& after) {
                         before.daemon.control_group != after.daemon.control_group || ca.auto_accept != cb.auto_accept ||
                         ca.timeout_s != cb.timeout_s || ca.min_samples != cb.min_samples || ca.min_coverage != cb.min_coverage ||
                         ca.min_spacing_deg != cb.min_spacing_deg || ca.max_samples != cb.max_samples ||
-                        ca.outlier_sigma != cb.outlier_sigma || ca.history != cb.history || ca.apply_alignment != cb.apply_alignment ||
+                        ca.outlier_sigma != cb.outlier_sigma || ca.history != cb.history || ca.apply_alignment != cb.apply_alignment || ca.learn != cb.learn ||
                         aa != ab;
     d.bus_changed = before.dbus.bus != after.dbus.bus;
     return d;

@@ -46,6 +46,9 @@ struct CalibrationConfig {
     double outlier_sigma = 5.0;          // drop |‖h‖ − Hm| > k σ̂ and refit (als.md §7 row 2)
     int history = 5;                     // calibrations kept per sensor for rollback
     bool apply_alignment = true;         // apply the inter-sensor alignment to the platform vectors
+    // In-use learning of a moved hard iron (lib/fit/inuse_monitor.hpp): "off" (monitor only),
+    // "suggest" (expose Sensor1.LearnedBias, wait for Manager1.AcceptLearned) or "apply" (store it).
+    std::string learn = "suggest";
 };
 
 struct AcquisitionConfig {

@@ -26,6 +26,7 @@
 #include "field_reference.hpp"
 #include "heading_pipeline.hpp"
 #include "heading/heading.hpp"
+#include "learned_calibration.hpp"
 #include "limits.hpp"
 #include "sample_queue.hpp"
 #include "store.hpp"
@@ -114,8 +115,15 @@ public:
         SensorState reported = SensorState::uncalibrated;
         HealthState reported_health = HealthState::unknown;
         // The in-use monitor's verdict on this sensor's calibration (sensor_health.hpp's hook for
-        // `drifting`): nothing sets it yet.
+        // `drifting`), set once a second by update_monitor().
         bool drifting = false;
+        // The in-use monitor of the calibration in force (none when uncalibrated); `monitored` is the
+        // calibration it was armed with (another one in force re-arms it).
+        std::optional<magcal::InUseMonitor> monitor;
+        magcal::Calibration monitored;
+        std::int64_t monitor_ns = 0;     // monotonic time of its last update()
+        Vec3 drift = kNaN3;              // Sensor1.Drift as last reported
+        Vec3 learned_bias = kNaN3;       // Sensor1.LearnedBias as last reported
         double reported_coverage = -1;
         SensorCounters counted_before;   // by bus workers that were replaced (an [acquisition] reload)
 
@@ -503,6 +511,7 @@ public:
                     manager_changed_ = true;
                 }
             }
+        for (std::size_t k = 0; k < sensors_.size(); ++k) update_monitor(sensors_[k], now);
         for (std::size_t k = 0; k < sensors_.size(); ++k) {
             Sensor& s = sensors_[k];
             SensorState st = state_of(s);
@@ -553,6 +562,8 @@ public:
         v.disturbed = fresh && s.disturbed;
         const std::size_t k = index_of(s.id);   // its place in sensors_ and the heading pipeline
         v.health = health_of(s, k);
+        v.drift_uT = s.drift;
+        v.learned_bias_uT = s.learned_bias;
         if (const magcal::SensorConsistency* c = headings_.consistency(k); c && fresh && v.health != HealthState::unknown) {
             v.disagreement_angle_deg = c->angle_deg;
             v.disagreement_length_uT = c->length_uT;
@@ -774,7 +785,108 @@ private:
         std::vector<std::uint32_t> ids;
         for (const Sensor& s : sensors_) ids.push_back(s.id);
         headings_.rebuild(std::move(list), field_.for_heading(), std::move(ids));
+        for (Sensor& s : sensors_) arm_monitor(s);
     }
+
+    // A calibration came into force (start, accept, import, rollback, reset, learned, reload): the monitor
+    // starts over with it. Unchanged calibrations keep their monitor.
+    void arm_monitor(Sensor& s) {
+        if (!s.record || !(s.record->calibration.field_norm_uT > 0)) {
+            s.monitor.reset();
+            s.drifting = false;
+            return;
+        }
+        const magcal::Calibration& c = s.record->calibration;
+        if (s.monitor && c.bias_uT == s.monitored.bias_uT && c.correction == s.monitored.correction &&
+            c.field_norm_uT == s.monitored.field_norm_uT && c.sigma_uT == s.monitored.sigma_uT)
+            return;
+        magcal::MonitorOptions o;
+        o.rate_hz = s.config.rate_hz;
+        s.monitor.emplace(monitor_calibration(*s.record), o);
+        s.monitored = c;
+        s.monitor_ns = options_.clock->monotonic_ns();
+        s.drifting = false;
+    }
+
+    // Once a second per monitored sensor: the drift test, Sensor1.Drift/LearnedBias, and with learn =
+    // "apply" the learned calibration stored (never while disturbed or inconsistent).
+    void update_monitor(Sensor& s, std::int64_t now) {
+        if (!s.monitor || now - s.monitor_ns < 1'000'000'000) return;
+        const double dt = static_cast<double>(now - s.monitor_ns) * 1e-9;
+        s.monitor_ns = now;
+        const magcal::MonitorHealth h = s.monitor->update(dt);
+        s.drifting = h == magcal::MonitorHealth::drifting;
+        const magcal::LearnedHardIron& l = s.monitor->learned();
+        const Vec3 drift = s.monitor->drift_uT();
+        const Vec3 learned = s.drifting && l.good() && config_.calibration.learn != "off" ? Vec3(s.record->calibration.bias_uT + l.drift_uT)
+                                                                                           : kNaN3;
+        // Announced when they move by more than the window's wander (PropertiesChanged, and the loop's
+        // change set is the one thing here that allocates).
+        if (moved(drift, s.drift) || moved(learned, s.learned_bias)) {
+            s.drift = drift;
+            s.learned_bias = learned;
+            changed_.insert(s.config.name);
+        }
+        if (config_.calibration.learn == "apply" && learned.allFinite() && !field_disturbed_)
+            if (Status st = store_learned(s); !st) spdlog::error("{}", st.error().message);
+    }
+
+    // Known ↔ unknown, or a component moved by 0.25 µT or more.
+    static bool moved(const Vec3& a, const Vec3& b) {
+        if (a.allFinite() != b.allFinite()) return true;
+        return a.allFinite() && (a - b).cwiseAbs().maxCoeff() >= 0.25;
+    }
+
+    // The learned calibration of `s` stored through the store's transaction and put in force.
+    Status store_learned(Sensor& s) {
+        if (!s.monitor || !s.record) return Status::fail(errc::not_running, fmt::format("{} has no calibration in force", s.config.name));
+        const magcal::LearnedHardIron& l = s.monitor->learned();
+        if (!(s.drifting && l.good()))
+            return Status::fail(errc::not_running, fmt::format("nothing has been learned for {}", s.config.name));
+        CalibrationRecord rec = learned_record(*s.record, l);
+        stamp_time_and_place(rec.provenance);
+        rec.provenance.software_version = options_.software_version;
+        rec.provenance.sensor = identity_of(s.config);
+        if (Status st = store_->save_all({{s.config.name, rec}}); !st)
+            return Status::fail(errc::storage_failed, fmt::format("the learned calibration of {} could not be stored and is not in force: {}",
+                                                                  s.config.name, st.error().message));
+        spdlog::info("calibration of {} learned in use: bias [{:.2f}, {:.2f}, {:.2f}] µT, moved by [{:+.2f}, {:+.2f}, {:+.2f}] µT",
+                     s.config.name, rec.calibration.bias_uT.x(), rec.calibration.bias_uT.y(), rec.calibration.bias_uT.z(),
+                     l.drift_uT.x(), l.drift_uT.y(), l.drift_uT.z());
+        s.record = rec;
+        s.storage_problem.clear();
+        s.drift = kNaN3;
+        s.learned_bias = kNaN3;
+        changed_.insert(s.config.name);
+        rebuild_estimator();   // re-arms the monitor with the learned calibration
+        return {};
+    }
+
+public:
+    // Manager1.AcceptLearned: every named sensor must have a good learned bias, then each is stored.
+    Status accept_learned(std::vector<std::string> names) {
+        if (names.empty()) {
+            for (const Sensor& s : sensors_)
+                if (s.learned_bias.allFinite()) names.push_back(s.config.name);
+            if (names.empty()) return Status::fail(errc::not_running, "nothing has been learned for any sensor");
+        }
+        std::vector<Sensor*> list;
+        for (const std::string& n : names) {
+            Sensor* s = find(n);
+            if (!s) return unknown_sensor(n);
+            if (config_.calibration.learn == "off" || !s->monitor || !s->drifting || !s->monitor->learned().determined)
+                return Status::fail(errc::not_running, fmt::format("nothing has been learned for {}", n));
+            if (!s->monitor->learned().good())
+                return Status::fail(errc::not_allowed, fmt::format("what was learned for {} is not good enough to store (the window does "
+                                                                   "not fit one sphere, or the change is not significant)", n));
+            list.push_back(s);
+        }
+        for (Sensor* s : list)
+            if (Status st = store_learned(*s); !st) return st;
+        return {};
+    }
+
+private:
 
     // Returns true for a usable sample.
     bool handle(const AcqEvent& e) {
@@ -815,6 +927,12 @@ private:
             changed_.insert(s->config.name);
         }
         headings_.set_reading(index, calibrated, s->record.has_value());
+        // In use: the calibrated sample (sensor frame) to its monitor, unless the field itself is disturbed
+        // (every calibrated sensor's norm off at once). A sensor's own disturbance or disagreement with the
+        // others is not a reason: a moved hard iron is exactly that, and dropping those samples would
+        // leave the monitor blind to it and its sphere fit biased towards the samples near Hm. A transient
+        // is told from a moved iron by the monitor itself (persistence, one consistent sphere).
+        if (s->monitor && !field_disturbed_) s->monitor->add(calibrated);
         calibration_.add(s->config.name, e.t_ns, e.raw_uT);
         return true;
     }
@@ -840,6 +958,15 @@ private:
             s.heading_deg = r.heading_deg;
             s.disturbed = r.disturbance.flags != magcal::kDisturbNone;
         }
+        // The field disturbed for everyone (two or more calibrated sensors read, all disturbed): no sample
+        // of this cycle's successors goes to the in-use monitors and nothing is learned.
+        int reading = 0, disturbed = 0;
+        for (const Sensor& s : sensors_)
+            if (s.record && !s.faulted && now - s.last_ns <= stale_after_ns(s)) {
+                ++reading;
+                disturbed += s.disturbed ? 1 : 0;
+            }
+        field_disturbed_ = reading >= 2 && disturbed == reading;
     }
 
     // The cycle's samples, as handled just now, into the stream's batch of stamp t (merged with the
@@ -939,6 +1066,7 @@ private:
     HeadingPipeline headings_;
     std::set<std::string> changed_;
     bool manager_changed_ = false;
+    bool field_disturbed_ = false;   // every calibrated sensor disturbed in the last cycle (estimate_heading)
     std::uint32_t next_id_ = 1;
 };
 
@@ -959,6 +1087,7 @@ Status Service::import_calibration(const std::string& name, const magcal::Calibr
 }
 Status Service::reset_calibration(const std::string& name) { return impl_->reset_calibration(name); }
 Status Service::rollback_calibration(const std::string& name, std::int64_t n) { return impl_->rollback_calibration(name, n); }
+Status Service::accept_learned(const std::vector<std::string>& names) { return impl_->accept_learned(names); }
 Status Service::set_attitude(const Vec3& g) { return impl_->set_attitude(g); }
 Status Service::claim_stream(const std::string& c) { return impl_->claim_stream(c); }
 Status Service::release_stream(const std::string& c) { return impl_->release_stream(c); }

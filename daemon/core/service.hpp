@@ -110,6 +110,10 @@ public:
                                       const std::string& source, bool force = false);
     magcal::Status reset_calibration(const std::string& name);   // back to uncalibrated (kept in history)
     magcal::Status rollback_calibration(const std::string& name, std::int64_t n = 1);
+    // Stores the hard iron learned in use (Sensor1.LearnedBias) of each named sensor as a calibration with
+    // provenance origin "learned" (the same A⁻¹ and Hm). unknown_sensor; not_running when nothing was
+    // learned (not drifting); not_allowed when what was learned is not good. All are checked first.
+    magcal::Status accept_learned(const std::vector<std::string>& names);
     // Gravity (any scale, platform frame) for tilt compensation; all zero clears it. NaN/inf, or a norm
     // outside limits::kGravityNorm{Min,Max} (overflow, underflow, not gravity) -> invalid_argument.
     magcal::Status set_attitude(const magcal::Vec3& gravity_platform);

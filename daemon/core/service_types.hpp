@@ -69,6 +69,10 @@ struct SensorView {
     HealthState health = HealthState::unknown;
     double disagreement_angle_deg = std::numeric_limits<double>::quiet_NaN();
     double disagreement_length_uT = std::numeric_limits<double>::quiet_NaN();
+    // The in-use monitor (lib/fit/inuse_monitor.hpp): the bias change since the calibration in force
+    // (µT, sensor frame) and the bias learned in use; NaN×3 when unknown / none (as of its last update).
+    magcal::Vec3 drift_uT = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    magcal::Vec3 learned_bias_uT = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     std::string fault;                          // last error text when faulted (or storage problem)
     SensorCounters counters;
     bool realtime = false;                      // its bus worker runs with a real-time priority

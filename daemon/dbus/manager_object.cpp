@@ -145,6 +145,15 @@ void ManagerObject::ForceAcceptCalibration(const std::vector<std::string>& senso
     });
 }
 
+void ManagerObject::AcceptLearned(const std::vector<std::string>& sensors) {
+    guarded("AcceptLearned", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "AcceptLearned");
+        check_sensor_list(sensors, "AcceptLearned");
+        throw_if_failed(ctx_.service().accept_learned(sensors));
+        ctx_.state_changed();
+    });
+}
+
 void ManagerObject::ImportCalibration(const std::string& sensor, const std::vector<double>& bias,
                                       const std::vector<double>& correction, const double& field_norm, const double& sigma,
                                       const std::string& source, const bool& force) {

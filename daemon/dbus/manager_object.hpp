@@ -38,6 +38,7 @@ private:
     void CancelCalibration() override;
     void AcceptCalibration(const std::vector<std::string>& sensors) override;
     void ForceAcceptCalibration(const std::vector<std::string>& sensors) override;
+    void AcceptLearned(const std::vector<std::string>& sensors) override;
     void ImportCalibration(const std::string& sensor, const std::vector<double>& bias, const std::vector<double>& correction,
                            const double& field_norm, const double& sigma, const std::string& source, const bool& force) override;
     void SetAttitude(const double& x, const double& y, const double& z) override;

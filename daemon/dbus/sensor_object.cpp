@@ -66,6 +66,8 @@ ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const Swee
             {"Disturbed", fp(v.disturbed)},
             {"Health", health_name(v.health)},
             {"Disagreement", fp(v.disagreement_angle_deg) + ',' + fp(v.disagreement_length_uT)},
+            {"Drift", fp(v.drift_uT)},
+            {"LearnedBias", fp(v.learned_bias_uT)},
             {"Bias", fp(v.bias_uT)},
             {"Correction", fp(v.correction)},
             {"Sigma", fp(nan_unless_calibrated(v, v.sigma_uT))},
@@ -169,6 +171,12 @@ std::string SensorObject::Health() {
 }
 std::vector<double> SensorObject::Disagreement() {
     return guarded("Disagreement", [&] { return std::vector<double>{view().disagreement_angle_deg, view().disagreement_length_uT}; });
+}
+std::vector<double> SensorObject::Drift() {
+    return guarded("Drift", [&] { return flat(view().drift_uT); });
+}
+std::vector<double> SensorObject::LearnedBias() {
+    return guarded("LearnedBias", [&] { return flat(view().learned_bias_uT); });
 }
 std::vector<double> SensorObject::Bias() {
     return guarded("Bias", [&] { return flat(view().bias_uT); });

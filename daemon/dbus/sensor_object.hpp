@@ -44,6 +44,8 @@ private:
     bool Disturbed() override;
     std::string Health() override;
     std::vector<double> Disagreement() override;
+    std::vector<double> Drift() override;
+    std::vector<double> LearnedBias() override;
     std::vector<double> Bias() override;
     std::vector<double> Correction() override;
     double Sigma() override;

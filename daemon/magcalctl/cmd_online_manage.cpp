@@ -104,6 +104,23 @@ void register_online_manage(CLI::App& app) {
         });
     }
     {
+        auto* cmd = app.add_subcommand("accept-learned", "store the hard iron learned in use (Sensor1.LearnedBias) as the calibration");
+        auto sensors = std::make_shared<std::vector<std::string>>();
+        auto as_json = std::make_shared<bool>(false);
+        cmd->add_option("sensors", *sensors, "sensors whose learned bias to store (default: every sensor that has one)");
+        cmd->add_flag("--json", *as_json, "print one JSON object");
+        cmd->callback([=] {
+            exit_with(run_online("accept-learned", [&] {
+                Client client(bus_option());
+                client.check_sensors(*sensors);
+                client.manager().AcceptLearned(*sensors);
+                print_ok(*as_json, json{{"accepted_learned", *sensors}},
+                         sensors->empty() ? "stored every learned bias" : "stored the learned bias of " + std::to_string(sensors->size()) + " sensor(s)");
+                return 0;
+            }));
+        });
+    }
+    {
         auto* cmd = app.add_subcommand("cancel", "cancel the running calibration sweep");
         auto as_json = std::make_shared<bool>(false);
         cmd->add_flag("--json", *as_json, "print one JSON object");

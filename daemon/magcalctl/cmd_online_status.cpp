@@ -1,6 +1,7 @@
 // `magcalctl status [--json]`: the daemon, its location and reference field, the array heading, and
 // each sensor's state, health (and its disagreement with the others), verdict, σ̂ and the age of its
 // calibration.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -26,6 +27,14 @@ std::string age_text(double s) {
 }
 
 nlohmann::ordered_json jnum(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); }
+
+// A vector property as JSON numbers, null for NaN; [] from an older daemon without it.
+nlohmann::ordered_json jvec(const std::vector<double>& v) {
+    nlohmann::ordered_json a = nlohmann::ordered_json::array();
+    for (double x : v) a.push_back(jnum(x));
+    return a;
+}
+bool finite3(const std::vector<double>& v) { return v.size() == 3 && std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
 // Sensor1.Disagreement: [angle °, length µT], NaN (or absent, from an older daemon) when unknown.
 double disagreement(const Props& s, std::size_t i) {
@@ -98,6 +107,8 @@ int run_status(bool json) {
             e["missed_deadlines"] = get_u64(s, "MissedDeadlines");
             e["bias_uT"] = get_doubles(s, "Bias");
             e["correction"] = get_doubles(s, "Correction");
+            e["drift_uT"] = jvec(get_doubles(s, "Drift"));
+            e["learned_bias_uT"] = jvec(get_doubles(s, "LearnedBias"));
             j["sensors"].push_back(e);
         }
         std::cout << j.dump(2) << "\n";
@@ -130,6 +141,15 @@ int run_status(bool json) {
                     get_string(s, "Verdict").empty() ? "-" : get_string(s, "Verdict").c_str(),
                     num(get_double(s, "Sigma"), 3).c_str(), age_text(get_double(s, "CalibrationAge")).c_str(),
                     detail.c_str());
+    }
+    // The in-use monitor, for the sensors it has something to say about.
+    for (std::size_t i = 0; i < names.size(); ++i) {
+        const auto d = get_doubles(sensors[i], "Drift"), l = get_doubles(sensors[i], "LearnedBias");
+        if (!finite3(d) && !finite3(l)) continue;
+        std::printf("%-8s drift [%+.2f, %+.2f, %+.2f] µT", names[i].c_str(), finite3(d) ? d[0] : NAN, finite3(d) ? d[1] : NAN,
+                    finite3(d) ? d[2] : NAN);
+        if (finite3(l)) std::printf(", learned bias [%.2f, %.2f, %.2f] µT (magcalctl accept-learned %s)", l[0], l[1], l[2], names[i].c_str());
+        std::printf("\n");
     }
     return 0;
 }

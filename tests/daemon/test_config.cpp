@@ -188,7 +188,7 @@ TEST(Config, UnknownKeyIsAnError) {
                        "range_gauss, oversampling, rate_hz, mounting, mounting_rpy_deg, enabled, always_on")) << all(c);
     auto g = one_sensor(sensor_text("s03", 3), std::string(kGlobal) + "colour = \"blue\"\n");
     EXPECT_TRUE(has(g, "magcald.conf:17: calibration.colour: unknown key; expected one of auto_accept, timeout_s, min_samples, "
-                       "min_coverage, min_spacing_deg, max_samples, outlier_sigma, history, apply_alignment")) << all(g);
+                       "min_coverage, min_spacing_deg, max_samples, outlier_sigma, history, apply_alignment, learn")) << all(g);
     auto t = one_sensor(sensor_text("s03", 3), std::string("[sensor]\nx = 1\n") + kGlobal);
     EXPECT_TRUE(has(t, "magcald.conf:1: sensor: unknown key; expected one of location, field, magnetic_model, dbus, daemon, "
                        "calibration, acquisition")) << all(t);
@@ -214,6 +214,18 @@ TEST(Config, OutOfRangeValues) {
     auto e = one_sensor(sensor_text("s03", 3), "[daemon]\nlog_level = \"loud\"\n[dbus]\nbus = \"mine\"\n");
     EXPECT_TRUE(has(e, "magcald.conf:2: daemon.log_level: expected one of trace, debug, info, warn, error, critical, off (got \"loud\")")) << all(e);
     EXPECT_TRUE(has(e, "magcald.conf:4: dbus.bus: expected \"system\", \"session\" or a D-Bus address such as \"unix:path=/run/bus\" (got \"mine\")")) << all(e);
+}
+
+// [calibration] learn: the three words, with the file and line of a wrong one; "suggest" when absent.
+TEST(Config, LearnIsOffSuggestOrApply) {
+    auto d = one_sensor(sensor_text("s03", 3));
+    ASSERT_TRUE(d.ok()) << all(d);
+    EXPECT_EQ(d.config.calibration.learn, "suggest");
+    auto a = one_sensor(sensor_text("s03", 3), "[calibration]\nlearn = \"apply\"\n");
+    ASSERT_TRUE(a.ok()) << all(a);
+    EXPECT_EQ(a.config.calibration.learn, "apply");
+    auto e = one_sensor(sensor_text("s03", 3), "[calibration]\n\nlearn = \"always\"\n");
+    EXPECT_TRUE(has(e, "magcald.conf:3: calibration.learn: expected one of off, suggest, apply (got \"always\")")) << all(e);
 }
 
 TEST(Config, MissingRequiredKeys) {
@@ -450,6 +462,7 @@ TEST(Config, ShippedCommentedDefaultsAreTheBuiltInDefaults) {
         EXPECT_EQ(a.outlier_sigma, b.outlier_sigma);
         EXPECT_EQ(a.history, b.history);
         EXPECT_EQ(a.apply_alignment, b.apply_alignment);
+        EXPECT_EQ(a.learn, b.learn);
         EXPECT_TRUE(got.acquisition == def.acquisition);
     }
     // Every table and key the parser accepts is in the file (a default line, or an example for the keys
