@@ -804,7 +804,9 @@ private:
         o.rate_hz = s.config.rate_hz;
         s.monitor.emplace(monitor_calibration(*s.record), o);
         s.monitored = c;
-        s.monitor_ns = options_.clock->monotonic_ns();
+        // The first judgement 5 s after arming (250 samples at 50 Hz; the monitor itself needs n_eff ≥ 100):
+        // until then Drift stays unknown, so a calibration just put in force announces nothing at once.
+        s.monitor_ns = options_.clock->monotonic_ns() + 4'000'000'000;
         s.drifting = false;
     }
 

@@ -256,7 +256,7 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     if (sj.contains("range_gauss")) p.sensor.range_gauss = static_cast<int>(integer(sj, "range_gauss", sw));
     if (pj.contains("origin")) {
         p.origin = str(pj, "origin", pw);
-        if (p.origin != "sweep" && p.origin != "import") throw Bad{pw + ".origin is not sweep or import"};
+        if (p.origin != "sweep" && p.origin != "import" && p.origin != "learned") throw Bad{pw + ".origin is not sweep, import or learned"};
     }
     if (pj.contains("import_source")) p.import_source = str(pj, "import_source", pw);
     read_mode_keys(pj, pw, p);

@@ -92,6 +92,7 @@ TEST(ServiceLearn, ApplyStoresTheLearnedBiasAndRollbackRestoresThePrevious) {
     TempDir d;
     Service s(learn_config(*rig, d, "state", "apply"), rig_options(*rig));
     s.start();
+    ASSERT_TRUE(s.claim_stream(":1.7"));   // the chips are read while someone streams
     import_truth(s, 4);
     auto all_ok = [&] {
         for (const SensorView& v : s.sensors())
@@ -140,6 +141,8 @@ TEST(ServiceLearn, SuggestWaitsForAcceptLearnedAndOffNeverLearns) {
     Service off(learn_config(*rig_o, d, "off", "off"), rig_options(*rig_o));
     sug.start();
     off.start();
+    ASSERT_TRUE(sug.claim_stream(":1.7"));
+    ASSERT_TRUE(off.claim_stream(":1.7"));
     import_truth(sug, 2);
     import_truth(off, 2);
     run_until({&sug, &off}, [] { return false; }, 3);
@@ -150,7 +153,7 @@ TEST(ServiceLearn, SuggestWaitsForAcceptLearnedAndOffNeverLearns) {
         return sug.sensor("s01")->learned_bias_uT.allFinite() && off.sensor("s01")->health == HealthState::drifting;
     }, 60);
     const auto v = sug.sensor("s01");
-    ASSERT_TRUE(v->learned_bias_uT.allFinite()) << "suggest learned nothing within 60 s";
+    ASSERT_TRUE(v->learned_bias_uT.allFinite()) << "suggest learned nothing within 60 s; drift " << v->drift_uT.transpose();
     EXPECT_EQ(v->health, HealthState::drifting);
     EXPECT_LT((v->learned_bias_uT - moved).norm(), 0.6);
     EXPECT_GT(v->drift_uT.x(), 9.0);
