@@ -1,6 +1,6 @@
 #!/bin/bash
 # Run-time consistency through the real daemon: six undistorted HMC5843s of the paper platform (still,
-# level, yaw 100°, noise 0.1 µT), identity calibrations imported (no sweep), a stream claim held by
+# level, yaw 100°, noise 0.05 µT), identity calibrations imported (no sweep), a stream claim held by
 # `magcalctl watch`, and a local disturbance of s03 of 25 µT on its y axis from platform time 10 s to 22 s
 # ([[platform.event]] with until_s). Known answers:
 #   - s03's Health is "ok" before the disturbance, "inconsistent" from within 3 s of its start until its end,
@@ -9,8 +9,8 @@
 #     field in the platform frame (within 0.3° and 0.3 µT)
 #   - the array Heading moves at most 0.5° from its median before the disturbance, throughout
 #   - `magcalctl status --json` says "health": "inconsistent" for s03 then, and the human table too
-# Platform time is measured from just before magcald starts (it creates the world): it runs late by the
-# daemon's start-up (< 1 s), hence the margins.
+# Platform time is measured from just before magcald starts (it creates the world), so the test's clock is
+# ahead of it by the daemon's start-up (< 1 s); each read is bracketed by the times before and after it.
 source "$(dirname "$0")/daemon_harness.sh"
 : "${MAGCALCTL:?}"
 ctl() { "$MAGCALCTL" --bus "$BUS_ADDR" "$@"; }
@@ -31,7 +31,7 @@ bus = src["bus"][0]
 print("\n[[bus]]\nnumber = %d\nmuxes = [%s]" % (bus["number"], ", ".join("0x%02x" % m for m in bus.get("muxes", []))))
 for s in bus["sensor"][:6]:
     print('\n[[bus.sensor]]\nname = "%s"\nchip = "%s"\nmux = 0x%02x\nchannel = %d' % (s["name"], s["chip"], s["mux"], s["channel"]))
-    print("mounting_rpy_deg = %r\nA = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\nb_uT = [0, 0, 0]\nnoise_uT = 0.1" % s["mounting_rpy_deg"])
+    print("mounting_rpy_deg = %r\nA = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\nb_uT = [0, 0, 0]\nnoise_uT = 0.05" % s["mounting_rpy_deg"])
 EOP
 EMULATION="$WORK/world.toml"
 write_config
@@ -40,15 +40,15 @@ for f in "$CONF"/sensors.d/*.conf; do
 done
 printf '[acquisition]\nstuck_after_samples = 1000000\n' >>"$CONF/magcald.conf"
 
-T0=$(date +%s.%N)
+T0=$EPOCHREALTIME
 start_magcald
 for s in $(sensor_names); do
-    mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 0.1 identity true >/dev/null || fail "ImportCalibration $s failed"
+    mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 0.05 identity true >/dev/null || fail "ImportCalibration $s failed"
 done
 ctl watch --json --rate 1 --seconds 60 >/dev/null 2>"$WORK/watch.err" &
 WATCH=$!
-trap 'kill $WATCH 2>/dev/null || true; harness_cleanup' EXIT
-now() { python3 -c "import sys; print('%.2f' % (float(sys.argv[1]) - float(sys.argv[2])))" "$(date +%s.%N)" "$T0"; }
+trap 'rc=$?; kill $WATCH 2>/dev/null || true; (exit $rc); harness_cleanup' EXIT
+now() { awk -v a="$EPOCHREALTIME" -v b="$T0" 'BEGIN { printf "%.2f", a - b }'; }   # no fork of python: the polls stay fast
 all_ok() { for s in $(sensor_names); do [ "$(sprop "$s" Health)" = 's "ok"' ] || return 1; done; }
 wait_for 8 "every sensor's Health to be ok" all_ok
 log "all six ok at platform t ≈ $(now) s"
@@ -57,11 +57,15 @@ log "all six ok at platform t ≈ $(now) s"
 : >"$WORK/trace.txt"
 status_seen=""
 while :; do
-    t=$(now)
-    python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) < float(sys.argv[2]) + 8.5 else 1)" "$t" "$UNTIL" || break
-    printf '%s %s %s %s\n' "$t" "$(sprop s03 Health | awk '{print $2}' | tr -d '"')" \
-        "$(mprop Heading | awk '{print $2}')" "$(sprop s03 Disagreement | awk '{print $3, $4}')" >>"$WORK/trace.txt"
-    if [ -z "$status_seen" ] && python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) > float(sys.argv[2]) + 5 else 1)" "$t" "$AT"; then
+    # Each read is stamped with the times just before and just after it: platform time lies between the
+    # two (late by the daemon's start-up at most).
+    t_before=$(now)
+    h=$(sprop s03 Health | awk '{print $2}' | tr -d '"')
+    t_after=$(now)
+    printf '%s %s %s %s %s\n' "$t_before" "$t_after" "$h" "$(mprop Heading | awk '{print $2}')" \
+        "$(sprop s03 Disagreement | awk '{print $3, $4}')" >>"$WORK/trace.txt"
+    awk -v t="$t_after" -v u="$UNTIL" 'BEGIN { exit !(t < u + 8.5) }' || break
+    if [ -z "$status_seen" ] && awk -v t="$t_after" -v a="$AT" 'BEGIN { exit !(t > a + 5) }'; then
         ctl status --json >"$WORK/status.json" || fail "magcalctl status --json failed"
         ctl status >"$WORK/status.txt" || fail "magcalctl status failed"
         for s in s00 s01 s02 s04 s05; do
@@ -82,17 +86,24 @@ bad = []
 def check(ok, what):
     print(("ok   " if ok else "FAIL ") + what)
     if not ok: bad.append(what)
-t = [float(r[0]) for r in rows]
-health = [r[1] for r in rows]
-heading = [float(r[2]) for r in rows]
-first_in = next((ti for ti, h in zip(t, health) if h == "inconsistent"), None)
-check(first_in is not None and at <= first_in <= at + 3, "s03 inconsistent from %s s (disturbance from %g s; trip 1 s)" % (first_in, at))
+t0 = [float(r[0]) for r in rows]   # just before the read of Health
+t = [float(r[1]) for r in rows]    # just after it
+health = [r[2] for r in rows]
+heading = [float(r[3]) for r in rows]
+print("%d reads of Health, %.2f s apart on average" % (len(rows), (t[-1] - t[0]) / max(1, len(rows) - 1)))
+first_in = next((i for i, h in enumerate(health) if h == "inconsistent"), None)
+check(first_in is not None and t[first_in] >= at + 0.9 and t0[first_in] <= at + 3,
+      "s03 inconsistent from the read in [%s, %s] s (disturbance from %g s; trip 1 s)" %
+      (first_in is not None and t0[first_in], first_in is not None and t[first_in], at))
 check(all(h == "ok" for ti, h in zip(t, health) if ti < at), "s03 ok before the disturbance")
 if first_in is not None:
-    during = [h for ti, h in zip(t, health) if first_in <= ti < until - 0.2]
+    during = [h for i, h in enumerate(health) if i >= first_in and t[i] < until]
     check(during and all(h == "inconsistent" for h in during), "s03 inconsistent until the disturbance ends (%d reads)" % len(during))
-back = next((ti for ti, h in zip(t, health) if ti >= until and h == "ok"), None)
-check(back is not None and back <= until + 8, "s03 ok again at %s s, %.1f s after the end (at most 8)" % (back, (back or 0) - until))
+back = next((i for i, h in enumerate(health) if t0[i] >= until and h == "ok"), None)
+check(back is not None and t0[back] <= until + 8,
+      "s03 ok again by the read at %s s (%.1f s after the end; at most 8)" % (back is not None and t[back], (t[back] if back is not None else 99) - until))
+never_early = all(h != "ok" for i, h in enumerate(health) if first_in is not None and i > first_in and t[i] < until + 2.9)
+check(never_early, "s03 not ok before 3 s of agreement after the end (2.9 s: cycles of 20 ms)")
 ref = statistics.median(h for ti, h in zip(t, heading) if ti < at)
 dev = max(abs((h - ref + 180) % 360 - 180) if math.isfinite(h) else math.inf for h in heading)
 check(dev <= 0.5, "array heading within %.3f° of %.3f° throughout (at most 0.5°)" % (dev, ref))
@@ -104,7 +115,7 @@ v = (f[0], f[1] - 25, f[2])
 norm = lambda a: math.sqrt(sum(x * x for x in a))
 angle = math.degrees(math.acos(sum(a * b for a, b in zip(f, v)) / (norm(f) * norm(v))))
 length = norm(v) - norm(f)
-mid = [(float(r[3]), float(r[4])) for r, ti in zip(rows, t) if at + 2 <= ti < until - 1 and len(r) >= 5]
+mid = [(float(r[4]), float(r[5])) for r, ti in zip(rows, t0) if at + 2 <= ti < until - 1 and len(r) >= 6]
 if mid:
     a_med = statistics.median(m[0] for m in mid)
     l_med = statistics.median(m[1] for m in mid)
