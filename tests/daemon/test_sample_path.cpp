@@ -65,13 +65,21 @@ void run_sample_path(Service& s, ProcessResult& r, std::size_t batches, bool cou
 
 TEST(SamplePath, NoAllocationPerStreamedCycleAfterWarmUp) {
     // Known answer: zero calls of operator new on the loop thread over 100 streamed 12-sensor cycles
-    // (the emulated paper platform, calibrated sensors, so the array heading and its disturbance test
-    // run on every cycle).
+    // (the emulated paper platform, calibrated sensors, so the array heading, its disturbance test and
+    // the run-time consistency check run on every cycle).
     auto rig = EmulatedRig::paper_like(12);
     TempDir d;
     Service s(sweep_config(*rig, d / "state"), rig_options(*rig));
     s.start();
-    for (const SensorConfig& c : rig->sensors) ASSERT_TRUE(s.import_calibration(c.name, plausible_calibration(kHm), "test", true));
+    // Each sensor its own bias (the rig's), so the run-time consistency check finds them all ok and no
+    // Health changes during the measurement (a change, like a State change, names the sensor in
+    // changed_sensors: that allocates, once per change, not per sample).
+    const auto& emulated = rig->emulation.buses[0].sensors;
+    for (std::size_t i = 0; i < rig->sensors.size(); ++i) {
+        magcal::Calibration cal = plausible_calibration(kHm);
+        cal.bias_uT = emulated[i].b_uT;
+        ASSERT_TRUE(s.import_calibration(rig->sensors[i].name, cal, "test", true));
+    }
     ASSERT_TRUE(s.claim_stream(":1.5"));
     ProcessResult r;
     SamplePathCounts warm, measured;
@@ -80,6 +88,7 @@ TEST(SamplePath, NoAllocationPerStreamedCycleAfterWarmUp) {
     run_sample_path(s, r, 100, true, measured);
     EXPECT_GE(measured.cycles.size(), 100u);
     EXPECT_EQ(measured.allocations, 0) << "operator new calls on the loop thread over " << measured.cycles.size() << " cycles";
+    for (const SensorView& v : s.sensors()) EXPECT_EQ(v.health, HealthState::ok) << v.name << ": the consistency check ran on every cycle";
     std::size_t entries = 0;
     for (const auto& [t, n] : measured.cycles) entries += n;
     EXPECT_GE(entries, 12 * measured.cycles.size() * 9 / 10) << "whole cycles of 12 entries (a missed deadline removes one)";
