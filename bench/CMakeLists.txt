@@ -6,6 +6,7 @@ foreach(_b ${_benches})
   add_executable(${_name} ${_b})
   target_link_libraries(${_name} PRIVATE magcal_fit magcal_emu magcal_io magcal_heading benchmark::benchmark_main)
 endforeach()
+target_link_libraries(bench_heading_pipeline PRIVATE magcald_core)   # the daemon's per-cycle heading work
 
 # A figure-printing program (not Google Benchmark): the accuracy table of BENCHMARKS.md.
 add_executable(accuracy_table accuracy_table.cpp)
