@@ -122,6 +122,7 @@ public:
         std::optional<magcal::InUseMonitor> monitor;
         magcal::Calibration monitored;
         std::int64_t monitor_ns = 0;     // monotonic time of its last update()
+        std::int64_t drifting_since_ns = 0;
         Vec3 drift = kNaN3;              // Sensor1.Drift as last reported
         Vec3 learned_bias = kNaN3;       // Sensor1.LearnedBias as last reported
         double reported_coverage = -1;
@@ -817,11 +818,12 @@ private:
         const double dt = static_cast<double>(now - s.monitor_ns) * 1e-9;
         s.monitor_ns = now;
         const magcal::MonitorHealth h = s.monitor->update(dt);
+        if (h == magcal::MonitorHealth::drifting && !s.drifting) s.drifting_since_ns = now;
         s.drifting = h == magcal::MonitorHealth::drifting;
         const magcal::LearnedHardIron& l = s.monitor->learned();
         const Vec3 drift = s.monitor->drift_uT();
-        const Vec3 learned = s.drifting && l.good() && config_.calibration.learn != "off" ? Vec3(s.record->calibration.bias_uT + l.drift_uT)
-                                                                                           : kNaN3;
+        const Vec3 learned = learned_ready(s, now) && config_.calibration.learn != "off" ? Vec3(s.record->calibration.bias_uT + l.drift_uT)
+                                                                                          : kNaN3;
         // Announced when they move by more than the window's wander (PropertiesChanged, and the loop's
         // change set is the one thing here that allocates).
         if (moved(drift, s.drift) || moved(learned, s.learned_bias)) {
@@ -833,6 +835,14 @@ private:
             if (Status st = store_learned(s); !st) spdlog::error("{}", st.error().message);
     }
 
+    // A learned bias worth offering: drifting, a good window, and the window restarted when drifting began
+    // has gathered half a time constant (15 s) of the new state: the first windows after the restart
+    // cover part of the sphere (measured: 0.61 µT off after a 10 µT step, against 0.6 µT wanted).
+    bool learned_ready(const Sensor& s, std::int64_t now) const {
+        return s.monitor && s.drifting && s.monitor->learned().good() && now - s.drifting_since_ns >= kLearnAfterDriftingNs;
+    }
+    static constexpr std::int64_t kLearnAfterDriftingNs = 15'000'000'000;
+
     // Known ↔ unknown, or a component moved by 0.25 µT or more.
     static bool moved(const Vec3& a, const Vec3& b) {
         if (a.allFinite() != b.allFinite()) return true;
@@ -843,7 +853,7 @@ private:
     Status store_learned(Sensor& s) {
         if (!s.monitor || !s.record) return Status::fail(errc::not_running, fmt::format("{} has no calibration in force", s.config.name));
         const magcal::LearnedHardIron& l = s.monitor->learned();
-        if (!(s.drifting && l.good()))
+        if (!s.learned_bias.allFinite())
             return Status::fail(errc::not_running, fmt::format("nothing has been learned for {}", s.config.name));
         CalibrationRecord rec = learned_record(*s.record, l);
         stamp_time_and_place(rec.provenance);
@@ -878,7 +888,7 @@ public:
             if (!s) return unknown_sensor(n);
             if (config_.calibration.learn == "off" || !s->monitor || !s->drifting || !s->monitor->learned().determined)
                 return Status::fail(errc::not_running, fmt::format("nothing has been learned for {}", n));
-            if (!s->monitor->learned().good())
+            if (!s->learned_bias.allFinite())
                 return Status::fail(errc::not_allowed, fmt::format("what was learned for {} is not good enough to store (the window does "
                                                                    "not fit one sphere, or the change is not significant)", n));
             list.push_back(s);

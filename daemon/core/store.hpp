@@ -57,8 +57,9 @@ struct Provenance {
     bool forced = false;             // a poor result accepted with force
     std::string software_version;
     SensorIdentity sensor;
-    // Where the calibration came from: "sweep" (fitted by this daemon) or "import" (handed over with
-    // ImportCalibration; samples/coverage/conditioning are then 0). Files without the key: "sweep".
+    // Where the calibration came from: "sweep" (fitted by this daemon), "import" (handed over with
+    // ImportCalibration; samples/coverage/conditioning are then 0) or "learned" (in use: the calibration
+    // in force with its hard iron moved by what the in-use monitor learned). Files without the key: "sweep".
     std::string origin = "sweep";
     std::string import_source;       // for origin "import": what the client named (a file name), may be empty
     // The calibration mode (sphere | level | heading; files without the key: sphere), the parameters the
