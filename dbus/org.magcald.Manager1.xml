@@ -19,7 +19,8 @@
   Authorization
     Reading properties, ClaimStream/ReleaseStream and the Samples signal are open to every client.
     Methods that change state (StartCalibration, CancelCalibration, AcceptCalibration,
-    ForceAcceptCalibration, ImportCalibration, SetAttitude, and Sensor1.ResetCalibration/Rollback) are
+    ForceAcceptCalibration, ImportCalibration, SetAttitude, SetCourseReference, and
+    Sensor1.ResetCalibration/Rollback) are
     allowed for uid 0 and for members of the configured control group ([daemon] control_group,
     default "magcal"), checked from the caller's credentials by the daemon (and by the system bus
     policy); everyone else gets org.freedesktop.DBus.Error.AccessDenied.
@@ -141,6 +142,19 @@
       <arg type="d" name="gravity_platform_x" direction="in"/>
       <arg type="d" name="gravity_platform_y" direction="in"/>
       <arg type="d" name="gravity_platform_z" direction="in"/>
+    </method>
+
+    <!-- A heading reference from GNSS (magcald-bridge sends it from gpsd's TPV reports, 1-5 Hz): the course over
+         ground (true, degrees clockwise from north), the speed over ground (m/s) and the course's 1-σ error
+         (degrees). The latest one is kept with the monotonic time it arrived (CourseReference) for the
+         calibration's GNSS learning; course equals heading only when the vehicle goes straight and fast without
+         sideslip (docs/gnss.md: crab angle, leeway, reversing, turns and slow speed break it), which the sender
+         and the learner must judge. track_deg is wrapped into [0, 360).
+         Errors: InvalidArgument (a non-finite number, speed_mps < 0, sigma_deg not in (0, 180]), AccessDenied. -->
+    <method name="SetCourseReference">
+      <arg type="d" name="track_deg" direction="in"/>
+      <arg type="d" name="speed_mps" direction="in"/>
+      <arg type="d" name="sigma_deg" direction="in"/>
     </method>
 
     <!-- Ask for the Samples signal. The daemon sends Samples only while at least one client holds a claim.
@@ -287,6 +301,13 @@
     <!-- Acquisition events lost since start because the main loop fell behind (bounded queue). -->
     <property name="DroppedEvents" type="t" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- The latest SetCourseReference: (track_deg in [0, 360), speed_mps, sigma_deg, time_us), time_us in µs of
+         CLOCK_MONOTONIC when it arrived (the clock of Samples' time_us); (NaN, NaN, NaN, 0) before the first.
+         Not announced by PropertiesChanged (it changes with every GNSS fix): read it with Get. -->
+    <property name="CourseReference" type="(dddt)" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="false"/>
     </property>
   </interface>
 </node>

@@ -35,6 +35,7 @@
 #include "common/types.hpp"
 #include "calibration_session.hpp"   // SweepState
 #include "config.hpp"
+#include "course_reference.hpp"
 #include "field_reference.hpp"
 #include "sensor_counters.hpp"
 #include "store.hpp"
@@ -232,6 +233,10 @@ public:
     // Gravity (any scale, platform frame) for tilt compensation; all zero clears it. NaN/inf, or a norm
     // outside limits::kGravityNorm{Min,Max} (overflow, underflow, not gravity) -> invalid_argument.
     magcal::Status set_attitude(const magcal::Vec3& gravity_platform);
+    // GNSS course reference (course_reference.hpp): the latest is kept with its CLOCK_MONOTONIC arrival time.
+    // invalid_argument: a non-finite number, speed_mps < 0, sigma_deg outside (0, 180]. Loop thread only.
+    magcal::Status set_course_reference(double track_deg, double speed_mps, double sigma_deg);
+    std::optional<CourseReference> course_reference() const;
     // Stream claims: bookkeeping per client id (the D-Bus unique name). Claims count; release of an
     // unknown claim is not_running. release_client() drops all claims of a vanished client.
     magcal::Status claim_stream(const std::string& client_id);
@@ -270,6 +275,7 @@ public:
     class Impl;
 private:
     std::unique_ptr<Impl> impl_;
+    CourseReferenceSlot course_;   // course_reference.cpp
 };
 
 }  // namespace magcald

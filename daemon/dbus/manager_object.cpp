@@ -204,6 +204,15 @@ void ManagerObject::SetAttitude(const double& x, const double& y, const double& 
     });
 }
 
+void ManagerObject::SetCourseReference(const double& track_deg, const double& speed_mps, const double& sigma_deg) {
+    guarded("SetCourseReference", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "SetCourseReference");
+        // Service's message names the argument and its range; InvalidArgument keeps the method's name first.
+        magcal::Status st = ctx_.service().set_course_reference(track_deg, speed_mps, sigma_deg);
+        if (!st) throw sdbus::Error(error::kInvalidArgument, "SetCourseReference: " + st.error().message);
+    });
+}
+
 void ManagerObject::ClaimStream() {
     guarded("ClaimStream", [&] { ctx_.claim_stream(*getObject().getCurrentlyProcessedMessage()); });
 }
@@ -267,6 +276,15 @@ std::string ManagerObject::Disturbance() {
 uint32_t ManagerObject::StreamClients() { return ctx_.stream_clients(); }
 uint64_t ManagerObject::DroppedEvents() {
     return guarded("DroppedEvents", [&] { return static_cast<uint64_t>(ctx_.manager_view().dropped_events); });
+}
+
+sdbus::Struct<double, double, double, uint64_t> ManagerObject::CourseReference() {
+    return guarded("CourseReference", [&] {
+        const auto c = ctx_.service().course_reference();
+        if (!c) return sdbus::Struct<double, double, double, uint64_t>{kNaN, kNaN, kNaN, 0};
+        return sdbus::Struct<double, double, double, uint64_t>{c->track_deg, c->speed_mps, c->sigma_deg,
+                                                               static_cast<uint64_t>(c->t_ns / 1000)};
+    });
 }
 
 }  // namespace magcald::dbus

@@ -42,6 +42,7 @@ private:
     void ImportCalibration(const std::string& sensor, const std::vector<double>& bias, const std::vector<double>& correction,
                            const double& field_norm, const double& sigma, const std::string& source, const bool& force) override;
     void SetAttitude(const double& x, const double& y, const double& z) override;
+    void SetCourseReference(const double& track_deg, const double& speed_mps, const double& sigma_deg) override;
     void StartCalibrationWithOptions(const std::vector<std::string>& sensors,
                                      const std::map<std::string, sdbus::Variant>& options) override;
     void NextHeading(const double& heading_deg) override;
@@ -67,6 +68,7 @@ private:
     std::string Disturbance() override;
     uint32_t StreamClients() override;
     uint64_t DroppedEvents() override;
+    sdbus::Struct<double, double, double, uint64_t> CourseReference() override;
 
     Context& ctx_;
     ChangeTracker tracker_{xml::kManagerEmitting};
