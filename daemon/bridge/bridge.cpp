@@ -60,6 +60,10 @@ Bridge::Bridge(BridgeConfig config) : config_(std::move(config)) {
     delta_buf_.resize(kDeltaBytes);
     fds_.reserve(4 + 2 * (kMaxTcpClients + 1));
     link_ = std::make_unique<MagcaldLink>(config_.bus, config_.stale_after_s, [this] { on_batch(); });
+    if (config_.gnss)
+        gpsd_ = std::make_unique<GpsdClient>(*config_.gnss, [this](const CourseSample& c) {
+            if (!link_->set_course_reference(c.track_deg, c.speed_mps, c.sigma_deg)) ++courses_unsent_;
+        });
 }
 
 Bridge::~Bridge() {
@@ -149,6 +153,13 @@ void Bridge::log_summary() const {
                          t->counters().shed, t->counters().dropped_slow + t->counters().dropped_stale,
                          t->counters().dropped_slow, t->counters().dropped_stale, t->counters().input_stopped,
                          t->counters().closed);
+    if (gpsd_) {
+        const GpsdCounters& g = gpsd_->counters();
+        spdlog::info("gnss: {} TPV reports ({} no fix, {} no course, {} below min_speed_mps), {} course references: {} "
+                     "accepted by magcald, {} refused, {} not sent (magcald away or busy); {} connects, {} outages",
+                     g.tpv, g.no_fix, g.no_course, g.too_slow, g.courses, link_->courses_sent(), link_->courses_failed(),
+                     courses_unsent_, g.connects, g.outages);
+    }
     if (link_->rejected()) spdlog::info("d-bus: {} signals or values ignored (not magcald's, or out of range)", link_->rejected());
     for (const UdpSender* u : {nmea_udp_.get(), signalk_udp_.get()})
         if (u) spdlog::info("udp: {} datagrams sent, {} failed", u->sent(), u->failed());
@@ -160,6 +171,7 @@ int Bridge::run() {
     if (nmea_udp_) outputs += " nmea udp " + config_.nmea->udp->text;
     if (signalk_tcp_) outputs += " signalk tcp " + config_.signalk->tcp->listen.text;
     if (signalk_udp_) outputs += " signalk udp " + config_.signalk->udp->text;
+    if (gpsd_) outputs += " gnss from gpsd " + config_.gnss->gpsd.text;
     spdlog::info("magcald-bridge {} ready:{}", MAGCALD_VERSION, outputs);
     sd_notify(0, "READY=1");
 
@@ -174,6 +186,7 @@ int Bridge::run() {
         const std::int64_t t = monotonic_ns();
         if (nmea_tcp_) nmea_tcp_->add_pollfds(fds_, t);
         if (signalk_tcp_) signalk_tcp_->add_pollfds(fds_, t);
+        if (gpsd_) gpsd_->add_pollfds(fds_);
 
         int timeout = link_->timeout_ms(t);
         for (const TcpFanout* tcp : {nmea_tcp_.get(), signalk_tcp_.get()}) {
@@ -187,6 +200,7 @@ int Bridge::run() {
         };
         gate_timeout(nmea_gate_);
         gate_timeout(signalk_gate_);
+        if (const int ms = gpsd_ ? gpsd_->timeout_ms(t) : -1; ms >= 0) timeout = timeout < 0 ? ms : std::min(timeout, ms);
 
         int n = ::poll(fds_.data(), fds_.size(), timeout);
         if (n < 0) {
@@ -206,6 +220,7 @@ int Bridge::run() {
         const std::int64_t after = monotonic_ns();
         if (nmea_tcp_) nmea_tcp_->handle(fds_, after);
         if (signalk_tcp_) signalk_tcp_->handle(fds_, after);
+        if (gpsd_) gpsd_->process(fds_, after);   // its course references go out on the next D-Bus dispatch
     }
 }
 

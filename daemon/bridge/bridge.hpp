@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "bridge_config.hpp"
+#include "gnss_gpsd.hpp"
 #include "latency_stats.hpp"
 #include "magcald_link.hpp"
 #include "nav/signalk.hpp"
@@ -35,6 +36,7 @@ private:
 
     BridgeConfig config_;
     std::unique_ptr<MagcaldLink> link_;
+    std::unique_ptr<GpsdClient> gpsd_;   // [gnss]: course references to magcald
     std::unique_ptr<TcpFanout> nmea_tcp_, signalk_tcp_;
     std::unique_ptr<UdpSender> nmea_udp_, signalk_udp_;
     std::optional<RateGate> nmea_gate_, signalk_gate_;
@@ -44,6 +46,7 @@ private:
     std::vector<char> delta_buf_;
     LatencyStats nmea_latency_, signalk_latency_;
     std::uint64_t nmea_sent_ = 0, signalk_sent_ = 0;
+    std::uint64_t courses_unsent_ = 0;   // from gpsd while magcald was not reachable
 };
 
 }  // namespace magcald::bridge

@@ -9,6 +9,7 @@
 
 #include <cstring>
 
+#include "gnss_config.hpp"
 #include "nav/nmea.hpp"
 #include "toml_reader.hpp"
 
@@ -184,6 +185,10 @@ std::uint16_t port_of(const Endpoint& e) {
 
 }  // namespace
 
+std::optional<Endpoint> config_endpoint(TableReader& r, std::string_view key) {
+    return endpoint(r, key, true);   // SOCK_STREAM; AI_PASSIVE only matters without a host, which is refused
+}
+
 std::string listen_address_problem(const Endpoint& e) {
     if (is_multicast_or_broadcast(e.addr)) return "a multicast or broadcast address; a TCP server needs an address of this host";
     sockaddr_storage a = e.addr;
@@ -220,7 +225,8 @@ BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string&
     }
     if (const toml::table* t = top.subtable("nmea")) parse_nmea(*t, name, out.config, out.errors);
     if (const toml::table* t = top.subtable("signalk")) parse_signalk(*t, name, out.config, out.errors);
-    top.reject_unknown({"dbus", "log", "nmea", "signalk"});
+    if (const toml::table* t = top.subtable("gnss")) parse_gnss(*t, name, out.config, out.errors);
+    top.reject_unknown({"dbus", "log", "nmea", "signalk", "gnss"});
     // Two TCP servers on one port: whatever their addresses, the second cannot bind (0.0.0.0 and [::] cover
     // every address) or serves another protocol on the same number; refused here rather than at start.
     const TcpListen* nt = out.config.nmea && out.config.nmea->tcp ? &*out.config.nmea->tcp : nullptr;
@@ -232,8 +238,8 @@ BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string&
     if (out.ok()) {
         const bool nmea_out = out.config.nmea && (out.config.nmea->tcp || out.config.nmea->udp);
         const bool sk_out = out.config.signalk && (out.config.signalk->tcp || out.config.signalk->udp);
-        if (!nmea_out && !sk_out)
-            out.errors.push_back({name, 1, "", "no output: add at least one of [nmea.tcp], [nmea.udp], [signalk.udp], [signalk.tcp]"});
+        if (!nmea_out && !sk_out && !out.config.gnss)
+            out.errors.push_back({name, 1, "", "no output: add at least one of [nmea.tcp], [nmea.udp], [signalk.udp], [signalk.tcp], or [gnss]"});
     }
     return out;
 }

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <sys/socket.h>
@@ -47,12 +48,18 @@ struct SignalKConfig {
     std::optional<Endpoint> udp;         // [signalk.udp] send_to
 };
 
+struct GnssConfig {                      // [gnss] (gnss_config.hpp)
+    Endpoint gpsd;                       // gpsd's JSON service (TCP)
+    double min_speed_mps = 3.0;          // no course reference below this speed
+};
+
 struct BridgeConfig {
     std::string bus = "system";          // "system" | "session" | a D-Bus address
     double stale_after_s = 1.0;          // a heading older than this is unknown (nothing is sent)
     std::string log_level = "info";
     std::optional<NmeaConfig> nmea;      // [nmea]; on when present (or when a [nmea.*] transport is)
     std::optional<SignalKConfig> signalk;
+    std::optional<GnssConfig> gnss;      // [gnss]: course references from gpsd to magcald
 };
 
 struct BridgeConfigLoad {
@@ -66,6 +73,15 @@ struct BridgeConfigLoad {
 // the start makes, so the check and the start cannot disagree). The port is not tried: at check time the
 // running bridge may hold it.
 std::string listen_address_problem(const Endpoint& e);
+
+}  // namespace magcald::bridge
+namespace magcald {
+class TableReader;   // toml_reader.hpp
+}
+namespace magcald::bridge {
+
+// A client's "HOST:PORT" key of `r` (resolved as the listen addresses are), for gnss_config.cpp.
+std::optional<Endpoint> config_endpoint(magcald::TableReader& r, std::string_view key);
 
 // Validates `text` (named `name` in messages).
 BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string& name);

@@ -143,6 +143,7 @@ MagcaldLink::~MagcaldLink() {
 void MagcaldLink::disconnect() {
     owner_watch_.reset();
     manager_.reset();
+    course_calls_ = 0;   // a proxy's pending calls go with it
     driver_.reset();
     owner_.clear();
     conn_.reset();
@@ -213,6 +214,7 @@ void MagcaldLink::resolve_owner() {
 void MagcaldLink::on_owner(const std::string& owner) {
     if (owner == owner_ && manager_) return;
     manager_.reset();
+    course_calls_ = 0;
     owner_.clear();
     if (owner.empty() || owner.front() != ':') return;
     spdlog::debug("{} is owned by {}", dbus::kBusName, owner);
@@ -370,6 +372,38 @@ void MagcaldLink::process(const std::vector<pollfd>&, std::int64_t now_ns) {
             problem("ClaimStream: " + describe(e));
         }
     }
+}
+
+bool MagcaldLink::set_course_reference(double track_deg, double speed_mps, double sigma_deg) {
+    if (!manager_ || course_calls_ >= kMaxCourseCalls) return false;
+    try {
+        manager_->proxy()
+            .callMethodAsync("SetCourseReference")
+            .onInterface(dbus::kManagerInterface)
+            .withTimeout(kCallTimeout)
+            .withArguments(track_deg, speed_mps, sigma_deg)
+            .uponReplyInvoke([this](const sdbus::Error* error) {
+                course_calls_ = std::max(course_calls_ - 1, 0);
+                if (!error) {
+                    ++courses_ok_;
+                    course_error_.clear();
+                    return;
+                }
+                ++courses_failed_;
+                // AccessDenied: the bridge's user is not in magcald's control group (sysusers: magcal).
+                if (error->getName() != course_error_) {
+                    course_error_ = error->getName();
+                    spdlog::warn("SetCourseReference failed: {} (logged once until it changes)", describe(*error));
+                } else {
+                    spdlog::debug("SetCourseReference failed: {}", describe(*error));
+                }
+            });
+    } catch (const sdbus::Error& e) {
+        spdlog::debug("SetCourseReference: {}", describe(e));
+        return false;
+    }
+    ++course_calls_;
+    return true;
 }
 
 }  // namespace magcald::bridge

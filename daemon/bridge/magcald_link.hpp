@@ -63,6 +63,12 @@ public:
     bool claimed() const { return state_ == State::claimed; }
     std::uint64_t batches() const { return batches_; }
     std::uint64_t rejected() const { return rejected_; }   // signals or values refused (not the owner's, out of range)
+    // Manager1.SetCourseReference, asynchronous. False, and nothing sent, while magcald's
+    // owner is not known or kMaxCourseCalls are unanswered (the newest reference is the one that matters).
+    bool set_course_reference(double track_deg, double speed_mps, double sigma_deg);
+    std::uint64_t courses_sent() const { return courses_ok_; }
+    std::uint64_t courses_failed() const { return courses_failed_; }
+    static constexpr int kMaxCourseCalls = 4;
 
 private:
     class Manager;
@@ -104,6 +110,9 @@ private:
     std::int64_t claimed_ns_ = 0;
     std::uint64_t batches_ = 0;
     HeadingState latest_;
+    int course_calls_ = 0;              // SetCourseReference calls unanswered (reset with the manager's proxy)
+    std::uint64_t courses_ok_ = 0, courses_failed_ = 0;
+    std::string course_error_;          // the last error name logged at warn
 };
 
 }  // namespace magcald::bridge

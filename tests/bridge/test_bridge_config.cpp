@@ -83,3 +83,25 @@ TEST(BridgeConfig, ClientLimitKeys) {
     EXPECT_EQ(only_error("[signalk.tcp]\nlisten = \"127.0.0.1:3858\"\nmax_backlog_s = 0.1\n"),
               "b.conf:3: signalk.tcp.max_backlog_s: expected a number from 0.5 to 60 (got 0.1)");
 }
+
+// [gnss]: gpsd is required, min_speed_mps defaults to 3 and is checked; a config with only [gnss] is valid.
+TEST(BridgeConfig, GnssTable) {
+    auto load = parse_bridge_config("[gnss]\ngpsd = \"127.0.0.1:2947\"\n", "b.conf");
+    ASSERT_TRUE(load.ok()) << (load.errors.empty() ? "" : load.errors[0].to_string());
+    ASSERT_TRUE(load.config.gnss);
+    EXPECT_EQ(load.config.gnss->gpsd.text, "127.0.0.1:2947");
+    EXPECT_EQ(load.config.gnss->min_speed_mps, 3.0);
+    EXPECT_FALSE(load.config.nmea);
+    load = parse_bridge_config("[gnss]\ngpsd = \"[::1]:2947\"\nmin_speed_mps = 1.5\n", "b.conf");
+    ASSERT_TRUE(load.ok());
+    EXPECT_EQ(load.config.gnss->min_speed_mps, 1.5);
+    EXPECT_EQ(only_error("[gnss]\nmin_speed_mps = 3\n"), "b.conf:1: gnss.gpsd: missing; expected \"HOST:PORT\" (gpsd's TCP port, usually 2947)");
+    EXPECT_EQ(only_error("[gnss]\ngpsd = \"127.0.0.1:2947\"\nmin_speed_mps = 0.1\n"),
+              "b.conf:3: gnss.min_speed_mps: expected a number from 0.5 to 100 (got 0.1)");
+    EXPECT_EQ(only_error("[gnss]\ngpsd = \"127.0.0.1\"\n"),
+              "b.conf:2: gnss.gpsd: expected \"HOST:PORT\" (IPv6 as \"[::1]:PORT\") (got \"127.0.0.1\")");
+    EXPECT_EQ(only_error("[gnss]\ngpsd = \"127.0.0.1:2947\"\nmin_speed = 3\n"), "b.conf:3: gnss.min_speed: unknown key; expected one of gpsd, min_speed_mps");
+    // Without [gnss] and without an output the config is still refused.
+    EXPECT_EQ(only_error("[dbus]\nbus = \"session\"\n"),
+              "b.conf:1: no output: add at least one of [nmea.tcp], [nmea.udp], [signalk.udp], [signalk.tcp], or [gnss]");
+}
