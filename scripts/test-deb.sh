@@ -124,6 +124,8 @@ in_root getent passwd magcald >/dev/null || fail "no user magcald after install 
 in_root getent group magcal >/dev/null || fail "no group magcal after install (sysusers)"
 in_root getent passwd magcald-bridge >/dev/null || fail "no user magcald-bridge after install (sysusers)"
 in_root id -nG magcald | grep -qw i2c || fail "magcald is not in group i2c: $(in_root id -nG magcald)"
+in_root id -nG magcald-bridge | grep -qw magcal ||
+    fail "magcald-bridge is not in group magcal (SetCourseReference): $(in_root id -nG magcald-bridge)"
 [ -L "$ROOT/etc/systemd/system/multi-user.target.wants/magcald.service" ] || fail "magcald.service is not enabled"
 [ -L "$ROOT/etc/systemd/system/dbus-org.magcald.Magcald1.service" ] || fail "the D-Bus alias of the unit is not enabled"
 in_root sh -c 'ls /etc/magcald/sensors.d/*.conf' >/dev/null 2>&1 && fail "the package put sensors in /etc/magcald/sensors.d"
