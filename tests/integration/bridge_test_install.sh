@@ -21,8 +21,8 @@ for line in User=magcald-bridge PrivateDevices=yes DevicePolicy=closed 'Restrict
     grep -qx "$line" "$unit" || fail "the bridge unit lacks $line"
 done
 grep -qx PrivateNetwork=yes "$DEST/lib/systemd/system/magcald.service" || fail "magcald.service lost PrivateNetwork=yes"
-# The bridge's user is in the control group (Manager1.SetCourseReference is privileged; the bus policy's
-# group="magcal" is judged from the user database, so a sysusers membership, not SupplementaryGroups=).
+# The bridge's user is in the control group (Manager1.SetCourseReference is privileged): a sysusers
+# membership, which the checks reading the user database see too (SupplementaryGroups= would not be).
 sysusers=$(find "$DEST" -path '*sysusers.d/magcald.conf' | head -1)
 grep -qx 'm magcald-bridge magcal' "$sysusers" || fail "sysusers does not put magcald-bridge in group magcal: $(cat "$sysusers")"
 "$DEST/usr/sbin/magcald-bridge" --config "$DEST/etc/magcald/bridge.conf" --check-config || fail "the installed bridge.conf is invalid"
