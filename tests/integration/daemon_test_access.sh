@@ -2,7 +2,8 @@
 # Authorization from the caller's credentials (the private bus itself allows everything):
 #   - uid 65534 (nobody) without groups gets org.freedesktop.DBus.Error.AccessDenied for every state-changing
 #     method (StartCalibration, CancelCalibration, AcceptCalibration, ForceAcceptCalibration, SetAttitude,
-#     Sensor1.ResetCalibration, Sensor1.Rollback), and can still read properties and History
+#     SetCourseReference, Sensor1.ResetCalibration, Sensor1.Rollback), and can still read properties and History
+#     (CourseReference among them, unchanged by the denied call)
 #   - the same uid with the control group ("users", gid 100, as configured) as a supplementary group passes
 #     the check (it gets the state's answer, e.g. NotRunning, or success)
 #   - root may do everything
@@ -26,6 +27,7 @@ for call in "$MPATH $MIFACE.StartCalibration array:string:" \
             "$MPATH $MIFACE.AcceptCalibration array:string:" \
             "$MPATH $MIFACE.ForceAcceptCalibration array:string:" \
             "$MPATH $MIFACE.SetAttitude double:0 double:0 double:9.81" \
+            "$MPATH $MIFACE.SetCourseReference double:90 double:10 double:1" \
             "$MPATH/sensors/s00 $SIFACE.ResetCalibration" \
             "$MPATH/sensors/s00 $SIFACE.Rollback uint32:1"; do
     # shellcheck disable=SC2086
@@ -34,7 +36,7 @@ for call in "$MPATH $MIFACE.StartCalibration array:string:" \
     grep -q "org.freedesktop.DBus.Error.AccessDenied" <<<"$out" || fail "nobody: $call gave: $out"
     denied=$((denied + 1))
 done
-log "uid 65534 without the control group: $denied/7 state-changing methods denied"
+log "uid 65534 without the control group: $denied/8 state-changing methods denied"
 [ "$(mprop CalibrationState)" = 's "idle"' ] || fail "a denied StartCalibration changed the state"
 
 # Reading stays open.
@@ -42,6 +44,9 @@ as_nobody busctl --address="$BUS_ADDR" get-property $NAME $MPATH $MIFACE FieldNo
 as_nobody busctl --address="$BUS_ADDR" get-property $NAME $MPATH/sensors/s05 $SIFACE State >/dev/null || fail "nobody cannot read State"
 as_nobody busctl --address="$BUS_ADDR" call $NAME $MPATH/sensors/s05 $SIFACE History >/dev/null || fail "nobody cannot call History"
 as_nobody busctl --address="$BUS_ADDR" call $NAME $MPATH $MIFACE ClaimStream >/dev/null || fail "nobody cannot claim the stream"
+ref=$(as_nobody busctl --address="$BUS_ADDR" get-property $NAME $MPATH $MIFACE CourseReference) ||
+    fail "nobody cannot read CourseReference"
+[ "$ref" = "(dddt) nan nan nan 0" ] || fail "a denied SetCourseReference was recorded: $ref"
 log "uid 65534 can read properties, History and claim the stream"
 
 # A member of the control group passes the check.
@@ -55,6 +60,17 @@ grep -q AccessDenied <<<"$out" || fail "nobody could cancel a running sweep: $ou
 as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.CancelCalibration >/dev/null ||
     fail "group member could not cancel"
 log "uid 65534 in group $CONTROL_GROUP (gid $gid): CancelCalibration -> NotRunning, Start + Cancel allowed"
+# The bridge's case: a member (the bridge's user is in the control group) may set the course reference;
+# an out-of-range one is InvalidArgument naming the argument.
+as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.SetCourseReference double:-90 double:10 \
+    double:1.5 >/dev/null || fail "group member could not SetCourseReference"
+read -r _ track speed sigma t <<<"$(mprop CourseReference)"
+[ "$track $speed $sigma" = "270 10 1.5" ] && [ "$t" != 0 ] || fail "CourseReference after the member's call: $track $speed $sigma $t"
+out=$(as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.SetCourseReference double:90 double:10 \
+    double:0 2>&1) && fail "sigma 0 was accepted"
+grep -q "org.magcald.Error.InvalidArgument: SetCourseReference: sigma_deg must be above 0 and at most 180 degrees (got 0)" <<<"$out" ||
+    fail "sigma 0: $out"
+log "group member: SetCourseReference(-90, 10, 1.5) -> CourseReference ($track, $speed, $sigma, $t); sigma 0 InvalidArgument"
 
 # Root may.
 mcall SetAttitude ddd 0 0 9.81 || fail "root SetAttitude failed"

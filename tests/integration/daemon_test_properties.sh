@@ -79,7 +79,17 @@ expect_error org.magcald.Error.NotRunning $MPATH $MIFACE.CancelCalibration
 expect_error org.magcald.Error.NotRunning $MPATH $MIFACE.ReleaseStream
 expect_error org.magcald.Error.InvalidArgument $MPATH/sensors/s00 $SIFACE.Rollback uint32:0
 expect_error org.freedesktop.DBus.Error.InvalidArgs $MPATH $MIFACE.SetAttitude double:1 double:0
-log "error names: UnknownSensor, InvalidArgument (dup, NaN, inf, n=0), NotRunning, InvalidArgs (wrong arity)"
+expect_error "InvalidArgument: SetCourseReference: track_deg, speed_mps and sigma_deg must be finite (got nan, 10, 1)" \
+    $MPATH $MIFACE.SetCourseReference double:nan double:10 double:1
+expect_error "InvalidArgument: SetCourseReference: speed_mps must be 0 or more (got -1)" \
+    $MPATH $MIFACE.SetCourseReference double:90 double:-1 double:1
+expect_error "InvalidArgument: SetCourseReference: sigma_deg must be above 0 and at most 180 degrees (got 180.5)" \
+    $MPATH $MIFACE.SetCourseReference double:90 double:10 double:180.5
+[ "$(mprop CourseReference)" = "(dddt) nan nan nan 0" ] || fail "a refused SetCourseReference was recorded: $(mprop CourseReference)"
+mcall SetCourseReference ddd 720.25 0 180 || fail "SetCourseReference(720.25, 0, 180) refused"
+read -r _ track speed sigma t <<<"$(mprop CourseReference)"
+[ "$track $speed $sigma" = "0.25 0 180" ] && [ "$t" -gt 0 ] || fail "CourseReference after (720.25, 0, 180): $(mprop CourseReference)"
+log "error names: UnknownSensor, InvalidArgument (dup, NaN, inf, n=0; SetCourseReference NaN, speed -1, sigma 180.5), NotRunning, InvalidArgs (wrong arity); SetCourseReference(720.25, 0, 180) -> (0.25, 0, 180)"
 
 # --- a stream claim dies with its client: busctl claims and exits at once
 mcall ClaimStream

@@ -9,7 +9,7 @@ set_tests_properties(bridge.config PROPERTIES ENVIRONMENT "BRIDGE=$<TARGET_FILE:
 set(_bridge_env ${MAGCAL_DAEMON_TEST_ENV}
   "BRIDGE=$<TARGET_FILE:magcald-bridge>"
   "SIGNALK_PREFIX=${MAGCALD_SIGNALK_PREFIX}")
-foreach(_t stream gpsd signalk fault)
+foreach(_t stream gpsd signalk fault course)
   add_test(NAME bridge.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_${_t}.sh)
   set_tests_properties(bridge.${_t} PROPERTIES ENVIRONMENT "${_bridge_env}" TIMEOUT 120 SKIP_RETURN_CODE 77
                        LABELS "integration;bridge")
@@ -17,6 +17,7 @@ endforeach()
 set_tests_properties(bridge.signalk PROPERTIES COST 110)   # COST: see daemon_tests.cmake
 set_tests_properties(bridge.stream PROPERTIES COST 75)
 set_tests_properties(bridge.gpsd bridge.fault PROPERTIES COST 50)
+set_tests_properties(bridge.course PROPERTIES COST 30)   # gpsd and the bridge's [gnss] (about 20 s)
 add_test(NAME systemd.verify_bridge_unit
          COMMAND sh -c "out=$(\"$1\" verify --man=no \"$2\" 2>&1); rc=$?; if [ -n \"$out\" ] || [ $rc -ne 0 ]; then printf '%s\\n' \"$out\"; exit 1; fi; echo 'systemd-analyze verify: silent, rc 0'"
                  verify ${SYSTEMD_ANALYZE_EXECUTABLE} ${MAGCALD_BRIDGE_VERIFY_UNIT})
