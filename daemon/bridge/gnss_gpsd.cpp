@@ -69,7 +69,7 @@ bool GpsdClient::finish_connect() {
         problem(std::string("connect: ") + std::strerror(err), monotonic_ns());
         return false;
     }
-    // 36 bytes into an empty send buffer of a fresh connection: written whole or the connection is broken.
+    // 35 bytes into an empty send buffer of a fresh connection: written whole or the connection is broken.
     const ssize_t n = ::send(fd_, kWatch, sizeof kWatch - 1, MSG_NOSIGNAL);
     if (n != static_cast<ssize_t>(sizeof kWatch - 1)) {
         problem(std::string("sending ?WATCH: ") + (n < 0 ? std::strerror(errno) : "short write"), monotonic_ns());
