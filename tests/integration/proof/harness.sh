@@ -32,11 +32,14 @@ realtime_all() {
     local s
     for s in $(sensor_names); do [ "$(sprop "$s" RealTime | awk '{print $2}')" = true ] || return 1; done
 }
-# deadline_verdict WHAT MISSED LATE: fails unless the daemon's own share (MISSED - LATE) is 0; with
-# PROOF_STRICT_DEADLINES=1 (a quiet machine) MISSED itself must be 0.
+# deadline_verdict WHAT MISSED LATE [STALLED]: fails unless the daemon's own share (MISSED - LATE) is 0;
+# with PROOF_STRICT_DEADLINES=1 (a quiet machine) MISSED itself must be 0. STALLED: sensor-deadlines the
+# machine itself stalled through while the worker was awake (a canary's missed cycles times the sensors
+# on that grid: a vCPU descheduled mid-cycle misses every sensor of the cycle, measured at load 15 on the
+# 2-core VM: 104 missed, 103 of them late wake-ups, the canary 7 cycles); 0 on a quiet machine.
 deadline_verdict() {
-    local own=$(($2 - $3))
-    [ "$own" -eq 0 ] || fail "$1: $own missed deadlines attributable to the daemon (missed $2, of which late wake-ups $3)"
+    local own=$(($2 - $3)) stalled=${4:-0}
+    [ "$own" -le "$stalled" ] || fail "$1: $own missed deadlines attributable to the daemon (missed $2, of which late wake-ups $3; the machine stalled through $stalled)"
     if [ -n "${PROOF_STRICT_DEADLINES:-}" ]; then
         [ "$2" -eq 0 ] || fail "$1: $2 missed deadlines (PROOF_STRICT_DEADLINES; real-time bus workers: ${REALTIME:-no})"
     fi

@@ -59,7 +59,7 @@ for s in $healthy; do
     report="$report $s:$(printf '%.1f' "$rate")Hz"
     lw=$(( l1[$s] - l0[$s] ))
     report="$report/${md}missed/${lw}late"
-    deadline_verdict "healthy $s during the faults of the others" "$md" "$lw"
+    deadline_verdict "healthy $s during the faults of the others" "$md" "$lw" "$cm"
     [ "$(echo "$rate >= 40" | bc)" = 1 ] || fail "healthy $s delivered only $rate Hz (expected 50)"
     [ "$(counter "$s" faults)" -eq 0 ] || fail "healthy $s counts $(counter "$s" faults) faults"
 done

@@ -64,7 +64,7 @@ dropped=$(mprop DroppedEvents | awk '{print $2}')
 wall=$(echo "$t1 - $t0" | bc -l)
 read -r cc cm crt < <(canary_of "$WORK/load.json")
 log "missed deadlines: daemon $md_total of $(echo "600 * $wall" | bc | cut -d. -f1) sensor-cycles (late wake-ups $late_total, real-time $REALTIME); the canary on the same grid (real-time $crt) missed $cm of $cc cycles"
-deadline_verdict "under load" "$md_total" "$late_total"
+deadline_verdict "under load" "$md_total" "$late_total" $((12 * cm))
 [ "$(echo "($n2 - $n1) >= 0.9 * 600 * $wall" | bc -l)" = 1 ] || fail "only $((n2 - n1)) sensor-samples in ${wall}s (expected 600/s)"
 python3 - "$WORK/load.json" <<'PY' || fail "streamers did not receive their batches (see load.json)"
 import json, sys

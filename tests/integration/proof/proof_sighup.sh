@@ -66,7 +66,7 @@ for s in $(sensor_names); do
     [ "$s" = s11 ] && continue
     md=$(( $(missed "$s") - m0[$s] )); lw=$(( $(late "$s") - l0[$s] ))
     md_all="$md_all $md/$lw"
-    deadline_verdict "$s across the reloads" "$md" "$lw"
+    deadline_verdict "$s across the reloads" "$md" "$lw" "$cm"
 done
 log "stream never dropped; missed deadlines/late wake-ups of the eleven unchanged sensors:$md_all (canary: $cm of $cc)"
 stop_magcald
