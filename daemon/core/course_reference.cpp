@@ -4,7 +4,7 @@
 
 #include <fmt/format.h>
 
-#include "service.hpp"
+#include "service.hpp"   // errc (service_types.hpp) and Service
 
 namespace magcald {
 
