@@ -47,40 +47,40 @@ std::string describe(const SensorIdentity& id) {
 
 Status unknown_sensor(const std::string& n) {
     const std::string shown = n.size() > limits::kSensorNameBytes ? n.substr(0, limits::kSensorNameBytes) + "..." : n;
-    return Status::fail(errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"; see the Sensors property for the names",
+    return fail(Errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"; see the Sensors property for the names",
                                                           escape_untrusted(shown)));
 }
 
+// The sweep's state decides through its transition table (sweep_state.hpp); a refusal names what to do.
 Status CalibrationController::allow(Command command, const std::string& sensor) const {
     const SweepState st = state();
     switch (command) {
         case Command::start:
-            if (st == SweepState::collecting)
-                return Status::fail(errc::already_running, fmt::format("a calibration sweep is already running ({:.0f}% done); cancel it first",
-                                                                       100 * session_->progress()));
+            if (!next_state(st, SweepEvent::start))
+                return fail(Errc::already_running, fmt::format("a calibration sweep is already running ({:.0f}% done); cancel it first",
+                                                               100 * session_->progress()));
             return {};
         case Command::next_heading:
-            if (st != SweepState::collecting)
-                return Status::fail(errc::not_running, "no calibration is collecting; start one in mode heading first");
+            if (!next_state(st, SweepEvent::record))
+                return fail(Errc::not_running, "no calibration is collecting; start one in mode heading first");
             return {};
         case Command::cancel:
-            if (st != SweepState::collecting && st != SweepState::fitted)
-                return Status::fail(errc::not_running, "no calibration sweep is running or waiting for acceptance");
+            if (!next_state(st, SweepEvent::cancel))
+                return fail(Errc::not_running, "no calibration sweep is running or waiting for acceptance");
             return {};
         case Command::accept:
-            if (st == SweepState::fitted || st == SweepState::accepted) return {};
+            if (next_state(st, SweepEvent::accept)) return {};
             if (st == SweepState::collecting)
-                return Status::fail(errc::not_running, "the sweep is still collecting; wait until it has finished (or cancel it)");
-            return Status::fail(errc::not_running, "there is no finished calibration sweep to accept; start one first");
+                return fail(Errc::not_running, "the sweep is still collecting; wait until it has finished (or cancel it)");
+            return fail(Errc::not_running, "there is no finished calibration sweep to accept; start one first");
         case Command::import_calibration:
             if (collecting(sensor))
-                return Status::fail(errc::already_running, fmt::format("sensor {} is being calibrated by the running sweep; "
-                                                                       "cancel it or wait for it to finish before importing", sensor));
+                return fail(Errc::already_running, fmt::format("sensor {} is being calibrated by the running sweep; "
+                                                               "cancel it or wait for it to finish before importing", sensor));
             return {};
         case Command::reconfigure:
             if (collecting(sensor))
-                return Status::fail(errc::invalid_argument, fmt::format("sensor {} is being calibrated and its configuration changed",
-                                                                        sensor));
+                return fail(Errc::invalid_argument, fmt::format("sensor {} is being calibrated and its configuration changed", sensor));
             return {};
     }
     return {};
@@ -88,11 +88,11 @@ Status CalibrationController::allow(Command command, const std::string& sensor) 
 
 Status CalibrationController::check_request(const CalibrationRequest& req, const EarthField& field) {
     if (req.heading_deg && (req.mode != CalibrationMode::heading || !std::isfinite(*req.heading_deg)))
-        return Status::fail(errc::invalid_argument, "heading_deg is a finite number of degrees and belongs to mode heading");
+        return fail(Errc::invalid_argument, "heading_deg is a finite number of degrees and belongs to mode heading");
     if (req.timeout_s && !(*req.timeout_s >= limits::kCalibrationTimeoutMinS && *req.timeout_s <= limits::kCalibrationTimeoutMaxS))
-        return Status::fail(errc::invalid_argument, "timeout_s must be from 1 to 86400 seconds (a day)");
+        return fail(Errc::invalid_argument, "timeout_s must be from 1 to 86400 seconds (a day)");
     if (req.mode == CalibrationMode::heading && !(std::isfinite(field.norm_uT) && std::isfinite(field.inclination_deg)))
-        return Status::fail(errc::invalid_argument, "mode heading needs the model field: configure [location] so magcald knows "
+        return fail(Errc::invalid_argument, "mode heading needs the model field: configure [location] so magcald knows "
                                                     "the field's direction");
     return {};
 }
@@ -110,13 +110,12 @@ SweepOptions CalibrationController::options_for(const CalibrationRequest& req, c
     return opt;
 }
 
-void CalibrationController::start(std::vector<SweepSensor> sensors, const SweepOptions& options,
+void CalibrationController::start(std::vector<SweepSensor> sensors, SweepOptions options,
                                   std::map<std::string, SensorIdentity> identities, std::optional<double> held_heading_deg,
                                   const std::optional<magcal::Vec3>& gravity_platform, std::int64_t now_ns) {
-    held_heading_ = held_heading_deg;
-    session_ = std::make_unique<CalibrationSession>(std::move(sensors), options, now_ns);
+    options.held_heading_deg = held_heading_deg;
+    session_ = std::make_unique<Sweep>(std::move(sensors), std::move(options), now_ns);
     session_->set_gravity(gravity_platform);
-    accepted_.clear();
     swept_identity_ = std::move(identities);
 }
 
@@ -125,14 +124,10 @@ Status CalibrationController::next_heading(double heading_deg) {
     return session_->next_heading(heading_deg);
 }
 
-Status CalibrationController::finish_holds() {
-    if (Status st = allow(Command::next_heading); !st) return st;
-    if (held_heading_ && session_->headings_done().empty())
-        if (Status st = session_->next_heading(*held_heading_); !st) return st;
-    if (session_->headings_done().empty())
-        return Status::fail(errc::not_allowed, "no heading hold was recorded; call NextHeading at each heading first");
-    session_->finish();
-    return {};
+magcal::Result<bool> CalibrationController::end_for_accept() {
+    if (!collecting()) return false;
+    if (Status st = session_->end_for_accept(); !st) return st.error();
+    return !collecting();
 }
 
 Status CalibrationController::cancel() {
@@ -148,40 +143,41 @@ magcal::Result<std::vector<const SweepResult*>> CalibrationController::acceptabl
     std::vector<std::string> wanted = names;
     if (wanted.empty()) {
         for (const SweepSensor& s : session_->sensors())
-            if (!accepted_.count(s.name)) wanted.push_back(s.name);
+            if (!session_->accepted(s.name)) wanted.push_back(s.name);
         if (wanted.empty())
-            return Error{errc::not_running, "every result of the last sweep is already accepted and in force; "
-                                            "a result is accepted once (start a new sweep to recalibrate)"};
+            return command_error(Errc::not_running, "every result of the last sweep is already accepted and in force; "
+                                            "a result is accepted once (start a new sweep to recalibrate)");
     }
     std::vector<const SweepResult*> results;
     for (const std::string& n : wanted) {
         const SensorConfig* config = configured(n);
         if (!config) return unknown_sensor(n).error();
         auto idx = session_->index_of(n);
-        if (!idx) return Error{errc::invalid_argument, fmt::format("sensor {} was not part of the last sweep", n)};
-        if (accepted_.count(n))
-            return Error{errc::not_running, fmt::format("the result of {} from the last sweep is already accepted and in force; "
-                                                        "a result is accepted once (nothing was changed)", n)};
+        if (!idx) return command_error(Errc::invalid_argument, fmt::format("sensor {} was not part of the last sweep", n));
+        if (session_->accepted(n))
+            return command_error(Errc::not_running, fmt::format("the result of {} from the last sweep is already accepted and in force; "
+                                                        "a result is accepted once (nothing was changed)", n));
         const SweepResult& r = session_->results()[*idx];
         if (!r.fitted || r.verdict == magcal::Verdict::rejected)
-            return Error{errc::not_allowed, fmt::format("the result of {} is rejected ({}); it cannot be accepted: recalibrate", n,
-                                                        fmt::join(r.reasons, ", "))};
+            return command_error(Errc::not_allowed, fmt::format("the result of {} is rejected ({}); it cannot be accepted: recalibrate", n,
+                                                        fmt::join(r.reasons, ", ")));
         if (r.verdict == magcal::Verdict::poor && !force)
-            return Error{errc::not_allowed, fmt::format("the result of {} is poor ({}); accept it with force, or recalibrate", n,
-                                                        fmt::join(r.reasons, ", "))};
+            return command_error(Errc::not_allowed, fmt::format("the result of {} is poor ({}); accept it with force, or recalibrate", n,
+                                                        fmt::join(r.reasons, ", ")));
         // The result belongs to the chip, bus position and gain it was measured with.
         if (auto it = swept_identity_.find(n); it != swept_identity_.end() && !same_identity(it->second, identity_of(*config)))
-            return Error{errc::not_allowed, fmt::format("the result of {} was measured as {}, but the configuration now says {}; "
+            return command_error(Errc::not_allowed, fmt::format("the result of {} was measured as {}, but the configuration now says {}; "
                                                         "it cannot be accepted: recalibrate, or restore the old configuration",
-                                                        n, describe(it->second), describe(identity_of(*config)))};
+                                                        n, describe(it->second), describe(identity_of(*config))));
         if (std::find(results.begin(), results.end(), &r) == results.end()) results.push_back(&r);
     }
     return results;
 }
 
 void CalibrationController::mark_accepted(const std::vector<const SweepResult*>& results) {
-    for (const SweepResult* r : results) accepted_.insert(r->name);
-    session_->mark_accepted();
+    std::vector<std::string> names;
+    for (const SweepResult* r : results) names.push_back(r->name);
+    session_->mark_accepted(names);
 }
 
 void CalibrationController::add(const std::string& sensor, std::int64_t t_ns, const magcal::Vec3& raw_uT) {
@@ -200,8 +196,6 @@ bool CalibrationController::collecting() const { return state() == SweepState::c
 bool CalibrationController::collecting(const std::string& sensor) const {
     return collecting() && session_->index_of(sensor).has_value();
 }
-
-bool CalibrationController::heading_mode_collecting() const { return collecting() && session_->mode() == CalibrationMode::heading; }
 
 double CalibrationController::progress() const { return session_ ? session_->progress() : 0.0; }
 
@@ -225,7 +219,7 @@ std::optional<SweepSensorProgress> CalibrationController::progress_of(const std:
 
 const SweepResult* CalibrationController::pending_result(const std::string& sensor) const {
     const SweepState st = state();
-    if (!session_ || st == SweepState::collecting || st == SweepState::cancelled || accepted_.count(sensor)) return nullptr;
+    if (!session_ || st == SweepState::collecting || st == SweepState::cancelled || session_->accepted(sensor)) return nullptr;
     auto idx = session_->index_of(sensor);
     if (!idx || *idx >= session_->results().size()) return nullptr;
     return &session_->results()[*idx];
@@ -259,7 +253,7 @@ std::vector<SweepReport> CalibrationController::report() const {
         rep.samples = r.samples;
         rep.used_samples = r.used_samples;
         rep.alignment_deg = r.alignment ? r.alignment->angle_deg : std::numeric_limits<double>::quiet_NaN();
-        rep.accepted = accepted_.count(r.name) > 0;
+        rep.accepted = session_->accepted(r.name);
         out.push_back(std::move(rep));
     }
     return out;
@@ -268,8 +262,8 @@ std::vector<SweepReport> CalibrationController::report() const {
 magcal::Result<SweepSamples> CalibrationController::samples(const std::string& name) const {
     const auto idx = session_ ? session_->index_of(name) : std::nullopt;
     if (!idx || *idx >= session_->results().size())
-        return Error{errc::not_running, fmt::format("no finished calibration sweep of this daemon run included {}; "
-                                                    "run one (magcalctl calibrate {}) or report from a CSV", name, name)};
+        return command_error(Errc::not_running, fmt::format("no finished calibration sweep of this daemon run included {}; "
+                                                    "run one (magcalctl calibrate {}) or report from a CSV", name, name));
     const SweepResult& r = session_->results()[*idx];
     SweepSamples out;
     out.t_s = r.sample_t_s;

@@ -1,14 +1,14 @@
 #pragma once
-// The calibration controller: the sweep's state machine and the acceptance of its results. It owns the
-// CalibrationSession, the identity (chip, bus position, gain) of each swept sensor as the sweep started,
-// and which results are accepted. allow() is the one place that refuses a command the sweep's state does
-// not permit; every command below asks it first. Loop thread only.
+// The calibration controller: the commands on the sweep and the acceptance rules of its results. It owns
+// the Sweep (which owns its state, its collector and which results are accepted) and the identity (chip,
+// bus position, gain) of each swept sensor as the sweep started. allow() is the one place that refuses a
+// command the sweep's state does not permit (it asks the sweep's transition table, sweep_state.hpp);
+// every command below asks it first. Loop thread only.
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
 #include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -46,12 +46,13 @@ public:
 
     // ---- transitions ----
     // Starts a sweep of `sensors` (after allow(start)); identities: each as configured now.
-    void start(std::vector<SweepSensor> sensors, const SweepOptions& options, std::map<std::string, SensorIdentity> identities,
+    void start(std::vector<SweepSensor> sensors, SweepOptions options, std::map<std::string, SensorIdentity> identities,
                std::optional<double> held_heading_deg, const std::optional<magcal::Vec3>& gravity_platform, std::int64_t now_ns);
     magcal::Status next_heading(double heading_deg);
-    // Mode heading, collecting: AcceptCalibration ends it. The start option's heading is recorded first when
-    // NextHeading has recorded no hold yet; then the holds are fitted. not_allowed without any hold.
-    magcal::Status finish_holds();
+    // AcceptCalibration ends a collecting sweep of a mode that never ends by itself (heading: the start
+    // option's heading is recorded first when NextHeading has recorded no hold yet; not_allowed without any
+    // hold). True when the sweep ended in this call; false when nothing was to end.
+    magcal::Result<bool> end_for_accept();
     magcal::Status cancel();
     // The results of `names` (empty: every one not accepted yet) that may be accepted with `force`, each
     // once; nothing changes. configured: the sensor's configuration now (nullptr: no such sensor).
@@ -69,7 +70,6 @@ public:
     const CalibrationSession* session() const { return session_.get(); }   // nullptr before the first sweep
     bool collecting() const;
     bool collecting(const std::string& sensor) const;   // a collecting sweep includes it
-    bool heading_mode_collecting() const;
     double progress() const;                             // of the collecting sweep, 0..1
     std::vector<std::string> swept_sensors() const;      // of the running/last sweep, in its order
     std::vector<SweepSensorProgress> sensor_progress() const;   // while collecting, else empty
@@ -84,10 +84,8 @@ public:
 private:
     SweepState state() const { return session_ ? session_->state() : SweepState::idle; }
 
-    std::unique_ptr<CalibrationSession> session_;
-    std::set<std::string> accepted_;                         // results of the last sweep in force
+    std::unique_ptr<Sweep> session_;
     std::map<std::string, SensorIdentity> swept_identity_;   // each swept sensor as configured when it started
-    std::optional<double> held_heading_;                     // mode heading: the start option's heading
 };
 
 }  // namespace magcald

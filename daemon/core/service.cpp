@@ -20,6 +20,7 @@
 #include "acquisition.hpp"
 #include "calibration_controller.hpp"
 #include "calibration_session.hpp"
+#include "sweep_reasons.hpp"
 #include "cycle_assembly.hpp"
 #include "fit/calibrator.hpp"
 #include "field_norm_check.hpp"
@@ -195,9 +196,9 @@ public:
         if (s.record) {
             out.current = s.record->calibration;
             // Sphere results stay preferred: a level result that kept a sphere's z terms still carries them.
-            const auto& why = s.record->provenance.reasons;
-            if (s.record->provenance.mode == CalibrationMode::sphere ||
-                (s.record->provenance.mode == CalibrationMode::level && std::find(why.begin(), why.end(), "kept_sphere_terms") != why.end()))
+            const Provenance& p = s.record->provenance;
+            if (p.mode == CalibrationMode::sphere ||
+                (p.mode == CalibrationMode::level && has_reason(p.reasons, SweepReason::kept_sphere_terms)))
                 out.previous_sphere = s.record->calibration;
         }
         return out;
@@ -223,11 +224,10 @@ public:
     }
 
     Status accept_calibration(const std::vector<std::string>& names, bool force) {
-        // AcceptCalibration ends a collecting heading calibration: its holds are fitted first.
-        if (calibration_.heading_mode_collecting()) {
-            if (Status st = calibration_.finish_holds(); !st) return st;
-            sweep_changed();
-        }
+        // AcceptCalibration ends a collecting sweep of a mode that never ends by itself (heading): fitted first.
+        const magcal::Result<bool> ended = calibration_.end_for_accept();
+        if (!ended) return ended.error();
+        if (*ended) sweep_changed();
         auto acceptable = calibration_.acceptable(names, force, [&](const std::string& n) -> const SensorConfig* {
             const Sensor* s = find(n);
             return s ? &s->config : nullptr;

@@ -43,7 +43,6 @@ class BusFactory;      // acquisition.hpp
 class Acquisition;
 class SampleQueue;
 class Store;
-class CalibrationSession;
 
 // Time sources, injectable for tests. monotonic: CLOCK_MONOTONIC ns (same clock as sample stamps);
 // wall: for provenance and calibration age.

@@ -4,7 +4,7 @@
 // report. The façade (service.hpp) and the parts behind it (calibration_controller.hpp, ...) include
 // this header, so no part of daemon/core needs the façade.
 //
-// Command errors are magcal::Status with Error::code one of the errc:: names below; they map 1:1 to
+// Command errors are magcal::Status with Error::code the name of an Errc (errc.hpp); they map 1:1 to
 // D-Bus error names (org.magcald.Error.UnknownSensor, ...AlreadyRunning, ...NotRunning,
 // ...InvalidArgument, ...NotAllowed, ...StorageFailed). Messages are sentences a person can act on.
 //
@@ -16,7 +16,9 @@
 #include <vector>
 
 #include "common/types.hpp"
-#include "calibration_session.hpp"   // SweepState
+#include "errc.hpp"
+#include "sweep_state.hpp"
+#include "sweep_types.hpp"   // CalibrationMode, FieldNormSource
 #include "field_reference.hpp"
 #include "sensor_counters.hpp"
 #include "store.hpp"
@@ -25,14 +27,6 @@
 
 namespace magcald {
 
-namespace errc {
-inline constexpr const char* unknown_sensor = "unknown_sensor";
-inline constexpr const char* already_running = "already_running";
-inline constexpr const char* not_running = "not_running";
-inline constexpr const char* invalid_argument = "invalid_argument";
-inline constexpr const char* not_allowed = "not_allowed";      // poor result without force, rejected result, disabled sensor
-inline constexpr const char* storage_failed = "storage_failed";
-}  // namespace errc
 
 enum class SensorState { ok, faulted, uncalibrated, calibrating, disabled };
 const char* to_string(SensorState state);      // "ok", "faulted", "uncalibrated", "calibrating", "disabled"
