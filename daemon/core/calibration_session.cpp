@@ -6,7 +6,6 @@
 
 #include <fmt/format.h>
 
-#include "collector.hpp"
 #include "errc.hpp"
 
 namespace magcald {
@@ -160,13 +159,15 @@ CalibrationMode Sweep::mode() const { return options_.mode; }
 
 void Sweep::set_gravity(const std::optional<magcal::Vec3>& g) { collector_->input(GravityInput{g}); }
 
-magcal::Status Sweep::next_heading(double heading_deg) {
+magcal::Status Sweep::input(const CollectorInput& in) {
     if (!next_state(state_, SweepEvent::record))
         return fail(Errc::not_running, "no calibration is collecting; start one in mode heading first");
-    if (magcal::Status st = collector_->input(HeadingHoldInput{heading_deg}); !st) return st;
+    if (magcal::Status st = collector_->input(in); !st) return st;
     transition(SweepEvent::record);
     return {};
 }
+
+magcal::Status Sweep::next_heading(double heading_deg) { return input(HeadingHoldInput{heading_deg}); }
 
 std::vector<double> Sweep::headings_done() const { return collector_->headings_done(); }
 

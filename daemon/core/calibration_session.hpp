@@ -14,12 +14,11 @@
 
 #include "common/result.hpp"
 #include "common/types.hpp"
+#include "collector.hpp"   // CollectorInput
 #include "sweep_state.hpp"
 #include "sweep_types.hpp"
 
 namespace magcald {
-
-class Collector;
 
 class Sweep {
 public:
@@ -57,7 +56,10 @@ public:
 
     CalibrationMode mode() const;
     void set_gravity(const std::optional<magcal::Vec3>& gravity_platform);   // SetAttitude while collecting
-    // A hold of mode heading. not_running unless collecting; not_allowed in other modes.
+    // A command's input for the collector (collector.hpp): not_running unless collecting; else the mode's
+    // answer (not_allowed for an input it does not take).
+    magcal::Status input(const CollectorInput& input);
+    // A hold of mode heading: input(HeadingHoldInput).
     magcal::Status next_heading(double heading_deg);
     std::vector<double> headings_done() const;
 

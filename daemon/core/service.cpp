@@ -21,6 +21,7 @@
 #include "calibration_controller.hpp"
 #include "calibration_session.hpp"
 #include "sweep_reasons.hpp"
+#include "sweep_result.hpp"
 #include "cycle_assembly.hpp"
 #include "fit/calibrator.hpp"
 #include "field_norm_check.hpp"
@@ -61,21 +62,6 @@ const char* to_string(SensorState s) {
 namespace {
 
 const Vec3 kNaN3 = Vec3::Constant(kNaN);
-
-// The deviation card as the D-Bus properties and the store carry it: (heading, deviation) for every 15°
-// bin with data and Smith's A–E, after and before calibration (mode heading: against the given headings;
-// mode level: against the turn's own fit). Empty when unknown.
-void fill_deviation(const magcal::DeviationTable& t, DeviationCard& c) {
-    c = DeviationCard{};
-    for (int i = 0; i < magcal::kDeviationBins; ++i) {
-        const double h = t.heading_deg[std::size_t(i)];
-        if (std::isfinite(t.after_deg[std::size_t(i)])) c.after.emplace_back(h, t.after_deg[std::size_t(i)]);
-        if (std::isfinite(t.before_deg[std::size_t(i)])) c.before.emplace_back(h, t.before_deg[std::size_t(i)]);
-    }
-    if (t.after_coefficients.valid()) c.after_coefficients.assign(t.after_coefficients.abcde.begin(), t.after_coefficients.abcde.end());
-    if (t.before_coefficients.valid())
-        c.before_coefficients.assign(t.before_coefficients.abcde.begin(), t.before_coefficients.abcde.end());
-}
 
 std::string iso_utc(std::chrono::system_clock::time_point t) {
     std::time_t tt = std::chrono::system_clock::to_time_t(t);
@@ -320,20 +306,17 @@ public:
                                                                name, fmt::join(warning, "; ")));
         CalibrationRecord rec;
         rec.calibration = cal;
+        rec.provenance = provenance_for(*s);
         Provenance& p = rec.provenance;
-        stamp_time_and_place(p);
         p.field_norm_source = have_hm && std::abs(cal.field_norm_uT - field_.norm_uT) < 1e-9 && field_.source == FieldNormSource::model
                                   ? FieldNormSource::model
                                   : FieldNormSource::given;
         p.field_norm_uT = cal.field_norm_uT;
-        p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
         p.verdict = judged.verdict;
         for (const magcal::Reason& r : judged.reasons)
             if (r.severity != magcal::Severity::info) p.reasons.push_back(r.code);
         p.sigma_uT = cal.sigma_uT;
         p.forced = judged.verdict == magcal::Verdict::poor;
-        p.software_version = options_.software_version;
-        p.sensor = identity_of(s->config);
         p.origin = "import";
         p.import_source = escape_untrusted(source);   // stored and logged as one line of plain text
         if (s->record && s->record->alignment) rec.alignment = s->record->alignment;
@@ -366,7 +349,7 @@ public:
         Sensor* s = find(name);
         if (!s) return unknown_sensor(name);
         auto r = store_->rollback(name, n);
-        if (!r) return Status::fail(r.error().code == "invalid_argument" ? errc::invalid_argument : errc::storage_failed, r.error().message);
+        if (!r) return Status::fail(parse_errc(r.error().code) == Errc::invalid_argument ? errc::invalid_argument : errc::storage_failed, r.error().message);
         if (std::string why = identity_mismatch(r->provenance.sensor, s->config); !why.empty()) {
             s->record.reset();
             s->storage_problem = why;
@@ -534,15 +517,10 @@ public:
             v.bias_uT = s.record->calibration.bias_uT;
             v.correction = s.record->calibration.correction;
             v.sigma_uT = s.record->calibration.sigma_uT;
-            v.coverage = s.record->provenance.coverage;
-            v.verdict = s.record->provenance.verdict;
-            v.reasons = s.record->provenance.reasons;
+            show_provenance(s.record->provenance, v);
             const auto now_s = std::chrono::duration_cast<std::chrono::seconds>(options_.clock->wall().time_since_epoch()).count();
             v.calibration_age_s = static_cast<double>(now_s - s.record->provenance.time_unix_s);
             v.alignment_deg = s.record->alignment ? s.record->alignment->angle_deg : kNaN;
-            v.calibration_mode = s.record->provenance.mode;
-            v.determined = s.record->provenance.determined;
-            v.deviation = s.record->provenance.deviation;
         } else {
             v.sigma_uT = kNaN;
             v.calibration_age_s = kNaN;
@@ -553,13 +531,11 @@ public:
             v.coverage = p->coverage;
             v.missing_regions = p->missing_regions;
         } else if (const SweepResult* r = calibration_.pending_result(s.config.name)) {
-            v.verdict = r->verdict;
-            v.reasons = r->reasons;
+            // Shown as it would be stored: the provenance of the result, with the fit's own coverage.
+            Provenance p;
+            fill_provenance(*r, p);
+            show_provenance(p, v);
             v.coverage = r->coverage;
-            v.calibration_mode = r->mode;
-            v.determined = r->determined;
-            v.deviation = DeviationCard{};
-            if (r->deviation) fill_deviation(*r->deviation, v.deviation);
         }
         if (s.faulted) v.fault = s.fault;
         else if (!s.storage_problem.empty()) v.fault = s.storage_problem;
@@ -772,7 +748,17 @@ private:
         return b;
     }
 
-    // When and where a calibration was made: shared by sweeps and imports.
+    // What the provenance of a sweep's and of an import's calibration share: when and where it was made,
+    // by which version, for which chip at which bus position and gain.
+    Provenance provenance_for(const Sensor& s) const {
+        Provenance p;
+        stamp_time_and_place(p);
+        p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
+        p.software_version = options_.software_version;
+        p.sensor = identity_of(s.config);
+        return p;
+    }
+
     void stamp_time_and_place(Provenance& p) const {
         const auto wall = options_.clock->wall();
         p.time_utc = iso_utc(wall);
@@ -788,25 +774,9 @@ private:
     CalibrationRecord make_record(const Sensor& s, const SweepResult& r, bool forced) const {
         CalibrationRecord rec;
         rec.calibration = r.calibration;
-        Provenance& p = rec.provenance;
-        stamp_time_and_place(p);
-        p.field_norm_source = r.field_norm_source;
-        p.field_norm_uT = r.calibration.field_norm_uT;
-        p.declination_deg = std::isfinite(field_.declination_deg) ? field_.declination_deg : 0.0;
-        p.samples = r.samples;
-        p.used_samples = r.used_samples;
-        p.verdict = r.verdict;
-        p.reasons = r.reasons;
-        p.sigma_uT = r.sigma_uT;
-        p.residual_rms_uT = std::isfinite(r.residual_rms_uT) ? r.residual_rms_uT : 0.0;
-        p.coverage = std::isfinite(r.coverage) ? r.coverage : 0.0;
-        p.conditioning = std::isfinite(r.conditioning) ? r.conditioning : 0.0;
-        p.forced = forced;
-        p.software_version = options_.software_version;
-        p.sensor = identity_of(s.config);
-        p.mode = r.mode;
-        p.determined = r.determined;
-        if (r.deviation) fill_deviation(*r.deviation, p.deviation);
+        rec.provenance = provenance_for(s);
+        fill_provenance(r, rec.provenance);
+        rec.provenance.forced = forced;
         rec.alignment = r.alignment;
         rec.covariance = r.covariance;
         // A sweep of this sensor alone cannot align it to the array: the last alignment stays valid

@@ -6,7 +6,7 @@
 //   from                 event     to          what
 //   idle|fitted|accepted start     collecting  StartCalibration (a new sweep replaces a finished one)
 //   |failed|cancelled
-//   collecting           record    collecting  NextHeading: a hold of mode heading
+//   collecting           record    collecting  a command's input for the collector (NextHeading's hold)
 //   collecting           complete  fitted      thresholds met, or ended (AcceptCalibration in mode heading)
 //                                              with at least one sensor fitted
 //   collecting           fail      failed      timed out, no sensor fitted, or no sensor selected

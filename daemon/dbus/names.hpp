@@ -1,7 +1,10 @@
 #pragma once
 // The D-Bus contract's names (dbus/org.magcald.*.xml), shared by the daemon and magcalctl.
+#include <optional>
 #include <string>
 #include <string_view>
+
+#include "core/errc.hpp"
 
 namespace magcald::dbus {
 
@@ -30,14 +33,19 @@ inline constexpr unsigned kFlagStale = 1u << 3;
 
 inline std::string sensor_path(std::string_view name) { return std::string(kSensorPathPrefix) + std::string(name); }
 
-// Maps magcald::errc codes (daemon/core/service.hpp) to the D-Bus error names; unknown codes -> kFailed.
+// Maps the command error codes (Errc, daemon/core/errc.hpp: its one name table) to the D-Bus error
+// names; unknown codes -> kFailed.
 inline const char* error_name_for(std::string_view code) {
-    if (code == "unknown_sensor") return error::kUnknownSensor;
-    if (code == "already_running") return error::kAlreadyRunning;
-    if (code == "not_running") return error::kNotRunning;
-    if (code == "invalid_argument") return error::kInvalidArgument;
-    if (code == "not_allowed") return error::kNotAllowed;
-    if (code == "storage_failed") return error::kStorageFailed;
+    const std::optional<Errc> c = parse_errc(code);
+    if (!c) return error::kFailed;
+    switch (*c) {
+        case Errc::unknown_sensor: return error::kUnknownSensor;
+        case Errc::already_running: return error::kAlreadyRunning;
+        case Errc::not_running: return error::kNotRunning;
+        case Errc::invalid_argument: return error::kInvalidArgument;
+        case Errc::not_allowed: return error::kNotAllowed;
+        case Errc::storage_failed: return error::kStorageFailed;
+    }
     return error::kFailed;
 }
 
