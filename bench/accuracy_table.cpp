@@ -29,12 +29,6 @@ double median(std::vector<double> v) {
     return v.empty() ? NAN : v[v.size() / 2];
 }
 
-double wrap180(double a) {
-    a = std::fmod(a + 180.0, 360.0);
-    if (a < 0) a += 360.0;
-    return a - 180.0;
-}
-
 // RMS heading error over a full level turn; `frame` rotates the calibrated vector first (identity, or
 // the polar factor U of A to compare in the recoverable frame).
 double heading_rms(const Calibration& cal, const emu::SensorTruth& truth, const Mat3& frame, std::uint64_t seed) {
@@ -52,7 +46,7 @@ double heading_rms(const Calibration& cal, const emu::SensorTruth& truth, const 
         if (s.overflow) continue;
         const double yaw = emu::quat_to_rpy_deg(s.attitude).z();
         const double h = magnetic_heading_level(frame * cal.apply(s.raw_uT));
-        const double e = wrap180(h - (yaw - declination));
+        const double e = magcal::wrap_180(h - (yaw - declination));
         sum += e * e;
         ++n;
     }

@@ -34,6 +34,7 @@ function(magcal_test module)
   gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${module}.")
 endfunction()
 
+magcal_test(common  DEPS magcal_common)
 magcal_test(model   DEPS magcal_model)
 magcal_test(fit     DEPS magcal_fit magcal_emu)
 magcal_test(geo     DEPS magcal_geo magcalctl_commands)

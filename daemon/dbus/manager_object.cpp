@@ -4,6 +4,7 @@
 #include <limits>
 #include <set>
 
+#include "common/angles.hpp"
 #include "handler_guard.hpp"
 #include "limits.hpp"
 #include "names.hpp"
@@ -12,12 +13,6 @@ namespace magcald::dbus {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-double wrap360(double deg) {
-    if (std::isnan(deg)) return deg;
-    double r = std::fmod(deg, 360.0);
-    return r < 0 ? r + 360.0 : r;
-}
 
 sdbus::Struct<double, double, double> location_of(const Config& c) {
     if (!c.location) return {kNaN, kNaN, kNaN};
@@ -119,7 +114,7 @@ void ManagerObject::emit_batch(const SampleBatch& batch) {
     }
     const ManagerView& m = ctx_.manager_view();
     double heading = batch.array_heading_deg;
-    double true_heading = std::isnan(m.declination_deg) ? kNaN : wrap360(heading + m.declination_deg);
+    double true_heading = std::isnan(m.declination_deg) ? kNaN : magcal::wrap_360(heading + m.declination_deg);
     double accuracy = std::isnan(heading) ? kNaN : m.heading_accuracy_deg;
     emitSamples(static_cast<uint64_t>(batch.t_ns / 1000), batch_, heading, true_heading, accuracy);
 }

@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "calibration_json.hpp"
+#include "common/angles.hpp"
 #include "core/limits.hpp"
 #include "cmd_fit.hpp"
 #include "commands.hpp"
@@ -228,8 +229,7 @@ magcal::Result<std::vector<double>> match_reference_headings(const std::vector<d
                 const double f = (t - ref_t[hi - 1]) / (ref_t[hi] - ref_t[hi - 1]);
                 h = unwrapped[hi - 1] + f * (unwrapped[hi] - unwrapped[hi - 1]);
             }
-            h = std::fmod(h, 360.0);
-            out.push_back(h < 0 ? h + 360.0 : h);
+            out.push_back(magcal::wrap_360(h));
             kept.push_back(k);
         }
         if (out.empty()) return R::fail("bad_headings", "no sample time falls within the reference times");

@@ -2,15 +2,16 @@
 
 #include <cmath>
 
+#include "common/angles.hpp"
+
 namespace magcal {
 
 void HeadingCoverage::add(double heading_deg) {
     if (!std::isfinite(heading_deg)) return;
-    double h = std::fmod(heading_deg, 360.0);
-    if (h < 0) h += 360.0;
-    seen_[std::size_t(h) % 360] = true;
+    const double h = wrap_360(heading_deg);
+    seen_[std::size_t(h)] = true;
     if (have_last_) {
-        double d = std::fmod(h - last_ + 540.0, 360.0) - 180.0;
+        const double d = wrap_180(h - last_);
         if (std::abs(d) < 90.0) turned_ += d;
     }
     last_ = h;

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <numbers>
 
+#include "common/angles.hpp"
 #include "fit/level_fit.hpp"
 
 namespace magcal {
@@ -17,10 +18,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 
-double angle_between_deg(double a, double b) {
-    const double d = std::fmod(std::abs(a - b), 360.0);
-    return std::min(d, 360.0 - d);
-}
+double angle_between_deg(double a, double b) { return std::abs(wrap_180(a - b)); }
 
 }  // namespace
 

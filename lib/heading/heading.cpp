@@ -19,17 +19,6 @@ bool usable_gravity(const Vec3& g) {
 
 }  // namespace
 
-double wrap_360(double deg) {
-    double w = std::fmod(deg, 360.0);
-    if (w < 0) w += 360.0;
-    return w >= 360.0 ? 0.0 : w;   // −1e-17 + 360 rounds to 360
-}
-
-double wrap_180(double deg) {
-    double w = wrap_360(deg);
-    return w > 180.0 ? w - 360.0 : w;
-}
-
 double magnetic_heading_level(const Vec3& h, double min_horizontal_uT) {
     if (!h.allFinite() || std::hypot(h.x(), h.y()) < min_horizontal_uT) return kNaN;
     return wrap_360(std::atan2(-h.y(), h.x()) * kRadToDeg);

@@ -11,16 +11,12 @@
 //                   horizontal part of the field vanishes.
 #include <limits>
 
+#include "common/angles.hpp"   // wrap_360, wrap_180
 #include "common/types.hpp"
 
 namespace magcal {
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// Wraps any finite angle to [0, 360); NaN stays NaN.
-double wrap_360(double deg);
-// Wraps any finite angle to (−180, 180]; for differences of headings.
-double wrap_180(double deg);
 
 // Level-platform magnetic heading in degrees [0, 360); NaN when |h_xy| < min_horizontal_uT.
 double magnetic_heading_level(const Vec3& h_platform_uT, double min_horizontal_uT = 1e-6);

@@ -1,1 +1,1 @@
-magcal_module(magcal_nav)
+magcal_module(magcal_nav DEPS magcal_common)   # common: angles.hpp only

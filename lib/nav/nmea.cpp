@@ -1,5 +1,7 @@
 #include "nav/nmea.hpp"
 
+#include "common/angles.hpp"
+
 #include <cmath>
 #include <cstdio>
 
@@ -33,8 +35,7 @@ bool valid_talker(std::string_view talker) {
 
 int heading_tenths(double deg) {
     if (!std::isfinite(deg)) return -1;
-    double w = std::fmod(deg, 360.0);
-    if (w < 0) w += 360.0;
+    const double w = magcal::wrap_360(deg);
     // floor(x + 0.5): half up, so 359.95 -> 3600 -> 0 (and 0.05 -> 1) whatever the binary neighbours.
     long t = static_cast<long>(std::floor(w * 10.0 + 0.5));
     return static_cast<int>(t % 3600);

@@ -1,5 +1,7 @@
 #include "nav/signalk.hpp"
 
+#include "common/angles.hpp"
+
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -71,9 +73,8 @@ std::size_t iso8601_utc(std::int64_t unix_ms, char* out, std::size_t cap) {
 
 double heading_rad(double deg) {
     if (!std::isfinite(deg)) return deg;
-    double w = std::fmod(deg, 360.0);
-    if (w < 0) w += 360.0;
-    double r = w * std::numbers::pi / 180.0;
+    const double w = magcal::wrap_360(deg);
+    const double r = w * std::numbers::pi / 180.0;
     return r >= 2 * std::numbers::pi ? 0.0 : r;
 }
 

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "common/angles.hpp"
 #include "report/report.hpp"
 #include "report/svg.hpp"
 
@@ -340,17 +341,10 @@ double equal_area_coverage(std::span<const Vec3> vectors, int lon_cells, int lat
 }
 
 double level_heading_deg(const Vec3& h) {
-    double deg = std::atan2(-h.y(), h.x()) * 180.0 / std::numbers::pi;
-    if (deg < 0) deg += 360.0;
-    return deg >= 360.0 ? 0.0 : deg;
+    return wrap_360(std::atan2(-h.y(), h.x()) * 180.0 / std::numbers::pi);
 }
 
-double angle_diff_deg(double a, double b) {
-    double d = std::fmod(a - b, 360.0);
-    if (d <= -180.0) d += 360.0;
-    if (d > 180.0) d -= 360.0;
-    return d;
-}
+double angle_diff_deg(double a, double b) { return wrap_180(a - b); }
 
 HeadingTrace heading_trace(std::span<const double> t_s, std::span<const Vec3> raw_uT, const Calibration& calibration,
                            std::span<const double> reference_deg, double declination_deg) {
