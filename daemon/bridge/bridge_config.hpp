@@ -9,7 +9,7 @@
 
 #include <sys/socket.h>
 
-#include "config.hpp"
+#include "config_message.hpp"
 
 namespace magcald::bridge {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstddef>
 
-#include "limits.hpp"
+#include "core/limits.hpp"
 
 namespace magcald::bridge {
 

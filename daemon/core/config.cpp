@@ -434,14 +434,6 @@ const SensorConfig* Config::find(const std::string& name) const {
     return nullptr;
 }
 
-std::string ConfigMessage::to_string() const {
-    std::string out = file;
-    if (line > 0) out += fmt::format(":{}", line);
-    out += ": ";
-    if (!key.empty()) out += key + ": ";
-    return out + text;
-}
-
 std::string ConfigLoad::summary() const {
     std::string out;
     for (const ConfigMessage& m : errors) out += m.to_string() + "\n";

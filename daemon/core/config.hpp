@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/types.hpp"
+#include "config_message.hpp"   // ConfigMessage: file (relative to the config directory), line, key, text
 #include "io/chips.hpp"
 
 namespace magcald {
@@ -100,14 +101,6 @@ struct Config {
     std::filesystem::path directory;          // where it was read from
 
     const SensorConfig* find(const std::string& name) const;
-};
-
-struct ConfigMessage {
-    std::string file;   // relative to the config directory, e.g. "sensors.d/s03.conf"
-    int line = 0;       // 1-based; 0 when the problem is the file itself (missing, unreadable)
-    std::string key;    // dotted key, e.g. "mux.channel"; empty for syntax errors
-    std::string text;   // what is expected, and what was found
-    std::string to_string() const;  // "file:line: key: text" (line and key omitted when unknown)
 };
 
 struct ConfigLoad {

@@ -16,8 +16,8 @@ inline constexpr std::size_t kSensorNameBytes = magcal::kSensorNameBytes;
 inline constexpr std::size_t kSensors = 256;
 // ImportCalibration's `source` (a file name or a short note), in bytes before escaping.
 inline constexpr std::size_t kSourceBytes = 1024;
-// One configuration file (magcald.conf, sensors.d/*.conf).
-inline constexpr std::size_t kConfigFileBytes = 1 << 20;
+// One configuration file (magcald.conf, sensors.d/*.conf, bridge.conf): kConfigFileMaxBytes (1 MiB) of
+// daemon/config_text/config_message.hpp, the library both magcald and magcald-bridge read them with.
 // One calibration file, read and written: 100 history entries with covariance are ~300 kB.
 inline constexpr std::size_t kCalibrationFileBytes = 4 << 20;
 // magcalctl's calibration files (import, export --from, report --calibration): the same 4 MiB, and before

@@ -12,7 +12,7 @@
 #include <sys/sysmacros.h>
 
 #include "core/config.hpp"
-#include "core/toml_reader.hpp"
+#include "toml_reader.hpp"
 #include "emulation/emulation_config.hpp"
 #include "temp_dir.hpp"
 

@@ -1,5 +1,5 @@
 #pragma once
-// Strict TOML reading shared by magcald's config files (config.cpp) and the bridge's (daemon/bridge):
+// Strict TOML reading shared by magcald's config files (daemon/core/config.cpp) and the bridge's (daemon/bridge):
 // every key read is remembered, unknown keys, wrong types and out-of-range values become ConfigMessages
 // naming file, line and dotted key ("bridge.conf:4: nmea.rate_hz: expected a number from 1 to 50 (got 80)").
 #include <algorithm>
@@ -15,12 +15,11 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
-#include "config.hpp"
-#include "limits.hpp"
+#include "config_message.hpp"
 
 namespace magcald {
 
-inline constexpr std::size_t kMaxFileBytes = limits::kConfigFileBytes;   // a config file is a few hundred bytes
+inline constexpr std::size_t kMaxFileBytes = kConfigFileMaxBytes;
 
 inline std::string type_name(const toml::node& n) {
     switch (n.type()) {
