@@ -63,14 +63,7 @@ void copy_reason(char (&dst)[48], const std::string& src) {
     dst[n] = '\0';
 }
 
-bool same_config(const SensorConfig& a, const SensorConfig& b) {
-    bool mux_same = a.mux.has_value() == b.mux.has_value() &&
-                    (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
-    return a.name == b.name && a.backend == b.backend && a.iio_device == b.iio_device && a.iio_scale == b.iio_scale &&
-           a.device == b.device && mux_same &&
-           a.chip == b.chip && a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss &&
-           a.oversampling == b.oversampling && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
-}
+bool same_config(const SensorConfig& a, const SensorConfig& b) { return a.name == b.name && same_reading(a, b); }
 
 }  // namespace
 

@@ -549,16 +549,17 @@ std::vector<std::string> check_config(const std::filesystem::path& dir) {
     return out;
 }
 
-namespace {
-bool same_sensor(const SensorConfig& a, const SensorConfig& b) {
-    bool mux_same = a.mux.has_value() == b.mux.has_value() &&
-                    (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
-    return a.backend == b.backend && a.iio_device == b.iio_device && a.iio_scale == b.iio_scale && a.device == b.device && mux_same &&
-           a.chip == b.chip && a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss && a.oversampling == b.oversampling &&
-           a.rate_hz == b.rate_hz && a.mounting.isApprox(b.mounting, 1e-12) && a.enabled == b.enabled &&
-           a.always_on == b.always_on;
+bool same_reading(const SensorConfig& a, const SensorConfig& b) {
+    const bool mux_same = a.mux.has_value() == b.mux.has_value() &&
+                          (!a.mux || (a.mux->address == b.mux->address && a.mux->channel == b.mux->channel));
+    return a.backend == b.backend && a.iio_device == b.iio_device && a.iio_scale == b.iio_scale && a.device == b.device &&
+           mux_same && a.chip == b.chip && a.address == b.address && a.gain == b.gain && a.range_gauss == b.range_gauss &&
+           a.oversampling == b.oversampling && a.rate_hz == b.rate_hz && a.enabled == b.enabled && a.always_on == b.always_on;
 }
-}  // namespace
+
+bool same_sensor(const SensorConfig& a, const SensorConfig& b) {
+    return same_reading(a, b) && a.mounting.isApprox(b.mounting, 1e-12);
+}
 
 ConfigDiff diff(const Config& before, const Config& after) {
     ConfigDiff d;

@@ -139,6 +139,13 @@ struct ConfigDiff {
 };
 ConfigDiff diff(const Config& before, const Config& after);
 
+// The settings a sensor is read with (backend, bus, mux, chip, address, gain, range, oversampling, rate,
+// enabled, always_on): what the acquisition compares to keep a worker or open the sensor anew. Not
+// the name, nor the mounting (applied after the read).
+bool same_reading(const SensorConfig& a, const SensorConfig& b);
+// same_reading() and the same mounting: what a reload reports as a changed sensor.
+bool same_sensor(const SensorConfig& a, const SensorConfig& b);
+
 // One name per I2C bus for comparisons: "//" and "/./" collapse (lexically), and udev's "/dev/i2c/N" is
 // "/dev/i2c-N". Two sensors whose device paths have the same key, or name the same character device
 // (st_rdev, where both exist), are on one bus: the configuration must spell it once.
