@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "names.hpp"
+#include "open_bus.hpp"
 #include "sample_checks.hpp"
 
 namespace magcald::bridge {
@@ -21,12 +22,6 @@ constexpr auto kCallTimeout = std::chrono::seconds(2);
 constexpr const char* kDriver = "org.freedesktop.DBus";   // the bus itself: the sender of its own signals
 
 std::int64_t seconds_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
-
-std::unique_ptr<sdbus::IConnection> open_bus(const std::string& bus) {
-    if (bus == "system") return sdbus::createSystemBusConnection();
-    if (bus == "session") return sdbus::createSessionBusConnection();
-    return sdbus::createSessionBusConnectionWithAddress(bus);
-}
 
 std::string describe(const sdbus::Error& e) {
     const std::string& name = e.getName();
@@ -169,7 +164,7 @@ void MagcaldLink::problem(const std::string& what) {
 
 void MagcaldLink::connect(std::int64_t now_ns) {
     try {
-        conn_ = open_bus(bus_);
+        conn_ = dbus::open_bus(bus_);
         driver_ = sdbus::createProxy(*conn_, kDriver, "/org/freedesktop/DBus");
         const std::string rule = std::string("type='signal',sender='org.freedesktop.DBus',interface='org.freedesktop.DBus',"
                                              "member='NameOwnerChanged',arg0='") + dbus::kBusName + "'";

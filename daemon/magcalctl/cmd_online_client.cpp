@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "open_bus.hpp"
 
 namespace magcald::ctl {
 namespace {
@@ -16,12 +17,6 @@ namespace {
 std::atomic<bool> g_interrupted{false};
 
 void on_interrupt(int) { g_interrupted.store(true); }
-
-std::unique_ptr<sdbus::IConnection> open_bus(const std::string& bus) {
-    if (bus == "system") return sdbus::createSystemBusConnection();
-    if (bus == "session") return sdbus::createSessionBusConnection();
-    return sdbus::createSessionBusConnectionWithAddress(bus);
-}
 
 // The daemon's errors carry sentences already; D-Bus's own get a hint where one helps.
 std::string describe(const sdbus::Error& e) {
@@ -60,7 +55,7 @@ SensorProxy::~SensorProxy() { unregisterProxy(); }
 
 Client::Client(const std::string& bus) {
     try {
-        connection_ = open_bus(bus);
+        connection_ = dbus::open_bus(bus);
     } catch (const sdbus::Error& e) {
         throw CommandError{1, "cannot connect to the " + bus + " bus: " + e.getMessage()};
     }

@@ -23,6 +23,7 @@
 
 #include "frontend.hpp"
 #include "names.hpp"
+#include "open_bus.hpp"
 #include "service.hpp"
 #include "state_lock.hpp"
 
@@ -39,12 +40,6 @@ struct Fd {
     Fd(const Fd&) = delete;
     Fd& operator=(const Fd&) = delete;
 };
-
-std::unique_ptr<sdbus::IConnection> open_bus(const std::string& bus) {
-    if (bus == "system") return sdbus::createSystemBusConnection();
-    if (bus == "session") return sdbus::createSessionBusConnection();
-    return sdbus::createSessionBusConnectionWithAddress(bus);
-}
 
 void apply_log_level(const std::string& level) {
     auto l = spdlog::level::from_str(level);
@@ -206,7 +201,7 @@ int Loop::run() {
     }
 
     try {
-        bus_ = open_bus(config_.dbus.bus);
+        bus_ = dbus::open_bus(config_.dbus.bus);
     } catch (const sdbus::Error& e) {
         spdlog::critical("cannot connect to the D-Bus {} bus: {}", config_.dbus.bus, e.getMessage());
         return 1;
