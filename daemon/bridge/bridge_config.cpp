@@ -176,6 +176,36 @@ void parse_signalk(const toml::table& t, const std::string& file, BridgeConfig& 
     cfg.signalk = k;
 }
 
+void parse_dbus(const toml::table& t, const std::string& file, BridgeConfig& cfg, std::vector<ConfigMessage>& errors) {
+    TableReader r(t, file, "dbus", line_of_table(t), errors);
+    if (auto v = r.string("bus", "\"system\", \"session\" or a D-Bus address")) {
+        if (*v == "system" || *v == "session" || v->find(':') != std::string::npos) cfg.bus = *v;
+        else r.error("bus", fmt::format("expected \"system\", \"session\" or a D-Bus address like \"unix:path=/run/bus\" (got \"{}\")", *v));
+    }
+    if (auto v = r.number("stale_after_s", 0.1, 60.0)) cfg.stale_after_s = *v;
+    r.reject_unknown({"bus", "stale_after_s"});
+}
+
+void parse_log(const toml::table& t, const std::string& file, BridgeConfig& cfg, std::vector<ConfigMessage>& errors) {
+    TableReader r(t, file, "log", line_of_table(t), errors);
+    if (auto v = r.one_of("level", {"trace", "debug", "info", "warn", "error", "critical", "off"})) cfg.log_level = *v;
+    r.reject_unknown({"level"});
+}
+
+// The top-level tables, in the order they are read (and their messages listed). A new section is its
+// parser (it may live in its own file) and one line here.
+using SectionParser = void (*)(const toml::table&, const std::string&, BridgeConfig&, std::vector<ConfigMessage>&);
+struct Section {
+    const char* name;
+    SectionParser parse;
+};
+const Section kSections[] = {
+    {"dbus", parse_dbus},
+    {"log", parse_log},
+    {"nmea", parse_nmea},
+    {"signalk", parse_signalk},
+};
+
 std::uint16_t port_of(const Endpoint& e) {
     if (e.addr.ss_family == AF_INET) return ntohs(reinterpret_cast<const sockaddr_in&>(e.addr).sin_port);
     if (e.addr.ss_family == AF_INET6) return ntohs(reinterpret_cast<const sockaddr_in6&>(e.addr).sin6_port);
@@ -204,23 +234,12 @@ BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string&
     auto root = parse_toml(text, name, out.errors);
     if (!root) return out;
     TableReader top(*root, name, "", 1, out.errors);
-    if (const toml::table* t = top.subtable("dbus")) {
-        TableReader r(*t, name, "dbus", line_of_table(*t), out.errors);
-        if (auto v = r.string("bus", "\"system\", \"session\" or a D-Bus address")) {
-            if (*v == "system" || *v == "session" || v->find(':') != std::string::npos) out.config.bus = *v;
-            else r.error("bus", fmt::format("expected \"system\", \"session\" or a D-Bus address like \"unix:path=/run/bus\" (got \"{}\")", *v));
-        }
-        if (auto v = r.number("stale_after_s", 0.1, 60.0)) out.config.stale_after_s = *v;
-        r.reject_unknown({"bus", "stale_after_s"});
+    std::vector<std::string> known;
+    for (const Section& s : kSections) {
+        known.emplace_back(s.name);
+        if (const toml::table* t = top.subtable(s.name)) s.parse(*t, name, out.config, out.errors);
     }
-    if (const toml::table* t = top.subtable("log")) {
-        TableReader r(*t, name, "log", line_of_table(*t), out.errors);
-        if (auto v = r.one_of("level", {"trace", "debug", "info", "warn", "error", "critical", "off"})) out.config.log_level = *v;
-        r.reject_unknown({"level"});
-    }
-    if (const toml::table* t = top.subtable("nmea")) parse_nmea(*t, name, out.config, out.errors);
-    if (const toml::table* t = top.subtable("signalk")) parse_signalk(*t, name, out.config, out.errors);
-    top.reject_unknown({"dbus", "log", "nmea", "signalk"});
+    top.reject_unknown(known);
     // Two TCP servers on one port: whatever their addresses, the second cannot bind (0.0.0.0 and [::] cover
     // every address) or serves another protocol on the same number; refused here rather than at start.
     const TcpListen* nt = out.config.nmea && out.config.nmea->tcp ? &*out.config.nmea->tcp : nullptr;
