@@ -8,13 +8,12 @@
 #   2. load: the same during a calibration sweep with 50 streamers, 20 property readers and one stuck
 #      client (tests/integration/proof/proof_load.sh)
 # Usage: scripts/bench_daemon.sh [BUILD_DIR] (default build/bench-daemon, configured and built as needed)
-# Output: a text report on stdout and in $BENCH_DAEMON_OUT (default /work/team/bench_daemon.txt when
-# that directory exists, else build dir/bench_daemon.txt).
+# Output: a text report on stdout and in $BENCH_DAEMON_OUT (default BUILD_DIR/bench_daemon.txt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SRC=$PWD
 B=${1:-build/bench-daemon}
-OUT=${BENCH_DAEMON_OUT:-$([ -d /work/team ] && echo /work/team/bench_daemon.txt || echo "$B/bench_daemon.txt")}
+OUT=${BENCH_DAEMON_OUT:-$B/bench_daemon.txt}
 export CCACHE_BASEDIR=$SRC CCACHE_NOHASHDIR=true
 if [ -z "${MAGCALD:-}" ]; then   # else: MAGCALD, EMU_PRELOAD, TRUTH_CHECK, LOAD_CLIENT given by the caller
     [ -f "$B/CMakeCache.txt" ] || cmake -S . -B "$B" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCAL_BENCHMARKS=OFF >/dev/null

@@ -1,4 +1,4 @@
-// The per-sample path allocates nothing once warmed up (BRIEF: no allocation per sample). Known answer:
+// The per-sample path allocates nothing once warmed up (no allocation per sample). Known answer:
 // zero calls of the global operator new during 1000 estimates, counted by replacing it in this binary.
 #include <gtest/gtest.h>
 
