@@ -18,6 +18,7 @@ namespace magcald::bridge {
 namespace {
 
 constexpr std::size_t kDeltaBytes = 8192;   // the array update plus ~60 per-sensor updates
+constexpr const char* kHeadingNotification = "notifications.navigation.headingMagnetic";
 
 sigset_t loop_signals() {
     sigset_t s;
@@ -46,13 +47,19 @@ Bridge::Bridge(BridgeConfig config) : config_(std::move(config)) {
         const NmeaConfig& n = *config_.nmea;
         if (n.tcp) nmea_tcp_ = std::make_unique<TcpFanout>(*n.tcp, "nmea.tcp.listen " + n.tcp->listen.text);
         if (n.udp) nmea_udp_ = std::make_unique<UdpSender>(*n.udp, "nmea.udp.send_to " + n.udp->text);
-        if (n.tcp || n.udp) nmea_gate_.emplace(n.rate_hz);
+        if (n.tcp || n.udp) {
+            nmea_gate_.emplace(n.rate_hz);
+            nmea_valid_.emplace(n.max_accuracy_deg);
+        }
     }
     if (config_.signalk) {
         const SignalKConfig& k = *config_.signalk;
         if (k.tcp) signalk_tcp_ = std::make_unique<TcpFanout>(*k.tcp, "signalk.tcp.listen " + k.tcp->listen.text);
         if (k.udp) signalk_udp_ = std::make_unique<UdpSender>(*k.udp, "signalk.udp.send_to " + k.udp->text);
-        if (k.tcp || k.udp) signalk_gate_.emplace(k.rate_hz);
+        if (k.tcp || k.udp) {
+            signalk_gate_.emplace(k.rate_hz);
+            signalk_valid_.emplace(k.max_accuracy_deg);
+        }
     }
     sigset_t s = loop_signals();
     signal_fd_ = signalfd(-1, &s, SFD_NONBLOCK | SFD_CLOEXEC);
@@ -81,9 +88,23 @@ void Bridge::on_timers(std::int64_t now_ns) {
     if (signalk_gate_ && signalk_gate_->on_timer(now_ns) && fresh) send_signalk(now_ns, false);
 }
 
+Withheld Bridge::check_heading(HeadingGate& gate, const char* proto) {
+    const HeadingState& h = link_->latest();
+    const Withheld w = gate.check(h.magnetic_deg, h.accuracy_deg, h.array_disturbed);
+    if (gate.began_withholding(w))
+        spdlog::warn("{}: no heading sent: {} (logged once until a heading is sent again)", proto, gate.why(w, h.accuracy_deg));
+    else if (gate.ended_withholding())
+        spdlog::info("{}: heading valid again (accuracy {:.2f}°): sending", proto, h.accuracy_deg);
+    return w;
+}
+
 void Bridge::send_nmea(std::int64_t now_ns, bool fresh_batch) {
     const HeadingState& h = link_->latest();
     const NmeaConfig& n = *config_.nmea;
+    if (check_heading(*nmea_valid_, "nmea") != Withheld::no) {
+        ++nmea_withheld_;
+        return;
+    }
     // One write per TCP client for all sentences of a period (a syscall each costs more than the rest);
     // UDP keeps one sentence per datagram, as instruments expect.
     char batch[3 * (magcal::nav::kMaxSentence + 1)];
@@ -108,9 +129,32 @@ void Bridge::send_nmea(std::int64_t now_ns, bool fresh_batch) {
     if (fresh_batch) nmea_latency_.add(monotonic_ns() - static_cast<std::int64_t>(h.cycle_us) * 1000);
 }
 
+void Bridge::write_signalk(std::size_t len, std::int64_t now_ns) {
+    if (signalk_udp_) signalk_udp_->send({delta_buf_.data(), len});
+    if (signalk_tcp_) {
+        delta_buf_[len] = '\r';
+        delta_buf_[len + 1] = '\n';
+        signalk_tcp_->send({delta_buf_.data(), len + 2}, now_ns);
+    }
+}
+
 void Bridge::send_signalk(std::int64_t now_ns, bool fresh_batch) {
     const HeadingState& h = link_->latest();
     const SignalKConfig& k = *config_.signalk;
+    // A withheld heading becomes an alarm on its path, repeated every slot (a server or display that
+    // joins later sees it too); the first heading after it clears the alarm ("normal") first.
+    const Withheld w = check_heading(*signalk_valid_, "signalk");
+    if (w != Withheld::no || signalk_valid_->ended_withholding()) {
+        const std::string why = signalk_valid_->why(w, h.accuracy_deg);
+        const std::string message = w != Withheld::no ? "magcald: no heading: " + why : "magcald: heading valid again";
+        const magcal::nav::Notification n{k.source, realtime_ms(), kHeadingNotification, w != Withheld::no, message};
+        const std::size_t len = magcal::nav::signalk_notification(n, delta_buf_.data(), delta_buf_.size() - 2);
+        if (len > 0) write_signalk(len, now_ns);
+        if (w != Withheld::no) {
+            ++signalk_withheld_;
+            return;
+        }
+    }
     sensor_view_.clear();
     if (k.per_sensor)
         for (std::size_t i = 0; i < h.sensor_count; ++i) sensor_view_.push_back({h.sensors[i].name, h.sensors[i].magnetic_deg});
@@ -121,24 +165,21 @@ void Bridge::send_signalk(std::int64_t now_ns, bool fresh_batch) {
     // Leave room for the line end TCP readers split on.
     std::size_t len = magcal::nav::signalk_delta(u, delta_buf_.data(), delta_buf_.size() - 2);
     if (len == 0) return;
-    if (signalk_udp_) signalk_udp_->send({delta_buf_.data(), len});
-    if (signalk_tcp_) {
-        delta_buf_[len] = '\r';
-        delta_buf_[len + 1] = '\n';
-        signalk_tcp_->send({delta_buf_.data(), len + 2}, now_ns);
-    }
+    write_signalk(len, now_ns);
     ++signalk_sent_;
     if (fresh_batch) signalk_latency_.add(monotonic_ns() - static_cast<std::int64_t>(h.cycle_us) * 1000);
 }
 
 void Bridge::log_summary() const {
     if (nmea_gate_)
-        spdlog::info("nmea: {} sends; latency cycle->socket p50 {:.1f} ms, p99 {:.1f} ms, max {:.1f} ms over {} fresh batches",
-                     nmea_sent_, nmea_latency_.quantile_ms(0.5), nmea_latency_.quantile_ms(0.99), nmea_latency_.max_ms(),
+        spdlog::info("nmea: {} sends, {} withheld (no valid heading); latency cycle->socket p50 {:.1f} ms, p99 {:.1f} ms, "
+                     "max {:.1f} ms over {} fresh batches",
+                     nmea_sent_, nmea_withheld_, nmea_latency_.quantile_ms(0.5), nmea_latency_.quantile_ms(0.99), nmea_latency_.max_ms(),
                      nmea_latency_.count());
     if (signalk_gate_)
-        spdlog::info("signalk: {} sends; latency cycle->socket p50 {:.1f} ms, p99 {:.1f} ms, max {:.1f} ms over {} fresh batches",
-                     signalk_sent_, signalk_latency_.quantile_ms(0.5), signalk_latency_.quantile_ms(0.99),
+        spdlog::info("signalk: {} sends, {} withheld (alarm sent instead); latency cycle->socket p50 {:.1f} ms, "
+                     "p99 {:.1f} ms, max {:.1f} ms over {} fresh batches",
+                     signalk_sent_, signalk_withheld_, signalk_latency_.quantile_ms(0.5), signalk_latency_.quantile_ms(0.99),
                      signalk_latency_.max_ms(), signalk_latency_.count());
     for (const TcpFanout* t : {nmea_tcp_.get(), signalk_tcp_.get()})
         if (t)

@@ -122,6 +122,7 @@ void parse_nmea(const toml::table& t, const std::string& file, BridgeConfig& cfg
         else r.error("talker", fmt::format("expected two upper-case letters or digits, e.g. \"HC\" (got \"{}\")", *v));
     }
     if (auto v = r.number("rate_hz", 1.0, 50.0)) n.rate_hz = *v;
+    if (auto v = r.number("max_accuracy_deg", 0.01, 180.0)) n.max_accuracy_deg = *v;
     if (const toml::node* s = r.get("sentences")) {
         const toml::array* a = s->as_array();
         const std::string expected = "an array of \"HDG\", \"HDT\", \"HDM\"";
@@ -150,7 +151,7 @@ void parse_nmea(const toml::table& t, const std::string& file, BridgeConfig& cfg
     const std::string def = kDefaultNmeaListen;
     n.tcp = tcp_table(r, "nmea", &def, file, errors);
     n.udp = udp_table(r, "nmea", file, errors);
-    r.reject_unknown({"talker", "rate_hz", "sentences", "tcp", "udp"});
+    r.reject_unknown({"talker", "rate_hz", "max_accuracy_deg", "sentences", "tcp", "udp"});
     cfg.nmea = n;
 }
 
@@ -169,10 +170,11 @@ void parse_signalk(const toml::table& t, const std::string& file, BridgeConfig& 
         else r.error("source", fmt::format("expected 1 to 64 letters, digits, '_', '-' or '.' (got \"{}\")", *v));
     }
     if (auto v = r.number("rate_hz", 1.0, 50.0)) k.rate_hz = *v;
+    if (auto v = r.number("max_accuracy_deg", 0.01, 180.0)) k.max_accuracy_deg = *v;
     if (auto v = r.boolean("per_sensor")) k.per_sensor = *v;
     k.tcp = tcp_table(r, "signalk", nullptr, file, errors);
     k.udp = udp_table(r, "signalk", file, errors);
-    r.reject_unknown({"source", "rate_hz", "per_sensor", "tcp", "udp"});
+    r.reject_unknown({"source", "rate_hz", "max_accuracy_deg", "per_sensor", "tcp", "udp"});
     cfg.signalk = k;
 }
 

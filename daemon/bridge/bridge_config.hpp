@@ -23,6 +23,8 @@ struct Endpoint {
 
 enum class SentenceKind { hdg, hdt, hdm };
 
+inline constexpr double kDefaultMaxAccuracyDeg = 5.0;
+
 struct TcpListen {
     Endpoint listen;
     int max_clients = 16;          // 1..16; more connections are accepted and closed at once
@@ -35,6 +37,7 @@ struct NmeaConfig {
     std::string talker = "HC";
     double rate_hz = 10.0;
     std::vector<SentenceKind> sentences{SentenceKind::hdg, SentenceKind::hdt};
+    double max_accuracy_deg = kDefaultMaxAccuracyDeg;   // a heading less accurate (HeadingAccuracy) is not sent
     std::optional<TcpListen> tcp;        // [nmea.tcp]
     std::optional<Endpoint> udp;         // [nmea.udp] send_to
 };
@@ -43,6 +46,7 @@ struct SignalKConfig {
     std::string source = "magcald";
     double rate_hz = 10.0;
     bool per_sensor = false;             // also each sensor's headingMagnetic, $source "<source>.<sensor>"
+    double max_accuracy_deg = kDefaultMaxAccuracyDeg;   // above it: no heading, a headingMagnetic alarm instead
     std::optional<TcpListen> tcp;        // [signalk.tcp]
     std::optional<Endpoint> udp;         // [signalk.udp] send_to
 };

@@ -20,6 +20,9 @@ constexpr double kBackoffMin_s = 0.25;
 constexpr double kBackoffMax_s = 2.0;   // a restarted magcald is found within about 2 s at worst
 constexpr auto kCallTimeout = std::chrono::seconds(2);
 constexpr const char* kDriver = "org.freedesktop.DBus";   // the bus itself: the sender of its own signals
+// Samples flags (dbus/org.magcald.Manager1.xml): bit 0 no usable field, bit 1 the sensor is disturbed.
+constexpr std::uint32_t kFlagNoField = 1u << 0;
+constexpr std::uint32_t kFlagDisturbed = 1u << 1;
 
 std::int64_t seconds_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
 
@@ -74,7 +77,7 @@ private:
         double x = 0, heading = 0, true_heading = 0, accuracy = 0;
         s >> time_us;
         s.enterContainer("(st(ddd)(ddd)du)");
-        std::size_t n = 0;
+        std::size_t n = 0, usable = 0, disturbed = 0;
         // Into a staging vector (both keep their capacity): a batch refused halfway leaves latest() as it was.
         while (s.enterStruct("st(ddd)(ddd)du")) {
             if (n == kMaxBatchSensors) {
@@ -92,6 +95,10 @@ private:
             s.exitStruct();
             s >> r.magnetic_deg >> flags;
             s.exitStruct();
+            if (!(flags & kFlagNoField)) {
+                ++usable;
+                if (flags & kFlagDisturbed) ++disturbed;
+            }
             if (r.name.size() > kMaxSensorNameBytes || !valid_heading(r.magnetic_deg)) {
                 link_.rejected("sensor", fmt::format("a Samples batch with a sensor name of {} bytes or heading {}",
                                                      r.name.size(), r.magnetic_deg));
@@ -108,7 +115,7 @@ private:
             return;
         }
         std::swap(staging_, link_.latest_.sensors);
-        link_.on_samples(time_us, n, heading, true_heading, accuracy);
+        link_.on_samples(time_us, n, heading, true_heading, accuracy, usable > 0 && disturbed == usable);
     }
     std::unique_ptr<sdbus::IProxy> proxy_;
     MagcaldLink& link_;
@@ -297,13 +304,15 @@ void MagcaldLink::on_owner_changed(const std::string& new_owner) {
     next_try_ns_ = monotonic_ns();
 }
 
-void MagcaldLink::on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy) {
+void MagcaldLink::on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy,
+                             bool array_disturbed) {
     // The batch's per-sensor entries are in latest_.sensors already (read in place by Manager).
     latest_.sensor_count = sensors;
     if (state_ != State::claimed) return;   // a batch for another client's claim, before ours is confirmed
     latest_.magnetic_deg = heading;
     latest_.true_deg = true_heading;
     latest_.accuracy_deg = accuracy;
+    latest_.array_disturbed = array_disturbed;
     latest_.cycle_us = time_us;
     latest_.received_ns = monotonic_ns();
     ++batches_;

@@ -35,6 +35,7 @@ struct HeadingState {
     double true_deg = kNaN;
     double accuracy_deg = kNaN;
     double declination_deg = kNaN;
+    bool array_disturbed = false;     // every sensor with a usable field flags a disturbance (Manager1.Disturbance "external")
     std::uint64_t cycle_us = 0;       // the batch's cycle, µs of CLOCK_MONOTONIC (Manager1.Samples time_us)
     std::int64_t received_ns = 0;     // CLOCK_MONOTONIC when the batch arrived; 0: none since the claim
     std::vector<SensorReading> sensors;
@@ -75,7 +76,8 @@ private:
     void resolve_owner();
     void on_owner(const std::string& owner);   // the unique name now owning org.magcald.Magcald1 ("" = none)
     void on_owner_changed(const std::string& new_owner);
-    void on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy);
+    void on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy,
+                    bool array_disturbed);
     void on_declination(double deg);
     // Logs the first rejection of each kind at warn, later ones at debug; counts all.
     void rejected(const std::string& kind, const std::string& what);

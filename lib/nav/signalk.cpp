@@ -122,4 +122,19 @@ std::size_t signalk_delta(const HeadingUpdate& u, char* buf, std::size_t cap) {
     return w.failed() ? 0 : w.size();
 }
 
+std::size_t signalk_notification(const Notification& n, char* buf, std::size_t cap) {
+    char ts[32];
+    if (iso8601_utc(n.unix_ms, ts, sizeof ts) == 0) return 0;
+    Writer w(buf, cap);
+    w.printf("{\"updates\":[{\"$source\":\"");
+    w.escaped(n.source);
+    w.printf("\",\"timestamp\":\"%s\",\"values\":[{\"path\":\"", ts);
+    w.escaped(n.path);
+    w.printf("\",\"value\":{\"state\":\"%s\",\"method\":%s,\"message\":\"", n.alarm ? "alarm" : "normal",
+             n.alarm ? "[\"visual\",\"sound\"]" : "[]");
+    w.escaped(n.message);
+    w.printf("\"}}]}]}");
+    return w.failed() ? 0 : w.size();
+}
+
 }  // namespace magcal::nav

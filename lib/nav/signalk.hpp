@@ -40,4 +40,19 @@ double heading_rad(double deg);
 // it does not fit (per-sensor updates that do not fit are left out rather than the whole delta).
 std::size_t signalk_delta(const HeadingUpdate& u, char* buf, std::size_t cap);
 
+// A notification (Signal K specification v1, "Notifications") as a delta of one value at `path`:
+//   {"updates":[{"$source":L,"timestamp":T,"values":[{"path":P,"value":
+//       {"state":"alarm","method":["visual","sound"],"message":M}}]}]}
+// alarm = false writes {"state":"normal","method":[],"message":M}: what clears the alarm on a server.
+struct Notification {
+    std::string_view source;
+    std::int64_t unix_ms = 0;
+    std::string_view path;          // e.g. "notifications.navigation.headingMagnetic"
+    bool alarm = true;
+    std::string_view message;
+};
+
+// Writes the delta (one line, no newline) into buf; returns its length, 0 when it does not fit.
+std::size_t signalk_notification(const Notification& n, char* buf, std::size_t cap);
+
 }  // namespace magcal::nav

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "bridge_config.hpp"
 
@@ -82,4 +83,52 @@ TEST(BridgeConfig, ClientLimitKeys) {
               "b.conf:2: nmea.tcp.max_clients_per_peer: expected an integer from 1 to 16 (got 0)");
     EXPECT_EQ(only_error("[signalk.tcp]\nlisten = \"127.0.0.1:3858\"\nmax_backlog_s = 0.1\n"),
               "b.conf:3: signalk.tcp.max_backlog_s: expected a number from 0.5 to 60 (got 0.1)");
+}
+
+// The defaults a bare table gets (config/README.md "bridge.conf").
+TEST(BridgeConfig, Defaults) {
+    auto load = parse_bridge_config("[nmea.tcp]\n[signalk.udp]\nsend_to = \"127.0.0.1:47250\"\n", "b.conf");
+    ASSERT_TRUE(load.ok()) << load.errors[0].to_string();
+    const BridgeConfig& c = load.config;
+    EXPECT_EQ(c.bus, "system");
+    EXPECT_DOUBLE_EQ(c.stale_after_s, 1.0);
+    EXPECT_EQ(c.log_level, "info");
+    EXPECT_EQ(c.nmea->talker, "HC");
+    EXPECT_DOUBLE_EQ(c.nmea->rate_hz, 10.0);
+    EXPECT_DOUBLE_EQ(c.nmea->max_accuracy_deg, 5.0);
+    EXPECT_EQ(c.nmea->sentences, (std::vector<SentenceKind>{SentenceKind::hdg, SentenceKind::hdt}));
+    EXPECT_EQ(c.nmea->tcp->listen.text, "127.0.0.1:10110");
+    EXPECT_EQ(c.signalk->source, "magcald");
+    EXPECT_DOUBLE_EQ(c.signalk->max_accuracy_deg, 5.0);
+    EXPECT_FALSE(c.signalk->per_sensor);
+}
+
+// The heading gate's limit: per protocol, 0.01..180 degrees.
+TEST(BridgeConfig, MaxAccuracyDeg) {
+    auto load = parse_bridge_config("[nmea]\nmax_accuracy_deg = 2.5\n[nmea.tcp]\n[signalk]\nmax_accuracy_deg = 10\n"
+                                    "[signalk.udp]\nsend_to = \"127.0.0.1:47250\"\n", "b.conf");
+    ASSERT_TRUE(load.ok()) << load.errors[0].to_string();
+    EXPECT_DOUBLE_EQ(load.config.nmea->max_accuracy_deg, 2.5);
+    EXPECT_DOUBLE_EQ(load.config.signalk->max_accuracy_deg, 10.0);
+    EXPECT_EQ(only_error("[nmea]\nsentences = [\"HDT\"]\nmax_accuracy_deg = 0\n[nmea.tcp]\n"),
+              "b.conf:3: nmea.max_accuracy_deg: expected a number from 0.01 to 180 (got 0)");
+    EXPECT_EQ(only_error("[signalk]\n\nmax_accuracy_deg = \"5\"\n[signalk.udp]\nsend_to = \"127.0.0.1:47250\"\n"),
+              "b.conf:3: signalk.max_accuracy_deg: expected a number from 0.01 to 180 (got a string)");
+}
+
+// Errors name file, line and dotted key, for values, unknown keys and syntax alike.
+TEST(BridgeConfig, MessagesNameFileLineAndKey) {
+    EXPECT_EQ(only_error("[nmea]\nrate_hz = 80\n[nmea.tcp]\n"),
+              "b.conf:2: nmea.rate_hz: expected a number from 1 to 50 (got 80)");
+    EXPECT_EQ(only_error("[nmea.tcp]\n[dbus]\n\nbuss = \"session\"\n"),
+              "b.conf:4: dbus.buss: unknown key; expected one of bus, stale_after_s");
+    EXPECT_EQ(only_error("[nmea]\ntalker = \"hc\"\n[nmea.tcp]\n"),
+              "b.conf:2: nmea.talker: expected two upper-case letters or digits, e.g. \"HC\" (got \"hc\")");
+    EXPECT_EQ(only_error("[nmea]\nsentences = [\"HDT\", \"HDT\"]\n[nmea.tcp]\n"),
+              "b.conf:2: nmea.sentences: \"HDT\" is listed twice");
+    EXPECT_EQ(only_error("[log]\nlevel = \"loud\"\n[nmea.tcp]\n"),
+              "b.conf:2: log.level: expected one of trace, debug, info, warn, error, critical, off (got \"loud\")");
+    EXPECT_EQ(only_error("[nmea]\n"), "b.conf:1: no output: add at least one of [nmea.tcp], [nmea.udp], [signalk.udp], [signalk.tcp]");
+    const std::string syntax = only_error("[nmea.tcp]\nlisten = \n");
+    EXPECT_EQ(syntax.rfind("b.conf:2: syntax error: ", 0), 0u) << syntax;
 }

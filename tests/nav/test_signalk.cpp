@@ -87,3 +87,22 @@ TEST(SignalK, SourceLabelIsEscaped) {
     auto j = nlohmann::json::parse(delta(u));
     EXPECT_EQ(j["updates"][0]["$source"], "a\"b");
 }
+
+// The alarm a withheld heading raises, exactly: Signal K's notification value {state, method, message}.
+TEST(SignalK, NotificationAlarmAndItsClearing) {
+    std::vector<char> buf(512);
+    Notification n{"magcald", kT, "notifications.navigation.headingMagnetic", true, "heading \"withheld\""};
+    std::size_t len = signalk_notification(n, buf.data(), buf.size());
+    EXPECT_EQ(std::string(buf.data(), len),
+              "{\"updates\":[{\"$source\":\"magcald\",\"timestamp\":\"2026-12-17T07:20:01.234Z\",\"values\":["
+              "{\"path\":\"notifications.navigation.headingMagnetic\",\"value\":"
+              "{\"state\":\"alarm\",\"method\":[\"visual\",\"sound\"],\"message\":\"heading \\\"withheld\\\"\"}}]}]}");
+    auto j = nlohmann::json::parse(std::string(buf.data(), len));
+    EXPECT_EQ(j["updates"][0]["values"][0]["value"]["message"], "heading \"withheld\"");
+    n.alarm = false;
+    len = signalk_notification(n, buf.data(), buf.size());
+    j = nlohmann::json::parse(std::string(buf.data(), len));
+    EXPECT_EQ(j["updates"][0]["values"][0]["value"]["state"], "normal");
+    EXPECT_TRUE(j["updates"][0]["values"][0]["value"]["method"].empty());
+    EXPECT_EQ(signalk_notification(n, buf.data(), 40), 0u);   // does not fit: nothing
+}
