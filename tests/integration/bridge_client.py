@@ -169,7 +169,7 @@ def signalk_tcp(port, seconds):
 
 
 def signalk(messages):
-    values, sources, times, bad = {}, {}, [], []
+    values, sources, times, bad, notes = {}, {}, [], [], []
     for data in messages:
         times.append(time.monotonic())
         try:
@@ -179,13 +179,19 @@ def signalk(messages):
                 if not re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z", u["timestamp"]):
                     bad.append(u["timestamp"])
                 for v in u["values"]:
+                    if v["path"].startswith("notifications."):   # {"state", "method", "message"}
+                        n = v["value"]
+                        notes.append({"path": v["path"], "state": n["state"], "method": n["method"], "message": n["message"]})
+                        continue
                     values.setdefault(src + " " + v["path"], []).append(float(v["value"]))
                 sources[src] = sources.get(src, 0) + 1
         except (ValueError, KeyError, TypeError) as e:
             bad.append("%s: %r" % (e, data[:200]))
     rate = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 2 else 0.0
     return {"deltas": len(times), "rate_hz": rate, "sources": sources,
-            "median": {k: statistics.median(v) for k, v in values.items()}, "bad": bad[:5], "bad_count": len(bad)}
+            "median": {k: statistics.median(v) for k, v in values.items()}, "bad": bad[:5], "bad_count": len(bad),
+            "counts": {k: len(v) for k, v in values.items()}, "notifications": notes[:3] + notes[-3:],
+            "notification_states": [n["state"] for n in notes]}
 
 
 def fault(port, seconds):

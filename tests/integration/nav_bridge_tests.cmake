@@ -9,7 +9,7 @@ set_tests_properties(bridge.config PROPERTIES ENVIRONMENT "BRIDGE=$<TARGET_FILE:
 set(_bridge_env ${MAGCAL_DAEMON_TEST_ENV}
   "BRIDGE=$<TARGET_FILE:magcald-bridge>"
   "SIGNALK_PREFIX=${MAGCALD_SIGNALK_PREFIX}")
-foreach(_t stream gpsd signalk fault)
+foreach(_t stream gpsd signalk fault gate)
   add_test(NAME bridge.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_${_t}.sh)
   set_tests_properties(bridge.${_t} PROPERTIES ENVIRONMENT "${_bridge_env}" TIMEOUT 120 SKIP_RETURN_CODE 77
                        LABELS "integration;bridge")
