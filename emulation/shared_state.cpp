@@ -124,6 +124,19 @@ Result<std::unique_ptr<SharedState>> SharedState::open_file(const std::string& p
     return s;
 }
 
+Result<std::int64_t> SharedState::read_epoch_ns(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return Error{"emulation_state", "cannot open the emulation state file " + path + ": " + std::strerror(errno)};
+    while (::flock(fd, LOCK_SH) != 0 && errno == EINTR) {   // the creator holds LOCK_EX until publish()
+    }
+    Header h{};
+    const ssize_t n = ::pread(fd, &h, sizeof h, 0);
+    ::close(fd);
+    if (n != static_cast<ssize_t>(sizeof h) || h.magic != kMagic)
+        return Error{"emulation_state", path + " is not an initialised emulation state (no world started on it yet)"};
+    return h.epoch_ns;
+}
+
 std::unique_ptr<SharedState> SharedState::create_private(std::size_t n_mux, std::size_t n_chips) {
     const std::size_t size = block_size(n_mux, n_chips, sizeof(Header));
     void* base = ::operator new(size, std::align_val_t{64});

@@ -33,6 +33,10 @@ public:
     // /dev/shm/magcald-emu-<uid>-<hash of the file's real path> (or /tmp when /dev/shm is missing).
     static std::string default_path_for(const std::string& emulation_real_path);
     static std::uint64_t hash_text(const std::string& text);   // FNV-1a 64
+    // The epoch (CLOCK_MONOTONIC ns at platform time 0) of the world in the state file at path, read
+    // without mapping or changing it; waits while its creator is still powering the models on. For tools
+    // (magcald-emu-clock) that put a daemon's timestamps on the truth log's clock.
+    static Result<std::int64_t> read_epoch_ns(const std::string& path);
 
     ~SharedState();
     SharedState(const SharedState&) = delete;

@@ -51,12 +51,13 @@ if [ -z "${MAGCAL_DEMO_SKIP_BUILD:-}" ]; then
     magcal_build_flags "$ROOT"
     cmake -S . -B "$BUILD" -G Ninja "${MAGCAL_BUILD_FLAGS[@]}" -DBUILD_TESTING=OFF -DMAGCAL_BENCHMARKS=OFF >"$BUILD/demo.cmake.log" 2>&1 ||
         { cat "$BUILD/demo.cmake.log" >&2; die "cmake configure failed"; }
-    env "${MAGCAL_BUILD_ENV[@]}" cmake --build "$BUILD" -j"$(nproc)" --target magcald magcalctl magcal_emu_preload || die "build failed"
+    env "${MAGCAL_BUILD_ENV[@]}" cmake --build "$BUILD" -j"$(nproc)" --target magcald magcalctl magcal_emu_preload magcald-emu-clock || die "build failed"
 fi
 case "$BUILD" in /*) B=$BUILD ;; *) B=$ROOT/$BUILD ;; esac
 MAGCALD=$B/daemon/magcald/magcald
 MAGCALCTL=$B/daemon/magcalctl/magcalctl
 PRELOAD=$B/emulation/preload/libmagcald-emu-preload.so
+EMU_CLOCK=$B/emulation/clock/magcald-emu-clock
 for f in "$MAGCALD" "$MAGCALCTL" "$PRELOAD"; do [ -x "$f" ] || [ -f "$f" ] || die "missing $f (build it, or unset MAGCAL_DEMO_SKIP_BUILD)"; done
 for p in dbus-daemon busctl python3 od; do command -v "$p" >/dev/null || die "$p is not installed (scripts/install-deps.sh)"; done
 
@@ -158,13 +159,12 @@ echo "magcald  pid $MAGCALD_PID, config $WORK/etc, state $WORK/state, log $LOG"
 echo "emulated $EMU (truth log $WORK/truth.csv)"
 "${CTL[@]}" status || die "magcalctl status failed"
 
-# Platform time of the emulation = CLOCK_MONOTONIC - epoch; the epoch (int64 ns) is at byte 32 of the
-# shared emulation state (emulation/shared_state.cpp, after the magic "magcalem"). It maps the daemon's
-# sample timestamps (CLOCK_MONOTONIC) onto the truth log's time.
+# Platform time of the emulation = CLOCK_MONOTONIC - epoch; magcald-emu-clock reads the epoch from the
+# shared emulation state (its layout is emulation/shared_state.cpp's). It maps the daemon's sample
+# timestamps (CLOCK_MONOTONIC) onto the truth log's time.
 for _ in $(seq 50); do [ -s "$MAGCALD_EMULATION_STATE" ] && break; sleep 0.1; done
-MAGIC=$(od -A n -t x8 -N 8 "$MAGCALD_EMULATION_STATE" | tr -d ' ')
-[ "$MAGIC" = 6d616763616c656d ] || die "unexpected emulation state layout in $MAGCALD_EMULATION_STATE (magic $MAGIC)"
-EPOCH_NS=$(od -A n -t d8 -j 32 -N 8 "$MAGCALD_EMULATION_STATE" | tr -d ' ')
+[ -x "$EMU_CLOCK" ] || die "missing $EMU_CLOCK (build the magcald-emu-clock target, or unset MAGCAL_DEMO_SKIP_BUILD)"
+EPOCH_NS=$("$EMU_CLOCK" "$MAGCALD_EMULATION_STATE") || die "no emulated world in $MAGCALD_EMULATION_STATE"
 
 # Raw samples of s00 for the report: recorded from the start of the sweep until the end of the turn.
 "${CTL[@]}" record s00 --seconds 900 --out "$WORK/s00-raw.csv" >"$WORK/record.log" 2>&1 &

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
@@ -131,4 +132,21 @@ TEST(HwSharedState, DefaultPathIsPerUserAndFileUnlessOverridden) {
     setenv("MAGCALD_EMULATION_STATE", "/tmp/x-state", 1);
     EXPECT_EQ(emu::SharedState::default_path_for("/a/paper.toml"), "/tmp/x-state");
     if (old) setenv("MAGCALD_EMULATION_STATE", saved.c_str(), 1); else unsetenv("MAGCALD_EMULATION_STATE");
+}
+
+// read_epoch_ns (magcald-emu-clock): the epoch the world's creator wrote, read without joining the world;
+// a file with no world yet (or none at all) is an error, not a zero epoch.
+TEST(HwSharedState, EpochIsReadFromTheFileWithoutOpeningTheWorld) {
+    TempFile f;
+    EXPECT_FALSE(emu::SharedState::read_epoch_ns(f.path).ok());   // no file yet
+    auto hw = open_world(f.path, 42);
+    const auto epoch = emu::SharedState::read_epoch_ns(f.path);
+    ASSERT_TRUE(epoch.ok()) << epoch.error().message;
+    EXPECT_EQ(epoch.value(), hw->state().epoch_ns());
+    EXPECT_GT(epoch.value(), 0);
+    TempFile blank;
+    { std::FILE* out = std::fopen(blank.path.c_str(), "w"); std::fputs("not a world", out); std::fclose(out); }
+    const auto bad = emu::SharedState::read_epoch_ns(blank.path);
+    ASSERT_FALSE(bad.ok());
+    EXPECT_NE(bad.error().message.find("not an initialised emulation state"), std::string::npos) << bad.error().message;
 }
