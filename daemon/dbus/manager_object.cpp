@@ -4,6 +4,7 @@
 #include <limits>
 #include <set>
 
+#include "common/angles.hpp"
 #include "handler_guard.hpp"
 #include "limits.hpp"
 #include "names.hpp"

@@ -1,5 +1,7 @@
 #include "nav/signalk.hpp"
 
+#include "common/angles.hpp"
+
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -71,9 +73,8 @@ std::size_t iso8601_utc(std::int64_t unix_ms, char* out, std::size_t cap) {
 
 double heading_rad(double deg) {
     if (!std::isfinite(deg)) return deg;
-    double w = std::fmod(deg, 360.0);
-    if (w < 0) w += 360.0;
-    double r = w * std::numbers::pi / 180.0;
+    const double w = magcal::wrap_360(deg);
+    const double r = w * std::numbers::pi / 180.0;
     return r >= 2 * std::numbers::pi ? 0.0 : r;
 }
 
@@ -118,6 +119,21 @@ std::size_t signalk_delta(const HeadingUpdate& u, char* buf, std::size_t cap) {
     }
     if (!any_update) return 0;
     w.printf("]}");
+    return w.failed() ? 0 : w.size();
+}
+
+std::size_t signalk_notification(const Notification& n, char* buf, std::size_t cap) {
+    char ts[32];
+    if (iso8601_utc(n.unix_ms, ts, sizeof ts) == 0) return 0;
+    Writer w(buf, cap);
+    w.printf("{\"updates\":[{\"$source\":\"");
+    w.escaped(n.source);
+    w.printf("\",\"timestamp\":\"%s\",\"values\":[{\"path\":\"", ts);
+    w.escaped(n.path);
+    w.printf("\",\"value\":{\"state\":\"%s\",\"method\":%s,\"message\":\"", n.alarm ? "alarm" : "normal",
+             n.alarm ? "[\"visual\",\"sound\"]" : "[]");
+    w.escaped(n.message);
+    w.printf("\"}}]}]}");
     return w.failed() ? 0 : w.size();
 }
 
