@@ -32,17 +32,13 @@ for round in $(seq "$ROUNDS"); do
     wait "$MAGCALD_PID" 2>/dev/null || true
     MAGCALD_PID=""
     kill "${togs[@]}" 2>/dev/null; wait "${togs[@]}" 2>/dev/null || true
-    out=$("$STORE_TOOL" check "$STATE" "$WORK/ref" "$WORK/toggled") || fail "round $round: $out"
+    # The check, then every file becomes the new reference for the next round (--swap: old/new swap
+    # where it was toggled).
+    out=$("$STORE_TOOL" check "$STATE" "$WORK/ref" "$WORK/toggled" --swap) || fail "round $round: $out"
     read -r _ o _ n _ t <<<"$out"
     old_total=$((old_total + o)); new_total=$((new_total + n))
     [ "$t" -gt 0 ] && mid_write=$((mid_write + 1))
     [ "$n" -gt 0 ] && changed_rounds=$((changed_rounds + 1))
-    # Every file becomes the new reference for the next round: old/new swap where it was toggled.
-    for s in $names; do
-        if ! cmp -s "$STATE/$s.json" "$WORK/ref/$s.json"; then
-            cp "$WORK/ref/$s.json" "$WORK/swap.json"; cp "$WORK/toggled/$s.json" "$WORK/ref/$s.json"; cp "$WORK/swap.json" "$WORK/toggled/$s.json"
-        fi
-    done
 done
 log "$ROUNDS SIGKILLs in $((SECONDS - t0)) s: files afterwards old $old_total / new $new_total (all complete and valid), $changed_rounds rounds changed files, $mid_write kills left a temp file (mid-write)"
 [ "$changed_rounds" -gt $((ROUNDS / 4)) ] || fail "only $changed_rounds of $ROUNDS rounds wrote anything: the kills did not hit storage"

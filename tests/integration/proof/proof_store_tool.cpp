@@ -3,10 +3,12 @@
 //                                             and two earlier ones (three Store::save calls), its identity
 //                                             taken from its config file, as the daemon would write it
 //   proof_store_tool toggled REF_DIR OUT_DIR  OUT_DIR/<name>.json = REF after Store::rollback(name, 1)
-//   proof_store_tool check STATE_DIR REF_DIR TOGGLED_DIR
+//   proof_store_tool check STATE_DIR REF_DIR TOGGLED_DIR [--swap]
 //        every REF_DIR/<name>.json must exist in STATE_DIR, parse (parse_calibration_file) and be
 //        byte-identical to the REF (old) or the TOGGLED (new) version; no *.corrupt-* file may exist.
-//        Prints "old N new M tmp T" and exits 1 on any other state.
+//        Prints "old N new M tmp T" and exits 1 on any other state. --swap, when the check passed: every
+//        file found new swaps its REF and TOGGLED versions (the next round's old is this round's new), in
+//        one process instead of the 12 cmp and up to 36 cp a shell loop forked per round.
 //   proof_store_tool invariant STATE_DIR BEFORE_DIR HISTORY
 //        the store invariant after an adversarial case: every file that Store::load trusts parses, no
 //        temporary/backup/journal file is left, and each sensor's history is intact against the copy
@@ -21,6 +23,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "core/config.hpp"
 #include "core/store.hpp"
@@ -162,8 +165,9 @@ int main(int argc, char** argv) {
         }
         return 0;
     }
-    if (cmd == "check" && argc == 5) {
+    if (cmd == "check" && (argc == 5 || (argc == 6 && std::string(argv[5]) == "--swap"))) {
         int old_n = 0, new_n = 0, tmp = 0, bad = 0;
+        std::vector<std::string> now_new;
         for (auto& e : fs::directory_iterator(argv[2])) {
             std::string n = e.path().filename().string();
             if (n.find(".corrupt") != std::string::npos) { std::printf("corrupt file: %s\n", n.c_str()); ++bad; }
@@ -176,14 +180,22 @@ int main(int argc, char** argv) {
             std::string text = slurp(now);
             if (!parse_calibration_file(text)) { std::printf("does not parse: %s\n", now.c_str()); ++bad; continue; }
             if (text == slurp(e.path())) ++old_n;
-            else if (text == slurp(fs::path(argv[4]) / e.path().filename())) ++new_n;
+            else if (text == slurp(fs::path(argv[4]) / e.path().filename())) { ++new_n; now_new.push_back(e.path().filename().string()); }
             else { std::printf("neither old nor new: %s (%zu bytes)\n", now.c_str(), text.size()); ++bad; }
         }
         std::printf("old %d new %d tmp %d\n", old_n, new_n, tmp);
-        return bad ? 1 : 0;
+        if (bad) return 1;
+        if (argc == 6)
+            for (const auto& n : now_new) {
+                const fs::path ref = fs::path(argv[3]) / n, tog = fs::path(argv[4]) / n, swap = fs::path(argv[3]) / (n + ".swap");
+                fs::rename(ref, swap);
+                fs::rename(tog, ref);
+                fs::rename(swap, tog);
+            }
+        return 0;
     }
     if (cmd == "invariant" && argc == 5) return invariant(argv[2], argv[3], std::atoi(argv[4]));
     if (cmd == "current" && argc == 3) return current(argv[2]);
-    std::fprintf(stderr, "usage: %s seed DIR CONFIG_DIR | toggled REF OUT | check DIR REF TOGGLED | invariant DIR BEFORE HISTORY | current DIR\n", argv[0]);
+    std::fprintf(stderr, "usage: %s seed DIR CONFIG_DIR | toggled REF OUT | check DIR REF TOGGLED [--swap] | invariant DIR BEFORE HISTORY | current DIR\n", argv[0]);
     return 2;
 }
