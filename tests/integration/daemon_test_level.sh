@@ -1,18 +1,18 @@
 #!/bin/bash
 # Mode level through the real daemon: an emulated vehicle (tests/data/emulation/vehicle-level.toml, four
-# HMC5843 with hard and soft iron) that only yaws, two turns at 10 °/s, then stands still at twelve headings
-# (0, 45, ..., 315°, then 22.5, 112.5, 202.5, 292.5°, 6 s each). `magcalctl calibrate --level --accept`
-# calibrates all four during the turns; the level scenarios check the first eight headings.
+# HMC5843 with hard and soft iron) that only yaws, two turns at 30 °/s (24 s), then stands still at twelve
+# headings (0, 45, ..., 315°, then 22.5, 112.5, 202.5, 292.5°, 5 s each). `magcalctl calibrate --level
+# --accept` calibrates all four during the turns; the level scenarios check the first eight headings.
 # Scenario (first argument):
 #   level        the platform is level.
 #   roll_given   a fixed 3° roll, given to the daemon with SetAttitude before the calibration.
 #   roll_assumed the same roll, no SetAttitude: the result must say it assumed level (level_assumed) or
 #                tilt_unknown, and its headings may be wrong by no more than the tilt predicts.
 #   heading      no turn is used: mode heading (`magcalctl calibrate --heading 0 --heading 90 --heading 180
-#                --heading 270 --heading 315`, Enter pressed 1.5 s into each of those five still periods, each
+#                --heading 270 --heading 315`, Enter pressed 2.5 s into each of those five still periods, each
 #                heading given as the true heading, the emulated yaw), accepted after the fifth; the headings
 #                are then checked at the four still periods that follow (22.5, 112.5, 202.5, 292.5°), which
-#                the fit never saw.
+#                the fit never saw. It turns for 4 s only: the turn is none of its input.
 # Known answers, per sensor, from its heading (Samples stream, as Sensor1.Heading) in the middle of every
 # still period against the emulated yaw minus the model's declination: median error ≤ 0.5° after the calibration, while the raw
 # field (RawField through the mounting, tilt-compensated with the true roll) is off by more than 10°.
@@ -33,11 +33,12 @@ case "$SCENARIO" in
     *) fail "unknown scenario $SCENARIO" ;;
 esac
 HEADINGS=(0 45 90 135 180 225 270 315 22.5 112.5 202.5 292.5)
-STILL_FROM=80    # s of platform time: the still periods begin (vehicle-level.toml)
-STILL_EACH=6
+STILL_FROM=24    # s of platform time: the still periods begin (the turn's length, TURN_S in vehicle-level.toml)
+[ "$SCENARIO" = heading ] && STILL_FROM=4   # mode heading uses no turn: a third of one
+STILL_EACH=5     # s (vehicle-level.toml)
 
-# The scenario's emulation: the template with its roll.
-sed "s/ROLL_DEG/$ROLL/" "$SOURCE_DIR/tests/data/emulation/vehicle-level.toml" >"$WORK/vehicle.toml"
+# The scenario's emulation: the template with its roll and turn.
+sed -e "s/ROLL_DEG/$ROLL/" -e "s/TURN_S/$STILL_FROM/" "$SOURCE_DIR/tests/data/emulation/vehicle-level.toml" >"$WORK/vehicle.toml"
 EMULATION="$WORK/vehicle.toml"
 
 start_bus
@@ -67,14 +68,14 @@ if [ "$SCENARIO" = roll_given ]; then
     log "SetAttitude $GRAVITY"
 fi
 
-# wait_still I: sleeps until 1.5 s into the I-th still period (fails when already past 2.5 s).
+# wait_still I AT: sleeps until AT s into the I-th still period (fails when already past AT + 1 s).
 wait_still() {
     local from=$((STILL_FROM + $1 * STILL_EACH)) now wait_s
     now=$(platform_t)
-    wait_s=$(echo "$from + 1.5 - $now" | bc -l)
+    wait_s=$(echo "$from + $2 - $now" | bc -l)
     if [ "$(echo "$wait_s > 0" | bc)" = 1 ]; then sleep "$wait_s"; fi
     now=$(platform_t)
-    [ "$(echo "$now < $from + 2.5" | bc)" = 1 ] || fail "too late for the still period at ${HEADINGS[$1]}° (platform time $now s)"
+    [ "$(echo "$now < $from + $2 + 1" | bc)" = 1 ] || fail "too late for the still period at ${HEADINGS[$1]}° (platform time $now s)"
 }
 
 rc=0
@@ -85,8 +86,10 @@ if [ "$SCENARIO" = heading ]; then
     MODE=heading
     HOLD=(0 2 4 6 7)      # still periods held for the calibration: 0, 90, 180, 270, 315°
     CHECK=(8 9 10 11)
-    # One Enter per hold, 1.5 s into its still period (the collector averages the last 64 samples).
-    for i in "${HOLD[@]}"; do wait_still "$i"; echo; done |
+    # One Enter per hold, 2.5 s into its still period: the collector averages the last 64 samples (1.28 s),
+    # and platform_t runs ahead of the emulated world by magcald's start (T0 is taken before it), which
+    # at 1.5 s (the old offset) could pull the previous heading into a hold on a loaded machine.
+    for i in "${HOLD[@]}"; do wait_still "$i" 2.5; echo; done |
         "$MAGCALCTL" --bus "$BUS_ADDR" calibrate --heading 0 --heading 90 --heading 180 --heading 270 --heading 315 --json --timeout 150 \
             >"$WORK/calibrate.json" 2>"$WORK/calibrate.err" || rc=$?
     log "magcalctl calibrate --heading: exit $rc after $((SECONDS - start_s)) s (platform time $(platform_t | cut -c1-5) s)"
@@ -119,10 +122,10 @@ done
 DECL=$(mprop Declination | awk '{print $2}')
 
 # Headings held still: `magcalctl watch` (the Samples stream: each sensor's Heading and raw field) at
-# 20 Hz for 3 s in the middle of each still period; one sample's heading scatters by σ/H ≈ 1.4°, the
-# median of ~60 by ≈ 0.2°.
+# 20 Hz for 3 s in the middle of each still period (from 1 s to 4 s of its 5); one sample's heading
+# scatters by σ/H ≈ 1.4°, the median of ~60 by ≈ 0.2°.
 for i in "${CHECK[@]}"; do
-    wait_still "$i"
+    wait_still "$i" 1
     "$MAGCALCTL" --bus "$BUS_ADDR" watch --rate 20 --seconds 3 --json >"$WORK/watch-${HEADINGS[$i]}.json" ||
         fail "magcalctl watch failed at ${HEADINGS[$i]}°"
 done
