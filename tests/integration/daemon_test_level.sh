@@ -101,6 +101,19 @@ else
     [ $rc -eq 0 ] || fail "magcalctl calibrate --level --accept exited $rc: $(cat "$WORK/calibrate.err") $(head -c 3000 "$WORK/calibrate.json")"
     grep -q '"outcome": "accepted 4 of 4 sensor(s)"' "$WORK/calibrate.json" || fail "not all 4 accepted: $(grep outcome "$WORK/calibrate.json")"
 fi
+# Headings held still: `magcalctl watch` (the Samples stream: each sensor's Heading and raw field) at
+# 20 Hz for 3 s in the middle of each still period (from 1 s to 4 s of its 5); one sample's heading
+# scatters by σ/H ≈ 1.4°, the median of ~60 by ≈ 0.2°.
+for i in "${CHECK[@]}"; do
+    wait_still "$i" 1
+    "$MAGCALCTL" --bus "$BUS_ADDR" watch --rate 20 --seconds 3 --json >"$WORK/watch-${HEADINGS[$i]}.json" ||
+        fail "magcalctl watch failed at ${HEADINGS[$i]}°"
+done
+log "headings read up to platform time $(platform_t | cut -c1-5) s"
+
+# The calibration's result, read after the headings: the first checked still period begins 2.5 s after
+# mode heading's last hold, too soon on a loaded machine for the ~40 busctl calls below (nothing calibrates
+# in between, so the properties are the same).
 WANT_DET="bx by bz a_xx a_xy a_yy"
 [ "$MODE" = heading ] && WANT_DET="bx by"
 
@@ -120,16 +133,6 @@ for s in v00 v01 v02 v03; do
     sprop_json $s DeviationCoefficients >"$WORK/$s.coef.json"
 done
 DECL=$(mprop Declination | awk '{print $2}')
-
-# Headings held still: `magcalctl watch` (the Samples stream: each sensor's Heading and raw field) at
-# 20 Hz for 3 s in the middle of each still period (from 1 s to 4 s of its 5); one sample's heading
-# scatters by σ/H ≈ 1.4°, the median of ~60 by ≈ 0.2°.
-for i in "${CHECK[@]}"; do
-    wait_still "$i" 1
-    "$MAGCALCTL" --bus "$BUS_ADDR" watch --rate 20 --seconds 3 --json >"$WORK/watch-${HEADINGS[$i]}.json" ||
-        fail "magcalctl watch failed at ${HEADINGS[$i]}°"
-done
-log "headings read up to platform time $(platform_t | cut -c1-5) s"
 
 CHECKED=$(for i in "${CHECK[@]}"; do echo "${HEADINGS[$i]}"; done | paste -sd,)
 python3 - "$WORK" "$DECL" "$ROLL" "$MODE" "$CHECKED" <<'PY' || fail "heading or deviation check failed (above)"
