@@ -8,6 +8,11 @@
 #   - the accepted calibrations survive a restart: after SIGTERM (exit 0) and a new start, Bias and
 #     Correction are bit-identical and every sensor is ok; History lists the stored calibration
 source "$(dirname "$0")/daemon_harness.sh"
+# The paper platform's sweep at twice its rate (120 °/s): the sphere is covered in ~27 s instead of ~49 s,
+# and the fits are as good (worst |db| 0.132 vs 0.137 µT, dC/C 0.20 vs 0.28 % against tol 0.3 µT / 0.5 %).
+sed 's/^rate_dps = 60$/rate_dps = 120/' "$EMULATION" >"$WORK/platform.toml"
+grep -q '^rate_dps = 120$' "$WORK/platform.toml" || fail "no sweep rate of 60 to double in $EMULATION"
+EMULATION="$WORK/platform.toml"
 : "${TRUTH_CHECK:?}"
 
 start_bus

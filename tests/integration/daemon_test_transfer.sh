@@ -9,6 +9,11 @@
 #   - import of an implausible calibration (nT taken for µT) is refused with InvalidArgument (its field norm
 #     is out of range), nothing changes
 source "$(dirname "$0")/daemon_harness.sh"
+# The paper platform's sweep at twice its rate (120 °/s): the sphere is covered in ~27 s instead of ~49 s,
+# and the fits are as good (the sweep test's truth margins stay the same there).
+sed 's/^rate_dps = 60$/rate_dps = 120/' "$EMULATION" >"$WORK/platform.toml"
+grep -q '^rate_dps = 120$' "$WORK/platform.toml" || fail "no sweep rate of 60 to double in $EMULATION"
+EMULATION="$WORK/platform.toml"
 
 start_bus
 write_config
