@@ -26,10 +26,13 @@ endforeach()
 # COST (seconds measured in a -j4 run): ctest starts the costliest first, so the long waits on emulated
 # time overlap the hundreds of short tests instead of trailing after them (a fresh build folder has no
 # CTestCostData.txt to learn it from).
+# (2026-12-22: the level tests at 30 °/s with 5-s still periods, the sweeps at 120 °/s.)
 foreach(_s level roll_given roll_assumed heading)
-  set_tests_properties(daemon.level_${_s} PROPERTIES COST 130)
+  set_tests_properties(daemon.level_${_s} PROPERTIES COST 70)
 endforeach()
-set_tests_properties(daemon.qmc daemon.transfer daemon.sweep PROPERTIES COST 65)
+set_tests_properties(daemon.transfer PROPERTIES COST 52)
+set_tests_properties(daemon.sweep PROPERTIES COST 47)
+set_tests_properties(daemon.qmc PROPERTIES COST 38)
 set_tests_properties(daemon.properties PROPERTIES COST 35)
 
 # systemd/: the unit passes `systemd-analyze verify` silently (it exits 0 even on unknown keys, so any

@@ -27,4 +27,4 @@ endforeach()
 # each has its own bus, emulated world and temporary folder, so they run beside the rest; kill_daemon,
 # the longest (200 start-kill rounds), starts first (COST, seconds measured).
 set_tests_properties(proof.load proof.watchdog PROPERTIES RUN_SERIAL TRUE)
-set_tests_properties(proof.kill_daemon PROPERTIES COST 390)
+set_tests_properties(proof.kill_daemon PROPERTIES COST 130)   # 187 s before the per-round swap moved into proof_store_tool
