@@ -9,6 +9,7 @@
 
 #include <cstring>
 
+#include "gnss_config.hpp"
 #include "nav/nmea.hpp"
 #include "toml_reader.hpp"
 
@@ -122,6 +123,7 @@ void parse_nmea(const toml::table& t, const std::string& file, BridgeConfig& cfg
         else r.error("talker", fmt::format("expected two upper-case letters or digits, e.g. \"HC\" (got \"{}\")", *v));
     }
     if (auto v = r.number("rate_hz", 1.0, 50.0)) n.rate_hz = *v;
+    if (auto v = r.number("max_accuracy_deg", 0.01, 180.0)) n.max_accuracy_deg = *v;
     if (const toml::node* s = r.get("sentences")) {
         const toml::array* a = s->as_array();
         const std::string expected = "an array of \"HDG\", \"HDT\", \"HDM\"";
@@ -150,7 +152,7 @@ void parse_nmea(const toml::table& t, const std::string& file, BridgeConfig& cfg
     const std::string def = kDefaultNmeaListen;
     n.tcp = tcp_table(r, "nmea", &def, file, errors);
     n.udp = udp_table(r, "nmea", file, errors);
-    r.reject_unknown({"talker", "rate_hz", "sentences", "tcp", "udp"});
+    r.reject_unknown({"talker", "rate_hz", "max_accuracy_deg", "sentences", "tcp", "udp"});
     cfg.nmea = n;
 }
 
@@ -169,12 +171,44 @@ void parse_signalk(const toml::table& t, const std::string& file, BridgeConfig& 
         else r.error("source", fmt::format("expected 1 to 64 letters, digits, '_', '-' or '.' (got \"{}\")", *v));
     }
     if (auto v = r.number("rate_hz", 1.0, 50.0)) k.rate_hz = *v;
+    if (auto v = r.number("max_accuracy_deg", 0.01, 180.0)) k.max_accuracy_deg = *v;
     if (auto v = r.boolean("per_sensor")) k.per_sensor = *v;
     k.tcp = tcp_table(r, "signalk", nullptr, file, errors);
     k.udp = udp_table(r, "signalk", file, errors);
-    r.reject_unknown({"source", "rate_hz", "per_sensor", "tcp", "udp"});
+    r.reject_unknown({"source", "rate_hz", "max_accuracy_deg", "per_sensor", "tcp", "udp"});
     cfg.signalk = k;
 }
+
+void parse_dbus(const toml::table& t, const std::string& file, BridgeConfig& cfg, std::vector<ConfigMessage>& errors) {
+    TableReader r(t, file, "dbus", line_of_table(t), errors);
+    if (auto v = r.string("bus", "\"system\", \"session\" or a D-Bus address")) {
+        if (*v == "system" || *v == "session" || v->find(':') != std::string::npos) cfg.bus = *v;
+        else r.error("bus", fmt::format("expected \"system\", \"session\" or a D-Bus address like \"unix:path=/run/bus\" (got \"{}\")", *v));
+    }
+    if (auto v = r.number("stale_after_s", 0.1, 60.0)) cfg.stale_after_s = *v;
+    r.reject_unknown({"bus", "stale_after_s"});
+}
+
+void parse_log(const toml::table& t, const std::string& file, BridgeConfig& cfg, std::vector<ConfigMessage>& errors) {
+    TableReader r(t, file, "log", line_of_table(t), errors);
+    if (auto v = r.one_of("level", {"trace", "debug", "info", "warn", "error", "critical", "off"})) cfg.log_level = *v;
+    r.reject_unknown({"level"});
+}
+
+// The top-level tables, in the order they are read (and their messages listed). A new section is its
+// parser (it may live in its own file) and one line here.
+using SectionParser = void (*)(const toml::table&, const std::string&, BridgeConfig&, std::vector<ConfigMessage>&);
+struct Section {
+    const char* name;
+    SectionParser parse;
+};
+const Section kSections[] = {
+    {"dbus", parse_dbus},
+    {"log", parse_log},
+    {"nmea", parse_nmea},
+    {"signalk", parse_signalk},
+    {"gnss", parse_gnss},   // gnss_config.cpp
+};
 
 std::uint16_t port_of(const Endpoint& e) {
     if (e.addr.ss_family == AF_INET) return ntohs(reinterpret_cast<const sockaddr_in&>(e.addr).sin_port);
@@ -183,6 +217,10 @@ std::uint16_t port_of(const Endpoint& e) {
 }
 
 }  // namespace
+
+std::optional<Endpoint> config_endpoint(TableReader& r, std::string_view key) {
+    return endpoint(r, key, true);   // SOCK_STREAM; AI_PASSIVE only matters without a host, which is refused
+}
 
 std::string listen_address_problem(const Endpoint& e) {
     if (is_multicast_or_broadcast(e.addr)) return "a multicast or broadcast address; a TCP server needs an address of this host";
@@ -204,23 +242,12 @@ BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string&
     auto root = parse_toml(text, name, out.errors);
     if (!root) return out;
     TableReader top(*root, name, "", 1, out.errors);
-    if (const toml::table* t = top.subtable("dbus")) {
-        TableReader r(*t, name, "dbus", line_of_table(*t), out.errors);
-        if (auto v = r.string("bus", "\"system\", \"session\" or a D-Bus address")) {
-            if (*v == "system" || *v == "session" || v->find(':') != std::string::npos) out.config.bus = *v;
-            else r.error("bus", fmt::format("expected \"system\", \"session\" or a D-Bus address like \"unix:path=/run/bus\" (got \"{}\")", *v));
-        }
-        if (auto v = r.number("stale_after_s", 0.1, 60.0)) out.config.stale_after_s = *v;
-        r.reject_unknown({"bus", "stale_after_s"});
+    std::vector<std::string> known;
+    for (const Section& s : kSections) {
+        known.emplace_back(s.name);
+        if (const toml::table* t = top.subtable(s.name)) s.parse(*t, name, out.config, out.errors);
     }
-    if (const toml::table* t = top.subtable("log")) {
-        TableReader r(*t, name, "log", line_of_table(*t), out.errors);
-        if (auto v = r.one_of("level", {"trace", "debug", "info", "warn", "error", "critical", "off"})) out.config.log_level = *v;
-        r.reject_unknown({"level"});
-    }
-    if (const toml::table* t = top.subtable("nmea")) parse_nmea(*t, name, out.config, out.errors);
-    if (const toml::table* t = top.subtable("signalk")) parse_signalk(*t, name, out.config, out.errors);
-    top.reject_unknown({"dbus", "log", "nmea", "signalk"});
+    top.reject_unknown(known);
     // Two TCP servers on one port: whatever their addresses, the second cannot bind (0.0.0.0 and [::] cover
     // every address) or serves another protocol on the same number; refused here rather than at start.
     const TcpListen* nt = out.config.nmea && out.config.nmea->tcp ? &*out.config.nmea->tcp : nullptr;
@@ -232,8 +259,8 @@ BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string&
     if (out.ok()) {
         const bool nmea_out = out.config.nmea && (out.config.nmea->tcp || out.config.nmea->udp);
         const bool sk_out = out.config.signalk && (out.config.signalk->tcp || out.config.signalk->udp);
-        if (!nmea_out && !sk_out)
-            out.errors.push_back({name, 1, "", "no output: add at least one of [nmea.tcp], [nmea.udp], [signalk.udp], [signalk.tcp]"});
+        if (!nmea_out && !sk_out && !out.config.gnss)
+            out.errors.push_back({name, 1, "", "no output: add at least one of [nmea.tcp], [nmea.udp], [signalk.udp], [signalk.tcp], or [gnss]"});
     }
     return out;
 }

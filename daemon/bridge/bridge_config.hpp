@@ -5,11 +5,12 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <sys/socket.h>
 
-#include "config.hpp"
+#include "config_message.hpp"
 
 namespace magcald::bridge {
 
@@ -23,6 +24,8 @@ struct Endpoint {
 
 enum class SentenceKind { hdg, hdt, hdm };
 
+inline constexpr double kDefaultMaxAccuracyDeg = 5.0;
+
 struct TcpListen {
     Endpoint listen;
     int max_clients = 16;          // 1..16; more connections are accepted and closed at once
@@ -35,6 +38,7 @@ struct NmeaConfig {
     std::string talker = "HC";
     double rate_hz = 10.0;
     std::vector<SentenceKind> sentences{SentenceKind::hdg, SentenceKind::hdt};
+    double max_accuracy_deg = kDefaultMaxAccuracyDeg;   // a heading less accurate (HeadingAccuracy) is not sent
     std::optional<TcpListen> tcp;        // [nmea.tcp]
     std::optional<Endpoint> udp;         // [nmea.udp] send_to
 };
@@ -43,8 +47,14 @@ struct SignalKConfig {
     std::string source = "magcald";
     double rate_hz = 10.0;
     bool per_sensor = false;             // also each sensor's headingMagnetic, $source "<source>.<sensor>"
+    double max_accuracy_deg = kDefaultMaxAccuracyDeg;   // above it: no heading, a headingMagnetic alarm instead
     std::optional<TcpListen> tcp;        // [signalk.tcp]
     std::optional<Endpoint> udp;         // [signalk.udp] send_to
+};
+
+struct GnssConfig {                      // [gnss] (gnss_config.hpp)
+    Endpoint gpsd;                       // gpsd's JSON service (TCP)
+    double min_speed_mps = 3.0;          // no course reference below this speed
 };
 
 struct BridgeConfig {
@@ -53,6 +63,7 @@ struct BridgeConfig {
     std::string log_level = "info";
     std::optional<NmeaConfig> nmea;      // [nmea]; on when present (or when a [nmea.*] transport is)
     std::optional<SignalKConfig> signalk;
+    std::optional<GnssConfig> gnss;      // [gnss]: course references from gpsd to magcald
 };
 
 struct BridgeConfigLoad {
@@ -66,6 +77,15 @@ struct BridgeConfigLoad {
 // the start makes, so the check and the start cannot disagree). The port is not tried: at check time the
 // running bridge may hold it.
 std::string listen_address_problem(const Endpoint& e);
+
+}  // namespace magcald::bridge
+namespace magcald {
+class TableReader;   // toml_reader.hpp
+}
+namespace magcald::bridge {
+
+// A client's "HOST:PORT" key of `r` (resolved as the listen addresses are), for gnss_config.cpp.
+std::optional<Endpoint> config_endpoint(magcald::TableReader& r, std::string_view key);
 
 // Validates `text` (named `name` in messages).
 BridgeConfigLoad parse_bridge_config(const std::string& text, const std::string& name);

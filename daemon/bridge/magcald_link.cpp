@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "names.hpp"
+#include "open_bus.hpp"
 #include "sample_checks.hpp"
 
 namespace magcald::bridge {
@@ -19,14 +20,11 @@ constexpr double kBackoffMin_s = 0.25;
 constexpr double kBackoffMax_s = 2.0;   // a restarted magcald is found within about 2 s at worst
 constexpr auto kCallTimeout = std::chrono::seconds(2);
 constexpr const char* kDriver = "org.freedesktop.DBus";   // the bus itself: the sender of its own signals
+// Samples flags (dbus/org.magcald.Manager1.xml): bit 0 no usable field, bit 1 the sensor is disturbed.
+constexpr std::uint32_t kFlagNoField = 1u << 0;
+constexpr std::uint32_t kFlagDisturbed = 1u << 1;
 
 std::int64_t seconds_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
-
-std::unique_ptr<sdbus::IConnection> open_bus(const std::string& bus) {
-    if (bus == "system") return sdbus::createSystemBusConnection();
-    if (bus == "session") return sdbus::createSessionBusConnection();
-    return sdbus::createSessionBusConnectionWithAddress(bus);
-}
 
 std::string describe(const sdbus::Error& e) {
     const std::string& name = e.getName();
@@ -79,7 +77,7 @@ private:
         double x = 0, heading = 0, true_heading = 0, accuracy = 0;
         s >> time_us;
         s.enterContainer("(st(ddd)(ddd)du)");
-        std::size_t n = 0;
+        std::size_t n = 0, usable = 0, disturbed = 0;
         // Into a staging vector (both keep their capacity): a batch refused halfway leaves latest() as it was.
         while (s.enterStruct("st(ddd)(ddd)du")) {
             if (n == kMaxBatchSensors) {
@@ -97,6 +95,10 @@ private:
             s.exitStruct();
             s >> r.magnetic_deg >> flags;
             s.exitStruct();
+            if (!(flags & kFlagNoField)) {
+                ++usable;
+                if (flags & kFlagDisturbed) ++disturbed;
+            }
             if (r.name.size() > kMaxSensorNameBytes || !valid_heading(r.magnetic_deg)) {
                 link_.rejected("sensor", fmt::format("a Samples batch with a sensor name of {} bytes or heading {}",
                                                      r.name.size(), r.magnetic_deg));
@@ -113,7 +115,7 @@ private:
             return;
         }
         std::swap(staging_, link_.latest_.sensors);
-        link_.on_samples(time_us, n, heading, true_heading, accuracy);
+        link_.on_samples(time_us, n, heading, true_heading, accuracy, usable > 0 && disturbed == usable);
     }
     std::unique_ptr<sdbus::IProxy> proxy_;
     MagcaldLink& link_;
@@ -143,6 +145,7 @@ MagcaldLink::~MagcaldLink() {
 void MagcaldLink::disconnect() {
     owner_watch_.reset();
     manager_.reset();
+    course_calls_ = 0;   // a proxy's pending calls go with it
     driver_.reset();
     owner_.clear();
     conn_.reset();
@@ -169,7 +172,7 @@ void MagcaldLink::problem(const std::string& what) {
 
 void MagcaldLink::connect(std::int64_t now_ns) {
     try {
-        conn_ = open_bus(bus_);
+        conn_ = dbus::open_bus(bus_);
         driver_ = sdbus::createProxy(*conn_, kDriver, "/org/freedesktop/DBus");
         const std::string rule = std::string("type='signal',sender='org.freedesktop.DBus',interface='org.freedesktop.DBus',"
                                              "member='NameOwnerChanged',arg0='") + dbus::kBusName + "'";
@@ -213,6 +216,7 @@ void MagcaldLink::resolve_owner() {
 void MagcaldLink::on_owner(const std::string& owner) {
     if (owner == owner_ && manager_) return;
     manager_.reset();
+    course_calls_ = 0;
     owner_.clear();
     if (owner.empty() || owner.front() != ':') return;
     spdlog::debug("{} is owned by {}", dbus::kBusName, owner);
@@ -302,13 +306,15 @@ void MagcaldLink::on_owner_changed(const std::string& new_owner) {
     next_try_ns_ = monotonic_ns();
 }
 
-void MagcaldLink::on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy) {
+void MagcaldLink::on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy,
+                             bool array_disturbed) {
     // The batch's per-sensor entries are in latest_.sensors already (read in place by Manager).
     latest_.sensor_count = sensors;
     if (state_ != State::claimed) return;   // a batch for another client's claim, before ours is confirmed
     latest_.magnetic_deg = heading;
     latest_.true_deg = true_heading;
     latest_.accuracy_deg = accuracy;
+    latest_.array_disturbed = array_disturbed;
     latest_.cycle_us = time_us;
     latest_.received_ns = monotonic_ns();
     ++batches_;
@@ -370,6 +376,38 @@ void MagcaldLink::process(const std::vector<pollfd>&, std::int64_t now_ns) {
             problem("ClaimStream: " + describe(e));
         }
     }
+}
+
+bool MagcaldLink::set_course_reference(double track_deg, double speed_mps, double sigma_deg) {
+    if (!manager_ || course_calls_ >= kMaxCourseCalls) return false;
+    try {
+        manager_->proxy()
+            .callMethodAsync("SetCourseReference")
+            .onInterface(dbus::kManagerInterface)
+            .withTimeout(kCallTimeout)
+            .withArguments(track_deg, speed_mps, sigma_deg)
+            .uponReplyInvoke([this](const sdbus::Error* error) {
+                course_calls_ = std::max(course_calls_ - 1, 0);
+                if (!error) {
+                    ++courses_ok_;
+                    course_error_.clear();
+                    return;
+                }
+                ++courses_failed_;
+                // AccessDenied: the bridge's user is not in magcald's control group (sysusers: magcal).
+                if (error->getName() != course_error_) {
+                    course_error_ = error->getName();
+                    spdlog::warn("SetCourseReference failed: {} (logged once until it changes)", describe(*error));
+                } else {
+                    spdlog::debug("SetCourseReference failed: {}", describe(*error));
+                }
+            });
+    } catch (const sdbus::Error& e) {
+        spdlog::debug("SetCourseReference: {}", describe(e));
+        return false;
+    }
+    ++course_calls_;
+    return true;
 }
 
 }  // namespace magcald::bridge

@@ -35,6 +35,7 @@ struct HeadingState {
     double true_deg = kNaN;
     double accuracy_deg = kNaN;
     double declination_deg = kNaN;
+    bool array_disturbed = false;     // every sensor with a usable field flags a disturbance (Manager1.Disturbance "external")
     std::uint64_t cycle_us = 0;       // the batch's cycle, µs of CLOCK_MONOTONIC (Manager1.Samples time_us)
     std::int64_t received_ns = 0;     // CLOCK_MONOTONIC when the batch arrived; 0: none since the claim
     std::vector<SensorReading> sensors;
@@ -63,6 +64,12 @@ public:
     bool claimed() const { return state_ == State::claimed; }
     std::uint64_t batches() const { return batches_; }
     std::uint64_t rejected() const { return rejected_; }   // signals or values refused (not the owner's, out of range)
+    // Manager1.SetCourseReference, asynchronous. False, and nothing sent, while magcald's
+    // owner is not known or kMaxCourseCalls are unanswered (the newest reference is the one that matters).
+    bool set_course_reference(double track_deg, double speed_mps, double sigma_deg);
+    std::uint64_t courses_sent() const { return courses_ok_; }
+    std::uint64_t courses_failed() const { return courses_failed_; }
+    static constexpr int kMaxCourseCalls = 4;
 
 private:
     class Manager;
@@ -75,7 +82,8 @@ private:
     void resolve_owner();
     void on_owner(const std::string& owner);   // the unique name now owning org.magcald.Magcald1 ("" = none)
     void on_owner_changed(const std::string& new_owner);
-    void on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy);
+    void on_samples(std::uint64_t time_us, std::size_t sensors, double heading, double true_heading, double accuracy,
+                    bool array_disturbed);
     void on_declination(double deg);
     // Logs the first rejection of each kind at warn, later ones at debug; counts all.
     void rejected(const std::string& kind, const std::string& what);
@@ -104,6 +112,9 @@ private:
     std::int64_t claimed_ns_ = 0;
     std::uint64_t batches_ = 0;
     HeadingState latest_;
+    int course_calls_ = 0;              // SetCourseReference calls unanswered (reset with the manager's proxy)
+    std::uint64_t courses_ok_ = 0, courses_failed_ = 0;
+    std::string course_error_;          // the last error name logged at warn
 };
 
 }  // namespace magcald::bridge

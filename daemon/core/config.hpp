@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/types.hpp"
+#include "config_message.hpp"   // ConfigMessage: file (relative to the config directory), line, key, text
 #include "io/chips.hpp"
 
 namespace magcald {
@@ -105,14 +106,6 @@ struct Config {
     const SensorConfig* find(const std::string& name) const;
 };
 
-struct ConfigMessage {
-    std::string file;   // relative to the config directory, e.g. "sensors.d/s03.conf"
-    int line = 0;       // 1-based; 0 when the problem is the file itself (missing, unreadable)
-    std::string key;    // dotted key, e.g. "mux.channel"; empty for syntax errors
-    std::string text;   // what is expected, and what was found
-    std::string to_string() const;  // "file:line: key: text" (line and key omitted when unknown)
-};
-
 struct ConfigLoad {
     Config config;                        // meaningful only when ok()
     std::vector<ConfigMessage> errors;
@@ -148,6 +141,13 @@ struct ConfigDiff {
     bool empty() const { return added.empty() && removed.empty() && changed.empty() && !globals_changed && !bus_changed; }
 };
 ConfigDiff diff(const Config& before, const Config& after);
+
+// The settings a sensor is read with (backend, bus, mux, chip, address, gain, range, oversampling, rate,
+// enabled, always_on): what the acquisition compares to keep a worker or open the sensor anew. Not
+// the name, nor the mounting (applied after the read).
+bool same_reading(const SensorConfig& a, const SensorConfig& b);
+// same_reading() and the same mounting: what a reload reports as a changed sensor.
+bool same_sensor(const SensorConfig& a, const SensorConfig& b);
 
 // One name per I2C bus for comparisons: "//" and "/./" collapse (lexically), and udev's "/dev/i2c/N" is
 // "/dev/i2c-N". Two sensors whose device paths have the same key, or name the same character device

@@ -33,6 +33,7 @@
 #include "common/result.hpp"
 #include "common/types.hpp"
 #include "config.hpp"
+#include "course_reference.hpp"
 #include "service_types.hpp"
 #include "store.hpp"
 #include "fit/calibrator.hpp"
@@ -44,7 +45,6 @@ class BusFactory;      // acquisition.hpp
 class Acquisition;
 class SampleQueue;
 class Store;
-class CalibrationSession;
 
 // Time sources, injectable for tests. monotonic: CLOCK_MONOTONIC ns (same clock as sample stamps);
 // wall: for provenance and calibration age.
@@ -117,6 +117,10 @@ public:
     // Gravity (any scale, platform frame) for tilt compensation; all zero clears it. NaN/inf, or a norm
     // outside limits::kGravityNorm{Min,Max} (overflow, underflow, not gravity) -> invalid_argument.
     magcal::Status set_attitude(const magcal::Vec3& gravity_platform);
+    // GNSS course reference (course_reference.hpp): the latest is kept with its CLOCK_MONOTONIC arrival time.
+    // invalid_argument: a non-finite number, speed_mps < 0, sigma_deg outside (0, 180]. Loop thread only.
+    magcal::Status set_course_reference(double track_deg, double speed_mps, double sigma_deg);
+    std::optional<CourseReference> course_reference() const;
     // Stream claims: bookkeeping per client id (the D-Bus unique name). Claims count; release of an
     // unknown claim is not_running. release_client() drops all claims of a vanished client.
     magcal::Status claim_stream(const std::string& client_id);
@@ -162,6 +166,7 @@ public:
     class Impl;
 private:
     std::unique_ptr<Impl> impl_;
+    CourseReferenceSlot course_;   // course_reference.cpp
 };
 
 }  // namespace magcald
