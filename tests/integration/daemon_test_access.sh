@@ -1,7 +1,7 @@
 #!/bin/bash
 # Authorization from the caller's credentials (the private bus itself allows everything):
 #   - uid 65534 (nobody) without groups gets org.freedesktop.DBus.Error.AccessDenied for every state-changing
-#     method (StartCalibration, CancelCalibration, AcceptCalibration, ForceAcceptCalibration, SetAttitude,
+#     method (StartCalibration, CancelCalibration, AcceptCalibration, ForceAcceptCalibration, AcceptLearned, SetAttitude,
 #     SetCourseReference, Sensor1.ResetCalibration, Sensor1.Rollback), and can still read properties and History
 #     (CourseReference among them, unchanged by the denied call)
 #   - the same uid with the control group ("users", gid 100, as configured) as a supplementary group passes
@@ -26,6 +26,7 @@ for call in "$MPATH $MIFACE.StartCalibration array:string:" \
             "$MPATH $MIFACE.CancelCalibration" \
             "$MPATH $MIFACE.AcceptCalibration array:string:" \
             "$MPATH $MIFACE.ForceAcceptCalibration array:string:" \
+            "$MPATH $MIFACE.AcceptLearned array:string:" \
             "$MPATH $MIFACE.SetAttitude double:0 double:0 double:9.81" \
             "$MPATH $MIFACE.SetCourseReference double:90 double:10 double:1" \
             "$MPATH/sensors/s00 $SIFACE.ResetCalibration" \
@@ -36,7 +37,7 @@ for call in "$MPATH $MIFACE.StartCalibration array:string:" \
     grep -q "org.freedesktop.DBus.Error.AccessDenied" <<<"$out" || fail "nobody: $call gave: $out"
     denied=$((denied + 1))
 done
-log "uid 65534 without the control group: $denied/8 state-changing methods denied"
+log "uid 65534 without the control group: $denied/9 state-changing methods denied"
 [ "$(mprop CalibrationState)" = 's "idle"' ] || fail "a denied StartCalibration changed the state"
 
 # Reading stays open.
@@ -59,7 +60,9 @@ out=$(as_nobody dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $M
 grep -q AccessDenied <<<"$out" || fail "nobody could cancel a running sweep: $out"
 as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.CancelCalibration >/dev/null ||
     fail "group member could not cancel"
-log "uid 65534 in group $CONTROL_GROUP (gid $gid): CancelCalibration -> NotRunning, Start + Cancel allowed"
+out=$(as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.AcceptLearned array:string: 2>&1) || true
+grep -q org.magcald.Error.NotRunning <<<"$out" || fail "group member AcceptLearned with nothing learned: expected NotRunning, got: $out"
+log "uid 65534 in group $CONTROL_GROUP (gid $gid): CancelCalibration, AcceptLearned -> NotRunning, Start + Cancel allowed"
 # The bridge's case: a member (the bridge's user is in the control group) may set the course reference;
 # an out-of-range one is InvalidArgument naming the argument.
 as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.SetCourseReference double:-90 double:10 \
