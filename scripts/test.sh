@@ -13,7 +13,7 @@
 #
 # How it fits a 2-core machine (BENCHMARKS.md, "CI time"): the suites mostly wait on sockets and emulated
 # time, so every later stage's *build* runs niced beside an earlier stage's *tests*: the ASan build beside
-# the main suite, the TSan and fuzzing builds and the VM beside the ASan suite. A niced build takes
+# the main suite; the TSan and fuzzing builds and runs and the VM beside the ASan suite. A niced build takes
 # mostly the CPU the tests leave idle, so the tests see the machine nearly as if alone. The packages and
 # the fresh-clone demo run in the background from the end of the main build (their builds hit the main
 # build's ccache). At the end a table gives every stage's start, end and length.
@@ -94,17 +94,20 @@ if [ -n "$deb_pid" ]; then
         vm_pid=$STAGE_PID
     fi
 fi
-# The TSan and fuzzing builds beside the ASan suite.
-later_builds() {
-    "${NICE[@]}" bash scripts/sanitizers.sh tsan-build
-    FUZZ_BUILD_ONLY=1 "${NICE[@]}" bash scripts/fuzz.sh
+# TSan and fuzzing, builds and runs, one after the other beside the ASan suite (which mostly waits on
+# emulated time): run after it they were ≈ 6 min of the critical path (BENCHMARKS.md, "CI time").
+# Each keeps its own stage line; niced, so the ASan suite's timing verdicts come first.
+later_stages() {
+    stage "TSan build (nice 10)" "${NICE[@]}" bash scripts/sanitizers.sh tsan-build
+    stage "TSan" "${NICE[@]}" bash scripts/sanitizers.sh tsan-test
+    stage "fuzz build (nice 10)" env FUZZ_BUILD_ONLY=1 "${NICE[@]}" bash scripts/fuzz.sh
+    stage fuzzing env FUZZ_SECONDS="${FUZZ_SECONDS:-20}" "${NICE[@]}" bash scripts/fuzz.sh
 }
-stage_bg "TSan + fuzz builds (nice 10)" build/later-builds.log later_builds
+stage_bg "TSan + fuzzing (background)" build/later.log later_stages
 later_pid=$STAGE_PID
 stage "ASan+UBSan suite" bash scripts/sanitizers.sh asan-test
-stage_wait "$later_pid" build/later-builds.log "TSan + fuzz builds"
-stage "TSan" bash scripts/sanitizers.sh tsan-test
-FUZZ_SECONDS=${FUZZ_SECONDS:-20} stage fuzzing bash scripts/fuzz.sh
+stage_wait "$later_pid" build/later.log "TSan + fuzzing"
+grep -E '^(== |test_[a-z]+: |fuzz_)' build/later.log || true
 
 if [ -n "$vm_pid" ]; then
     stage_wait "$vm_pid" build/vm.log "the VM stage"
