@@ -177,6 +177,19 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
+    <!-- The mounting this sensor really has, when the last finished sweep of this daemon run (sphere mode,
+         several sensors) found its configured mounting grossly wrong (AlignmentAngle above 10°): the 9 entries,
+         row-major, of the rotation sensor → platform that its configuration's `mounting` should be. It is the
+         best of the 24 right-angle rotations and the configured mounting turned by one of them, scored by the
+         variance of the rotated field against the other sensors' consensus over the sweep, and named only when
+         it fits at least 4 times better than the next (ArduPilot's rule). Empty when the configured mounting
+         is right, when no rotation is clearly best (the sweep's explanations say why), before any such sweep,
+         and once the configuration says this mounting (a reload). `magcalctl status` prints it as the line to
+         put in the sensor's file in sensors.d, e.g. mounting = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]. -->
+    <property name="MountingSuspect" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
     <!-- This sensor's result of the last finished sweep (empty dict before any sweep ended or when the sensor
          was not in it). Keys: "verdict" (s), "reasons" (as), "explanations" (as, one sentence per reason),
          "bias_uT" (ad, 3), "correction" (ad, 9, row-major A⁻¹), "sigma_uT" (d), "residual_rms_uT" (d),

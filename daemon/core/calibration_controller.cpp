@@ -225,6 +225,13 @@ const SweepResult* CalibrationController::pending_result(const std::string& sens
     return &session_->results()[*idx];
 }
 
+const SweepResult* CalibrationController::finished_result(const std::string& sensor) const {
+    if (!session_ || state() == SweepState::collecting) return nullptr;
+    auto idx = session_->index_of(sensor);
+    if (!idx || *idx >= session_->results().size()) return nullptr;
+    return &session_->results()[*idx];
+}
+
 void CalibrationController::fill(ManagerView& m) const {
     if (!session_) return;
     m.calibration_state = session_->state();

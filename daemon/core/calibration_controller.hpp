@@ -76,6 +76,9 @@ public:
     std::optional<SweepSensorProgress> progress_of(const std::string& sensor) const;   // while collecting
     // The finished result of `sensor` that is neither accepted nor cancelled (its view shows it), or nullptr.
     const SweepResult* pending_result(const std::string& sensor) const;
+    // The result of `sensor` in the last finished sweep of this run, accepted or not (its mounting finding
+    // outlives the accept), or nullptr (none, or a sweep is collecting).
+    const SweepResult* finished_result(const std::string& sensor) const;
     void fill(ManagerView& view) const;                  // the calibration_* fields
     std::vector<SweepReport> report() const;             // empty before the first sweep ends
     // not_running when no finished sweep of this run included the sensor.

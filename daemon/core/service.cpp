@@ -27,6 +27,7 @@
 #include "field_norm_check.hpp"
 #include "field_reference.hpp"
 #include "heading_pipeline.hpp"
+#include "heading/frames.hpp"
 #include "heading/heading.hpp"
 #include "learned_calibration.hpp"
 #include "limits.hpp"
@@ -578,6 +579,7 @@ public:
             show_provenance(p, v);
             v.coverage = r->coverage;
         }
+        v.mounting_suspect = mounting_suspect(s);
         if (s.faulted) v.fault = s.fault;
         else if (!s.storage_problem.empty()) v.fault = s.storage_problem;
         else if (fresh) v.fault = s.norm_check.warning();
@@ -589,6 +591,16 @@ public:
                 if (s.faulted && !h->last_error.empty()) v.fault = h->last_error;
             }
         return v;
+    }
+
+    // The last finished sweep's named mounting, unless the configuration says it already (within 1°: a
+    // reload that put the suggested line in makes it go).
+    std::optional<Mat3> mounting_suspect(const Sensor& s) const {
+        const SweepResult* r = calibration_.finished_result(s.config.name);
+        if (!r || !r->mounting_suspect || !r->mounting_suspect->wrong) return std::nullopt;
+        const Mat3& m = r->mounting_suspect->mounting;
+        if (magcal::rotation_angle_deg(s.config.mounting.transpose() * m) < 1.0) return std::nullopt;
+        return m;
     }
 
     ManagerView manager() const {

@@ -67,6 +67,10 @@ struct SensorView {
     // (µT, sensor frame) and the bias learned in use; NaN×3 when unknown / none (as of its last update).
     magcal::Vec3 drift_uT = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     magcal::Vec3 learned_bias_uT = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    // The mounting (sensor -> platform) the last finished sweep of this run found the sensor to have, when
+    // its alignment showed a gross error that one mounting explains clearly and the configured one differs
+    // from it (Sensor1.MountingSuspect); none when the configured mounting is right or nothing was named.
+    std::optional<magcal::Mat3> mounting_suspect;
     std::string fault;                          // last error text when faulted (or storage problem)
     SensorCounters counters;
     bool realtime = false;                      // its bus worker runs with a real-time priority

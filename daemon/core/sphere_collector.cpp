@@ -22,6 +22,7 @@
 #include "fit/robust_start.hpp"
 #include "heading/alignment.hpp"
 #include "heading/frames.hpp"
+#include "heading/mounting_suspect.hpp"
 
 namespace magcald {
 
@@ -313,6 +314,36 @@ private:
                 res.alignment_warnings.push_back(res.name + (colon == std::string::npos ? ": " + s.message : s.message.substr(colon)));
             }
         }
+        for (std::size_t k = 0; k < usable.size() && k < a.sensors.size(); ++k)
+            if (a.sensors[k].gross_error) name_mounting(k, usable, a, samples, results);
+    }
+
+    // Which mounting explains sensor usable[k]'s gross error: its calibrated sensor-frame samples h_t against
+    // the mean of the other sensors' aligned platform-frame samples (the non-gross, observable ones: the
+    // array frame the alignment defined), scored over the 24 right-angle rotations and the configured one.
+    void name_mounting(std::size_t k, const std::vector<std::size_t>& usable, const magcal::AlignmentResult& a,
+                       const std::vector<std::vector<magcal::Vec3>>& samples, std::vector<SweepResult>& results) const {
+        SweepResult& res = results[usable[k]];
+        const magcal::Mat3& configured = runs_[usable[k]].sensor.mounting;
+        std::vector<magcal::Vec3> h, r;
+        h.reserve(samples.size());
+        r.reserve(samples.size());
+        for (const auto& row : samples) {
+            magcal::Vec3 sum = magcal::Vec3::Zero();
+            int n = 0;
+            for (std::size_t j = 0; j < row.size() && j < a.sensors.size(); ++j) {
+                if (j == k || a.sensors[j].gross_error || !a.sensors[j].observable) continue;
+                sum += a.sensors[j].rotation * row[j];
+                ++n;
+            }
+            if (n == 0) return;   // no sensor left to compare with: nothing to name
+            h.push_back(configured.transpose() * row[k]);   // back to the sensor frame (mounting is a rotation)
+            r.push_back(sum / n);
+        }
+        magcal::MountingSuspect m = magcal::suspect_mounting(h, r, configured);
+        res.alignment_warnings.push_back(res.name + ": " + m.message);
+        spdlog::warn("sensor {}: {}", res.name, m.message);
+        res.mounting_suspect = std::move(m);
     }
 
     SweepOptions options_;

@@ -11,6 +11,7 @@
 #include "common/types.hpp"
 #include "config.hpp"
 #include "heading/deviation.hpp"
+#include "heading/mounting_suspect.hpp"
 
 #include "fit/calibrator.hpp"   // CalibrationMode
 #include "model/calibration.hpp"
@@ -68,6 +69,10 @@ struct SweepResult {
     FieldNormSource field_norm_source = FieldNormSource::estimated;
     std::optional<Alignment> alignment;  // after a multi-sensor sweep
     std::vector<std::string> alignment_warnings;   // e.g. a mounting that looks wrong
+    // When the alignment found a gross error: which mounting explains it (lib/heading/mounting_suspect.hpp,
+    // scored on the sweep's simultaneous samples against the aligned consensus of the other sensors).
+    // `wrong`: the config should say `mounting` instead; not determined: nothing could be named.
+    std::optional<magcal::MountingSuspect> mounting_suspect;
     // The raw samples the fit used (sensor frame, µT, after the spacing filter; at most max_samples) and
     // their times in seconds since the sweep started: kept until the next sweep for the report.
     std::vector<magcal::Vec3> samples_uT;

@@ -77,6 +77,7 @@ ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const Swee
             {"Reasons", fp(v.reasons)},
             {"CalibrationAge", fp(v.calibrated ? std::floor(v.calibration_age_s / 60.0) : kNaN)},   // minute steps
             {"AlignmentAngle", fp(v.alignment_deg)},
+            {"MountingSuspect", v.mounting_suspect ? fp(*v.mounting_suspect) : std::string()},
             {"PendingResult", pending},
             {"RateHz", fp(v.rate_hz)},
             {"SampleCount", fp(static_cast<unsigned long long>(v.counters.samples))},
@@ -204,6 +205,12 @@ double SensorObject::CalibrationAge() {
 }
 double SensorObject::AlignmentAngle() {
     return guarded("AlignmentAngle", [&] { return view().alignment_deg; });
+}
+std::vector<double> SensorObject::MountingSuspect() {
+    return guarded("MountingSuspect", [&] {
+        const auto& m = view().mounting_suspect;
+        return m ? flat(*m) : std::vector<double>{};
+    });
 }
 std::map<std::string, sdbus::Variant> SensorObject::PendingResult() {
     return guarded("PendingResult", [&] {

@@ -55,6 +55,7 @@ private:
     std::vector<std::string> Reasons() override;
     double CalibrationAge() override;
     double AlignmentAngle() override;
+    std::vector<double> MountingSuspect() override;
     std::map<std::string, sdbus::Variant> PendingResult() override;
     double RateHz() override;
     uint64_t SampleCount() override;

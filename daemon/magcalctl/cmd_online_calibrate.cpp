@@ -1,6 +1,7 @@
 // `magcalctl calibrate [SENSOR...] [--accept|--no-accept] [--timeout S] [--json]`: starts a sweep, shows one
 // progress bar per sensor (its sphere coverage) and the directions still missing, then a result table
-// (bias, σ̂, residual, verdict and reasons, alignment angle). Ctrl-C cancels the sweep.
+// (bias, σ̂, residual, verdict and reasons, alignment angle; the config line of a mounting found wrong).
+// Ctrl-C cancels the sweep.
 // Exit codes: 0 done (and accepted when asked), 1 failed / timed out / not accepted, 130 cancelled by Ctrl-C.
 #include <chrono>
 #include <cstdio>
@@ -13,6 +14,7 @@
 
 #include "cmd_online_client.hpp"
 #include "cmd_online_commands.hpp"
+#include "mounting_text.hpp"
 
 namespace magcald::ctl {
 namespace {
@@ -139,6 +141,8 @@ int run_calibrate(const std::vector<std::string>& requested, bool accept, bool n
         auto reasons = get_strings(r, "reasons");
         if (verdict == "rejected" || verdict == "none") any_rejected = true;
         if (verdict != "good") all_good = false;
+        const std::vector<double> suspect = get_doubles(p, "MountingSuspect");
+        const std::string mounting_line = mounting_suspect_line(suspect);
         results.push_back({{"name", s},
                            {"verdict", verdict},
                            {"reasons", reasons},
@@ -150,7 +154,9 @@ int run_calibrate(const std::vector<std::string>& requested, bool accept, bool n
                            {"coverage", jnum(get_double(r, "coverage"))},
                            {"samples", get_int(r, "samples")},
                            {"used_samples", get_int(r, "used_samples")},
-                           {"alignment_deg", jnum(get_double(r, "alignment_deg"))}});
+                           {"alignment_deg", jnum(get_double(r, "alignment_deg"))},
+                           {"mounting_suspect", suspect},
+                           {"mounting_line", mounting_line.empty() ? json() : json(mounting_line)}});
         if (!as_json) {
             char b[64] = "-";
             if (bias.size() == 3) std::snprintf(b, sizeof b, "%7.2f %7.2f %7.2f", bias[0], bias[1], bias[2]);
@@ -161,6 +167,7 @@ int run_calibrate(const std::vector<std::string>& requested, bool accept, bool n
                         num(get_double(r, "coverage") * 100, 0).c_str(), num(get_double(r, "alignment_deg"), 2).c_str(),
                         why.c_str());
             for (const auto& e : get_strings(r, "explanations")) std::printf("         %s\n", e.c_str());
+            if (!mounting_line.empty()) std::printf("         %s\n", mounting_suspect_advice(s, mounting_line).c_str());
         }
     }
 

@@ -1,6 +1,6 @@
 // `magcalctl status [--json]`: the daemon, its location and reference field, the array heading, and
 // each sensor's state, health (and its disagreement with the others), verdict, σ̂ and the age of its
-// calibration.
+// calibration; under the table, the config line of a sensor whose mounting the last sweep found wrong.
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -10,6 +10,7 @@
 
 #include "cmd_online_client.hpp"
 #include "cmd_online_commands.hpp"
+#include "mounting_text.hpp"
 
 namespace magcald::ctl {
 namespace {
@@ -109,6 +110,9 @@ int run_status(bool json) {
             e["correction"] = get_doubles(s, "Correction");
             e["drift_uT"] = jvec(get_doubles(s, "Drift"));
             e["learned_bias_uT"] = jvec(get_doubles(s, "LearnedBias"));
+            e["mounting_suspect"] = jvec(get_doubles(s, "MountingSuspect"));
+            const std::string line = mounting_suspect_line(get_doubles(s, "MountingSuspect"));
+            e["mounting_line"] = line.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(line);
             j["sensors"].push_back(e);
         }
         std::cout << j.dump(2) << "\n";
@@ -151,6 +155,10 @@ int run_status(bool json) {
         if (finite3(l)) std::printf(", learned bias [%.2f, %.2f, %.2f] µT (magcalctl accept-learned %s)", l[0], l[1], l[2], names[i].c_str());
         std::printf("\n");
     }
+    // Sensor1.MountingSuspect: the line its config file should have.
+    for (std::size_t i = 0; i < names.size(); ++i)
+        if (const std::string line = mounting_suspect_line(get_doubles(sensors[i], "MountingSuspect")); !line.empty())
+            std::printf("%s\n", mounting_suspect_advice(names[i], line).c_str());
     return 0;
 }
 

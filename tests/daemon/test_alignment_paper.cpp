@@ -2,7 +2,8 @@
 // emulation): three sensors of the paper platform (config/emulation/paper-platform.toml s00-s02: the
 // screw at azimuth 0, two mild ones at 60 and 120 deg), simulated in lockstep through the sweep state
 // machine. Correct mountings: no sensor is reported with a wrong mounting, every alignment is small and
-// applied. One config mounting turned 90 deg: exactly that sensor is reported, and not applied.
+// applied. One config mounting turned 90 deg: exactly that sensor is reported, and not applied, and its
+// true mounting is named.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -96,6 +97,7 @@ TEST(AlignmentPaperPlatform, CorrectMountingsReportNoWrongMounting) {
         EXPECT_TRUE(r.alignment->applied) << r.name;
     }
     EXPECT_EQ(wrong_mountings(s), 0);
+    for (const SweepResult& r : s.results()) EXPECT_FALSE(r.mounting_suspect) << r.name;   // no gross error: nothing to name
 }
 
 TEST(AlignmentPaperPlatform, OneMountingTurned90DegreesIsReportedAlone) {
@@ -108,8 +110,20 @@ TEST(AlignmentPaperPlatform, OneMountingTurned90DegreesIsReportedAlone) {
         for (const auto& w : r.alignment_warnings) std::printf("%s: %s\n", r.name.c_str(), w.c_str());
     EXPECT_EQ(wrong_mountings(s), 1);
     const SweepResult& bad = s.results()[1];
-    ASSERT_EQ(bad.alignment_warnings.size(), 1u);
+    ASSERT_EQ(bad.alignment_warnings.size(), 2u);
     EXPECT_EQ(bad.alignment_warnings[0].rfind("s01: rotated 90.", 0), 0u) << bad.alignment_warnings[0];   // named, not numbered
+    // The mounting that explains it is named (lib/heading/mounting_suspect.hpp on the sweep's samples): the
+    // true Rz(60°), which is the configured Rz(150°) turned by −90° (a candidate M_c·E), to 1e-9; the
+    // second warning ends with its config line.
+    ASSERT_TRUE(bad.mounting_suspect);
+    EXPECT_TRUE(bad.mounting_suspect->wrong) << bad.mounting_suspect->message;
+    EXPECT_LT((bad.mounting_suspect->mounting - rig.mounting[1]).cwiseAbs().maxCoeff(), 1e-9) << bad.mounting_suspect->mounting;
+    EXPECT_NEAR(bad.mounting_suspect->change_deg, 90.0, 1e-6);
+    EXPECT_GE(bad.mounting_suspect->ratio, 4.0);
+    const std::string line = magcal::mounting_config_line(rig.mounting[1]);
+    EXPECT_EQ(bad.alignment_warnings[1].rfind("s01: the configured mounting is wrong by 90 deg", 0), 0u) << bad.alignment_warnings[1];
+    EXPECT_NE(bad.alignment_warnings[1].find(line), std::string::npos) << bad.alignment_warnings[1] << "\n" << line;
+    for (std::size_t i : {0u, 2u}) EXPECT_FALSE(s.results()[i].mounting_suspect) << i;
     ASSERT_TRUE(bad.alignment);
     EXPECT_NEAR(bad.alignment->angle_deg, 90.0, 3.0);
     EXPECT_FALSE(bad.alignment->applied);

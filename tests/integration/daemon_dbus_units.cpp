@@ -182,6 +182,19 @@ TEST(EmittingProperties, EachAdaptorTracksExactlyTheXmlsList) {
     EXPECT_EQ(ChangeTracker::mismatch(ManagerObject::properties(ManagerView{}, Config{}, "none", 0), xml::kManagerEmitting), "");
 }
 
+TEST(EmittingProperties, AMountingSuspectNamedOrGoneIsAnnouncedAlone) {
+    // Known answer: a view that gains a mounting suspect changes exactly MountingSuspect; losing it again
+    // (a reload with the named mounting) announces it once more; the same suspect again announces nothing.
+    ChangeTracker tracker{xml::kSensorEmitting};
+    SensorView v;
+    tracker.changed(SensorObject::properties(v, nullptr));
+    v.mounting_suspect = magcal::Mat3{{0, -1, 0}, {1, 0, 0}, {0, 0, 1}};
+    EXPECT_EQ(tracker.changed(SensorObject::properties(v, nullptr)), std::vector<std::string>{"MountingSuspect"});
+    EXPECT_TRUE(tracker.changed(SensorObject::properties(v, nullptr)).empty());
+    v.mounting_suspect.reset();
+    EXPECT_EQ(tracker.changed(SensorObject::properties(v, nullptr)), std::vector<std::string>{"MountingSuspect"});
+}
+
 TEST(EmittingProperties, AForgottenPropertyStopsTheTracker) {
     ChangeTracker::Snapshot snapshot = SensorObject::properties(SensorView{}, nullptr);
     std::erase_if(snapshot, [](const auto& p) { return std::string_view(p.first) == "Coverage"; });
