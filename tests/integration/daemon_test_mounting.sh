@@ -10,6 +10,8 @@
 #   - `magcalctl status` prints the same line under the table, `status --json` the same mounting_line
 #   - the printed line is right: pasted into h01's file in place of mounting_rpy_deg, a SIGHUP reload
 #     makes h01's MountingSuspect empty (the daemon reads it as the mounting it had named)
+#   - dbus-monitor (not our code) sees h01's PropertiesChanged carry MountingSuspect exactly twice (named,
+#     gone), and none of h00's
 export EMULATION="$SOURCE_DIR/tests/data/emulation/qmc-mixed.toml"
 source "$(dirname "$0")/daemon_harness.sh"
 : "${MAGCALCTL:?}"
@@ -33,11 +35,18 @@ sensor_conf h01 1 $'chip = "hmc5843"\ngain = 1' 0     # truly 90: the wrong line
 sensor_conf h02 2 $'chip = "hmc5843"\ngain = 1' 180
 sensor_conf q03 3 $'chip = "qmc5883l"\nrange_gauss = 2\noversampling = 512' 270
 start_magcald
+MONITORS=()
 suspect() { "${BUSCTL[@]}" --json=short get-property "$NAME" "$MPATH/sensors/$1" "$SIFACE" MountingSuspect; }
 for s in h00 h01 h02 q03; do
     [ "$(suspect $s)" = '{"type":"ad","data":[]}' ] || fail "$s: MountingSuspect $(suspect $s) before any sweep"
 done
 
+for s in h00 h01; do
+    dbus-monitor --address "$BUS_ADDR" "type='signal',interface='org.freedesktop.DBus.Properties',member='PropertiesChanged',path='$MPATH/sensors/$s'" \
+        >"$WORK/props-$s.txt" 2>&1 &
+    MONITORS+=($!)
+done
+sleep 0.5
 rc=0
 ctl calibrate --accept --json --timeout 110 >"$WORK/calibrate.json" 2>"$WORK/calibrate.err" || rc=$?
 [ $rc -eq 0 ] || fail "magcalctl calibrate --accept exited $rc: $(cat "$WORK/calibrate.err") $(cat "$WORK/calibrate.json")"
@@ -86,5 +95,15 @@ fixed() { [ "$(suspect h01)" = '{"type":"ad","data":[]}' ]; }
 wait_for 10 "h01's MountingSuspect empty once its file says the named mounting" fixed
 [ "$(sprop h01 State)" = 's "ok"' ] || fail "h01: State $(sprop h01 State) after the reload"
 log "h01.conf with the printed line: MountingSuspect empty, h01 ok"
+sleep 1   # the next PropertiesChanged (the emitter runs a few times a second) is out
+kill "${MONITORS[@]}"
+wait "${MONITORS[@]}" 2>/dev/null || true
+# h01: announced when named and when gone (2); h00: many PropertiesChanged in the sweep, none of MountingSuspect.
+n01=$(grep -c 'string "MountingSuspect"' "$WORK/props-h01.txt" || true)
+n00=$(grep -c 'string "MountingSuspect"' "$WORK/props-h00.txt" || true)
+all00=$(grep -c 'member=PropertiesChanged' "$WORK/props-h00.txt" || true)
+[ "$n01" = 2 ] || fail "h01 announced MountingSuspect $n01 times in PropertiesChanged (expected 2: named, gone)"
+[ "$n00" = 0 ] && [ "$all00" -gt 5 ] || fail "h00: $n00 of its $all00 PropertiesChanged carried MountingSuspect (expected 0 of many)"
+log "PropertiesChanged: h01 announced MountingSuspect twice (named, gone); h00 none in $all00 signals"
 stop_magcald
 log "PASS"
