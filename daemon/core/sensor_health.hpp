@@ -22,12 +22,16 @@ struct HealthInputs {
     bool drifting = false;           // the in-use monitor's verdict (false until it is wired)
 };
 
-// The order of precedence: cannot judge > inconsistent (it is out of the heading now) > drifting > ok.
-// A drifting sensor that the consistency check has not judged is still drifting (its own samples say so).
+// The order of precedence: cannot judge > drifting > inconsistent > ok. A moved hard iron makes the sensor
+// disagree with the others too (a 10-µT step trips the consistency check within 1 s, long before the
+// monitor's persistence): `drifting` names the cause and its remedy (LearnedBias, AcceptLearned), where
+// `inconsistent` would hide it for good. While the check finds it inconsistent the sensor stays out of the
+// array heading either way (that follows the check's own state, not Health). A drifting sensor that the
+// consistency check has not judged is still drifting (its own samples say so).
 inline HealthState health_state(const HealthInputs& in) {
     if (!in.reads_calibrated) return HealthState::unknown;
-    if (in.consistency == magcal::ConsistencyState::inconsistent) return HealthState::inconsistent;
     if (in.drifting) return HealthState::drifting;
+    if (in.consistency == magcal::ConsistencyState::inconsistent) return HealthState::inconsistent;
     return in.consistency == magcal::ConsistencyState::ok ? HealthState::ok : HealthState::unknown;
 }
 

@@ -147,7 +147,8 @@ TEST(HealthState, PrecedenceOfFaultsInconsistencyAndDrift) {
     using S = HealthState;
     auto h = [](bool reads, ConsistencyState c, bool drifting) { return health_state({reads, c, drifting}); };
     EXPECT_EQ(h(false, ConsistencyState::inconsistent, true), S::unknown);   // faulted/uncalibrated first
-    EXPECT_EQ(h(true, ConsistencyState::inconsistent, true), S::inconsistent);
+    EXPECT_EQ(h(true, ConsistencyState::inconsistent, true), S::drifting);    // a moved iron disagrees too
+    EXPECT_EQ(h(true, ConsistencyState::inconsistent, false), S::inconsistent);
     EXPECT_EQ(h(true, ConsistencyState::ok, true), S::drifting);
     EXPECT_EQ(h(true, ConsistencyState::unknown, true), S::drifting);
     EXPECT_EQ(h(true, ConsistencyState::ok, false), S::ok);

@@ -84,7 +84,7 @@ void import_truth(Service& s, int n) {
 }  // namespace
 
 // learn = "apply", four sensors calibrated with their exact truth, all ok; then s01's hard iron moves by
-// 10 µT: the daemon stores by itself a calibration with bias within 0.6 µT of the new truth, provenance
+// 10 µT: Health says drifting (though the array check finds it inconsistent too), the daemon stores by itself a calibration with bias within 0.6 µT of the new truth, provenance
 // "learned", the same A⁻¹ and Hm; the others keep theirs and stay ok; Rollback brings the old one back.
 TEST(ServiceLearn, ApplyStoresTheLearnedBiasAndRollbackRestoresThePrevious) {
     auto step = std::make_shared<std::atomic<bool>>(false);
@@ -106,7 +106,16 @@ TEST(ServiceLearn, ApplyStoresTheLearnedBiasAndRollbackRestoresThePrevious) {
     step->store(true);
     const Vec3 moved = truth(1).bias_uT + kStep;
     const auto t0 = std::chrono::steady_clock::now();
-    run_until({&s}, [&] { return (s.sensor("s01")->bias_uT - truth(1).bias_uT).norm() > 1.0; }, 60);
+    // Four sensors: the array check trips on s01 within 1 s of the step, and Health must still say
+    // drifting (the cause) before the learned bias is in force, not inconsistent for good.
+    bool seen_drifting = false, seen_inconsistent = false;
+    run_until({&s}, [&] {
+        const auto v = s.sensor("s01");
+        seen_drifting |= v->health == HealthState::drifting;
+        seen_inconsistent |= v->health == HealthState::inconsistent;
+        return (v->bias_uT - truth(1).bias_uT).norm() > 1.0;
+    }, 60);
+    EXPECT_TRUE(seen_drifting) << "s01's Health never drifting (inconsistent seen: " << seen_inconsistent << ")";
     const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto v = s.sensor("s01");
     ASSERT_GT((v->bias_uT - truth(1).bias_uT).norm(), 1.0) << "nothing learned within 60 s";

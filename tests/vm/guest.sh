@@ -17,6 +17,9 @@
 #   - magcalctl status; magcalctl calibrate --accept as root on the system bus (every sensor then "ok");
 #   - as nobody: reads allowed, every state-changing method denied; as a member of group magcal: start
 #     and cancel a sweep allowed;
+#   - Manager1.AcceptLearned and SetCourseReference: root and a member of magcal allowed (AcceptLearned with
+#     nothing learned: org.magcald.Error.NotRunning; the course recorded in CourseReference), nobody gets
+#     org.freedesktop.DBus.Error.AccessDenied (and nothing recorded);
 #   - systemctl reload applies a changed rate_hz (Sensor1.RateHz, same MainPID);
 #   - systemctl kill -s SIGKILL: restarted by Restart=, every calibration in force again;
 #   - a SIGSTOPped daemon: killed by the watchdog (WatchdogSec) and restarted;
@@ -307,6 +310,41 @@ else
     fail "as a member of group magcal: ${out:-} ${out2:-}"
 fi
 [ "$(biases)" = "$(cat "$ST/biases.json")" ] || fail "after the cancelled sweep: the calibrations changed: $(biases)"
+
+# Manager1.AcceptLearned and SetCourseReference under the installed bus policy and the daemon's own check:
+# root and a member of magcal get through (AcceptLearned reaches the state check: nothing is learned, so
+# org.magcald.Error.NotRunning; SetCourseReference is recorded in CourseReference), nobody gets the bus's
+# org.freedesktop.DBus.Error.AccessDenied and nothing is recorded. dbus-send prints the error's name.
+send_as() {   # send_as USER METHOD ARGS...: dbus-send's reply or "Error NAME: message"
+    local u=$1 m=$2
+    shift 2
+    runuser -u "$u" -- dbus-send --system --print-reply --dest=org.magcald.Magcald1 $OBJ "org.magcald.Manager1.$m" "$@" 2>&1
+}
+course_ref() { busctl get-property org.magcald.Magcald1 $OBJ org.magcald.Manager1 CourseReference 2>&1; }
+learn_bad=""
+for u in nobody root navapp; do
+    out=$(send_as "$u" AcceptLearned array:string:)
+    case $u in
+        nobody) want=org.freedesktop.DBus.Error.AccessDenied ;;
+        *) want=org.magcald.Error.NotRunning ;;
+    esac
+    grep -q "^Error $want:" <<<"$out" || learn_bad+="$u: AcceptLearned expected $want, got: ${out:0:200}; "
+done
+ref0=$(course_ref)
+out=$(send_as nobody SetCourseReference double:45 double:7 double:1)
+grep -q '^Error org.freedesktop.DBus.Error.AccessDenied:' <<<"$out" || learn_bad+="nobody: SetCourseReference expected AccessDenied, got: ${out:0:200}; "
+[ "$(course_ref)" = "$ref0" ] || learn_bad+="nobody's denied SetCourseReference was recorded: $(course_ref); "
+for u in root:90 navapp:-90; do
+    out=$(send_as "${u%%:*}" SetCourseReference "double:${u#*:}" double:10 double:1.5) ||
+        learn_bad+="${u%%:*}: SetCourseReference failed: ${out:0:200}; "
+    want=$(( (${u#*:} + 360) % 360 ))
+    grep -Eq "^\(dddt\) $want 10 1\.5 [1-9]" <<<"$(course_ref)" || learn_bad+="${u%%:*}: CourseReference after SetCourseReference ${u#*:}: $(course_ref); "
+done
+if [ -z "$learn_bad" ]; then
+    pass "AcceptLearned and SetCourseReference: root and group magcal allowed (AcceptLearned -> NotRunning, nothing learned; course recorded: $(course_ref)), nobody -> org.freedesktop.DBus.Error.AccessDenied ($(send_as nobody AcceptLearned array:string: | head -c 120))"
+else
+    fail "AcceptLearned/SetCourseReference access: $learn_bad"
+fi
 
 # reload applies a changed rate_hz
 pid=$(main_pid)
