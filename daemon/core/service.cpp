@@ -628,8 +628,9 @@ public:
                          "{:.1f} µT); left out of the array heading until it agrees again",
                          s.config.name, s.config.location(), c->angle_deg, c->length_uT, c->angle_limit_deg, c->length_limit_uT);
         else if (h == HealthState::drifting && s.reported_health != HealthState::drifting)
-            spdlog::warn("sensor {} ({}): its calibration no longer fits its own samples: the hard iron moved by [{:+.2f}, {:+.2f}, {:+.2f}] µT "
-                         "(Sensor1.Drift; [calibration] learn = \"{}\")",
+            spdlog::warn("sensor {} ({}): its calibration no longer fits its own samples: the hard iron has moved (first estimate "
+                         "[{:+.2f}, {:+.2f}, {:+.2f}] µT, from a window that still holds the old state; Sensor1.Drift follows it; "
+                         "[calibration] learn = \"{}\")",
                          s.config.name, s.config.location(), s.drift.x(), s.drift.y(), s.drift.z(), config_.calibration.learn);
         else if (s.reported_health == HealthState::inconsistent && h == HealthState::ok)
             spdlog::info("sensor {} ({}) agrees with the others again; back in the array heading", s.config.name, s.config.location());
