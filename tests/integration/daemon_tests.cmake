@@ -35,7 +35,9 @@ set_tests_properties(daemon.sweep PROPERTIES COST 47)
 set_tests_properties(daemon.qmc PROPERTIES COST 38)
 set_tests_properties(daemon.properties PROPERTIES COST 35)
 set_tests_properties(daemon.consistency PROPERTIES COST 40)   # 31 s of emulated time: a 12-s disturbance and 8 s after it
-set_tests_properties(daemon.drift PROPERTIES COST 110)   # a sweep, a 10-µT step at 40 s, learned (apply), rolled back, learned again (suggest)
+# daemon.drift: a sweep, a 10-µT step at 40 s, learned (apply), rolled back, learned again (suggest): 101-108 s.
+# Its own bounds add up to 40 + 300 + 120 s, so its TIMEOUT lets it fail with its own message.
+set_tests_properties(daemon.drift PROPERTIES COST 110 TIMEOUT 480)
 
 # systemd/: the unit passes `systemd-analyze verify` silently (it exits 0 even on unknown keys, so any
 # output is a failure; toolchain.md §4), and the sysusers.d file creates the magcald user.
