@@ -17,7 +17,8 @@ cd "$(dirname "$0")/.."
 SRC=$PWD
 B=$(cd "${1:?usage: $0 BUILD_DIR}" && pwd)
 export MAGCALD=$B/daemon/magcald/magcald MAGCALCTL=$B/daemon/magcalctl/magcalctl
-export EMU_PRELOAD=$(ls "$B"/emulation/preload/*.so | head -1)
+EMU_PRELOAD=$(ls "$B"/emulation/preload/*.so | head -1)
+export EMU_PRELOAD
 export TRUTH_CHECK=$B/tests/integration/daemon_truth_check SOURCE_DIR=$SRC
 export EMULATION=$SRC/config/emulation/paper-platform.toml
 SECS=${BENCH_SECONDS:-20} PAIRS=${BENCH_PAIRS:-3}
