@@ -127,6 +127,26 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
+    <!-- The chip's die temperature, °C, smoothed over about 2 s (exponential, time constant 2 s); NaN for
+         chips without a thermometer (HMC5843, HMC5883L, IIO sensors) and when there is no fresh sample (like
+         Field). HMC5983: absolute (TEMP_OUT, datasheet scale, read once a second). QMC5883L: relative, its
+         TOUT/100 with the chip's uncalibrated offset taken as 0, so it differs from the true temperature by a
+         constant of the chip (differences, which the temperature coefficients need, are right). Announced in
+         0.1 °C steps. -->
+    <property name="Temperature" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- The bias temperature coefficients c, µT/°C per axis, sensor frame (x, y, z): fitted from the stored
+         calibrations (the one in force and its history; sweeps and learned ones) made for this chip at known
+         temperatures at least 10 °C apart (a weighted least-squares line per axis). In use the calibrated output
+         takes the bias b(T) = Bias + c·(T − T_cal), T_cal the temperature of the calibration in force and T
+         Temperature. (NaN, NaN, NaN) when not determined (no thermometer, fewer than two such calibrations, or
+         they span less than 10 °C): the bias is then Bias at every temperature. -->
+    <property name="TemperatureCoefficients" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
     <!-- Hard-iron bias b of the calibration in force, µT, sensor frame: 3 values (x, y, z); zeros when
          uncalibrated. h = Correction · (raw − Bias). -->
     <property name="Bias" type="ad" access="read">

@@ -454,6 +454,7 @@ private:
         ev.t_ns = deadline_ns;
         ev.read_ns = read_ns;
         ev.raw_uT = m.field_uT;
+        ev.temperature_c = m.temperature_c;
         emit(ev);
     }
 

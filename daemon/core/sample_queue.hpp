@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -31,6 +32,8 @@ struct AcqEvent {
     std::int64_t t_ns = 0;            // the acquisition cycle (deadline grid point), CLOCK_MONOTONIC ns: equal across sensors of one cycle
     std::int64_t read_ns = 0;         // when the read completed
     magcal::Vec3 raw_uT = magcal::Vec3::Zero();  // sensor frame
+    // The chip's die temperature with this sample, °C (MagSample::temperature_c); NaN: no thermometer.
+    double temperature_c = std::numeric_limits<double>::quiet_NaN();
     char error[48] = {};              // short reason for faulted (no allocation in the hot path)
 };
 

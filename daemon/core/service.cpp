@@ -31,6 +31,7 @@
 #include "learned_calibration.hpp"
 #include "limits.hpp"
 #include "sample_queue.hpp"
+#include "sensor_temperature.hpp"
 #include "store.hpp"
 #include "text_escape.hpp"
 
@@ -113,6 +114,9 @@ public:
         Vec3 drift = kNaN3;              // Sensor1.Drift as last reported
         Vec3 learned_bias = kNaN3;       // Sensor1.LearnedBias as last reported
         double reported_coverage = -1;
+        // Its thermometer (smoothed), the mean over the running sweep, and the bias temperature
+        // coefficients fitted from its stored calibrations (sensor_temperature.hpp).
+        SensorTemperature temperature;
         SensorCounters counted_before;   // by bus workers that were replaced (an [acquisition] reload)
 
         Mat3 alignment() const {
@@ -185,6 +189,8 @@ public:
         calibration_.start(std::move(list), CalibrationController::options_for(req, config_.calibration, field_), std::move(identities),
                            req.heading_deg, gravity_, options_.clock->monotonic_ns());
         const std::vector<std::string> n = calibration_.swept_sensors();
+        for (const std::string& name : n)
+            if (Sensor* s = find(name)) s->temperature.start_sweep();
         spdlog::info("calibration sweep started for {} sensor(s): {}", n.size(), fmt::join(n, ", "));
         manager_changed_ = true;
         update_active();
@@ -548,6 +554,8 @@ public:
         v.health = health_of(s, k);
         v.drift_uT = s.drift;
         v.learned_bias_uT = s.learned_bias;
+        v.temperature_c = fresh ? s.temperature.now_c() : kNaN;
+        v.temperature_coefficients_uT_per_c = s.temperature.coefficients();
         if (const magcal::SensorConsistency* c = headings_.consistency(k); c && fresh && v.health != HealthState::unknown) {
             v.disagreement_angle_deg = c->angle_deg;
             v.disagreement_length_uT = c->length_uT;
@@ -763,7 +771,37 @@ private:
         for (const Sensor& s : sensors_) ids.push_back(s.id);
         headings_.rebuild(std::move(list), field_.for_heading(), std::move(ids));
         for (Sensor& s : sensors_) arm_monitor(s);
+        for (Sensor& s : sensors_) refit_temperature(s);
     }
+
+    // The bias temperature coefficients of `s` from its stored calibrations (the file as stored now: the
+    // calibration in force and its history). Only with a calibration in force: then its file was read
+    // (or written) already, so a corrupt one was reported by load_calibration, not moved aside here.
+    void refit_temperature(Sensor& s) {
+        const magcal::Vec3 before = s.temperature.coefficients();
+        if (!s.record) {
+            s.temperature.refit(SensorFile{}, identity_of(s.config));
+        } else if (auto f = store_->load(s.config.name)) {
+            s.temperature.refit(*f, identity_of(s.config));
+        } else {
+            spdlog::warn("{}: the temperature coefficients are not fitted: {}", s.config.name, f.error().message);
+            s.temperature.refit(SensorFile{}, identity_of(s.config));
+        }
+        const magcal::Vec3 after = s.temperature.coefficients();
+        if (before.allFinite() == after.allFinite() && (!after.allFinite() || before == after)) return;
+        changed_.insert(s.config.name);
+        if (after.allFinite()) spdlog::info("sensor {}: bias temperature coefficients {}", s.config.name, s.temperature.fit().message);
+        else spdlog::info("sensor {}: no bias temperature coefficients ({})", s.config.name, s.temperature.fit().message);
+    }
+
+    // The hard-iron bias of the calibration in force at the sensor's temperature now: b(T) = b_cal +
+    // c·(T − T_cal) (unchanged while c or a temperature is unknown). What the in-use monitor learns is
+    // relative to it.
+    Vec3 temperature_bias_now(const Sensor& s) const {
+        return temperature_bias(*s.record, s.temperature.coefficients(), s.temperature.now_c());
+    }
+    // The bias the calibrated output uses: every term the calibration's bias moves by in use is added here.
+    Vec3 bias_in_use(const Sensor& s) const { return temperature_bias_now(s); }
 
     // A calibration came into force (start, accept, import, rollback, reset, learned, reload): the monitor
     // starts over with it. Unchanged calibrations keep their monitor.
@@ -798,7 +836,7 @@ private:
         s.drifting = h == magcal::MonitorHealth::drifting;
         const magcal::LearnedHardIron& l = s.monitor->learned();
         const Vec3 drift = s.monitor->drift_uT();
-        const Vec3 learned = learned_ready(s, now) && config_.calibration.learn != "off" ? Vec3(s.record->calibration.bias_uT + l.drift_uT)
+        const Vec3 learned = learned_ready(s, now) && config_.calibration.learn != "off" ? Vec3(temperature_bias_now(s) + l.drift_uT)
                                                                                           : kNaN3;
         // Announced when they move by more than the window's wander (PropertiesChanged, and the loop's
         // change set is the one thing here that allocates).
@@ -831,7 +869,12 @@ private:
         const magcal::LearnedHardIron& l = s.monitor->learned();
         if (!s.learned_bias.allFinite())
             return Status::fail(errc::not_running, fmt::format("nothing has been learned for {}", s.config.name));
-        CalibrationRecord rec = learned_record(*s.record, l);
+        // The monitor saw samples calibrated with the bias at the temperature now: what it learned is on
+        // top of that, and the learned calibration is made at this temperature.
+        CalibrationRecord base = *s.record;
+        base.calibration.bias_uT = temperature_bias_now(s);
+        CalibrationRecord rec = learned_record(base, l);
+        rec.provenance.temperature_c = s.temperature.now_c();
         stamp_time_and_place(rec.provenance);
         rec.provenance.software_version = options_.software_version;
         rec.provenance.sensor = identity_of(s.config);
@@ -904,7 +947,8 @@ private:
         }
         s->raw = e.raw_uT;
         s->last_ns = e.read_ns;
-        const Vec3 calibrated = s->record ? s->record->calibration.apply(e.raw_uT) : e.raw_uT;
+        s->temperature.add(e.temperature_c, e.read_ns);
+        const Vec3 calibrated = s->record ? Vec3(s->record->calibration.correction * (e.raw_uT - bias_in_use(*s))) : e.raw_uT;
         s->field_platform = s->to_platform() * calibrated;
         // Calibrated norm when calibrated (iron removed), else raw: field_norm_check.hpp says why 2×.
         if (s->norm_check.add(calibrated.norm(), e.read_ns, field_.norm_uT)) {
@@ -921,6 +965,7 @@ private:
         // leave the monitor blind to it and its sphere fit biased towards the samples near Hm. A transient
         // is told from a moved iron by the monitor itself (persistence, one consistent sphere).
         if (s->monitor && !field_disturbed_) s->monitor->add(calibrated);
+        if (calibration_.collecting(s->config.name)) s->temperature.add_sweep(e.temperature_c);
         calibration_.add(s->config.name, e.t_ns, e.raw_uT);
         return true;
     }
@@ -1005,6 +1050,7 @@ private:
         rec.provenance = provenance_for(s);
         fill_provenance(r, rec.provenance);
         rec.provenance.forced = forced;
+        rec.provenance.temperature_c = s.temperature.sweep_mean_c();   // NaN without a thermometer
         rec.alignment = r.alignment;
         rec.covariance = r.covariance;
         // A sweep of this sensor alone cannot align it to the array: the last alignment stays valid

@@ -67,6 +67,12 @@ struct SensorView {
     // (µT, sensor frame) and the bias learned in use; NaN×3 when unknown / none (as of its last update).
     magcal::Vec3 drift_uT = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     magcal::Vec3 learned_bias_uT = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    // The chip's temperature, °C, smoothed (time constant 2 s); NaN without a thermometer or a fresh sample.
+    // The bias temperature coefficients c (µT/°C, sensor frame) fitted from the stored calibrations, in
+    // use as b(T) = Bias + c·(T − T_cal); NaN×3 when not determined (fewer than two calibrations at known
+    // temperatures at least 10 °C apart).
+    double temperature_c = std::numeric_limits<double>::quiet_NaN();
+    magcal::Vec3 temperature_coefficients_uT_per_c = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     std::string fault;                          // last error text when faulted (or storage problem)
     SensorCounters counters;
     bool realtime = false;                      // its bus worker runs with a real-time priority

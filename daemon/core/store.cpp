@@ -73,6 +73,7 @@ json record_json(const CalibrationRecord& r) {
     if (p.sensor.range_gauss != 0) prov["sensor"]["range_gauss"] = p.sensor.range_gauss;
     if (!p.import_source.empty()) prov["import_source"] = p.import_source;
     prov["mode"] = std::string(to_string(p.mode));
+    if (std::isfinite(p.temperature_c)) prov["temperature_c"] = p.temperature_c;
     if (!p.determined.empty()) prov["determined"] = p.determined;
     if (!p.deviation.after.empty() || !p.deviation.before.empty())
         prov["deviation"] = {{"after", p.deviation.after},
@@ -261,6 +262,10 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     }
     if (pj.contains("import_source")) p.import_source = str(pj, "import_source", pw);
     read_mode_keys(pj, pw, p);
+    if (pj.contains("temperature_c")) {   // optional: older files and chips without a thermometer have none
+        p.temperature_c = num(pj, "temperature_c", pw);
+        if (!(p.temperature_c >= -100 && p.temperature_c <= 200)) throw Bad{pw + ".temperature_c is not in [-100, 200] degC"};
+    }
 
     if (auto it = j.find("alignment"); it != j.end() && !it->is_null()) {
         Alignment a;

@@ -6,6 +6,7 @@
 // and never deleted: it is renamed to <name>.json.corrupt-<UTC timestamp> and reported.
 #include <filesystem>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -67,6 +68,10 @@ struct Provenance {
     magcal::CalibrationMode mode = magcal::CalibrationMode::sphere;
     std::vector<std::string> determined;
     DeviationCard deviation;
+    // The chip's temperature when the calibration was made, °C: the mean over the sweep's samples, or
+    // for a learned one the smoothed temperature when it was learned; NaN when unknown (no thermometer,
+    // an import, or a file without the optional key "temperature_c").
+    double temperature_c = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Inter-sensor alignment (Wahba) estimated after a multi-sensor sweep, on top of the configured mounting.

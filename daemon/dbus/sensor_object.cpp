@@ -68,6 +68,8 @@ ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const Swee
             {"Disagreement", fp(v.disagreement_angle_deg) + ',' + fp(v.disagreement_length_uT)},
             {"Drift", fp(v.drift_uT)},
             {"LearnedBias", fp(v.learned_bias_uT)},
+            {"Temperature", fp(std::round(v.temperature_c * 10.0) / 10.0)},   // 0.1 °C steps
+            {"TemperatureCoefficients", fp(v.temperature_coefficients_uT_per_c)},
             {"Bias", fp(v.bias_uT)},
             {"Correction", fp(v.correction)},
             {"Sigma", fp(nan_unless_calibrated(v, v.sigma_uT))},
@@ -177,6 +179,12 @@ std::vector<double> SensorObject::Drift() {
 }
 std::vector<double> SensorObject::LearnedBias() {
     return guarded("LearnedBias", [&] { return flat(view().learned_bias_uT); });
+}
+double SensorObject::Temperature() {
+    return guarded("Temperature", [&] { return view().temperature_c; });
+}
+std::vector<double> SensorObject::TemperatureCoefficients() {
+    return guarded("TemperatureCoefficients", [&] { return flat(view().temperature_coefficients_uT_per_c); });
 }
 std::vector<double> SensorObject::Bias() {
     return guarded("Bias", [&] { return flat(view().bias_uT); });

@@ -46,6 +46,8 @@ private:
     std::vector<double> Disagreement() override;
     std::vector<double> Drift() override;
     std::vector<double> LearnedBias() override;
+    double Temperature() override;
+    std::vector<double> TemperatureCoefficients() override;
     std::vector<double> Bias() override;
     std::vector<double> Correction() override;
     double Sigma() override;

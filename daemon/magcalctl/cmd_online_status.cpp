@@ -109,6 +109,8 @@ int run_status(bool json) {
             e["correction"] = get_doubles(s, "Correction");
             e["drift_uT"] = jvec(get_doubles(s, "Drift"));
             e["learned_bias_uT"] = jvec(get_doubles(s, "LearnedBias"));
+            e["temperature_c"] = jnum(get_double(s, "Temperature"));   // null: no thermometer (or an older daemon)
+            e["temperature_coefficients_uT_per_C"] = jvec(get_doubles(s, "TemperatureCoefficients"));
             j["sensors"].push_back(e);
         }
         std::cout << j.dump(2) << "\n";

@@ -48,3 +48,9 @@ add_test(NAME systemd.sysusers_dry_run
          COMMAND sh -c "root=$(mktemp -d) && out=$(\"$1\" --dry-run --root=\"$root\" \"$2\" 2>&1); rc=$?; rm -rf \"$root\"; printf '%s\\n' \"$out\"; [ $rc -eq 0 ] && printf '%s' \"$out\" | grep -q \"Creating user 'magcald'\" && printf '%s' \"$out\" | grep -q \"Creating group 'magcal'\" && printf '%s' \"$out\" | grep -q \"Creating user 'magcald-bridge'\""
                  sysusers ${SYSTEMD_SYSUSERS_EXECUTABLE} ${PROJECT_SOURCE_DIR}/systemd/magcald.sysusers.conf)
 set_tests_properties(systemd.sysusers_dry_run PROPERTIES LABELS "integration;systemd")
+
+# Temperature compensation: sweeps at 15 and 40 °C, then the field at 10 °C against the truth (two sweeps of
+# ~31 s and the still phase: ~80 s of emulated time).
+add_test(NAME daemon.temperature COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_temperature.sh)
+set_tests_properties(daemon.temperature PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 200 SKIP_RETURN_CODE 77 LABELS "integration;daemon"
+                     COST 85)
