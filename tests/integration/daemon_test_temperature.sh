@@ -74,12 +74,12 @@ start_bus
 write_config
 rm -f "$CONF"/sensors.d/*.conf
 conf() {   # conf NAME CHANNEL YAW CHIP-LINES
-    printf 'device = "/dev/i2c-1"\nmux = { address = 0x70, channel = %s }\nrate_hz = 50\nmounting_rpy_deg = [0, 0, %s]\n%b' \
+    printf 'device = "/dev/i2c-1"\nmux = { address = 0x70, channel = %s }\nmounting_rpy_deg = [0, 0, %s]\n%b' \
         "$2" "$3" "$4" >"$CONF/sensors.d/$1.conf"
 }
-conf h0 0 0 'chip = "hmc5983"\ngain = 1\n'
-conf q1 1 90 'chip = "qmc5883l"\naddress = 0x0d\nrange_gauss = 2\noversampling = 512\n'
-conf h2 2 180 'chip = "hmc5843"\ngain = 1\n'
+conf h0 0 0 'chip = "hmc5983"\ngain = 1\nrate_hz = 75\n'   # the HMC5983's rates: 30, 75, ...
+conf q1 1 90 'chip = "qmc5883l"\naddress = 0x0d\nrange_gauss = 2\noversampling = 512\nrate_hz = 50\n'
+conf h2 2 180 'chip = "hmc5843"\ngain = 1\nrate_hz = 50\n'
 
 T0=$EPOCHREALTIME
 now() { awk -v a="$EPOCHREALTIME" -v b="$T0" 'BEGIN { printf "%.1f", a - b }'; }
@@ -92,6 +92,7 @@ trap 'rc=$?; kill $WATCH 2>/dev/null || true; (exit $rc); harness_cleanup' EXIT
 
 temp_of() { sprop "$1" Temperature | awk '{print $2}'; }
 near() { awk -v x="$1" -v y="$2" -v t="$3" 'BEGIN { exit !(x == x + 0 && (x - y < t && y - x < t)) }'; }
+last3() { awk '{ print $(NF - 2), $(NF - 1), $NF }'; }   # Field is (ddd), the coefficients ad 3 ...
 temp_is() { near "$(temp_of "$1")" "$2" "$3"; }
 
 wait_for 10 "h0 reading 15 °C" temp_is h0 15 0.05
@@ -121,11 +122,11 @@ wait_for 15 "h0 reading 10 °C" temp_is h0 10 0.05
 wait_for 5 "q1 reading 10 °C" temp_is q1 10 0.05
 : >"$WORK/fields.txt"
 for _ in $(seq 10); do
-    for s in h0 q1 h2; do printf '%s %s\n' "$s" "$(sprop "$s" Field | cut -d' ' -f3-)" >>"$WORK/fields.txt"; done
+    for s in h0 q1 h2; do printf '%s %s\n' "$s" "$(sprop "$s" Field | last3)" >>"$WORK/fields.txt"; done
     sleep 0.2
 done
 {
-    for s in h0 q1 h2; do printf 'coeff %s %s\n' "$s" "$(sprop "$s" TemperatureCoefficients | cut -d' ' -f3-)"; done
+    for s in h0 q1 h2; do printf 'coeff %s %s\n' "$s" "$(sprop "$s" TemperatureCoefficients | last3)"; done
     for s in h0 q1 h2; do printf 'temp %s %s\n' "$s" "$(temp_of "$s")"; done
     for s in h0 q1; do printf 'history %s %s\n' "$s" "$(cat "$WORK/history-$s.txt")"; done
 } >>"$WORK/fields.txt"
