@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "calibration_controller.hpp"   // same_identity
+#include "learned_calibration.hpp"
 
 namespace magcald {
 
@@ -44,6 +45,15 @@ magcal::Vec3 temperature_bias(const CalibrationRecord& record, const magcal::Vec
     const double t_cal = record.provenance.temperature_c;
     if (!std::isfinite(t_c) || !std::isfinite(t_cal) || !c.allFinite()) return record.calibration.bias_uT;
     return record.calibration.bias_uT + c * (t_c - t_cal);
+}
+
+CalibrationRecord learned_record_at(const CalibrationRecord& in_force, const magcal::Vec3& c, double t_c,
+                                    const magcal::LearnedHardIron& learned) {
+    CalibrationRecord base = in_force;
+    base.calibration.bias_uT = temperature_bias(in_force, c, t_c);
+    CalibrationRecord rec = learned_record(base, learned);
+    rec.provenance.temperature_c = t_c;
+    return rec;
 }
 
 }  // namespace magcald

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/types.hpp"
+#include "fit/inuse_monitor.hpp"
 #include "model/temperature_compensation.hpp"
 #include "store.hpp"
 
@@ -70,5 +71,11 @@ std::vector<magcal::TemperaturePoint> temperature_points(const SensorFile& file,
 // The hard-iron bias of `record` at temperature t_c with coefficients c: b_cal + c·(t_c − T_cal), T_cal the
 // record's provenance temperature. Unchanged when either temperature is unknown or c is not finite.
 magcal::Vec3 temperature_bias(const CalibrationRecord& record, const magcal::Vec3& coefficients, double t_c);
+
+// The calibration learned in use while the temperature model is applied: the in-use monitor saw samples
+// calibrated with b(T), so what it learned is on top of that (bias b(T) + drift), and the learned
+// calibration is made at T (its provenance's temperature_c; NaN without a thermometer: then b + drift).
+CalibrationRecord learned_record_at(const CalibrationRecord& in_force, const magcal::Vec3& coefficients, double t_c,
+                                    const magcal::LearnedHardIron& learned);
 
 }  // namespace magcald

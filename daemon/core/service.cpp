@@ -869,12 +869,8 @@ private:
         const magcal::LearnedHardIron& l = s.monitor->learned();
         if (!s.learned_bias.allFinite())
             return Status::fail(errc::not_running, fmt::format("nothing has been learned for {}", s.config.name));
-        // The monitor saw samples calibrated with the bias at the temperature now: what it learned is on
-        // top of that, and the learned calibration is made at this temperature.
-        CalibrationRecord base = *s.record;
-        base.calibration.bias_uT = temperature_bias_now(s);
-        CalibrationRecord rec = learned_record(base, l);
-        rec.provenance.temperature_c = s.temperature.now_c();
+        // Relative to the bias at the temperature now, and made at it (sensor_temperature.hpp).
+        CalibrationRecord rec = learned_record_at(*s.record, s.temperature.coefficients(), s.temperature.now_c(), l);
         stamp_time_and_place(rec.provenance);
         rec.provenance.software_version = options_.software_version;
         rec.provenance.sensor = identity_of(s.config);

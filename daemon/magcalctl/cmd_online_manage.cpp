@@ -49,10 +49,12 @@ std::string bias_text(const json& rec) {
 }
 
 void print_history_row(const std::string& label, const json& rec) {
-    std::printf("%-8s %-21s %-8s %8s %8s %7s  %s\n", label.c_str(), str_at(rec, {"provenance", "time_utc"}).c_str(),
+    std::printf("%-8s %-21s %-8s %8s %8s %7s %6s  %s\n", label.c_str(), str_at(rec, {"provenance", "time_utc"}).c_str(),
                 str_at(rec, {"provenance", "verdict"}).c_str(), num(num_at(rec, {"provenance", "sigma_uT"}), 3).c_str(),
                 num(num_at(rec, {"provenance", "residual_rms_uT"}), 3).c_str(),
-                num(num_at(rec, {"provenance", "samples"}), 0).c_str(), bias_text(rec).c_str());
+                num(num_at(rec, {"provenance", "samples"}), 0).c_str(),
+                num(num_at(rec, {"provenance", "temperature_c"}), 1).c_str(),   // the key is absent without a thermometer
+                bias_text(rec).c_str());
 }
 
 int run_history(const std::string& sensor, bool as_json) {
@@ -64,8 +66,8 @@ int run_history(const std::string& sensor, bool as_json) {
         return 0;
     }
     json file = json::parse(text);
-    std::printf("%-8s %-21s %-8s %8s %8s %7s  %s\n", "entry", "accepted (UTC)", "verdict", "sigma_uT", "rms_uT",
-                "samples", "bias_uT (x y z)");
+    std::printf("%-8s %-21s %-8s %8s %8s %7s %6s  %s\n", "entry", "accepted (UTC)", "verdict", "sigma_uT", "rms_uT",
+                "samples", "temp_C", "bias_uT (x y z)");
     if (const json* cur = find(file, {"current"}); cur && cur->is_object())
         print_history_row("current", *cur);
     else

@@ -7,6 +7,9 @@
 //     µT/°C; a record of another chip position (at 0 °C) and an import (no temperature) are left out;
 //     b(10 °C) with the 40 °C calibration in force = b40 + c·(−30) = (0.5, −1.75, 2.0) µT
 //   - 15 and 24 °C (9 °C apart) determine nothing: NaN×3 (and b(T) is the calibration's own bias)
+//   - learned in use at 10 °C with that model in force (40 °C calibration, b = (1, 2, 3), c = 0.1 per axis) and
+//     a drift of (0.5, 0, 0): bias b + c·(10 − 40) + drift = (−1.5, −1, 0) µT, made at 10 °C, origin learned;
+//     without a thermometer (NaN) b + drift = (1.5, 2, 3) µT at NaN
 //   - the store writes temperature_c, reads it back bit-exact, reads a file without it as NaN, and refuses
 //     300 °C as corrupt naming the key
 #include <gtest/gtest.h>
@@ -100,6 +103,19 @@ TEST(SensorTemperature, NineDegreesApartDetermineNothing) {
     EXPECT_EQ(temperature_bias(*f.current, t.coefficients(), 10.0), Vec3(2, 2, 2));
     // A known c with an unknown temperature (a chip without a thermometer) leaves the bias too.
     EXPECT_EQ(temperature_bias(*f.current, Vec3(0.1, 0.1, 0.1), std::nan("")), Vec3(2, 2, 2));
+}
+
+TEST(SensorTemperature, LearnedInUseIsOnTopOfTheBiasAtTheTemperatureNow) {
+    const CalibrationRecord in_force = record_at(40, Vec3(1, 2, 3));
+    magcal::LearnedHardIron l;
+    l.drift_uT = Vec3(0.5, 0, 0);
+    const CalibrationRecord rec = learned_record_at(in_force, Vec3(0.1, 0.1, 0.1), 10.0, l);
+    EXPECT_TRUE(rec.calibration.bias_uT.isApprox(Vec3(-1.5, -1, 0), 1e-12)) << rec.calibration.bias_uT.transpose();
+    EXPECT_EQ(rec.provenance.temperature_c, 10.0);
+    EXPECT_EQ(rec.provenance.origin, "learned");
+    const CalibrationRecord cold = learned_record_at(in_force, Vec3(0.1, 0.1, 0.1), std::nan(""), l);
+    EXPECT_EQ(cold.calibration.bias_uT, Vec3(1.5, 2, 3));
+    EXPECT_TRUE(std::isnan(cold.provenance.temperature_c));
 }
 
 TEST(SensorTemperature, StoreKeepsTheTemperatureAndReadsOldFiles) {

@@ -5,7 +5,8 @@
 # kind (120 °/s). Sweep 1 at 15 °C, sweep 2 at 40 °C (the test rewrites the temperature file between them),
 # both accepted; then 10 °C while the platform stands still. Known answers:
 #   - Temperature reads 15 / 40 / 10 °C on h0 and q1 (the QMC5883L's relative TOUT is anchored at offset 0, as
-#     the emulated chip's is), NaN on h2; the stored sweeps record 15 and 40 °C in their provenance (History)
+#     the emulated chip's is), NaN on h2; the stored sweeps record 15 and 40 °C in their provenance (History,
+#     and the temp_C column of `magcalctl history`)
 #   - after the second sweep TemperatureCoefficients of h0 and q1 are the emulated tempco within 0.012 µT/°C
 #     per axis; h2's is NaN×3
 #   - at 10 °C, 30 °C below the calibration in force, every sensor's Field (mean over ~2 s of the still
@@ -115,6 +116,9 @@ for s in h0 q1; do
         >"$WORK/history-$s.txt" || fail "History of $s is not the JSON expected"
     log "$s: History temperatures $(cat "$WORK/history-$s.txt")"
 done
+"$MAGCALCTL" --bus "$BUS_ADDR" history h0 >"$WORK/history-h0.table" || fail "magcalctl history h0 failed"
+grep -Eq '^current .* 40\.0 ' "$WORK/history-h0.table" && grep -Eq '^1 .* 15\.0 ' "$WORK/history-h0.table" ||
+    fail "magcalctl history h0 does not show 40.0 and 15.0 °C: $(cat "$WORK/history-h0.table")"
 
 # The still phase: wait for it (and for the temperature to settle at 10 °C), then read Field for ~2 s.
 while awk -v t="$(now)" -v s="$SWEEP_S" 'BEGIN { exit !(t < s + 1.5) }'; do sleep 0.2; done
