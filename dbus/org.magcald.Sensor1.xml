@@ -148,7 +148,8 @@
     </property>
 
     <!-- Hard-iron bias b of the calibration in force, µT, sensor frame: 3 values (x, y, z); zeros when
-         uncalibrated. h = Correction · (raw − Bias). -->
+         uncalibrated. h = Correction · (raw − Bias), the bias moved to the temperature now when
+         TemperatureCoefficients are known (b(T) = Bias + c·(T − T_cal)). -->
     <property name="Bias" type="ad" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
