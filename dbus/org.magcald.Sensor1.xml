@@ -141,8 +141,9 @@
          calibrations (the one in force and its history; sweeps and learned ones) made for this chip at known
          temperatures at least 10 °C apart (a weighted least-squares line per axis). In use the calibrated output
          takes the bias b(T) = Bias + c·(T − T_cal), T_cal the temperature of the calibration in force and T
-         Temperature. (NaN, NaN, NaN) when not determined (no thermometer, fewer than two such calibrations, or
-         they span less than 10 °C): the bias is then Bias at every temperature. -->
+         Temperature. (NaN, NaN, NaN) when not determined (no thermometer, fewer than two such calibrations,
+         they span less than 10 °C, or the calibration in force has no temperature: an import): the bias is then
+         Bias at every temperature. -->
     <property name="TemperatureCoefficients" type="ad" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>

@@ -37,6 +37,12 @@ std::vector<magcal::TemperaturePoint> temperature_points(const SensorFile& file,
 void SensorTemperature::refit(const SensorFile& file, const SensorIdentity& identity, const magcal::TemperatureOptions& options) {
     fit_ = {};
     if (!file.current) return;
+    // b(T) is anchored at the calibration in force: one without a temperature (an import, a chip without a
+    // thermometer) cannot be moved, so no coefficient is shown as if it were applied.
+    if (!std::isfinite(file.current->provenance.temperature_c)) {
+        fit_.message = "the calibration in force has no temperature";
+        return;
+    }
     const std::vector<magcal::TemperaturePoint> points = temperature_points(file, identity);
     fit_ = magcal::fit_temperature_coefficients(points, options);
 }

@@ -49,7 +49,7 @@ public:
 
     // Refits c from the stored calibrations of this sensor (the current one and its history) that were
     // made at a known temperature for the same chip at the same bus position and gain (`identity`);
-    // imported ones have no temperature. No current calibration: unknown.
+    // imported ones have no temperature. No current calibration, or one without a temperature: unknown.
     void refit(const SensorFile& file, const SensorIdentity& identity, const magcal::TemperatureOptions& options = {});
     const magcal::TemperatureFit& fit() const { return fit_; }
     // c, µT/°C per axis (sensor frame); NaN×3 when not determined.

@@ -5,7 +5,8 @@
 //   - the sweep's mean of 15, 16, NaN, 17 °C is 16 °C; a new sweep forgets it
 //   - calibrations at 15 °C (b = (1, −2, 3)) and 40 °C (b + 25·(0.1, −0.05, 0.2)) give c = (0.1, −0.05, 0.2)
 //     µT/°C; a record of another chip position (at 0 °C) and an import (no temperature) are left out;
-//     b(10 °C) with the 40 °C calibration in force = b40 + c·(−30) = (0.5, −1.75, 2.0) µT
+//     b(10 °C) with the 40 °C calibration in force = b40 + c·(−30) = (0.5, −1.75, 2.0) µT; with an import in
+//     force (no temperature) or none, NaN×3
 //   - 15 and 24 °C (9 °C apart) determine nothing: NaN×3 (and b(T) is the calibration's own bias)
 //   - learned in use at 10 °C with that model in force (40 °C calibration, b = (1, 2, 3), c = 0.1 per axis) and
 //     a drift of (0.5, 0, 0): bias b + c·(10 − 40) + drift = (−1.5, −1, 0) µT, made at 10 °C, origin learned;
@@ -86,6 +87,12 @@ TEST(SensorTemperature, FitsTheCoefficientsFromTwoCalibrations25DegreesApart) {
     EXPECT_TRUE(t.coefficients().isApprox(c, 1e-12)) << t.coefficients().transpose();
     const Vec3 at10 = temperature_bias(*f.current, t.coefficients(), 10.0);
     EXPECT_TRUE(at10.isApprox(Vec3(0.5, -1.75, 2.0), 1e-12)) << at10.transpose();
+    // An import in force (no temperature) cannot be moved: nothing is shown as applied.
+    SensorFile with_import = f;
+    with_import.current = imported;
+    with_import.history = {record_at(40, b40), record_at(15, b15)};
+    t.refit(with_import, kId);
+    EXPECT_TRUE(t.coefficients().array().isNaN().all());
     // No calibration in force: nothing is applied.
     f.current.reset();
     t.refit(f, kId);
