@@ -71,6 +71,13 @@ struct SensorView {
     // its alignment showed a gross error that one mounting explains clearly and the configured one differs
     // from it (Sensor1.MountingSuspect); none when the configured mounting is right or nothing was named.
     std::optional<magcal::Mat3> mounting_suspect;
+
+    // The chip's temperature, °C, smoothed (time constant 2 s); NaN without a thermometer or a fresh sample.
+    // The bias temperature coefficients c (µT/°C, sensor frame) fitted from the stored calibrations, in
+    // use as b(T) = Bias + c·(T − T_cal); NaN×3 when not determined (fewer than two calibrations at known
+    // temperatures at least 10 °C apart).
+    double temperature_c = std::numeric_limits<double>::quiet_NaN();
+    magcal::Vec3 temperature_coefficients_uT_per_c = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     std::string fault;                          // last error text when faulted (or storage problem)
     SensorCounters counters;
     bool realtime = false;                      // its bus worker runs with a real-time priority

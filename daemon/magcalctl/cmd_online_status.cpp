@@ -113,6 +113,9 @@ int run_status(bool json) {
             e["mounting_suspect"] = jvec(get_doubles(s, "MountingSuspect"));
             const std::string line = mounting_suspect_line(get_doubles(s, "MountingSuspect"));
             e["mounting_line"] = line.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(line);
+
+            e["temperature_c"] = jnum(get_double(s, "Temperature"));   // null: no thermometer (or an older daemon)
+            e["temperature_coefficients_uT_per_C"] = jvec(get_doubles(s, "TemperatureCoefficients"));
             j["sensors"].push_back(e);
         }
         std::cout << j.dump(2) << "\n";
