@@ -33,12 +33,6 @@ magcal::Status CourseReferenceSlot::set(double track_deg, double speed_mps, doub
     return {};
 }
 
-// Service's part, outside service.cpp (its Impl does not need it): the time is CLOCK_MONOTONIC, as the
-// samples' stamps.
-magcal::Status Service::set_course_reference(double track_deg, double speed_mps, double sigma_deg) {
-    return course_.set(track_deg, speed_mps, sigma_deg, Clock{}.monotonic_ns());
-}
-
 std::optional<CourseReference> Service::course_reference() const { return course_.latest(); }
 
 }  // namespace magcald

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <span>
 
 #include <Eigen/Eigenvalues>
@@ -28,6 +29,7 @@
 #include "field_reference.hpp"
 #include "heading_pipeline.hpp"
 #include "heading/heading.hpp"
+#include "gnss_learner.hpp"
 #include "learned_calibration.hpp"
 #include "limits.hpp"
 #include "sample_queue.hpp"
@@ -113,6 +115,11 @@ public:
         Vec3 drift = kNaN3;              // Sensor1.Drift as last reported
         Vec3 learned_bias = kNaN3;       // Sensor1.LearnedBias as last reported
         double reported_coverage = -1;
+        // The GNSS course learner (gnss_learner.hpp) and, with learn = "suggest", what it would store.
+        GnssHeadingLearner gnss;
+        int gnss_judged = 0;                         // gnss.taken() at its last judgement
+        std::optional<SweepResult> gnss_suggested;
+        bool gnss_off = false;                       // the calibration in force is off the course (logged)
         SensorCounters counted_before;   // by bus workers that were replaced (an [acquisition] reload)
 
         Mat3 alignment() const {
@@ -252,6 +259,7 @@ public:
             Sensor& s = *find(r->name);
             s.record = records[k].second;
             s.storage_problem.clear();
+            gnss_restart(s);
             changed_.insert(s.config.name);
             spdlog::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name,
                          magcal::to_string(r->verdict),
@@ -339,6 +347,7 @@ public:
                                                                   name, st.error().message));
         s->record = rec;
         s->storage_problem.clear();
+        gnss_restart(*s);
         changed_.insert(name);
         rebuild_estimator();
         spdlog::info("calibration of {} imported{} ({}, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", name,
@@ -353,6 +362,7 @@ public:
         if (Status st = store_->reset(name); !st) return Status::fail(errc::storage_failed, st.error().message);
         s->record.reset();
         s->storage_problem.clear();
+        gnss_restart(*s);
         changed_.insert(name);
         rebuild_estimator();
         spdlog::info("calibration of {} reset (kept in its history)", name);
@@ -371,6 +381,7 @@ public:
             s->record = *r;
             s->storage_problem.clear();
         }
+        gnss_restart(*s);
         changed_.insert(name);
         rebuild_estimator();
         return {};
@@ -496,6 +507,7 @@ public:
                 }
             }
         for (std::size_t k = 0; k < sensors_.size(); ++k) update_monitor(sensors_[k], now);
+        update_gnss(now);
         for (std::size_t k = 0; k < sensors_.size(); ++k) {
             Sensor& s = sensors_[k];
             SensorState st = state_of(s);
@@ -853,6 +865,7 @@ private:
 public:
     // Manager1.AcceptLearned: every named sensor must have a good learned bias, then each is stored.
     Status accept_learned(std::vector<std::string> names) {
+        if (std::optional<Status> st = accept_gnss(names)) return *st;   // gnss_learning.cpp
         if (names.empty()) {
             for (const Sensor& s : sensors_)
                 if (s.learned_bias.allFinite()) names.push_back(s.config.name);
@@ -873,6 +886,25 @@ public:
             if (Status st = store_learned(*s); !st) return st;
         return {};
     }
+
+private:
+    // The GNSS course learner's part (gnss_learning.cpp).
+    void update_gnss(std::int64_t now);
+    void judge_gnss(Sensor& s);
+    std::optional<GnssGeometry> gnss_geometry(const Sensor& s) const;
+    Status store_gnss(const std::vector<Sensor*>& list);
+    std::optional<Status> accept_gnss(const std::vector<std::string>& names);
+    static void gnss_restart(Sensor& s) {
+        s.gnss.clear();
+        s.gnss_judged = 0;
+        s.gnss_suggested.reset();
+    }
+    CourseLegs legs_;
+    std::int64_t gnss_second_ = -1;   // the last second judged by legs_
+    bool gnss_no_field_logged_ = false;
+
+public:
+    void add_course_reference(const CourseReference& r) { legs_.add(r); }
 
 private:
 
@@ -921,6 +953,7 @@ private:
         // leave the monitor blind to it and its sphere fit biased towards the samples near Hm. A transient
         // is told from a moved iron by the monitor itself (persistence, one consistent sphere).
         if (s->monitor && !field_disturbed_) s->monitor->add(calibrated);
+        if (!field_disturbed_) s->gnss.add(e.t_ns, e.raw_uT);
         calibration_.add(s->config.name, e.t_ns, e.raw_uT);
         return true;
     }
@@ -1052,6 +1085,141 @@ private:
     std::uint32_t next_id_ = 1;
 };
 
+// ---- GNSS course learning (gnss_learner.hpp): the learner's seconds judged, its fits judged and put in
+// force as [calibration] learn says ----
+
+namespace {
+constexpr int kGnssJudgeEvery = 10;           // new holds (seconds) between two fits
+constexpr double kGnssWorthRmsDeg = 0.7;      // the calibration in force this far off the course (rms): learn
+constexpr double kGnssGoodRmsDeg = 2.0;       // the learned one must fit the course this well (rms)
+}  // namespace
+
+std::optional<GnssGeometry> Service::Impl::gnss_geometry(const Sensor& s) const {
+    // Course is true, the magnetometer magnetic: without the declination (the WMM at [location], or
+    // [field] declination) a course is no heading reference.
+    if (!std::isfinite(field_.declination_deg) || !std::isfinite(field_.inclination_deg) || !field_.has_norm()) return std::nullopt;
+    constexpr double kDeg = std::numbers::pi / 180.0;
+    const double inc = field_.inclination_deg * kDeg, dec = field_.declination_deg * kDeg, hm = field_.norm_uT;
+    GnssGeometry g;
+    g.field_ned_uT = Vec3(hm * std::cos(inc) * std::cos(dec), hm * std::cos(inc) * std::sin(dec), hm * std::sin(inc));
+    g.declination_deg = field_.declination_deg;
+    g.to_platform = s.to_platform();
+    g.gravity_platform = gravity_.value_or(Vec3::UnitZ());
+    return g;
+}
+
+void Service::Impl::update_gnss(std::int64_t now) {
+    // Second m is judged once m + 3 and a grace second for the queue's late samples are over.
+    const std::int64_t last = now / 1'000'000'000 - 2 - kGnssHalfWindowS;
+    if (last <= gnss_second_) return;
+    const std::int64_t first = gnss_second_ < 0 ? last : std::max(gnss_second_ + 1, last - 4);   // the rings hold 16 s
+    gnss_second_ = last;
+    for (std::int64_t m = first; m <= last; ++m) {
+        const std::optional<double> course = legs_.steady(m);
+        if (!course) continue;
+        for (Sensor& s : sensors_) {
+            if (s.faulted || !s.config.enabled || calibration_.collecting(s.config.name)) continue;
+            const std::optional<GnssGeometry> g = gnss_geometry(s);
+            if (!g) {
+                if (!gnss_no_field_logged_)
+                    spdlog::warn("GNSS course references are not used: magcald has no declination and inclination (give [location] "
+                                 "for the magnetic model, or [field] with them)");
+                gnss_no_field_logged_ = true;
+                break;
+            }
+            s.gnss.take(m, *course, *g);
+        }
+    }
+    for (Sensor& s : sensors_)
+        if (s.gnss.taken() - s.gnss_judged >= kGnssJudgeEvery) judge_gnss(s);
+}
+
+void Service::Impl::judge_gnss(Sensor& s) {
+    s.gnss_judged = s.gnss.taken();
+    const std::optional<GnssGeometry> g = gnss_geometry(s);
+    if (!g) return;
+    const std::optional<magcal::Calibration> current = s.record ? std::optional(s.record->calibration) : std::nullopt;
+    const std::optional<GnssLearned> l = s.gnss.learn(s.config.name, current, *g);
+    if (!l) return;
+    const GnssHeadingCheck& was = l->in_force;
+    const GnssHeadingCheck& would = l->learned;
+    spdlog::debug("GNSS check of {}: in force {:.2f}° rms (mean {:+.2f}°, worst {:.2f}°) over {} headings spread {:.0f}°; learned {:.2f}° rms",
+                  s.config.name, was.rms_deg, was.mean_deg, was.max_deg, was.bins, was.spread_deg, would.rms_deg);
+    const bool good = l->result.fitted && l->result.verdict != magcal::Verdict::rejected && would.rms_deg <= kGnssGoodRmsDeg;
+    const bool worth = !s.record || (was.rms_deg >= kGnssWorthRmsDeg && would.rms_deg <= 0.5 * was.rms_deg);
+    // The check of the calibration in force, said when it changes.
+    const bool off = s.record && was.rms_deg >= kGnssWorthRmsDeg;
+    if (off != s.gnss_off) {
+        if (off)
+            spdlog::warn("heading of {} is {:.1f}° rms off the GNSS course (mean {:+.1f}°, worst {:.1f}°) on straight legs at {} headings",
+                         s.config.name, was.rms_deg, was.mean_deg, was.max_deg, was.bins);
+        else
+            spdlog::info("heading of {} agrees with the GNSS course again ({:.2f}° rms at {} headings)", s.config.name, was.rms_deg, was.bins);
+        s.gnss_off = off;
+    }
+    if (!good || !worth) {
+        s.gnss_suggested.reset();
+        return;
+    }
+    if (config_.calibration.learn == "suggest") {
+        if (!s.gnss_suggested)
+            spdlog::info("a calibration of {} learned from the GNSS course ({:.2f}° rms instead of {:.2f}° at {} headings) waits for "
+                         "AcceptLearned", s.config.name, would.rms_deg, was.rms_deg, would.bins);
+        s.gnss_suggested = l->result;
+    } else if (config_.calibration.learn == "apply") {
+        if (field_disturbed_) return;
+        s.gnss_suggested = l->result;
+        if (Status st = store_gnss({&s}); !st) spdlog::error("{}", st.error().message);
+    }
+}
+
+// The GNSS-learned calibrations of `list` stored in one transaction (origin "gnss", mode heading) and put
+// in force; their learners keep their holds (raw samples: still true under the new calibration).
+Status Service::Impl::store_gnss(const std::vector<Sensor*>& list) {
+    std::vector<std::pair<std::string, CalibrationRecord>> records;
+    for (Sensor* s : list) {
+        CalibrationRecord rec = make_record(*s, *s->gnss_suggested, false);
+        rec.provenance.origin = "gnss";
+        records.emplace_back(s->config.name, std::move(rec));
+    }
+    if (Status st = store_->save_all(records); !st)
+        return Status::fail(errc::storage_failed, fmt::format("the calibration(s) learned from the GNSS course could not be stored and are not "
+                                                              "in force: {}", st.error().message));
+    for (std::size_t k = 0; k < list.size(); ++k) {
+        Sensor& s = *list[k];
+        const magcal::Calibration& c = records[k].second.calibration;
+        spdlog::info("calibration of {} learned from the GNSS course: bias [{:.2f}, {:.2f}, {:.2f}] µT ({})", s.config.name, c.bias_uT.x(),
+                     c.bias_uT.y(), c.bias_uT.z(), fmt::join(s.gnss_suggested->determined, ", "));
+        s.record = records[k].second;
+        s.storage_problem.clear();
+        s.gnss_suggested.reset();
+        s.gnss_off = false;
+        changed_.insert(s.config.name);
+    }
+    rebuild_estimator();
+    return {};
+}
+
+// AcceptLearned for what the GNSS course taught (learn = "suggest"): when every named sensor (none named:
+// any sensor) has a GNSS suggestion and no bias learned in use, those are stored; else nullopt (the in-use
+// path decides).
+std::optional<Status> Service::Impl::accept_gnss(const std::vector<std::string>& names) {
+    if (config_.calibration.learn == "off") return std::nullopt;
+    std::vector<Sensor*> list;
+    if (names.empty()) {
+        for (Sensor& s : sensors_)
+            if (s.gnss_suggested && !s.learned_bias.allFinite()) list.push_back(&s);
+    } else {
+        for (const std::string& n : names) {
+            Sensor* s = find(n);
+            if (!s || !s->gnss_suggested || s->learned_bias.allFinite()) return std::nullopt;
+            list.push_back(s);
+        }
+    }
+    if (list.empty()) return std::nullopt;
+    return store_gnss(list);
+}
+
 // ---- Service: thin forwarding ----
 Service::Service(Config config, ServiceOptions options) : impl_(std::make_unique<Impl>(std::move(config), std::move(options))) {}
 Service::~Service() = default;
@@ -1071,6 +1239,12 @@ Status Service::reset_calibration(const std::string& name) { return impl_->reset
 Status Service::rollback_calibration(const std::string& name, std::int64_t n) { return impl_->rollback_calibration(name, n); }
 Status Service::accept_learned(const std::vector<std::string>& names) { return impl_->accept_learned(names); }
 Status Service::set_attitude(const Vec3& g) { return impl_->set_attitude(g); }
+// The reference's time is the injected clock's (CLOCK_MONOTONIC, the clock of the samples' stamps).
+Status Service::set_course_reference(double track_deg, double speed_mps, double sigma_deg) {
+    if (Status st = course_.set(track_deg, speed_mps, sigma_deg, impl_->options_.clock->monotonic_ns()); !st) return st;
+    impl_->add_course_reference(*course_.latest());
+    return {};
+}
 Status Service::claim_stream(const std::string& c) { return impl_->claim_stream(c); }
 Status Service::release_stream(const std::string& c) { return impl_->release_stream(c); }
 void Service::release_client(const std::string& c) { impl_->release_client(c); }

@@ -257,7 +257,8 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     if (sj.contains("range_gauss")) p.sensor.range_gauss = static_cast<int>(integer(sj, "range_gauss", sw));
     if (pj.contains("origin")) {
         p.origin = str(pj, "origin", pw);
-        if (p.origin != "sweep" && p.origin != "import" && p.origin != "learned") throw Bad{pw + ".origin is not sweep, import or learned"};
+        if (p.origin != "sweep" && p.origin != "import" && p.origin != "learned" && p.origin != "gnss")
+            throw Bad{pw + ".origin is not sweep, import, learned or gnss"};
     }
     if (pj.contains("import_source")) p.import_source = str(pj, "import_source", pw);
     read_mode_keys(pj, pw, p);

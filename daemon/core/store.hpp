@@ -59,7 +59,8 @@ struct Provenance {
     SensorIdentity sensor;
     // Where the calibration came from: "sweep" (fitted by this daemon), "import" (handed over with
     // ImportCalibration; samples/coverage/conditioning are then 0) or "learned" (in use: the calibration
-    // in force with its hard iron moved by what the in-use monitor learned). Files without the key: "sweep".
+    // in force with its hard iron moved by what the in-use monitor learned) or "gnss" (what a heading
+    // sweep learns, from the GNSS course on straight legs: gnss_learner.hpp). Files without the key: "sweep".
     std::string origin = "sweep";
     std::string import_source;       // for origin "import": what the client named (a file name), may be empty
     // The calibration mode (sphere | level | heading; files without the key: sphere), the parameters the
