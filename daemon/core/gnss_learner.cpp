@@ -73,6 +73,11 @@ std::optional<double> CourseLegs::steady(std::int64_t m) const {
 
 // ---- GnssHeadingLearner ----
 
+// A platform field turned by +α about down reads a heading α smaller.
+magcal::Mat3 GnssLearned::yaw_alignment() const {
+    return Eigen::AngleAxisd(yaw_deg * kDeg, magcal::Vec3::UnitZ()).toRotationMatrix();
+}
+
 void GnssHeadingLearner::add(std::int64_t t_ns, const magcal::Vec3& raw) {
     const std::int64_t sec = floor_second(t_ns);
     Slot& s = slots_[ring(sec)];
@@ -196,7 +201,10 @@ std::optional<GnssLearned> GnssHeadingLearner::learn(const std::string& name, co
     r.deviation = acc.table();
     r.calibration = after;
     out.in_force = check(current, g);
-    out.learned = check(after, g);
+    out.yaw_deg = check(after, g).mean_deg;
+    GnssGeometry turned = g;
+    turned.to_platform = out.yaw_alignment() * g.to_platform;
+    out.learned = check(after, turned);
     return out;
 }
 

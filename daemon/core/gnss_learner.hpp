@@ -78,7 +78,12 @@ struct GnssHeadingCheck {
 struct GnssLearned {
     SweepResult result;            // mode heading, as a `heading` sweep with these holds would give
     GnssHeadingCheck in_force;     // the calibration in force (identity when none) against the course
-    GnssHeadingCheck learned;      // the learned one
+    // The constant part of the heading error the fit leaves (Smith's coefficient A: a yaw misalignment of
+    // the chip, which the symmetric soft iron of a heading fit cannot hold), degrees; turning the platform
+    // frame by yaw_alignment() removes it.
+    double yaw_deg = 0.0;
+    GnssHeadingCheck learned;      // the learned one, with yaw_alignment() applied
+    magcal::Mat3 yaw_alignment() const;
 };
 
 class GnssHeadingLearner {

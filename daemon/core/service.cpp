@@ -119,6 +119,7 @@ public:
         GnssHeadingLearner gnss;
         int gnss_judged = 0;                         // gnss.taken() at its last judgement
         std::optional<SweepResult> gnss_suggested;
+        double gnss_yaw_deg = 0.0;                   // its yaw alignment (GnssLearned::yaw_deg)
         bool gnss_off = false;                       // the calibration in force is off the course (logged)
         SensorCounters counted_before;   // by bus workers that were replaced (an [acquisition] reload)
 
@@ -780,7 +781,10 @@ private:
     // A calibration came into force (start, accept, import, rollback, reset, learned, reload): the monitor
     // starts over with it. Unchanged calibrations keep their monitor.
     void arm_monitor(Sensor& s) {
-        if (!s.record || !(s.record->calibration.field_norm_uT > 0)) {
+        // A calibration learned from the GNSS course is checked against the course (gnss_learner.hpp), not
+        // by the sphere monitor: it determines the horizontal terms only, and on a driving vehicle (level,
+        // a few headings per window) the monitor's sphere re-estimate moved a correct bias by 1.75 µT.
+        if (!s.record || !(s.record->calibration.field_norm_uT > 0) || s.record->provenance.origin == "gnss") {
             s.monitor.reset();
             s.drifting = false;
             return;
@@ -1166,9 +1170,11 @@ void Service::Impl::judge_gnss(Sensor& s) {
             spdlog::info("a calibration of {} learned from the GNSS course ({:.2f}° rms instead of {:.2f}° at {} headings) waits for "
                          "AcceptLearned", s.config.name, would.rms_deg, was.rms_deg, would.bins);
         s.gnss_suggested = l->result;
+        s.gnss_yaw_deg = l->yaw_deg;
     } else if (config_.calibration.learn == "apply") {
         if (field_disturbed_) return;
         s.gnss_suggested = l->result;
+        s.gnss_yaw_deg = l->yaw_deg;
         if (Status st = store_gnss({&s}); !st) spdlog::error("{}", st.error().message);
     }
 }
@@ -1180,6 +1186,14 @@ Status Service::Impl::store_gnss(const std::vector<Sensor*>& list) {
     for (Sensor* s : list) {
         CalibrationRecord rec = make_record(*s, *s->gnss_suggested, false);
         rec.provenance.origin = "gnss";
+        // The heading's constant offset as a yaw alignment on top of the one in force.
+        if (std::abs(s->gnss_yaw_deg) >= 0.05) {
+            Alignment a;
+            a.rotation = Eigen::AngleAxisd(s->gnss_yaw_deg * std::numbers::pi / 180.0, Vec3::UnitZ()).toRotationMatrix() * s->alignment();
+            a.angle_deg = Eigen::AngleAxisd(a.rotation).angle() * 180.0 / std::numbers::pi;
+            a.applied = true;
+            rec.alignment = a;
+        }
         records.emplace_back(s->config.name, std::move(rec));
     }
     if (Status st = store_->save_all(records); !st)
@@ -1188,8 +1202,8 @@ Status Service::Impl::store_gnss(const std::vector<Sensor*>& list) {
     for (std::size_t k = 0; k < list.size(); ++k) {
         Sensor& s = *list[k];
         const magcal::Calibration& c = records[k].second.calibration;
-        spdlog::info("calibration of {} learned from the GNSS course: bias [{:.2f}, {:.2f}, {:.2f}] µT ({})", s.config.name, c.bias_uT.x(),
-                     c.bias_uT.y(), c.bias_uT.z(), fmt::join(s.gnss_suggested->determined, ", "));
+        spdlog::info("calibration of {} learned from the GNSS course: bias [{:.2f}, {:.2f}, {:.2f}] µT ({}), yaw alignment {:+.2f}°",
+                     s.config.name, c.bias_uT.x(), c.bias_uT.y(), c.bias_uT.z(), fmt::join(s.gnss_suggested->determined, ", "), s.gnss_yaw_deg);
         s.record = records[k].second;
         s.storage_problem.clear();
         s.gnss_suggested.reset();

@@ -47,7 +47,7 @@ GnssGeometry geometry() {
 const Vec3 kCarIron(8.0, -5.0, 3.0);
 
 // A driving platform with that chip and `noise_uT`.
-magcal::emu::Platform drive_platform(double noise_uT = 0.2) {
+magcal::emu::Platform drive_platform(const magcal::emu::SensorTruth& t = magcal::emu::paper_void(), double noise_uT = 0.2) {
     magcal::emu::EmulationConfig e;
     e.source = "test";
     magcal::emu::Phase ph;
@@ -60,7 +60,6 @@ magcal::emu::Platform drive_platform(double noise_uT = 0.2) {
     bus.number = 1;
     magcal::emu::EmulatedSensor s;
     s.name = "s00";
-    const magcal::emu::SensorTruth t = magcal::emu::paper_void();
     s.A = t.A;
     s.b_uT = t.b_uT + kCarIron;
     s.noise_uT = noise_uT;
@@ -82,7 +81,8 @@ magcal::Calibration truth_calibration() {
 // Feeds [t0_s, t1_s) of the platform: samples at 50 Hz, references at 5 Hz (course noise 0.3°, speed from
 // the trajectory), each second judged 5 s later as the Service does.
 struct Drive {
-    magcal::emu::Platform platform = drive_platform();
+    explicit Drive(const magcal::emu::SensorTruth& t = magcal::emu::paper_void()) : platform(drive_platform(t)) {}
+    magcal::emu::Platform platform;
     CourseLegs legs;
     GnssHeadingLearner learner;
     std::mt19937 rng{3};
@@ -110,7 +110,8 @@ struct Drive {
 
 // Median |heading error| of calibration c over straight-leg instants (the course unchanged for ±3 s) of
 // [t0_s, t1_s), every 0.5 s, on the noise-free raw field (the calibration's error, not the chip's noise).
-double median_straight_error(const magcal::emu::Platform& p, const magcal::Calibration& c, double t0_s, double t1_s) {
+double median_straight_error(const magcal::emu::Platform& p, const magcal::Calibration& c, double t0_s, double t1_s,
+                             const magcal::Mat3& to_platform = magcal::Mat3::Identity()) {
     std::vector<double> e;
     for (double t = t0_s; t < t1_s; t += 0.5) {
         const double course = p.motion(t).course_deg;
@@ -118,7 +119,7 @@ double median_straight_error(const magcal::emu::Platform& p, const magcal::Calib
             std::abs(magcal::wrap_180(p.motion(t + 3).course_deg - course)) > 0.01)
             continue;
         const auto k = static_cast<std::uint64_t>(std::llround(t * 50));
-        const double h = magcal::true_heading(magcal::magnetic_heading_tilted(c.apply(p.raw_field_uT(0, t, k) - p.noise_uT(0, k)), Vec3::UnitZ()), kDecl);
+        const double h = magcal::true_heading(magcal::magnetic_heading_tilted(to_platform * c.apply(p.raw_field_uT(0, t, k) - p.noise_uT(0, k)), Vec3::UnitZ()), kDecl);
         e.push_back(std::abs(magcal::wrap_180(h - course)));
     }
     if (e.empty()) return NAN;
@@ -212,6 +213,23 @@ TEST(GnssLearner, ChecksTheCalibrationInForceAndCorrectsAFewDegrees) {
     EXPECT_GT(median_straight_error(d.platform, off, 420, 600), 1.5);
     EXPECT_LT(l->learned.rms_deg, 0.3);
     EXPECT_LT(median_straight_error(d.platform, l->result.calibration, 420, 600), 0.3);
+}
+
+// The paper's screw chip (Table 3 as printed: A not symmetric, a 1.116° rotation a symmetric fit cannot
+// hold): the fit leaves a constant heading offset of about 1.1°, learned as a yaw alignment; with it the
+// straight-leg error is under 0.3° (median), without it about 1.1°.
+TEST(GnssLearner, LearnsTheYawMisalignmentAsAnAlignment) {
+    magcal::emu::SensorTruth screw = magcal::emu::paper_screw();
+    screw.b_uT += kCarIron;
+    Drive d(screw);
+    d.run(0, 420);
+    const auto l = d.learner.learn("s00", std::nullopt, geometry());
+    ASSERT_TRUE(l);
+    std::printf("yaw alignment %+.3f°, learned %.3f° rms\n", l->yaw_deg, l->learned.rms_deg);
+    EXPECT_NEAR(std::abs(l->yaw_deg), 1.116, 0.2);
+    EXPECT_LT(l->learned.rms_deg, 0.3);
+    EXPECT_GT(median_straight_error(d.platform, l->result.calibration, 420, 600), 0.8);
+    EXPECT_LT(median_straight_error(d.platform, l->result.calibration, 420, 600, l->yaw_alignment()), 0.3);
 }
 
 // Too few headings yet: nothing is learned before min_bins bins spread over 120° (the first leg alone).
