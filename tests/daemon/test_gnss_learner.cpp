@@ -7,7 +7,10 @@
 // with its injected clock.
 #include <gtest/gtest.h>
 
+#include <poll.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -16,7 +19,9 @@
 
 #include "common/angles.hpp"
 #include "core/gnss_learner.hpp"
+#include "core/calibration_controller.hpp"
 #include "core/service.hpp"
+#include "core/store.hpp"
 #include "emulated_platform.hpp"
 #include "emulation/platform.hpp"
 #include "emulation/simulator.hpp"
@@ -273,4 +278,47 @@ TEST(GnssLearner, ServiceStampsCourseReferencesWithItsClock) {
     ASSERT_TRUE(s.course_reference());
     EXPECT_EQ(s.course_reference()->t_ns, 123'456'789'000);
     EXPECT_DOUBLE_EQ(s.course_reference()->track_deg, 10.0);
+}
+
+// A calibration learned from the GNSS course is checked against the course, not by the in-use sphere
+// monitor (it determines the horizontal terms only; on the drive the monitor moved a correct bias by
+// 1.75 µT). Known answer: on a tumbling rig, 8 s after start the imported s00 has a Drift (monitored) and the
+// GNSS-learned s01 none (NaN), with the same calibration numbers.
+TEST(GnssLearner, NoSphereMonitorOnAGnssLearnedCalibration) {
+    auto rig = magcald::test::EmulatedRig::paper_like(2);
+    magcald::test::TempDir d;
+    const Config c = magcald::test::sweep_config(*rig, d / "state");
+    magcal::Calibration cal;
+    const magcal::emu::SensorTruth t = magcal::emu::paper_void();
+    cal.correction = t.A.inverse();
+    cal.correction = 0.5 * (cal.correction + cal.correction.transpose()).eval();
+    cal.bias_uT = t.b_uT + Vec3(0.5, -0.3, 0.2);   // s01's (emulated_platform.hpp)
+    cal.field_norm_uT = magcald::test::kHm;
+    cal.sigma_uT = 0.39;
+    {
+        Store store(d / "state");
+        ASSERT_TRUE(store.prepare());
+        CalibrationRecord rec;
+        rec.calibration = cal;
+        rec.provenance.origin = "gnss";
+        rec.provenance.mode = magcal::CalibrationMode::heading;
+        rec.provenance.sensor = identity_of(c.sensors[1]);
+        rec.provenance.field_norm_uT = cal.field_norm_uT;
+        ASSERT_TRUE(store.save("s01", rec));
+    }
+    Service s(c, magcald::test::rig_options(*rig));
+    s.start();
+    ASSERT_TRUE(s.claim_stream(":1.9"));
+    magcal::Calibration s00 = cal;
+    s00.bias_uT = t.b_uT;
+    ASSERT_TRUE(s.import_calibration("s00", s00, "truth"));
+    ASSERT_TRUE(s.sensor("s01")->calibrated);
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(8);
+    while (std::chrono::steady_clock::now() < end) {
+        pollfd p{s.wake_fd(), POLLIN, 0};
+        ::poll(&p, 1, 20);
+        s.process();
+    }
+    EXPECT_TRUE(s.sensor("s00")->drift_uT.allFinite());
+    EXPECT_FALSE(s.sensor("s01")->drift_uT.allFinite());
 }
