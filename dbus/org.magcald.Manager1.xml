@@ -111,7 +111,9 @@
          previous one back). Every named sensor is checked first; each is stored through the store's transaction.
          Errors: UnknownSensor, NotRunning (nothing learned: the sensor is not drifting, learn = "off", or it
          was stored already), NotAllowed (what was learned is not good enough: the recent samples do not fit one
-         sphere), StorageFailed, AccessDenied. -->
+         sphere), StorageFailed, AccessDenied.
+         A calibration learned from the GNSS course (SetCourseReference) that waits is accepted the same way when
+         every named sensor (none named: any) has one and no bias learned in use: stored with origin "gnss". -->
     <method name="AcceptLearned">
       <arg type="as" name="sensors" direction="in"/>
     </method>
@@ -157,8 +159,9 @@
 
     <!-- A heading reference from GNSS (magcald-bridge sends it from gpsd's TPV reports, 1-5 Hz): the course over
          ground (true, degrees clockwise from north), the speed over ground (m/s) and the course's 1-σ error
-         (degrees). The latest one is kept with the monotonic time it arrived (CourseReference) for the
-         calibration's GNSS learning; course equals heading only when the vehicle goes straight and fast without
+         (degrees). The latest one is kept with the monotonic time it arrived (CourseReference); on straight, fast
+         legs magcald learns from the references what a heading calibration learns, and checks the one in force
+         ([calibration] learn decides what is stored: docs/gnss.md); course equals heading only when the vehicle goes straight and fast without
          sideslip (docs/gnss.md: crab angle, leeway, reversing, turns and slow speed break it), which the sender
          and the learner must judge. track_deg is wrapped into [0, 360).
          Errors: InvalidArgument (a non-finite number, speed_mps < 0, sigma_deg not in (0, 180]), AccessDenied. -->
