@@ -49,10 +49,12 @@ for f in "$CONF"/sensors.d/*.conf; do
 done
 printf 'learn = "apply"\n' >>"$CONF/magcald.conf"   # write_config's last section is [calibration]
 
-gpsd -N -n -S "$GPSD_PORT" -F "$WORK/gpsd.sock" -P "$WORK/gpsd.pid" "udp://127.0.0.1:$UDP" >>"$WORK/gpsd.log" 2>&1 &
+# gpsd and the GNSS sidecar run under timeout: even a SIGKILLed test (no trap) leaves nothing behind for long.
+LIFE_S=$((LEARN_S + MEASURE_S + 240))
+timeout "$LIFE_S" gpsd -N -n -S "$GPSD_PORT" -F "$WORK/gpsd.sock" -P "$WORK/gpsd.pid" "udp://127.0.0.1:$UDP" >>"$WORK/gpsd.log" 2>&1 &
 EXTRA_PIDS+=($!)
 start_magcald
-"$EMU_GNSS" --emulation "$EMULATION" >"$WORK/emu-gnss.log" 2>&1 &
+timeout "$LIFE_S" "$EMU_GNSS" --emulation "$EMULATION" >"$WORK/emu-gnss.log" 2>&1 &
 EXTRA_PIDS+=($!)
 cat >"$BRIDGE_CONF" <<EOT
 [dbus]
