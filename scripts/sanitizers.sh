@@ -72,6 +72,10 @@ test_asan() {
     # (100 MB plain; 161 MB measured under ASan) and ctl.import_bounded (64 MiB plain; ~100 MB at start).
     # proof.bridge_hostile's peak (64 MiB, the unit's MemoryMax, plain; 133 MB under ASan).
     export PROOF_RSS_LIMIT_KB=262144 CTL_RSS_LIMIT_KB=196608 BRIDGE_HWM_LIMIT_KB=262144
+    # gnss.learn_from_driving drives 7 minutes by contract (checked in the main suite); here it drives 150 s,
+    # past the first learned calibration (80-104 s measured) and through the same code: the sanitizers look
+    # for memory and UB errors on the path, and the ASan suite is on CI's critical path.
+    export LEARN_S=150
     # Only the unit tests of the programs built here (their gtest names start with "<module>."); other
     # ctest entries (ctl.*, docs.*, integration) need binaries this pass does not build.
     local modules label
