@@ -19,7 +19,7 @@
   Authorization
     Reading properties, ClaimStream/ReleaseStream and the Samples signal are open to every client.
     Methods that change state (StartCalibration, CancelCalibration, AcceptCalibration,
-    ForceAcceptCalibration, AcceptLearned, ImportCalibration, SetAttitude, SetCourseReference, and
+    ForceAcceptCalibration, AcceptLearned, ImportCalibration, SetAttitude, SetCourseReference, SetLoad, and
     Sensor1.ResetCalibration/Rollback) are
     allowed for uid 0 and for members of the configured control group ([daemon] control_group,
     default "magcal"), checked from the caller's credentials by the daemon (and by the system bus
@@ -55,8 +55,16 @@
     <!-- Start a calibration in a mode. sensors: as StartCalibration. options (every key optional):
            "mode" (s): "sphere" (the full sweep, the default; StartCalibration means this), "level" (one or
                   more slow full turns about the vertical, level or at the tilt given with SetAttitude; ends by
-                  itself once the heading circle is covered: a full turn with no gap over 30°), or "heading"
-                  (the platform held still at headings the user knows; see NextHeading);
+                  itself once the heading circle is covered: a full turn with no gap over 30°), "heading"
+                  (the platform held still at headings the user knows; see NextHeading), or "interference"
+                  (the load varied while the platform is still or turns slowly, each change told with SetLoad:
+                  fits per sensor the hard-iron change per ampere, Sensor1.Interference, against the calibration
+                  in force, which every selected sensor must have (NotAllowed otherwise). Samples within 0.1 s
+                  before and 0.3 s after a step of the load are left out. Ends by itself once 10 s of samples
+                  give the load term to 0.1 µT over the load range on every axis; AcceptCalibration ends it
+                  earlier (NotAllowed while the load has not changed). Accepting stores the calibration in
+                  force unchanged with the interference term added: a later sphere, level, heading or imported
+                  calibration has none until this mode runs again; a learned one keeps it);
            "heading_deg" (d, mode "heading"): the heading held now (true when [location] gives a declination,
                   else magnetic); AcceptCalibration records it unless NextHeading recorded a hold first;
            "timeout_s" (u, 1 to 86400): instead of [calibration] timeout_s, in the configuration's range (a day
@@ -166,6 +174,17 @@
       <arg type="d" name="track_deg" direction="in"/>
       <arg type="d" name="speed_mps" direction="in"/>
       <arg type="d" name="sigma_deg" direction="in"/>
+    </method>
+
+    <!-- The present load: the current in amperes (not a throttle), ≥ 0; 0 until the first call. In use every
+         sensor whose calibration has an interference term reads h = Correction·(raw − (Bias + Interference·current_a));
+         a collecting mode "interference" sweep takes each value with the time it arrived. Send it whenever
+         the current changes (a current sensor's reading, 1-50 Hz); it stays until the next call.
+         Errors: InvalidArgument (NaN/inf: "the load must be a finite number of amperes", below 0: "the load
+         must be 0 A or more", above 5000 A: "at most 5000 A are accepted", e.g. milliamperes given),
+         AccessDenied. -->
+    <method name="SetLoad">
+      <arg type="d" name="current_a" direction="in"/>
     </method>
 
     <!-- Ask for the Samples signal. The daemon sends Samples only while at least one client holds a claim.
@@ -312,6 +331,11 @@
     <!-- Acquisition events lost since start because the main loop fell behind (bounded queue). -->
     <property name="DroppedEvents" type="t" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
+    <!-- The latest SetLoad, A (0 before the first). Not announced by PropertiesChanged: read it with Get. -->
+    <property name="Load" type="d" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="false"/>
     </property>
 
     <!-- The latest SetCourseReference: (track_deg in [0, 360), speed_mps, sigma_deg, time_us), time_us in µs of

@@ -127,8 +127,16 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
+    <!-- Interference from current of the calibration in force (mode "interference"), µT per ampere of
+         Manager1.SetLoad, sensor frame (x, y, z): the hard-iron change per unit load k, so in use
+         h = Correction · (raw − (Bias + Interference · current_a)). (NaN, NaN, NaN) when the calibration has
+         none (no load term is applied), as Drift's unknown; zeros mean measured and none found. -->
+    <property name="Interference" type="ad" access="read">
+      <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
+    </property>
+
     <!-- Hard-iron bias b of the calibration in force, µT, sensor frame: 3 values (x, y, z); zeros when
-         uncalibrated. h = Correction · (raw − Bias). -->
+         uncalibrated. h = Correction · (raw − Bias) (at zero load: see Interference). -->
     <property name="Bias" type="ad" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>

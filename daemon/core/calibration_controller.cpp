@@ -191,6 +191,10 @@ void CalibrationController::set_gravity(const std::optional<magcal::Vec3>& gravi
     if (session_) session_->set_gravity(gravity_platform);
 }
 
+void CalibrationController::set_load(double load_a, std::int64_t t_ns) {
+    if (collecting()) (void)session_->input(LoadInput{load_a, t_ns});
+}
+
 bool CalibrationController::collecting() const { return state() == SweepState::collecting; }
 
 bool CalibrationController::collecting(const std::string& sensor) const {

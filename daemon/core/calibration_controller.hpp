@@ -65,6 +65,8 @@ public:
     // Advances time; true when the sweep left collecting in this call (fitted or failed).
     bool tick(std::int64_t now_ns);
     void set_gravity(const std::optional<magcal::Vec3>& gravity_platform);
+    // SetLoad's current (A) since t_ns, for a collecting sweep (mode interference uses it, the others ignore it).
+    void set_load(double load_a, std::int64_t t_ns);
 
     // ---- queries ----
     const CalibrationSession* session() const { return session_.get(); }   // nullptr before the first sweep

@@ -7,12 +7,14 @@ namespace magcald {
 std::unique_ptr<Collector> make_sphere_collector(const std::vector<SweepSensor>& sensors, const SweepOptions& options);
 std::unique_ptr<Collector> make_level_collector(const std::vector<SweepSensor>& sensors, const SweepOptions& options);
 std::unique_ptr<Collector> make_heading_collector(const std::vector<SweepSensor>& sensors, const SweepOptions& options);
+std::unique_ptr<Collector> make_interference_collector(const std::vector<SweepSensor>& sensors, const SweepOptions& options);
 
 std::unique_ptr<Collector> make_collector(const std::vector<SweepSensor>& sensors, const SweepOptions& options) {
     switch (options.mode) {
         case CalibrationMode::sphere: return make_sphere_collector(sensors, options);
         case CalibrationMode::level: return make_level_collector(sensors, options);
         case CalibrationMode::heading: return make_heading_collector(sensors, options);
+        case CalibrationMode::interference: return make_interference_collector(sensors, options);
     }
     return make_sphere_collector(sensors, options);
 }

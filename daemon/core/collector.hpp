@@ -10,6 +10,8 @@
 //                                    ellipse fit of the heading circle, z terms kept from a sphere result
 //   heading  heading_collector.cpp   holds at known headings (NextHeading), never done by itself:
 //                                    AcceptCalibration ends it
+//   interference interference_collector.cpp  raw samples with the load SetLoad gave at their time; the fit
+//                                    of the hard-iron change per ampere against a slow baseline
 // make_collector() (collector.cpp) is the one place that maps a CalibrationMode to its collector.
 #include <cstddef>
 #include <cstdint>
@@ -40,7 +42,11 @@ struct GravityInput {                    // SetAttitude: platform frame, any sca
 struct HeadingHoldInput {                // NextHeading: the platform is held still at this heading now
     double heading_deg = 0.0;
 };
-using CollectorInput = std::variant<GravityInput, HeadingHoldInput>;
+struct LoadInput {                       // SetLoad: the present current, A, since t_ns (CLOCK_MONOTONIC)
+    double load_a = 0.0;
+    std::int64_t t_ns = 0;
+};
+using CollectorInput = std::variant<GravityInput, HeadingHoldInput, LoadInput>;
 
 class Collector {
 public:

@@ -60,7 +60,8 @@ public:
             gravity_ = g->gravity_platform;
             return {};
         }
-        return record(std::get<HeadingHoldInput>(in).heading_deg);
+        if (const auto* hold = std::get_if<HeadingHoldInput>(&in)) return record(hold->heading_deg);
+        return {};   // a state input the holds do not need (the load)
     }
 
     bool done(std::size_t) const override { return false; }

@@ -78,7 +78,9 @@ public:
             gravity_ = g->gravity_platform;
             return {};
         }
-        const double heading_deg = std::get<HeadingHoldInput>(in).heading_deg;
+        const auto* hold = std::get_if<HeadingHoldInput>(&in);
+        if (!hold) return {};   // a state input the turn does not need (the load)
+        const double heading_deg = hold->heading_deg;
         if (!std::isfinite(heading_deg)) return magcal::Status::fail(errc::invalid_argument, "the heading must be a finite number of degrees");
         return refuse_heading_hold(CalibrationMode::level);
     }

@@ -49,5 +49,11 @@ inline constexpr double kBiasMaxUT = magcal::kBiasMaxUT;
 // mg ~1000, 16-bit accelerometer counts at most ~57 000); outside, the reading is not gravity.
 inline constexpr double kGravityNormMin = 1e-3;
 inline constexpr double kGravityNormMax = 1e6;
+// SetLoad: the present current in amperes, 0 to this. A drone's or an electric boat's drive draws up to a
+// few hundred A; 5000 A is beyond any platform a compass sits on, and 20 A sent as 20000 mA is refused.
+inline constexpr double kLoadMaxA = 5000.0;
+// An interference coefficient component (µT/A): a wire 1 cm from the chip gives 20 µT/A (µ0/2πr); 100 is a
+// wire 2 mm away. Beyond it the file is refused on reading (and a fit is rejected).
+inline constexpr double kInterferenceMaxUTPerA = 100.0;
 
 }  // namespace magcald::limits

@@ -28,6 +28,7 @@
 #include "field_reference.hpp"
 #include "heading_pipeline.hpp"
 #include "heading/heading.hpp"
+#include "in_use_bias.hpp"
 #include "learned_calibration.hpp"
 #include "limits.hpp"
 #include "sample_queue.hpp"
@@ -173,6 +174,11 @@ public:
                 if (std::find(chosen.begin(), chosen.end(), s) == chosen.end()) chosen.push_back(s);
             }
         }
+        if (req.mode == CalibrationMode::interference)
+            for (const Sensor* s : chosen)
+                if (!s->record)
+                    return Status::fail(errc::not_allowed, fmt::format("sensor {} has no calibration in force; mode interference measures the "
+                                                                       "change with the load against it: calibrate it first", s->config.name));
         std::vector<SweepSensor> list;
         std::map<std::string, SensorIdentity> identities;
         for (const Sensor* s : chosen) {
@@ -184,6 +190,7 @@ public:
         }
         calibration_.start(std::move(list), CalibrationController::options_for(req, config_.calibration, field_), std::move(identities),
                            req.heading_deg, gravity_, options_.clock->monotonic_ns());
+        calibration_.set_load(operating_.load_a, options_.clock->monotonic_ns());   // the load in force as it starts
         const std::vector<std::string> n = calibration_.swept_sensors();
         spdlog::info("calibration sweep started for {} sensor(s): {}", n.size(), fmt::join(n, ", "));
         manager_changed_ = true;
@@ -234,6 +241,10 @@ public:
         });
         if (!acceptable) return acceptable.error();
         const std::vector<const SweepResult*>& results = *acceptable;
+        for (const SweepResult* r : results)
+            if (r->interference && !find(r->name)->record)
+                return Status::fail(errc::not_allowed, fmt::format("sensor {} has no calibration in force any more; its interference "
+                                                                   "result belongs to the one it was measured against", r->name));
         // One store transaction: every file or none; apply in memory only what was stored.
         std::vector<std::pair<std::string, CalibrationRecord>> records;
         for (const SweepResult* r : results) {
@@ -395,6 +406,22 @@ public:
         return {};
     }
 
+    // Manager1.SetLoad: the current in use now (b = b0 + k·load for every sensor with an interference
+    // calibration) and, while mode interference collects, the sweep's load timeline.
+    Status set_load(double load_a) {
+        if (!std::isfinite(load_a))
+            return Status::fail(errc::invalid_argument, fmt::format("the load must be a finite number of amperes (got {})", load_a));
+        if (load_a < 0)
+            return Status::fail(errc::invalid_argument, fmt::format("the load must be 0 A or more (got {:g})", load_a));
+        if (load_a > limits::kLoadMaxA)
+            return Status::fail(errc::invalid_argument, fmt::format("the load is {:g} A; at most {:g} A are accepted (the current in "
+                                                                    "amperes, not milliamperes)", load_a, limits::kLoadMaxA));
+        operating_.load_a = load_a;
+        calibration_.set_load(load_a, options_.clock->monotonic_ns());
+        return {};
+    }
+    double load_a() const { return operating_.load_a; }
+
     Status claim_stream(const std::string& client) {
         if (client.empty()) return Status::fail(errc::invalid_argument, "a client id is required");
         ++claims_[client];
@@ -548,6 +575,7 @@ public:
         v.health = health_of(s, k);
         v.drift_uT = s.drift;
         v.learned_bias_uT = s.learned_bias;
+        if (s.record && s.record->interference) v.interference_uT_per_A = s.record->interference->k_uT_per_A;
         if (const magcal::SensorConsistency* c = headings_.consistency(k); c && fresh && v.health != HealthState::unknown) {
             v.disagreement_angle_deg = c->angle_deg;
             v.disagreement_length_uT = c->length_uT;
@@ -904,7 +932,7 @@ private:
         }
         s->raw = e.raw_uT;
         s->last_ns = e.read_ns;
-        const Vec3 calibrated = s->record ? s->record->calibration.apply(e.raw_uT) : e.raw_uT;
+        const Vec3 calibrated = s->record ? in_use_apply(*s->record, e.raw_uT, operating_) : e.raw_uT;
         s->field_platform = s->to_platform() * calibrated;
         // Calibrated norm when calibrated (iron removed), else raw: field_norm_check.hpp says why 2×.
         if (s->norm_check.add(calibrated.norm(), e.read_ns, field_.norm_uT)) {
@@ -1000,6 +1028,18 @@ private:
     }
 
     CalibrationRecord make_record(const Sensor& s, const SweepResult& r, bool forced) const {
+        // Mode interference: the calibration in force, its provenance unchanged, with the load term and its own.
+        if (r.interference && s.record) {
+            CalibrationRecord rec = *s.record;
+            rec.interference = r.interference;
+            Provenance when;
+            stamp_time_and_place(when);
+            rec.interference->time_utc = when.time_utc;
+            rec.interference->time_unix_s = when.time_unix_s;
+            rec.interference->software_version = options_.software_version;
+            rec.interference->forced = forced;
+            return rec;
+        }
         CalibrationRecord rec;
         rec.calibration = r.calibration;
         rec.provenance = provenance_for(s);
@@ -1049,6 +1089,7 @@ private:
     std::set<std::string> changed_;
     bool manager_changed_ = false;
     bool field_disturbed_ = false;   // every calibrated sensor disturbed in the last cycle (estimate_heading)
+    OperatingPoint operating_;       // SetLoad's current: the in-use terms of the calibrations (in_use_bias.hpp)
     std::uint32_t next_id_ = 1;
 };
 
@@ -1071,6 +1112,8 @@ Status Service::reset_calibration(const std::string& name) { return impl_->reset
 Status Service::rollback_calibration(const std::string& name, std::int64_t n) { return impl_->rollback_calibration(name, n); }
 Status Service::accept_learned(const std::vector<std::string>& names) { return impl_->accept_learned(names); }
 Status Service::set_attitude(const Vec3& g) { return impl_->set_attitude(g); }
+Status Service::set_load(double load_a) { return impl_->set_load(load_a); }
+double Service::load_a() const { return impl_->load_a(); }
 Status Service::claim_stream(const std::string& c) { return impl_->claim_stream(c); }
 Status Service::release_stream(const std::string& c) { return impl_->release_stream(c); }
 void Service::release_client(const std::string& c) { impl_->release_client(c); }

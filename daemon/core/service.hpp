@@ -117,6 +117,11 @@ public:
     // Gravity (any scale, platform frame) for tilt compensation; all zero clears it. NaN/inf, or a norm
     // outside limits::kGravityNorm{Min,Max} (overflow, underflow, not gravity) -> invalid_argument.
     magcal::Status set_attitude(const magcal::Vec3& gravity_platform);
+    // The present load current, A (Manager1.SetLoad): in use b = b0 + k·load for every sensor whose calibration
+    // has an interference term (in_use_bias.hpp), and the load timeline of a collecting mode-interference
+    // sweep. invalid_argument: not finite, below 0, above limits::kLoadMaxA. 0 until set.
+    magcal::Status set_load(double load_a);
+    double load_a() const;
     // GNSS course reference (course_reference.hpp): the latest is kept with its CLOCK_MONOTONIC arrival time.
     // invalid_argument: a non-finite number, speed_mps < 0, sigma_deg outside (0, 180]. Loop thread only.
     magcal::Status set_course_reference(double track_deg, double speed_mps, double sigma_deg);

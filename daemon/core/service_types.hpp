@@ -67,6 +67,9 @@ struct SensorView {
     // (µT, sensor frame) and the bias learned in use; NaN×3 when unknown / none (as of its last update).
     magcal::Vec3 drift_uT = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     magcal::Vec3 learned_bias_uT = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    // The interference term of the calibration in force (µT per A of SetLoad, sensor frame); NaN×3 when it
+    // has none (no load term is applied), as Drift's unknown.
+    magcal::Vec3 interference_uT_per_A = magcal::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
     std::string fault;                          // last error text when faulted (or storage problem)
     SensorCounters counters;
     bool realtime = false;                      // its bus worker runs with a real-time priority
@@ -98,9 +101,10 @@ struct ManagerView {
     Disturbance disturbance = Disturbance::none;    // over the fresh readings of the sensors not faulted/disabled
 };
 
-// StartCalibrationWithOptions: mode sphere (the full sweep), level (full turns about the vertical) or
+// StartCalibrationWithOptions: mode sphere (the full sweep), level (full turns about the vertical),
 // heading (holds at known headings; heading_deg: the heading held now, recorded by AcceptCalibration
-// unless NextHeading recorded it). timeout_s: instead of [calibration] timeout_s.
+// unless NextHeading recorded it) or interference (the load varied with SetLoad, against the calibration in
+// force). timeout_s: instead of [calibration] timeout_s.
 struct CalibrationRequest {
     CalibrationMode mode = CalibrationMode::sphere;
     std::optional<double> heading_deg;

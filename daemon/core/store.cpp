@@ -103,6 +103,20 @@ json record_json(const CalibrationRecord& r) {
         }
         out["covariance"] = std::move(rows);
     }
+    if (r.interference) {
+        const Interference& i = *r.interference;
+        out["interference"] = {{"k_uT_per_A", vec_json(i.k_uT_per_A)},
+                               {"k_sigma_uT_per_A", vec_json(i.k_sigma)},
+                               {"load_min_a", i.load_min_a},
+                               {"load_max_a", i.load_max_a},
+                               {"samples", i.samples},
+                               {"residual_rms_uT", i.residual_rms_uT},
+                               {"verdict", std::string(magcal::to_string(i.verdict))},
+                               {"forced", i.forced},
+                               {"time_utc", i.time_utc},
+                               {"time_unix_s", i.time_unix_s},
+                               {"software_version", i.software_version}};
+    }
     return out;
 }
 
@@ -161,7 +175,7 @@ magcal::Mat3 mat(const json& v, const std::string& where) {
 void read_mode_keys(const json& pj, const std::string& pw, Provenance& p) {
     if (pj.contains("mode")) {
         const auto mode = magcal::parse_calibration_mode(str(pj, "mode", pw));
-        if (!mode) throw Bad{pw + ".mode is not sphere, level or heading"};
+        if (!mode) throw Bad{pw + ".mode is not sphere, level, heading or interference"};
         p.mode = *mode;
     }
     if (auto it = pj.find("determined"); it != pj.end()) {
@@ -286,6 +300,27 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
         for (int i = 0; i < 9; ++i)
             if (!(c(i, i) >= 0)) throw Bad{cw + " has a negative variance"};
         r.covariance = c;
+    }
+    if (auto it = j.find("interference"); it != j.end() && !it->is_null()) {
+        const std::string iw = where + ".interference";
+        Interference i;
+        i.k_uT_per_A = vec(member(*it, "k_uT_per_A", iw), iw + ".k_uT_per_A");
+        i.k_sigma = vec(member(*it, "k_sigma_uT_per_A", iw), iw + ".k_sigma_uT_per_A");
+        i.load_min_a = num(*it, "load_min_a", iw);
+        i.load_max_a = num(*it, "load_max_a", iw);
+        i.samples = static_cast<int>(integer(*it, "samples", iw));
+        i.residual_rms_uT = num(*it, "residual_rms_uT", iw);
+        const std::string v = str(*it, "verdict", iw);
+        if (v == "good") i.verdict = magcal::Verdict::good;
+        else if (v == "poor") i.verdict = magcal::Verdict::poor;
+        else throw Bad{iw + ".verdict is not good or poor"};
+        i.forced = boolean(*it, "forced", iw);
+        i.time_utc = str(*it, "time_utc", iw);
+        i.time_unix_s = integer(*it, "time_unix_s", iw);
+        i.software_version = str(*it, "software_version", iw);
+        if (i.k_uT_per_A.cwiseAbs().maxCoeff() > limits::kInterferenceMaxUTPerA)
+            throw Bad{iw + ".k_uT_per_A has a component beyond " + fmt::format("{:g}", limits::kInterferenceMaxUTPerA) + " µT/A"};
+        r.interference = i;
     }
     return r;
 }

@@ -80,11 +80,29 @@ struct Alignment {
 // stored with a swept calibration so the heading accuracy can use it after a restart (optional key).
 using FitCovariance = Eigen::Matrix<double, 9, 9>;
 
+// Interference from current (mode interference, model/interference.hpp): the hard-iron change per
+// ampere of Manager1.SetLoad, sensor frame, measured against the calibration it is stored with; in use
+// b = b0 + k·load (in_use_bias.hpp). Its own provenance: when, by which version, over which load range,
+// how well. Optional key "interference" of a record; files without it (older ones) have none.
+struct Interference {
+    magcal::Vec3 k_uT_per_A = magcal::Vec3::Zero();
+    magcal::Vec3 k_sigma = magcal::Vec3::Zero();   // 1-σ per axis, µT/A
+    double load_min_a = 0.0, load_max_a = 0.0;     // the load range it was measured over
+    int samples = 0;
+    double residual_rms_uT = 0.0;
+    magcal::Verdict verdict = magcal::Verdict::good;
+    bool forced = false;
+    std::string time_utc;
+    std::int64_t time_unix_s = 0;
+    std::string software_version;
+};
+
 struct CalibrationRecord {
     magcal::Calibration calibration;
     Provenance provenance;
     std::optional<Alignment> alignment;
     std::optional<FitCovariance> covariance;   // none: imported, or stored by an older version
+    std::optional<Interference> interference;  // none: no interference calibration (no load term in use)
 };
 
 // The whole content of one sensor's file.

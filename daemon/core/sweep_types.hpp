@@ -85,6 +85,9 @@ struct SweepResult {
     double measured_noise_uT = 0.0;
     // Seconds since the sweep started at which the distortion changed (state_change); empty when none.
     std::vector<double> state_changes_s;
+    // Mode interference: the load coefficient (the time and version are stamped on accept); `calibration`
+    // is then the one in force, unchanged.
+    std::optional<Interference> interference;
 };
 
 // The fit report's verdict, reasons and figures copied into a sweep result (every mode).

@@ -20,7 +20,7 @@ CalibrationRequest parse_options(const std::map<std::string, sdbus::Variant>& op
             if (sig != "s") throw sdbus::Error(error::kInvalidArgument, std::string(m) + "option 'mode' must be a string (s), got " + sig);
             const std::string name = value.get<std::string>();
             const auto mode = magcal::parse_calibration_mode(name);
-            if (!mode) throw sdbus::Error(error::kInvalidArgument, std::string(m) + "unknown mode '" + name + "' (sphere, level or heading)");
+            if (!mode) throw sdbus::Error(error::kInvalidArgument, std::string(m) + "unknown mode '" + name + "' (sphere, level, heading or interference)");
             req.mode = *mode;
         } else if (key == "heading_deg") {
             if (sig != "d") throw sdbus::Error(error::kInvalidArgument, std::string(m) + "option 'heading_deg' must be a double (d), got " + sig);

@@ -207,6 +207,19 @@ void ManagerObject::SetCourseReference(const double& track_deg, const double& sp
     });
 }
 
+void ManagerObject::SetLoad(const double& current_a) {
+    guarded("SetLoad", [&] {
+        ctx_.require_control(*getObject().getCurrentlyProcessedMessage(), "SetLoad");
+        // Service's message says what is wrong (not finite, negative, above the limit); the method's name first.
+        magcal::Status st = ctx_.service().set_load(current_a);
+        if (!st) throw sdbus::Error(error::kInvalidArgument, "SetLoad: " + st.error().message);
+    });
+}
+
+double ManagerObject::Load() {
+    return guarded("Load", [&] { return ctx_.service().load_a(); });
+}
+
 void ManagerObject::ClaimStream() {
     guarded("ClaimStream", [&] { ctx_.claim_stream(*getObject().getCurrentlyProcessedMessage()); });
 }

@@ -43,6 +43,7 @@ private:
                            const double& field_norm, const double& sigma, const std::string& source, const bool& force) override;
     void SetAttitude(const double& x, const double& y, const double& z) override;
     void SetCourseReference(const double& track_deg, const double& speed_mps, const double& sigma_deg) override;
+    void SetLoad(const double& current_a) override;
     void StartCalibrationWithOptions(const std::vector<std::string>& sensors,
                                      const std::map<std::string, sdbus::Variant>& options) override;
     void NextHeading(const double& heading_deg) override;
@@ -69,6 +70,7 @@ private:
     uint32_t StreamClients() override;
     uint64_t DroppedEvents() override;
     sdbus::Struct<double, double, double, uint64_t> CourseReference() override;
+    double Load() override;
 
     Context& ctx_;
     ChangeTracker tracker_{xml::kManagerEmitting};

@@ -68,6 +68,7 @@ ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const Swee
             {"Disagreement", fp(v.disagreement_angle_deg) + ',' + fp(v.disagreement_length_uT)},
             {"Drift", fp(v.drift_uT)},
             {"LearnedBias", fp(v.learned_bias_uT)},
+            {"Interference", fp(v.interference_uT_per_A)},
             {"Bias", fp(v.bias_uT)},
             {"Correction", fp(v.correction)},
             {"Sigma", fp(nan_unless_calibrated(v, v.sigma_uT))},
@@ -177,6 +178,9 @@ std::vector<double> SensorObject::Drift() {
 }
 std::vector<double> SensorObject::LearnedBias() {
     return guarded("LearnedBias", [&] { return flat(view().learned_bias_uT); });
+}
+std::vector<double> SensorObject::Interference() {
+    return guarded("Interference", [&] { return flat(view().interference_uT_per_A); });
 }
 std::vector<double> SensorObject::Bias() {
     return guarded("Bias", [&] { return flat(view().bias_uT); });

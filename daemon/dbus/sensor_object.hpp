@@ -46,6 +46,7 @@ private:
     std::vector<double> Disagreement() override;
     std::vector<double> Drift() override;
     std::vector<double> LearnedBias() override;
+    std::vector<double> Interference() override;
     std::vector<double> Bias() override;
     std::vector<double> Correction() override;
     double Sigma() override;

@@ -21,7 +21,7 @@ inline const char* field_norm_source_name(FieldNormSource source) {
     return "estimated";
 }
 
-// CalibrationMode: "sphere", "level" or "heading"; "" when there is none (uncalibrated, no sweep yet).
+// CalibrationMode: "sphere", "level", "heading" or "interference"; "" when there is none (uncalibrated, no sweep yet).
 inline std::string calibration_mode_name(const std::optional<magcal::CalibrationMode>& mode) {
     return mode ? std::string(to_string(*mode)) : std::string();
 }

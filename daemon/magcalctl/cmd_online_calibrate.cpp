@@ -231,7 +231,16 @@ void register_online_calibrate(CLI::App& app) {
                                "mode heading: hold at this heading (degrees; repeat for several), pressing Enter at each")
                    ->check(CLI::Range(-360.0, 360.0));
     lv->excludes(hd);
+    auto interference = std::make_shared<bool>(false);
+    auto* in = cmd->add_flag("--interference", *interference,
+                             "mode interference: the field's change with the load current (SetLoad), platform still");
+    in->excludes(lv);
+    in->excludes(hd);
     cmd->callback([=] {
+        if (*interference)
+            return exit_with(run_online("calibrate", [&] {
+                return run_calibrate_interference(*sensors, *accept, *no_accept, *timeout, *as_json);
+            }));
         if (*level || !headings->empty())
             return exit_with(run_online("calibrate", [&] {
                 return run_calibrate_mode(*sensors, *level, *headings, *accept, *no_accept, *timeout, *as_json);

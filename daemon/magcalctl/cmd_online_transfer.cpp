@@ -1,5 +1,5 @@
 // The daemon side of `magcalctl export` and `import` (cmd_export_format.cpp): without --from, the calibrations
-// in force are read from magcald over D-Bus (Sensor1 Bias, Correction, Sigma; Manager1 FieldNorm); import
+// in force are read from magcald over D-Bus (Sensor1 Bias, Correction, Sigma, Interference; Manager1 FieldNorm); import
 // hands calibrations over with Manager1.ImportCalibration.
 #include <algorithm>
 #include <cmath>
@@ -35,6 +35,9 @@ magcal::Result<std::vector<magcal::SensorCalibration>> calibrations_from_daemon(
             c.calibration.field_norm_uT = std::isfinite(field_norm) ? field_norm : 0.0;
             double sigma = get_double(p, "Sigma", 0.0);
             c.calibration.sigma_uT = std::isfinite(sigma) ? sigma : 0.0;
+            // Sensor1.Interference: NaN×3 (or absent, an older daemon) when the calibration has no load term.
+            if (auto k = get_doubles(p, "Interference"); k.size() == 3 && std::isfinite(k[0]) && std::isfinite(k[1]) && std::isfinite(k[2]))
+                c.interference_uT_per_A = magcal::Vec3(k[0], k[1], k[2]);
             out.push_back(c);
         }
         if (!wanted.empty() && !uncalibrated.empty())

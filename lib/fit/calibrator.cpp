@@ -435,12 +435,13 @@ std::string_view to_string(CalibrationMode m) {
         case CalibrationMode::sphere: return "sphere";
         case CalibrationMode::level: return "level";
         case CalibrationMode::heading: return "heading";
+        case CalibrationMode::interference: return "interference";
     }
     return "?";
 }
 
 std::optional<CalibrationMode> parse_calibration_mode(std::string_view name) {
-    for (CalibrationMode m : {CalibrationMode::sphere, CalibrationMode::level, CalibrationMode::heading})
+    for (CalibrationMode m : {CalibrationMode::sphere, CalibrationMode::level, CalibrationMode::heading, CalibrationMode::interference})
         if (name == to_string(m)) return m;
     return std::nullopt;
 }

@@ -69,8 +69,10 @@ std::optional<FieldNormSource> parse_field_norm_source(std::string_view name);  
 
 // How a calibration was measured: a full sweep through every orientation (sphere, this file's ALS),
 // level turns about the vertical (level_fit.hpp) or still holds at known headings (heading_fit.hpp).
-enum class CalibrationMode { sphere, level, heading };
-std::string_view to_string(CalibrationMode m);                                  // "sphere" | "level" | "heading"
+// interference: not a fit of A and b but of the hard-iron change per unit load (model/interference.hpp)
+// against the calibration in force.
+enum class CalibrationMode { sphere, level, heading, interference };
+std::string_view to_string(CalibrationMode m);                                  // "sphere" | "level" | "heading" | "interference"
 std::optional<CalibrationMode> parse_calibration_mode(std::string_view name);   // the inverse; none if unknown
 
 enum class Severity { info, warning, fatal };  // info: no effect; warning: at most poor; fatal: rejected

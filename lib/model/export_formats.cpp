@@ -1,4 +1,5 @@
 #include "model/export_formats.hpp"
+#include "model/interference.hpp"
 
 #include <algorithm>
 #include <array>
@@ -429,6 +430,7 @@ std::string export_ardupilot(std::span<const SensorCalibration> cals) {
         "#   M = [DIA_X ODI_X ODI_Y; ODI_X DIA_Y ODI_Z; ODI_Y ODI_Z DIA_Z]   (symmetric, dimensionless)\n"
         "# COMPASS_SCALE is set to 1 so no older scale factor stays applied. Load with MAVProxy 'param load'\n"
         "# or Mission Planner (NAME VALUE per line).\n";
+    bool motct_written = false;
     for (std::size_t i = 0; i < cals.size(); ++i) {
         const std::size_t slot = i + 1;
         const std::string n = slot == 1 ? "" : std::to_string(slot);
@@ -439,6 +441,19 @@ std::string export_ardupilot(std::span<const SensorCalibration> cals) {
         for (int k = 0; k < 3; ++k) out += "COMPASS_DIA" + n + "_" + axes[k] + " " + num(a.diagonals[k]) + "\n";
         for (int k = 0; k < 3; ++k) out += "COMPASS_ODI" + n + "_" + axes[k] + " " + num(a.offdiagonals[k]) + "\n";
         out += "COMPASS_SCALE" + n + " 1\n";
+        if (cals[i].interference_uT_per_A) {
+            // One COMPASS_MOTCT for every slot (ArduPilot has one): written with the first slot that has a term.
+            std::string mot = ardupilot_mot_params(to_ardupilot_mot(*cals[i].interference_uT_per_A, cals[i].calibration,
+                                                                     LoadKind::current_a), static_cast<int>(slot));
+            if (!motct_written) {
+                out += "# Interference from current: field_mGauss += COMPASS_MOT * current_A after the matrix (COMPASS_MOTCT 2:\n"
+                       "# current in A), MOT = -10 * M * k with magcald's Interference k (uT per A, sensor frame).\n";
+                motct_written = true;
+            } else {
+                mot.erase(0, mot.find('\n') + 1);
+            }
+            out += mot;
+        }
     }
     return out;
 }

@@ -23,6 +23,9 @@ struct SensorCalibration {
     std::string sensor;  // magcald sensor name ("" when unknown)
     Calibration calibration;
     int source_line = 0;  // the line of the file it was read from where it starts (0: not read from a file)
+    // Interference from current (model/interference.hpp): k, µT per A, sensor frame; none: no load term.
+    // ArduPilot's export writes it as COMPASS_MOTCT 2 and COMPASS_MOTn_* (the other formats have no place for it).
+    std::optional<Vec3> interference_uT_per_A{};
 };
 
 // MATLAB magcal with row vectors: C = (D − b)·A.

@@ -175,6 +175,8 @@ TEST(EmittingProperties, TheGeneratedListsAreTheXmls) {
     EXPECT_EQ(as_set(xml::kManagerEmitting).count("HeadingAccuracy"), 1u);
     EXPECT_EQ(as_set(xml::kSensorEmitting).count("Name"), 0u);
     EXPECT_EQ(as_set(xml::kSensorEmitting).count("ErrorCounts"), 1u);
+    EXPECT_EQ(as_set(xml::kSensorEmitting).count("Interference"), 1u);   // announced when a calibration brings one
+    EXPECT_EQ(as_set(xml::kManagerEmitting).count("Load"), 0u);          // read with Get: it changes with every SetLoad
 }
 
 TEST(EmittingProperties, EachAdaptorTracksExactlyTheXmlsList) {

@@ -2,7 +2,7 @@
 # Authorization from the caller's credentials (the private bus itself allows everything):
 #   - uid 65534 (nobody) without groups gets org.freedesktop.DBus.Error.AccessDenied for every state-changing
 #     method (StartCalibration, CancelCalibration, AcceptCalibration, ForceAcceptCalibration, AcceptLearned, SetAttitude,
-#     SetCourseReference, Sensor1.ResetCalibration, Sensor1.Rollback), and can still read properties and History
+#     SetCourseReference, SetLoad, Sensor1.ResetCalibration, Sensor1.Rollback), and can still read properties and History
 #     (CourseReference among them, unchanged by the denied call)
 #   - the same uid with the control group ("users", gid 100, as configured) as a supplementary group passes
 #     the check (it gets the state's answer, e.g. NotRunning, or success)
@@ -29,6 +29,7 @@ for call in "$MPATH $MIFACE.StartCalibration array:string:" \
             "$MPATH $MIFACE.AcceptLearned array:string:" \
             "$MPATH $MIFACE.SetAttitude double:0 double:0 double:9.81" \
             "$MPATH $MIFACE.SetCourseReference double:90 double:10 double:1" \
+            "$MPATH $MIFACE.SetLoad double:20" \
             "$MPATH/sensors/s00 $SIFACE.ResetCalibration" \
             "$MPATH/sensors/s00 $SIFACE.Rollback uint32:1"; do
     # shellcheck disable=SC2086
@@ -37,7 +38,8 @@ for call in "$MPATH $MIFACE.StartCalibration array:string:" \
     grep -q "org.freedesktop.DBus.Error.AccessDenied" <<<"$out" || fail "nobody: $call gave: $out"
     denied=$((denied + 1))
 done
-log "uid 65534 without the control group: $denied/9 state-changing methods denied"
+log "uid 65534 without the control group: $denied/10 state-changing methods denied"
+[ "$(mprop Load)" = "d 0" ] || fail "a denied SetLoad was recorded: $(mprop Load)"
 [ "$(mprop CalibrationState)" = 's "idle"' ] || fail "a denied StartCalibration changed the state"
 
 # Reading stays open.
@@ -74,6 +76,11 @@ out=$(as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $M
 grep -q "org.magcald.Error.InvalidArgument: SetCourseReference: sigma_deg must be above 0 and at most 180 degrees (got 0)" <<<"$out" ||
     fail "sigma 0: $out"
 log "group member: SetCourseReference(-90, 10, 1.5) -> CourseReference ($track, $speed, $sigma, $t); sigma 0 InvalidArgument"
+
+as_member dbus-send --bus="$BUS_ADDR" --print-reply --dest=$NAME $MPATH $MIFACE.SetLoad double:12.5 >/dev/null ||
+    fail "group member could not SetLoad"
+[ "$(mprop Load)" = "d 12.5" ] || fail "Load after the member's SetLoad(12.5): $(mprop Load)"
+log "group member: SetLoad(12.5) -> Load 12.5"
 
 # Root may.
 mcall SetAttitude ddd 0 0 9.81 || fail "root SetAttitude failed"

@@ -13,7 +13,7 @@ target_compile_definitions(daemon_dbus_units PRIVATE MAGCAL_SOURCE_DIR="${PROJEC
 gtest_discover_tests(daemon_dbus_units DISCOVERY_TIMEOUT 60 TEST_PREFIX "daemon.unit.")
 
 set(_env ${MAGCAL_DAEMON_TEST_ENV} "NOTIFY_LISTEN=$<TARGET_FILE:daemon_notify_listen>")
-foreach(_t properties access hiddenproc secondinstance defaults smbus sweep fault badconfig stream policy notify transfer qmc iio consistency)
+foreach(_t properties access hiddenproc secondinstance defaults smbus sweep fault badconfig stream policy notify transfer qmc iio consistency interference)
   add_test(NAME daemon.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_${_t}.sh)
   set_tests_properties(daemon.${_t} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 170 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
 endforeach()
@@ -35,6 +35,7 @@ set_tests_properties(daemon.sweep PROPERTIES COST 47)
 set_tests_properties(daemon.qmc PROPERTIES COST 38)
 set_tests_properties(daemon.properties PROPERTIES COST 35)
 set_tests_properties(daemon.consistency PROPERTIES COST 40)   # 31 s of emulated time: a 12-s disturbance and 8 s after it
+set_tests_properties(daemon.interference PROPERTIES COST 30)   # ≈ 25 s: 1.5-s load steps until the fit ends (≈ 12 s), a restart
 
 # systemd/: the unit passes `systemd-analyze verify` silently (it exits 0 even on unknown keys, so any
 # output is a failure; toolchain.md §4), and the sysusers.d file creates the magcald user.
