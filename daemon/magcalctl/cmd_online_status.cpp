@@ -109,6 +109,7 @@ int run_status(bool json) {
             e["correction"] = get_doubles(s, "Correction");
             e["drift_uT"] = jvec(get_doubles(s, "Drift"));
             e["learned_bias_uT"] = jvec(get_doubles(s, "LearnedBias"));
+            e["interference_uT_per_A"] = jvec(get_doubles(s, "Interference"));
             j["sensors"].push_back(e);
         }
         std::cout << j.dump(2) << "\n";
@@ -151,6 +152,10 @@ int run_status(bool json) {
         if (finite3(l)) std::printf(", learned bias [%.2f, %.2f, %.2f] µT (magcalctl accept-learned %s)", l[0], l[1], l[2], names[i].c_str());
         std::printf("\n");
     }
+    // Interference from current: the load term of the calibration in force (mode interference).
+    for (std::size_t i = 0; i < names.size(); ++i)
+        if (const auto k = get_doubles(sensors[i], "Interference"); finite3(k))
+            std::printf("%-8s interference [%+.4f, %+.4f, %+.4f] µT per A of SetLoad\n", names[i].c_str(), k[0], k[1], k[2]);
     return 0;
 }
 

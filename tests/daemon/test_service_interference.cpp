@@ -35,7 +35,7 @@ TEST(ServiceInterference, SetLoadAndTheModesPreconditions) {
     EXPECT_EQ(refused.error().code, "not_allowed");
     EXPECT_NE(refused.error().message.find("sensor s00 has no calibration in force"), std::string::npos) << refused.error().message;
     for (const std::string& n : s.sensor_names())
-        ASSERT_TRUE(s.import_calibration(n, magcald::test::plausible_calibration(s.config().field_norm_uT), "test", true));
+        ASSERT_TRUE(s.import_calibration(n, magcald::test::plausible_calibration(*s.config().field_norm_uT), "test", true));
     EXPECT_TRUE(std::isnan(s.sensor("s00")->interference_uT_per_A.x()));   // none yet
     ASSERT_TRUE(s.start_calibration({}, interference));
     EXPECT_EQ(s.manager().calibration_mode, CalibrationMode::interference);

@@ -68,7 +68,7 @@ set_load() { echo "$1" >"$LOAD"; mcall SetLoad d "$1" || fail "SetLoad $1 refuse
 field_errors() {
     local out=""
     for s in s00 s01; do
-        out+="$s $(sprop "$s" Field | awk '{print $3, $4, $5}') "
+        out+="$s $(sprop "$s" Field | awk '{print $2, $3, $4}') "   # (ddd) X Y Z
     done
     python3 - "$EMULATION" $out <<'EOP'
 import math, sys, tomllib
