@@ -238,3 +238,32 @@ TEST(ExportFormats, ASensorNameCannotAddALine) {
         EXPECT_NEAR(back->calibrations[1].calibration.field_norm_uT, 56.7, 1e-9);   // not the forged field_norm_uT=1
     }
 }
+
+// ArduPilot's export with an interference term. Known answer: identity correction, k = (0.6, 0, −0.3) µT/A on
+// slot 1 and none on slot 2, k = (0, 0.2, 0) on slot 3: COMPASS_MOTCT 2 once, COMPASS_MOT_X −6,
+// COMPASS_MOT_Z 3 (mGauss per A: −10·k), no COMPASS_MOT2_*, COMPASS_MOT3_Y −2; importing the text back
+// still reads three calibrations (the MOT lines are not offsets).
+TEST(ExportFormats, ArduPilotWritesTheInterferenceAsCompassMot) {
+    std::vector<magcal::SensorCalibration> cals(3);
+    for (std::size_t i = 0; i < 3; ++i) {
+        cals[i].sensor = "s0" + std::to_string(i);
+        cals[i].calibration.field_norm_uT = 50;
+    }
+    cals[0].interference_uT_per_A = magcal::Vec3(0.6, 0, -0.3);
+    cals[2].interference_uT_per_A = magcal::Vec3(0, 0.2, 0);
+    auto text = magcal::export_text(magcal::ExportFormat::ardupilot, cals);
+    ASSERT_TRUE(text);
+    auto count = [&](const std::string& what) {
+        std::size_t n = 0;
+        for (std::size_t p = text->find(what); p != std::string::npos; p = text->find(what, p + 1)) ++n;
+        return n;
+    };
+    EXPECT_EQ(count("COMPASS_MOTCT 2\n"), 1u) << *text;
+    EXPECT_EQ(count("COMPASS_MOT_X -6\n"), 1u) << *text;
+    EXPECT_EQ(count("COMPASS_MOT_Z 3\n"), 1u) << *text;
+    EXPECT_EQ(count("COMPASS_MOT2_"), 0u) << *text;
+    EXPECT_EQ(count("COMPASS_MOT3_Y -2\n"), 1u) << *text;
+    auto back = magcal::import_text(*text);
+    ASSERT_TRUE(back) << back.error().message;
+    EXPECT_EQ(back->calibrations.size(), 3u);
+}
