@@ -7,13 +7,15 @@
 //     (4 of 75 mislabelled per step would bias it by several percent);
 //   - a load that never changes: never done, AcceptCalibration's end refused (not_allowed), the timeout
 //     names the missing load change; NextHeading refused (not_allowed);
-//   - turning at 40 °/s: poor with platform_moving (the baseline cannot follow).
+//   - turning at 40 °/s: poor with platform_moving (the baseline cannot follow);
+//   - every mode takes SetLoad's input (the test below states it).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
 #include "core/calibration_session.hpp"
+#include "core/collector.hpp"
 #include "core/sweep_reasons.hpp"
 
 using namespace magcald;
@@ -162,4 +164,32 @@ TEST(InterferenceCollector, TurningFastIsPoorWithPlatformMoving) {
     const SweepResult& r = s.results().at(0);
     EXPECT_EQ(r.verdict, magcal::Verdict::poor);
     EXPECT_TRUE(interf_has(r.reasons, SweepReason::platform_moving)) << ::testing::PrintToString(r.reasons);
+}
+
+// SetLoad reaches the collector of whatever mode collects. Known answers: every mode takes a LoadInput
+// without an error (the level and heading collectors once took any non-gravity input for a hold:
+// std::bad_variant_access); mode interference is ended by AcceptCalibration and refuses to end before the
+// load changed (not_allowed), and refuses a heading hold naming its mode.
+TEST(InterferenceCollector, EveryModeTakesTheLoadAsAStateInput) {
+    const std::vector<SweepSensor> sensors{interf_sensor()};
+    for (CalibrationMode mode : {CalibrationMode::sphere, CalibrationMode::level, CalibrationMode::heading, CalibrationMode::interference}) {
+        SweepOptions o;
+        o.mode = mode;
+        const std::unique_ptr<Collector> c = make_collector(sensors, o);
+        ASSERT_NE(c, nullptr);
+        magcal::Status st;
+        EXPECT_NO_THROW(st = c->input(LoadInput{5.0, 1'000'000'000})) << to_string(mode);
+        EXPECT_TRUE(st) << to_string(mode);
+    }
+    SweepOptions o;
+    o.mode = CalibrationMode::interference;
+    const std::unique_ptr<Collector> c = make_collector(sensors, o);
+    EXPECT_TRUE(c->ends_on_accept());
+    (void)c->input(LoadInput{5.0, 0});
+    EXPECT_EQ(c->prepare_end().error().code, "not_allowed");
+    (void)c->input(LoadInput{6.0, 1});
+    EXPECT_TRUE(c->prepare_end());
+    const magcal::Status hold = c->input(HeadingHoldInput{90});
+    ASSERT_FALSE(hold);
+    EXPECT_NE(hold.error().message.find("this calibration is mode interference"), std::string::npos) << hold.error().message;
 }
