@@ -96,6 +96,9 @@ int run_calibrate_interference(const std::vector<std::string>& requested, bool a
     }
     int rc = 0;
     std::string outcome = "pending";
+    // The verdicts while the results are pending (an accepted result is no longer pending).
+    json results = json::array();
+    for (const auto& s : sensors) results.push_back(interference_result(client, s));
     if (state == "fitted" && !no_accept && accept) {
         try {
             client.manager().AcceptCalibration(std::vector<std::string>{});
@@ -105,13 +108,13 @@ int run_calibrate_interference(const std::vector<std::string>& requested, bool a
             rc = 1;
         }
     }
-    if (state == "accepted") outcome = "accepted";
-    else if (state != "fitted") {
+    if (state == "accepted") {
+        outcome = "accepted";
+        for (auto& r : results) r["interference_uT_per_A"] = interference_result(client, r["name"].get<std::string>())["interference_uT_per_A"];
+    } else if (state != "fitted") {
         outcome = "failed: " + get_string(client.manager_props(), "CalibrationMessage");
         rc = 1;
     }
-    json results = json::array();
-    for (const auto& s : sensors) results.push_back(interference_result(client, s));
     if (as_json) {
         std::cout << json{{"state", state}, {"mode", "interference"}, {"outcome", outcome}, {"sensors", results}}.dump(2) << "\n";
         return rc;

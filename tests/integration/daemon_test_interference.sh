@@ -5,8 +5,9 @@
 # The test writes each current to the load file and calls Manager1.SetLoad with the same value. Known answers:
 #   - before: Interference is (NaN, NaN, NaN); at 20 A the calibrated Field is 12 µT (± 0.5) from the truth
 #     (the field of the world in the platform frame);
-#   - mode interference (steps 20, 5, 15, 0, 10 A every 1.5 s) ends by itself (fitted) within 20 s, good;
-#     accepted, each Interference is its k within 0.02 µT/A per axis;
+#   - mode interference through `magcalctl calibrate --interference --accept --json` (steps 20, 5, 15, 0,
+#     10 A every 1.5 s) ends by itself within 20 s, each result good (interference_fitted), accepted; each
+#     Interference is its k within 0.02 µT/A per axis;
 #   - after: at 20 A the Field is within 0.5 µT of the truth, for both sensors, and after a restart too (stored);
 #   - magcalctl export --format ardupilot writes COMPASS_MOTCT 2 and COMPASS_MOT_X = -10·0.6 = -6 (± 0.2)
 #     mGauss per A for s00 (identity correction);
@@ -93,7 +94,11 @@ log "at 20 A without an interference calibration: s00 $e0 µT, s01 $e1 µT from 
 within "$e0" 11.5 12.5 && within "$e1" 11.5 12.5 || fail "the field at 20 A before the calibration is off by $e0 / $e1 µT, not 12"
 set_load 0
 
-mcall StartCalibrationWithOptions asa{sv} 0 1 mode s interference >/dev/null || fail "StartCalibrationWithOptions mode interference refused"
+# The mode through magcalctl (StartCalibrationWithOptions {"mode": "interference"}, then --accept), the
+# load stepped beside it; magcalctl prints the pending verdicts and the accepted terms as JSON.
+ctl calibrate --interference --accept --json </dev/null >"$WORK/calibrate.json" 2>"$WORK/calibrate.err" &
+CTL=$!
+wait_for 5 "the interference calibration to collect" bash -c "busctl --address='$BUS_ADDR' get-property $NAME $MPATH $MIFACE CalibrationState | grep -q collecting"
 T0=$SECONDS
 state=collecting
 for load in 20 5 15 0 10 20 5 15 0 10 20 5 15; do
@@ -102,14 +107,15 @@ for load in 20 5 15 0 10 20 5 15 0 10 20 5 15; do
     state=$(mprop CalibrationState | awk '{print $2}' | tr -d '"')
     [ "$state" = collecting ] || break
 done
-log "mode interference $state after $((SECONDS - T0)) s: $(mprop CalibrationMessage)"
-[ "$state" = fitted ] || fail "mode interference ended $state: $(mprop CalibrationMessage)"
-for s in s00 s01; do
-    log "$s pending: $(sprop "$s" Verdict) $(sprop "$s" Reasons)"
-    [ "$(sprop "$s" Verdict)" = 's "good"' ] || fail "$s interference result is $(sprop "$s" Verdict)"
-done
-mcall AcceptCalibration as 0 || fail "AcceptCalibration of the interference results refused"
-
+wait "$CTL" || fail "magcalctl calibrate --interference failed: $(cat "$WORK/calibrate.err") $(cat "$WORK/calibrate.json")"
+log "mode interference ended after $((SECONDS - T0)) s, CalibrationState $(mprop CalibrationState)"
+python3 - "$WORK/calibrate.json" <<'EOP' || fail "magcalctl calibrate --interference --json: $(cat "$WORK/calibrate.json")"
+import json, sys
+r = json.load(open(sys.argv[1]))
+print("magcalctl:", r["state"], r["outcome"], [(s["name"], s["verdict"], s["reasons"], s["interference_uT_per_A"]) for s in r["sensors"]])
+assert r["state"] == "accepted" and r["mode"] == "interference", r
+assert all(s["verdict"] == "good" and "interference_fitted" in s["reasons"] for s in r["sensors"]), r
+EOP
 check_k() {   # check_k SENSOR KX KY KZ
     local got
     got=$(sprop "$1" Interference | awk '{print $3, $4, $5}')

@@ -35,7 +35,7 @@ set_tests_properties(daemon.sweep PROPERTIES COST 47)
 set_tests_properties(daemon.qmc PROPERTIES COST 38)
 set_tests_properties(daemon.properties PROPERTIES COST 35)
 set_tests_properties(daemon.consistency PROPERTIES COST 40)   # 31 s of emulated time: a 12-s disturbance and 8 s after it
-set_tests_properties(daemon.interference PROPERTIES COST 30)   # ≈ 25 s: 1.5-s load steps until the fit ends (≈ 12 s), a restart
+set_tests_properties(daemon.interference PROPERTIES COST 22)   # 19-22 s: 1.5-s load steps until the fit ends (11-12 s), a restart
 
 # systemd/: the unit passes `systemd-analyze verify` silently (it exits 0 even on unknown keys, so any
 # output is a failure; toolchain.md §4), and the sysusers.d file creates the magcald user.
