@@ -70,6 +70,8 @@ ChangeTracker::Snapshot SensorObject::properties(const SensorView& v, const Swee
             {"LearnedBias", fp(v.learned_bias_uT)},
             {"Temperature", fp(std::round(v.temperature_c * 10.0) / 10.0)},   // 0.1 °C steps
             {"TemperatureCoefficients", fp(v.temperature_coefficients_uT_per_c)},
+
+            {"Interference", fp(v.interference_uT_per_A)},
             {"Bias", fp(v.bias_uT)},
             {"Correction", fp(v.correction)},
             {"Sigma", fp(nan_unless_calibrated(v, v.sigma_uT))},
@@ -186,6 +188,9 @@ double SensorObject::Temperature() {
 }
 std::vector<double> SensorObject::TemperatureCoefficients() {
     return guarded("TemperatureCoefficients", [&] { return flat(view().temperature_coefficients_uT_per_c); });
+}
+std::vector<double> SensorObject::Interference() {
+    return guarded("Interference", [&] { return flat(view().interference_uT_per_A); });
 }
 std::vector<double> SensorObject::Bias() {
     return guarded("Bias", [&] { return flat(view().bias_uT); });

@@ -48,6 +48,8 @@ private:
     std::vector<double> LearnedBias() override;
     double Temperature() override;
     std::vector<double> TemperatureCoefficients() override;
+
+    std::vector<double> Interference() override;
     std::vector<double> Bias() override;
     std::vector<double> Correction() override;
     double Sigma() override;

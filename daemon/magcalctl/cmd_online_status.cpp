@@ -116,6 +116,8 @@ int run_status(bool json) {
 
             e["temperature_c"] = jnum(get_double(s, "Temperature"));   // null: no thermometer (or an older daemon)
             e["temperature_coefficients_uT_per_C"] = jvec(get_doubles(s, "TemperatureCoefficients"));
+
+            e["interference_uT_per_A"] = jvec(get_doubles(s, "Interference"));
             j["sensors"].push_back(e);
         }
         std::cout << j.dump(2) << "\n";
@@ -162,6 +164,11 @@ int run_status(bool json) {
     for (std::size_t i = 0; i < names.size(); ++i)
         if (const std::string line = mounting_suspect_line(get_doubles(sensors[i], "MountingSuspect")); !line.empty())
             std::printf("%s\n", mounting_suspect_advice(names[i], line).c_str());
+
+    // Interference from current: the load term of the calibration in force (mode interference).
+    for (std::size_t i = 0; i < names.size(); ++i)
+        if (const auto k = get_doubles(sensors[i], "Interference"); finite3(k))
+            std::printf("%-8s interference [%+.4f, %+.4f, %+.4f] µT per A of SetLoad\n", names[i].c_str(), k[0], k[1], k[2]);
     return 0;
 }
 

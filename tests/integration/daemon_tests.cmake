@@ -13,7 +13,7 @@ target_compile_definitions(daemon_dbus_units PRIVATE MAGCAL_SOURCE_DIR="${PROJEC
 gtest_discover_tests(daemon_dbus_units DISCOVERY_TIMEOUT 60 TEST_PREFIX "daemon.unit.")
 
 set(_env ${MAGCAL_DAEMON_TEST_ENV} "NOTIFY_LISTEN=$<TARGET_FILE:daemon_notify_listen>")
-foreach(_t properties access hiddenproc secondinstance defaults smbus sweep fault badconfig stream policy notify transfer qmc iio consistency mounting drift)
+foreach(_t properties access hiddenproc secondinstance defaults smbus sweep fault badconfig stream policy notify transfer qmc iio consistency mounting drift interference)
   add_test(NAME daemon.${_t} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_${_t}.sh)
   set_tests_properties(daemon.${_t} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 170 SKIP_RETURN_CODE 77 LABELS "integration;daemon")
 endforeach()
@@ -39,6 +39,7 @@ set_tests_properties(daemon.mounting PROPERTIES COST 38)      # daemon.qmc's 4-s
 # daemon.drift: a sweep, a 10-µT step at 40 s, learned (apply), rolled back, learned again (suggest): 101-108 s.
 # Its own bounds add up to 40 + 300 + 120 s, so its TIMEOUT lets it fail with its own message.
 set_tests_properties(daemon.drift PROPERTIES COST 110 TIMEOUT 480)
+set_tests_properties(daemon.interference PROPERTIES COST 22)   # 19-22 s: 1.5-s load steps until the fit ends (11-12 s), a restart
 
 # systemd/: the unit passes `systemd-analyze verify` silently (it exits 0 even on unknown keys, so any
 # output is a failure; toolchain.md §4), and the sysusers.d file creates the magcald user.
