@@ -40,4 +40,4 @@ file(GLOB _dbus_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(magcald_dbus STATIC ${_dbus_src} ${_gen_headers})
 target_include_directories(magcald_dbus PUBLIC ${_gen} ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(magcald_dbus PUBLIC magcald_core SDBusCpp::sdbus-c++ spdlog::spdlog magcal_sanitizers
-                                   PRIVATE magcal_warnings)
+                                   PRIVATE magcal_warnings PkgConfig::SYSTEMD)   # sd-bus: the Samples signal

@@ -4,6 +4,8 @@
 #include <limits>
 #include <set>
 
+#include <systemd/sd-bus.h>
+
 #include "common/angles.hpp"
 #include "handler_guard.hpp"
 #include "limits.hpp"
@@ -88,25 +90,44 @@ void ManagerObject::emit_changes() {
     if (!names.empty()) getObject().emitPropertiesChangedSignal(kManagerInterface, names);
 }
 
-// Translation only: every value comes computed with the batch. batch_ keeps its elements (and their
-// strings' capacity) from one signal to the next.
+namespace {
+// sdbus-c++ 1.2 keeps a message's sd_bus_message* in a protected member and has no bulk append; a
+// pointer to that member, formed in a derived class, reads it from any message.
+struct MessageAccess : sdbus::Message {
+    static void* sdbus::Message::*member() { return &MessageAccess::msg_; }
+};
+sd_bus_message* raw(sdbus::Message& m) { return static_cast<sd_bus_message*>(m.*MessageAccess::member()); }
+
+void check(int r, const char* what) {
+    if (r < 0) throw sdbus::createError(-r, std::string("Samples signal: ") + what);
+}
+}  // namespace
+
+// Translation only: every value comes computed with the batch. The signal is built with sd-bus directly,
+// one sd_bus_message_append() per entry: sdbus-c++'s operator<< builds the struct signatures as
+// std::strings for every element (a third of the signal's CPU). The wire signature is the XML's,
+// t a(st(ddd)(ddd)du) d d d (tests/integration/daemon_test_stream.sh reads it back).
 void ManagerObject::emit_batch(const SampleBatch& batch) {
+    static const std::string kInterface = kManagerInterface, kMember = "Samples";
     const auto t_us = static_cast<uint64_t>(batch.t_ns / 1000);
-    batch_.resize(batch.entries.size());
-    for (std::size_t i = 0; i < batch.entries.size(); ++i) {
-        const SampleBatch::Entry& e = batch.entries[i];
+    sdbus::Signal signal = getObject().createSignal(kInterface, kMember);
+    sd_bus_message* m = raw(signal);
+    check(sd_bus_message_append_basic(m, 't', &t_us), "time_us");
+    check(sd_bus_message_open_container(m, 'a', "(st(ddd)(ddd)du)"), "samples");
+    for (const SampleBatch::Entry& e : batch.entries) {
         uint32_t flags = e.calibrated ? 0u : kFlagUncalibrated;
         if (std::isnan(e.field_platform_uT.x())) flags |= kFlagOverflow;
         if (e.disturbed) flags |= kFlagDisturbed;
-        auto& out = batch_[i];
-        std::get<0>(out) = ctx_.service().sensor_name(e.sensor);
-        std::get<1>(out) = t_us;
-        std::get<2>(out) = sdbus::Struct<double, double, double>{e.field_platform_uT.x(), e.field_platform_uT.y(), e.field_platform_uT.z()};
-        std::get<3>(out) = sdbus::Struct<double, double, double>{e.raw_sensor_uT.x(), e.raw_sensor_uT.y(), e.raw_sensor_uT.z()};
-        std::get<4>(out) = e.heading_deg;
-        std::get<5>(out) = flags;
+        const magcal::Vec3& f = e.field_platform_uT;
+        const magcal::Vec3& r = e.raw_sensor_uT;
+        check(sd_bus_message_append(m, "(st(ddd)(ddd)du)", ctx_.service().sensor_name(e.sensor).c_str(), t_us, f.x(), f.y(),
+                                    f.z(), r.x(), r.y(), r.z(), e.heading_deg, flags),
+              "an entry");
     }
-    emitSamples(t_us, batch_, batch.array_heading_deg, batch.true_heading_deg, batch.heading_accuracy_deg);
+    check(sd_bus_message_close_container(m), "samples");
+    check(sd_bus_message_append(m, "ddd", batch.array_heading_deg, batch.true_heading_deg, batch.heading_accuracy_deg),
+          "headings");
+    getObject().emitSignal(signal);
 }
 
 // ---- methods ----

@@ -72,9 +72,6 @@ private:
 
     Context& ctx_;
     ChangeTracker tracker_{xml::kManagerEmitting};
-    std::vector<sdbus::Struct<std::string, uint64_t, sdbus::Struct<double, double, double>,
-                              sdbus::Struct<double, double, double>, double, uint32_t>>
-        batch_;   // reused between signals
 };
 
 // Checks a list of sensor names from a caller: no empty names, no duplicates (InvalidArgument).
