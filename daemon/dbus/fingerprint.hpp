@@ -2,8 +2,8 @@
 // Property values as compact strings, so the low-rate PropertiesChanged emitter can send exactly the
 // properties whose value changed since the last emission (NaN equals NaN here, unlike for doubles).
 #include <cmath>
-#include <cstdio>
-#include <map>
+#include <cstring>
+#include <limits>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -14,17 +14,30 @@
 
 namespace magcald::dbus {
 
-inline std::string fp(double v) {
-    if (std::isnan(v)) return "nan";
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%a", v);
-    return buf;
+// A double's fingerprint is its 8 bytes (no formatting: the timer takes ~40 of them per sensor), every
+// NaN the same bytes. -0.0 and 0.0 differ, as their printed forms do.
+inline void append_fp(std::string& s, double v) {
+    if (std::isnan(v)) v = std::numeric_limits<double>::quiet_NaN();
+    char bytes[sizeof v];
+    std::memcpy(bytes, &v, sizeof v);
+    s.append(bytes, sizeof v);
 }
-inline std::string fp(const magcal::Vec3& v) { return fp(v.x()) + ',' + fp(v.y()) + ',' + fp(v.z()); }
+inline std::string fp(double v) {
+    std::string s;
+    append_fp(s, v);
+    return s;
+}
+inline std::string fp(const magcal::Vec3& v) {
+    std::string s;
+    s.reserve(3 * sizeof(double));
+    for (int i = 0; i < 3; ++i) append_fp(s, v[i]);
+    return s;
+}
 inline std::string fp(const magcal::Mat3& m) {
     std::string s;
+    s.reserve(9 * sizeof(double));
     for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) s += fp(m(r, c)) + ',';
+        for (int c = 0; c < 3; ++c) append_fp(s, m(r, c));
     return s;
 }
 inline std::string fp(const std::vector<std::string>& v) {
@@ -71,14 +84,16 @@ public:
         if (last_.empty() && !emitting_.empty())
             if (std::string why = mismatch(now, emitting_); !why.empty()) throw std::logic_error("PropertiesChanged: " + why);
         std::vector<std::string> out;
-        for (const auto& [name, value] : now) {
-            auto it = last_.find(name);
-            if (it == last_.end()) {   // first snapshot: baseline, nothing to announce
-                last_.emplace(name, value);
+        for (std::size_t i = 0; i < now.size(); ++i) {
+            const auto& [name, value] = now[i];
+            // Snapshots list their properties in one order: the same place holds the same name.
+            std::size_t k = i < last_.size() && last_[i].first == name ? i : find(name);
+            if (k == last_.size()) {   // first snapshot: baseline, nothing to announce
+                last_.emplace_back(name, value);
                 continue;
             }
-            if (it->second != value) {
-                it->second = value;
+            if (last_[k].second != value) {
+                last_[k].second.assign(value);   // keeps its capacity
                 out.emplace_back(name);
             }
         }
@@ -86,8 +101,13 @@ public:
     }
 
 private:
+    std::size_t find(std::string_view name) const {
+        std::size_t k = 0;
+        while (k < last_.size() && last_[k].first != name) ++k;
+        return k;
+    }
     std::span<const std::string_view> emitting_;
-    std::map<std::string, std::string> last_;
+    std::vector<std::pair<std::string, std::string>> last_;   // name, fingerprint: in the snapshots' order
 };
 
 }  // namespace magcald::dbus

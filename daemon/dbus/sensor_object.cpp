@@ -47,8 +47,12 @@ const SensorView& SensorObject::view() {
 namespace {
 std::string deviation_fp(const std::vector<std::pair<double, double>>& c, const std::vector<double>& k) {
     std::string s;
-    for (const auto& [h, d] : c) s += fp(h) + ':' + fp(d) + ';';
-    for (double x : k) s += fp(x) + ',';
+    for (const auto& [h, d] : c) {
+        append_fp(s, h);
+        append_fp(s, d);
+    }
+    s += ';';   // the card and the coefficients apart
+    for (double x : k) append_fp(s, x);
     return s;
 }
 }  // namespace
