@@ -2,10 +2,8 @@
 // with exponential backoff, idle chips when nobody needs data.
 #include "acquisition.hpp"
 
-#include <poll.h>
 #include <pthread.h>
 #include <sched.h>
-#include <sys/eventfd.h>
 #include <sys/timerfd.h>
 #include <time.h>
 #include <unistd.h>
@@ -40,12 +38,6 @@ std::int64_t monotonic_now_ns() {
 int checked_fd(int fd, const char* what) {
     if (fd < 0) throw std::system_error(errno, std::generic_category(), what);
     return fd;
-}
-
-void clear_fd(int fd) {   // timerfd expirations or eventfd counter: read and forget
-    std::uint64_t value;
-    while (::read(fd, &value, sizeof value) < 0 && errno == EINTR) {
-    }
 }
 
 class LinuxBusFactory final : public BusFactory {
@@ -107,7 +99,6 @@ public:
             thread_.join();
         }
         ::close(timer_fd_);
-        ::close(wake_fd_);
     }
 
     // Asks the thread to end after what it is doing; stop_and_wait then waits for it.
@@ -138,11 +129,13 @@ public:
                       device_, names);
         return false;
     }
-    // Ends the worker's sleep now (mode change, new sensor list, stop).
+    // Ends the worker's sleep now (mode change, new sensor list, stop): the flag says the timer was
+    // moved, and a timer set to the past wakes a read() blocked on it (sleep_until).
     void wake() {
-        const std::uint64_t one = 1;
-        while (::write(wake_fd_, &one, sizeof one) < 0 && errno == EINTR) {
-        }
+        wake_requested_.store(true);
+        itimerspec now{};
+        now.it_value.tv_nsec = 1;   // absolute 1 ns: already passed, expires at once
+        ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &now, nullptr);
     }
     std::uint32_t bus_id() const { return bus_id_; }
     // An IIO worker serves one sysfs device directory (its "bus"); configure() keys it apart from buses.
@@ -174,8 +167,7 @@ private:
         : bus_id_(bus_id), device_(std::move(device)), iio_(device_.starts_with("iio ")), config_(config),
           factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
           active_(std::move(active)), requested_(sensors),
-          timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC | TFD_NONBLOCK), "timerfd_create")),
-          wake_fd_(checked_fd(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK), "eventfd")) {
+          timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC), "timerfd_create")) {   // blocking reads
         for (AcquiredSensor& s : sensors) slots_.push_back(make_slot(std::move(s)));
         pass_.reserve(2 * slots_.size() + 8);
     }
@@ -500,20 +492,42 @@ private:
     }
 
     // Sleeps until the absolute CLOCK_MONOTONIC time next_ns (timerfd: no drift, no lock) or a wake().
-    // Returns when it woke.
-    std::int64_t sleep_until(std::int64_t next_ns) {
-        itimerspec at{};
+    // Returns when it woke. One system call per cycle in the steady state: the timer is armed periodic
+    // with the shortest period of the measuring sensors, so a next deadline on that grid needs no
+    // timerfd_settime, and the blocking read() is the sleep (no poll: wake() moves the timer instead of
+    // writing another descriptor). Every other deadline (retries, other rates, after a wake) re-arms it.
+    std::int64_t sleep_until(std::int64_t next_ns, std::int64_t period_ns) {
         next_ns = std::max<std::int64_t>(next_ns, 1);   // 0 would disarm the timer
-        at.it_value.tv_sec = static_cast<time_t>(next_ns / 1'000'000'000);
-        at.it_value.tv_nsec = static_cast<long>(next_ns % 1'000'000'000);
-        ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &at, nullptr);
-        pollfd fds[2] = {{timer_fd_, POLLIN, 0}, {wake_fd_, POLLIN, 0}};
-        while (::poll(fds, 2, -1) < 0 && errno == EINTR) {
+        if (armed_period_ns_ == 0 || next_ns != armed_at_ns_ || period_ns != armed_period_ns_) {
+            itimerspec at{};
+            at.it_value.tv_sec = static_cast<time_t>(next_ns / 1'000'000'000);
+            at.it_value.tv_nsec = static_cast<long>(next_ns % 1'000'000'000);
+            at.it_interval.tv_sec = static_cast<time_t>(period_ns / 1'000'000'000);
+            at.it_interval.tv_nsec = static_cast<long>(period_ns % 1'000'000'000);
+            ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &at, nullptr);   // also forgets past expirations
+            armed_at_ns_ = next_ns;
+            armed_period_ns_ = period_ns;
+        }
+        // A wake() before the read: its settime may have come before ours and been overwritten.
+        if (wake_requested_.exchange(false)) {
+            armed_period_ns_ = 0;
+            return monotonic_now_ns();
+        }
+        std::uint64_t expirations = 0;
+        while (::read(timer_fd_, &expirations, sizeof expirations) < 0 && errno == EINTR) {
         }
         const std::int64_t woke = monotonic_now_ns();
-        if (fds[0].revents & POLLIN) clear_fd(timer_fd_);
-        if (fds[1].revents & POLLIN) clear_fd(wake_fd_);
+        if (wake_requested_.exchange(false)) armed_period_ns_ = 0;   // wake() moved the timer: re-arm next time
+        else if (armed_period_ns_ > 0) armed_at_ns_ += static_cast<std::int64_t>(expirations) * armed_period_ns_;
         return woke;
+    }
+
+    // The timer's period: the shortest of the measuring sensors' (0: one-shot, nothing measures).
+    std::int64_t timer_period_ns() const {
+        std::int64_t p = 0;
+        for (const Slot& s : slots_)
+            if (s.initialised && s.measuring && (p == 0 || s.period_ns < p)) p = s.period_ns;
+        return p;
     }
 
     // The latest point of s's deadline grid at or before t: the acquisition cycle a read at t belongs to.
@@ -596,7 +610,7 @@ private:
                 woke = 0;
                 continue;
             }
-            woke = sleep_until(next);
+            woke = sleep_until(next, timer_period_ns());
         }
         // Leave the chips idle (no current drawn, no stale continuous mode); an abandoned worker's chips
         // may have a successor already.
@@ -625,7 +639,9 @@ private:
     // worker may be real-time and the loop is not.
     mutable PiMutex mu_;
     int timer_fd_;
-    int wake_fd_;
+    std::int64_t armed_at_ns_ = 0;             // the timer's next expiry, when armed_period_ns_ > 0
+    std::int64_t armed_period_ns_ = 0;         // 0: one-shot or moved by wake(); re-armed before the next sleep
+    std::atomic<bool> wake_requested_{false};
     std::atomic<bool> stopping_{false};
     std::atomic<bool> realtime_{false};
     mutable PiMutex link_mu_;                  // guards abandoned_ and every push to queue_
