@@ -2,7 +2,8 @@
 # Daemon figures for BENCHMARKS.md: the real magcald on the emulated paper platform (12 x
 # HMC5843 at 50 Hz), private bus, measured from outside:
 #   1. streaming: one client holds a stream claim for BENCH_SECONDS (default 30) -> daemon CPU time per
-#      sensor-sample (/proc/PID/stat utime+stime over the summed SampleCount), resident memory (VmRSS),
+#      sensor-sample (/proc/PID/stat utime+stime over the summed SampleCount; and the scheduler's exact
+#      run time, the threads' /proc/PID/task/*/schedstat, which has no 10-ms tick), resident memory (VmRSS),
 #      latency from the acquisition deadline (Samples time_us, CLOCK_MONOTONIC) to the client's receipt
 #      (p50, p99, max)
 #   2. load: the same during a calibration sweep with 50 streamers, 20 property readers and one stuck
@@ -45,11 +46,12 @@ C=$!
 sleep 2
 n1=0; for s in $(sensor_names); do n1=$((n1 + $(samples "$s"))); done
 w1=$(awk '/^voluntary_ctxt_switches/ {print $2}' "/proc/$pid/task/$pid/status")   # the loop thread's sleeps
-c1=$(cpu_ticks "$pid"); t1=$EPOCHREALTIME; r1=$(rss_kb "$pid"); rmax=$r1
+run_ns() { cat /proc/"$1"/task/*/schedstat | awk '{s += $1} END {print s}'; }   # ns on a CPU, all threads
+c1=$(cpu_ticks "$pid"); s1=$(run_ns "$pid"); t1=$EPOCHREALTIME; r1=$(rss_kb "$pid"); rmax=$r1
 while kill -0 "$C" 2>/dev/null; do r=$(rss_kb "$pid"); [ "$r" -gt "$rmax" ] && rmax=$r; sleep 1; done
 wait "$C"
 w2=$(awk '/^voluntary_ctxt_switches/ {print $2}' "/proc/$pid/task/$pid/status")
-c2=$(cpu_ticks "$pid"); t2=$EPOCHREALTIME; r2=$(rss_kb "$pid")
+c2=$(cpu_ticks "$pid"); s2=$(run_ns "$pid"); t2=$EPOCHREALTIME; r2=$(rss_kb "$pid")
 n2=0; for s in $(sensor_names); do n2=$((n2 + $(samples "$s"))); done
 md=0; for s in $(sensor_names); do md=$((md + $(missed "$s"))); done
 hz=$(getconf CLK_TCK)
@@ -57,6 +59,7 @@ hz=$(getconf CLK_TCK)
     echo "streaming, $CLIENTS client(s), 12 sensors x 50 Hz, ${SECS}s:"
     printf '  daemon CPU: %.2f s over %.1f s wall = %.1f %% of one core\n' "$(echo "($c2 - $c1) / $hz" | bc -l)" "$(echo "$t2 - $t1" | bc -l)" "$(echo "100 * ($c2 - $c1) / $hz / ($t2 - $t1)" | bc -l)"
     printf '  CPU per sensor-sample: %.1f us (%d samples, %.1f samples/s)\n' "$(echo "($c2 - $c1) / $hz * 1000000 / ($n2 - $n1)" | bc -l)" $((n2 - n1)) "$(echo "($n2 - $n1) / ($t2 - $t1)" | bc -l)"
+    printf '  CPU per sensor-sample, scheduler run time: %.2f us\n' "$(echo "($s2 - $s1) / 1000 / ($n2 - $n1)" | bc -l)"
     printf '  loop thread wake-ups: %.2f per 20 ms cycle (%d voluntary context switches)\n' "$(echo "($w2 - $w1) / (($t2 - $t1) * 50)" | bc -l)" $((w2 - w1))
     echo "  RSS: ${r1} kB at start of window, max ${rmax} kB, ${r2} kB at end"
     echo "  missed deadlines (whole run): $md"
