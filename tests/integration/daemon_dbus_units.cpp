@@ -127,6 +127,17 @@ TEST(ChangeTracker, NaNEqualsNaNSoUnknownValuesDoNotFlood) {
               (std::vector<std::string>{"Heading"}));
 }
 
+// Fingerprints are a double's bytes: one ulp apart and -0.0/0.0 differ (as %a printed them), every
+// NaN is one value (a NaN with another payload or sign does not announce a change).
+TEST(ChangeTracker, FingerprintsOfDoubles) {
+    EXPECT_NE(fp(1.0), fp(std::nextafter(1.0, 2.0)));
+    EXPECT_NE(fp(-0.0), fp(0.0));
+    EXPECT_EQ(fp(std::numeric_limits<double>::quiet_NaN()), fp(-std::numeric_limits<double>::quiet_NaN()));
+    EXPECT_EQ(fp(std::numeric_limits<double>::quiet_NaN()), fp(std::nan("7")));
+    EXPECT_EQ(fp(magcal::Vec3(1, 2, 3)).size(), 3 * sizeof(double));
+    EXPECT_NE(fp(magcal::Vec3(1, 2, 3)), fp(magcal::Vec3(1, 2, 3.0000000001)));
+}
+
 TEST(SensorList, EmptyAndDuplicateNamesAreInvalidArguments) {
     EXPECT_NO_THROW(check_sensor_list({}, "M"));
     EXPECT_NO_THROW(check_sensor_list({"s00", "s01"}, "M"));

@@ -42,6 +42,12 @@ full=$(awk '/member=Samples/ { if (n != "") c[n]++; n = 0 } /string "s[0-9][0-9]
             END { if (n != "") c[n]++; for (k in c) t += c[k]; printf "%d", 100 * c[12] / t }' "$WORK/monitor.txt")
 [ "$full" -ge 90 ] || fail "only $full % of the Samples signals carry all 12 sensors (one signal per cycle expected)"
 log "dbus-monitor: $signals Samples signals (~$((signals / 5))/s), $full % with all 12 sensors"
+# The wire layout (the XML's t a(st(ddd)(ddd)du) d d d), as dbus-monitor decodes the second signal: the
+# daemon builds it with sd-bus directly, so nothing in our code checks it against the XML but this.
+layout=$(awk '/member=Samples/ { k++; next } k == 2 && NF { printf "%s ", $1 } k > 2 { exit }' "$WORK/monitor.txt")
+entry="struct string uint64 struct double double double } struct double double double } double uint32 } "   # first words of the lines
+[[ "$layout" =~ ^"uint64 array "("$entry")+"] double double double "$ ]] || fail "Samples signal layout: $layout"
+log "Samples layout: t a(st(ddd)(ddd)du) d d d"
 
 last=$(tail -n 1 "$WORK/watch.jsonl")
 n=$(grep -oE '"name":"s[0-9]+"' <<<"$last" | wc -l)
