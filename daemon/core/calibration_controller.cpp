@@ -12,6 +12,7 @@
 
 #include "io/chips.hpp"
 #include "limits.hpp"
+#include "sweep_result.hpp"
 #include "text_escape.hpp"
 
 namespace magcald {
@@ -241,17 +242,13 @@ std::vector<SweepReport> CalibrationController::report() const {
     for (const SweepResult& r : session_->results()) {
         SweepReport rep;
         rep.name = r.name;
-        rep.verdict = r.verdict;
-        rep.reasons = r.reasons;
+        copy_fit_figures(r, rep);
         rep.explanations = r.explanations;
         rep.explanations.insert(rep.explanations.end(), r.alignment_warnings.begin(), r.alignment_warnings.end());
         rep.bias_uT = r.calibration.bias_uT;
         rep.correction = r.calibration.correction;
-        rep.sigma_uT = r.sigma_uT;
         rep.residual_rms_uT = r.residual_rms_uT;
         rep.coverage = r.coverage;
-        rep.samples = r.samples;
-        rep.used_samples = r.used_samples;
         rep.alignment_deg = r.alignment ? r.alignment->angle_deg : std::numeric_limits<double>::quiet_NaN();
         rep.accepted = session_->accepted(r.name);
         out.push_back(std::move(rep));

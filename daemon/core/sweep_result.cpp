@@ -21,11 +21,7 @@ DeviationCard deviation_card(const magcal::DeviationTable& t) {
 void fill_provenance(const SweepResult& r, Provenance& p) {
     p.field_norm_source = r.field_norm_source;
     p.field_norm_uT = r.calibration.field_norm_uT;
-    p.samples = r.samples;
-    p.used_samples = r.used_samples;
-    p.verdict = r.verdict;
-    p.reasons = r.reasons;
-    p.sigma_uT = r.sigma_uT;
+    copy_fit_figures(r, p);
     p.residual_rms_uT = std::isfinite(r.residual_rms_uT) ? r.residual_rms_uT : 0.0;
     p.coverage = std::isfinite(r.coverage) ? r.coverage : 0.0;
     p.conditioning = std::isfinite(r.conditioning) ? r.conditioning : 0.0;

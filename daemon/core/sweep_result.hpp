@@ -13,6 +13,18 @@ namespace magcald {
 // (heading, deviation) of the bins with data and Smith's A–E when valid, after and before.
 DeviationCard deviation_card(const magcal::DeviationTable& table);
 
+// The fit's figures that the stored provenance and the pending SweepReport both carry, copied in one
+// place: verdict, reasons, σ̂, samples kept and used (the rest differs: the provenance stores non-finite
+// figures as 0, the report shows them as they are).
+template <class Out>
+void copy_fit_figures(const SweepResult& r, Out& out) {
+    out.verdict = r.verdict;
+    out.reasons = r.reasons;
+    out.sigma_uT = r.sigma_uT;
+    out.samples = r.samples;
+    out.used_samples = r.used_samples;
+}
+
 // The provenance's fields that come from the result: the field norm and its source, samples, verdict,
 // reasons, σ̂ and the other figures (non-finite ones as 0: the file holds numbers), mode, the parameters
 // determined and the deviation card. When, where, who and forced are the caller's.
