@@ -178,6 +178,7 @@ private:
         const auto f = magcal::fit_level(r.raw, any_given ? r.gravity_sensor : std::vector<magcal::Vec3>{mount.transpose() * magcal::Vec3::UnitZ()}, lo);
         magcal::CalibrationReport rep = f.report;
         out.determined = f.determined;
+        out.kept = f.kept;
         out.samples = static_cast<int>(r.raw.size());
         out.samples_uT = r.raw;
         for (std::int64_t t : r.t_ns) out.sample_t_s.push_back((t - start_ns) * 1e-9);

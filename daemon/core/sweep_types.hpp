@@ -75,11 +75,10 @@ struct SweepResult {
     // Cramér–Rao covariance of the fit (lib/fit/uncertainty.hpp), the calibrator's own: over the samples the
     // fit used (samples_uT without the outliers it removed); none when undetermined.
     std::optional<FitCovariance> covariance;
-    // The calibration mode (sphere | level | heading), the parameters the data determined (those kept from
-    // the previous sphere calibration are named in the kept_sphere_terms reason), and the deviation card
-    // (modes level and heading).
+    // The calibration mode (sphere | level | heading), the parameters the data determined, those kept
+    // from the previous sphere calibration, and the deviation card (modes level and heading).
     CalibrationMode mode = CalibrationMode::sphere;
-    std::vector<std::string> determined;
+    std::vector<std::string> determined, kept;
     std::optional<magcal::DeviationTable> deviation;
     // The noise the sweep measured (robust, from second differences of successive raw samples; motion
     // can only raise it), µT per axis; NaN when too few samples. The fit's expected noise.

@@ -122,11 +122,8 @@ TEST(CalibrationModes, LevelAfterSphereKeepsTheSpheresZTerms) {
     feed(s, samples);
     ASSERT_EQ(s.state(), SweepState::fitted) << s.failure_reason();
     const SweepResult& r = s.results()[0];
-    // The kept terms are named in the reason's sentence (what the stored provenance and D-Bus show).
-    const auto kept = std::find(r.reasons.begin(), r.reasons.end(), "kept_sphere_terms");
-    ASSERT_NE(kept, r.reasons.end());
-    const std::string& sentence = r.explanations.at(static_cast<std::size_t>(kept - r.reasons.begin()));
-    EXPECT_NE(sentence.find("(bz, a_xz, a_yz, a_zz)"), std::string::npos) << sentence;
+    for (const char* p : {"bz", "a_xz", "a_yz", "a_zz"}) EXPECT_TRUE(has(r.kept, p)) << p;
+    EXPECT_TRUE(has(r.reasons, "kept_sphere_terms"));
     const Mat3 a = r.calibration.distortion(), a0 = sphere.distortion();
     EXPECT_LT((a.row(2) - a0.row(2)).norm(), 1e-9);
     EXPECT_NEAR(r.calibration.bias_uT.z(), sphere.bias_uT.z(), 1e-9);
