@@ -132,13 +132,16 @@ void ArrayHeadingEstimator::estimate(std::span<const SensorReading> readings, co
     out.true_deg = true_heading(out.magnetic_deg, reference_.declination_deg);
     Mat3 sigma_m = Mat3::Zero();
     double spread_num = 0.0, a2sum = 0.0;
+    bool accuracy_unknown = false;   // a used sensor's σ̂ is not known
     for (std::size_t i = 0; i < n; ++i) {
         if (!healthy_[i]) continue;
         auto& r = out.sensors[i];
         r.used = w_[i] > 0;
         r.weight = (w_[i] / scale2_[i]) / wsum;
         r.heading_deg = heading_of(r.field_platform_uT, gravity);
-        r.sigma_deg = heading_sigma_deg(r.field_platform_uT, sigma_[i], gravity);
+        // σ̂ unknown: Σ_i lacks the noise (0), so this sensor's σ, and any consensus it votes in, is unknown.
+        const bool known = accuracy_known(sensors_[i].calibration);
+        r.sigma_deg = known ? heading_sigma_deg(r.field_platform_uT, sigma_[i], gravity) : kNaN;
         r.disagreement_deg = wrap_180(r.heading_deg - out.magnetic_deg);
         r.residual_uT = (r.field_platform_uT - m).norm();
         r.disturbance = check_disturbance(r.field_platform_uT, sigma_[i], gravity, reference_, options_.disturbance);
@@ -147,11 +150,12 @@ void ArrayHeadingEstimator::estimate(std::span<const SensorReading> readings, co
             continue;
         }
         ++out.sensors_used;
+        if (!known) accuracy_unknown = true;
         sigma_m += r.weight * r.weight * sigma_[i];
         a2sum += r.weight * r.weight;
         if (std::isfinite(r.disagreement_deg)) spread_num += r.weight * r.disagreement_deg * r.disagreement_deg;
     }
-    out.sigma_model_deg = heading_sigma_deg(m, sigma_m, gravity);
+    out.sigma_model_deg = accuracy_unknown ? kNaN : heading_sigma_deg(m, sigma_m, gravity);
     out.sigma_tilt_deg = 0.0;
     if (gravity != nullptr && options_.gravity_sigma_deg > 0) {
         constexpr double kStep = 1e-4;   // rad
@@ -168,8 +172,10 @@ void ArrayHeadingEstimator::estimate(std::span<const SensorReading> readings, co
     if (out.sensors_used >= 3) {
         // weighted variance of one sensor's heading about the consensus, times Σa² (= 1/K_eff)
         out.sigma_spread_deg = std::sqrt(spread_num * a2sum);
-        out.sigma_deg = std::sqrt(std::max(out.sigma_model_deg * out.sigma_model_deg,
-                                           out.sigma_spread_deg * out.sigma_spread_deg));
+        // the spread alone is no uncertainty: sensors with the same unknown calibration error agree
+        if (!accuracy_unknown)
+            out.sigma_deg = std::sqrt(std::max(out.sigma_model_deg * out.sigma_model_deg,
+                                               out.sigma_spread_deg * out.sigma_spread_deg));
     }
     out.valid = std::isfinite(out.magnetic_deg);
 

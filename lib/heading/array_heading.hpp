@@ -14,6 +14,8 @@
 // σ_model = √(J Σ_m Jᵀ). The inter-sensor spread gives σ_spread = weighted std of the used sensors'
 // headings / √K_eff; we report √max(σ_model², σ_spread²) when K ≥ 3 so a misalignment the model does
 // not know is not hidden. A disturbance common to all sensors is not reduced by averaging and is not in σ.
+// A used sensor whose σ̂ is not known (0: uncertainty.hpp, accuracy_known) makes σ_model and σ NaN (the
+// spread is still reported): its heading is as good as its unknown calibration, never "0°".
 // Tilt compensation adds the gravity vector's error: with gravity_sigma_deg = σ_g (per axis, the
 // accelerometer's tilt accuracy), σ_tilt² = Σ_{a = x, y} (∂ψ/∂θ_a · σ_g)², θ_a a small rotation of g about
 // the platform's axis a (central differences), and σ_model² gains σ_tilt². Near the magnetic poles this

@@ -14,6 +14,8 @@ constexpr int kP[6][2] = {{0, 0}, {0, 1}, {1, 1}, {0, 2}, {1, 2}, {2, 2}};
 
 }  // namespace
 
+bool accuracy_known(const Calibration& cal) { return std::isfinite(cal.sigma_uT) && cal.sigma_uT > 0; }
+
 ParamCovariance full_sphere_covariance(double sigma_uT, int samples, double field_norm_uT) {
     ParamCovariance c = ParamCovariance::Zero();
     if (samples <= 0 || !(field_norm_uT > 0)) return c;

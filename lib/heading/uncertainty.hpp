@@ -9,6 +9,10 @@
 // In the platform frame Σ_p = R Σ_h Rᵀ (R = alignment · mounting), and var ψ = J Σ_p Jᵀ (heading.hpp).
 // The first term is the calibration's error (common to every sample of that sensor), the second this
 // sample's noise. Gravity errors (tilt compensation) are not included.
+//
+// σ̂ = 0 is "not known" (ImportCalibration's and the calibration file's contract: an import without σ̂),
+// never a noise-free sensor: no real fit gives exactly 0. Such a calibration's heading uncertainty is
+// unknown (NaN): Σ_h's noise term is then 0, which would promise a perfect heading (accuracy_known).
 #include <Eigen/Core>
 #include <optional>
 
@@ -27,6 +31,11 @@ struct CalibrationQuality {
     int samples = 0;
 };
 
+// Whether a heading through this calibration has a known uncertainty: its σ̂ is known (> 0, finite).
+// Without it neither the sample noise nor, lacking the fit's covariance, the calibration's own error is
+// known; the covariance alone does not give the per-sample noise.
+bool accuracy_known(const Calibration& cal);
+
 // Covariance of θ for N samples uniform on the full sphere with P ≈ I (uncertainty.md §1 sanity check,
 // derived from the sphere moments E[u_i²] = 1/3, E[u_i⁴] = 1/5, E[u_i²u_j²] = 1/15):
 //   C_b = 3σ²/N · I;  C_pdiag = 15 σ²/(N Hm²) · (½ I − ⅒ 11ᵀ);  C_pkl (k≠l) = (15/4) σ²/(N Hm²); no cross terms.
@@ -38,7 +47,8 @@ ParamCovariance full_sphere_covariance(double sigma_uT, int samples, double fiel
 // else nullopt (calibration term unknown, only sample noise counts).
 std::optional<ParamCovariance> effective_covariance(const Calibration& cal, const CalibrationQuality& quality);
 
-// Σ_h (sensor frame, µT²) of one calibrated sample h_sensor, split into its two terms.
+// Σ_h (sensor frame, µT²) of one calibrated sample h_sensor, split into its two terms. With σ̂ unknown (0)
+// the noise term is 0: finite for the array's weights and checks, but no uncertainty (accuracy_known).
 struct FieldCovariance {
     Mat3 calibration = Mat3::Zero();   // G C Gᵀ
     Mat3 noise = Mat3::Zero();         // σ̂² P Pᵀ

@@ -49,6 +49,71 @@ TEST(Uncertainty, OneSensorAndTwelveAtCalgary) {
     EXPECT_NEAR(h.sigma_deg, 0.391, 5e-4);
 }
 
+TEST(Uncertainty, TwoIdentitySensorsLevelAtTwentyMicroteslaHorizontal) {
+    // Known answer: no parameter covariance (an import: no samples), σ̂ = 0.05 µT, level, H = 20 µT
+    // horizontal: the sample noise alone gives σ̂/H = 0.143° per sensor and σ̂/(H√2) = 0.101° for two
+    // (equal weights). The second sensor is mounted rotated (Σ = σ̂²I is rotation invariant). A Monte Carlo
+    // of 4000 noisy cycles measures the array heading's scatter: it must be the predicted σ within 5 %.
+    const Vec3 field(20.0 * std::cos(0.3), 20.0 * std::sin(0.3), 45.0);   // NED, H = 20 µT, heading 17.2°
+    const double sigma = 0.05;
+    std::vector<ArraySensor> sensors(2);
+    for (auto& s : sensors) {
+        s.calibration = Calibration::identity(field.norm());
+        s.calibration.sigma_uT = sigma;
+    }
+    sensors[1].mounting = Eigen::AngleAxisd(2.0, Vec3(0.2, -0.5, 1.0).normalized()).toRotationMatrix();
+    ArrayHeadingEstimator est(sensors, FieldReference::from_ned(field));
+    const double expected = sigma / 20.0 / std::sqrt(2.0) * kRadToDeg;
+    std::vector<SensorReading> r(2);
+    for (std::size_t i = 0; i < 2; ++i) r[i].field_sensor_uT = sensors[i].mounting.transpose() * field;
+    const ArrayHeading h = est.estimate(r);
+    ASSERT_TRUE(h.valid);
+    EXPECT_NEAR(h.sensors[0].sigma_deg, sigma / 20.0 * kRadToDeg, 1e-9);
+    EXPECT_NEAR(h.sensors[1].sigma_deg, sigma / 20.0 * kRadToDeg, 1e-9);
+    EXPECT_NEAR(h.sigma_deg, expected, 0.05 * expected);
+    EXPECT_NEAR(h.sigma_deg, 0.1013, 5e-4);
+    double var = 0;
+    const int n = 4000;
+    std::uint64_t key = 0;
+    for (int k = 0; k < n; ++k) {
+        std::vector<SensorReading> noisy = r;
+        for (auto& x : noisy)
+            for (int a = 0; a < 3; ++a) x.field_sensor_uT(a) += sigma * emu::normal_from_key(11, 5, key++);
+        var += std::pow(wrap_180(est.estimate(noisy).magnetic_deg - h.magnetic_deg), 2);
+    }
+    const double measured = std::sqrt(var / n);
+    std::printf("two sensors, sigma 0.05 uT, H 20 uT: predicted %.4f deg, measured %.4f deg\n", h.sigma_deg, measured);
+    EXPECT_NEAR(measured / h.sigma_deg, 1.0, 0.05);
+}
+
+TEST(Uncertainty, UnknownSigmaIsAnUnknownAccuracyNeverZero) {
+    // σ̂ = 0 is "not known" (an import without σ̂, no covariance): the heading is there, its accuracy
+    // NaN, per sensor and for the array, with two sensors and with three (the spread alone does not
+    // vouch for it), and when only one of the used sensors lacks σ̂. Before: exactly 0°.
+    const Vec3 field(20.0, 0.0, 45.0);
+    for (int k : {2, 3}) {
+        for (bool one_known : {false, true}) {
+            std::vector<ArraySensor> sensors(k);
+            for (auto& s : sensors) s.calibration = Calibration::identity(field.norm());
+            if (one_known) sensors[0].calibration.sigma_uT = 0.05;
+            ArrayHeadingEstimator est(sensors, FieldReference::from_ned(field));
+            const ArrayHeading h = est.estimate(std::vector<SensorReading>(k, SensorReading{field, true}));
+            ASSERT_TRUE(h.valid) << k;
+            EXPECT_NEAR(h.magnetic_deg, 0.0, 1e-9);
+            EXPECT_TRUE(std::isnan(h.sigma_deg)) << k << " sensors, one known " << one_known << ": " << h.sigma_deg;
+            EXPECT_TRUE(std::isnan(h.sigma_model_deg)) << k;
+            EXPECT_TRUE(std::isnan(h.sensors[k - 1].sigma_deg)) << k;
+            EXPECT_EQ(std::isfinite(h.sensors[0].sigma_deg), one_known) << k;
+        }
+    }
+    EXPECT_FALSE(accuracy_known(Calibration::identity(56.0)));
+    Calibration c = Calibration::identity(56.0);
+    c.sigma_uT = 1e-3;
+    EXPECT_TRUE(accuracy_known(c));
+    c.sigma_uT = kNaN;
+    EXPECT_FALSE(accuracy_known(c));
+}
+
 TEST(Uncertainty, GrowsAsTheHorizontalFieldShrinks) {
     // Same σ, total field 56 µT: H = 16.5 → 5.5 µT (toward the pole) triples the heading σ.
     Calibration cal = Calibration::identity(56.0);
@@ -133,7 +198,10 @@ TEST(Uncertainty, GravityErrorTermMatchesMonteCarlo) {
     // random small rotations about the platform's x and y axes and measure the heading's scatter; it must
     // match sigma_tilt_deg within 10 % (2000 draws). Noise-free sensors, so only this term is present.
     std::vector<ArraySensor> sensors(3);
-    for (auto& s : sensors) s.calibration = Calibration::identity(kCalgary.norm());
+    for (auto& s : sensors) {
+        s.calibration = Calibration::identity(kCalgary.norm());
+        s.calibration.sigma_uT = 1e-9;   // known and negligible (0 would be "unknown": NaN)
+    }
     ArrayOptions o;
     o.gravity_sigma_deg = 0.5;
     ArrayHeadingEstimator est(sensors, FieldReference::from_ned(kCalgary), o);
@@ -154,5 +222,5 @@ TEST(Uncertainty, GravityErrorTermMatchesMonteCarlo) {
     const double measured = std::sqrt(var / n);
     std::printf("tilt term: predicted %.3f deg, measured %.3f deg\n", nominal.sigma_tilt_deg, measured);
     EXPECT_NEAR(measured / nominal.sigma_tilt_deg, 1.0, 0.1);
-    EXPECT_NEAR(nominal.sigma_model_deg, nominal.sigma_tilt_deg, 1e-9);   // σ̂ = 0, no covariance
+    EXPECT_NEAR(nominal.sigma_model_deg, nominal.sigma_tilt_deg, 1e-9);   // σ̂ ≈ 0, no covariance
 }
