@@ -119,7 +119,8 @@
     <!-- Apply and store a calibration made elsewhere (magcalctl import FILE). It is judged like a sweep result:
          sensor: a configured sensor name. bias: 3 values, µT, sensor frame. correction: 9 values, row-major A⁻¹
          (h = correction·(raw − bias)), symmetric positive definite. field_norm: Hm in µT the correction is scaled
-         to; 0 = use magcald's FieldNorm. sigma: σ̂ in µT (0 when unknown). source: what the client calls it (a file
+         to; 0 = use magcald's FieldNorm. sigma: σ̂ in µT (0 when unknown: HeadingAccuracy is then NaN while the sensor is used, and magcald-bridge
+         sends no heading; with no sweep behind it, σ̂ alone sets HeadingAccuracy, about σ̂/H rad per sensor). source: what the client calls it (a file
          name, at most 1024 bytes; stored in the provenance with control and bidi characters escaped, may be empty).
          force: also apply a "poor" calibration; it never overrides a range: field_norm outside 1..200 µT (0 = use
          magcald's), a bias component beyond 10⁴ µT or sigma larger than field_norm are InvalidArgument.
@@ -293,7 +294,9 @@
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>
 
-    <!-- 1-σ uncertainty of Heading, degrees; NaN when Heading is unknown. -->
+    <!-- 1-σ uncertainty of Heading, degrees (docs/uncertainty.md §3: the calibration's covariance and the sample
+         noise σ̂, averaged over the sensors used); NaN when Heading is unknown, and NaN when a sensor used has a
+         calibration of unknown quality (imported with sigma 0, unknown): never 0. -->
     <property name="HeadingAccuracy" type="d" access="read">
       <annotation name="org.freedesktop.DBus.Property.EmitsChangedSignal" value="true"/>
     </property>

@@ -133,6 +133,14 @@ void run_import(const ImportArgs& a) {
         const std::string source = "magcalctl import " + (ec ? a.file : file.lexically_normal().string());
         if (auto st = import_sink()(cals, source, a.force); !st) fail("import", a.file + ": " + st.error().message);
     }
+    // σ̂ 0 is "unknown" to the daemon: the heading then has no accuracy (HeadingAccuracy NaN), and
+    // magcald-bridge withholds it. Said on stderr so --json output stays one document.
+    for (std::size_t i = 0; i < cals.size(); ++i)
+        if (!(cals[i].calibration.sigma_uT > 0))
+            std::cerr << "magcalctl import: " << a.file << ": calibration " << i + 1
+                      << (cals[i].sensor.empty() ? std::string() : " (sensor " + magcal::escaped_name(cals[i].sensor) + ")")
+                      << " has no sigma (σ̂ unknown): its heading accuracy is unknown (HeadingAccuracy NaN, "
+                         "magcald-bridge sends no heading); give sigma_uT\n";
     if (a.json) {
         std::cout << calibrations_to_json(cals) << "\n";
         return;

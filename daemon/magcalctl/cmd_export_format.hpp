@@ -8,7 +8,8 @@
 //   magcalctl import FILE [--sensor NAME]... [--dry-run] [--force] [--json]
 //     Reads FILE (format detected: JSON, MATLAB, ArduPilot, PX4), checks every calibration and shows it;
 //     with a daemon connection (set_import_daemon_sink) it is handed to the daemon unless --dry-run.
-//     --sensor names the calibrations in order (parameter files know no sensor names).
+//     --sensor names the calibrations in order (parameter files know no sensor names). A calibration
+//     without sigma (σ̂ unknown) is noted on stderr: the daemon's HeadingAccuracy is NaN with it.
 // Files are read as calibration_json.hpp's read_calibration_file says (4 MiB, bounded JSON); names obey
 // the daemon's rule (magcal::valid_sensor_name) in both commands, and the numbers magcal::validate_import
 // (the dry run applies it here; a real import leaves it to the daemon, which calls the same function).

@@ -1,10 +1,16 @@
 // Service::import_calibration (magcalctl import): the accept rules applied to a calibration made
 // elsewhere, atomic storage with history, provenance "import", survival of a restart.
 #include <gtest/gtest.h>
+#include <poll.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <numbers>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 
 #include "core/service.hpp"
 #include "core/store.hpp"
@@ -199,4 +205,62 @@ TEST(ServiceImport, TheAcceptRulesApply) {
     ASSERT_TRUE(s.start_calibration({"s01"}));
     EXPECT_EQ(status_code(s.import_calibration("s01", plausible_calibration(kHm), "")), "already_running");
     EXPECT_EQ(status_code(s.import_calibration("s00", plausible_calibration(kHm), "")), "ok");
+}
+
+namespace {
+
+// HeadingAccuracy after the still rig's sensors have streamed for 25 batches with calibration `cals`
+// (their truths, sigma as given) imported through Service::import_calibration; heading: Heading then.
+double imported_accuracy(double sigma_uT, double& heading, double& smin, double& smax) {
+    auto rig = EmulatedRig::paper_like(2, magcal::emu::Phase::Kind::still);
+    TempDir d;
+    Service s(sweep_config(*rig, d / "state"), rig_options(*rig));
+    EXPECT_TRUE(s.start().empty());
+    smin = 1e9, smax = 0;
+    for (std::size_t i = 0; i < 2; ++i) {
+        const auto& t = rig->emulation.buses[0].sensors[i];
+        magcal::Calibration cal;
+        cal.correction = t.A.inverse();
+        cal.correction = 0.5 * (cal.correction + cal.correction.transpose()).eval();
+        cal.bias_uT = t.b_uT;
+        cal.field_norm_uT = rig->emulation.field_ned_uT.norm();
+        cal.sigma_uT = sigma_uT;
+        EXPECT_EQ(status_code(s.import_calibration(t.name, cal, "truth.json", true)), "ok");
+        const Vec3 sv = Eigen::JacobiSVD<Mat3>(cal.correction).singularValues();
+        smin = std::min(smin, sv.minCoeff());
+        smax = std::max(smax, sv.maxCoeff());
+    }
+    EXPECT_TRUE(s.claim_stream("c"));
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);   // safety net only
+    int batches = 0;
+    while (std::chrono::steady_clock::now() < end && batches < 25) {
+        pollfd p{s.wake_fd(), POLLIN, 0};
+        ::poll(&p, 1, 50);
+        batches += static_cast<int>(s.process().batches.size());
+    }
+    heading = s.manager().heading_deg;
+    const double acc = s.manager().heading_accuracy_deg;
+    s.stop();
+    return acc;
+}
+
+}  // namespace
+
+TEST(ServiceImport, HeadingAccuracyOfAnImportIsItsSampleNoiseOrUnknownWithoutSigma) {
+    // Known answers, two still sensors, their true calibrations imported (no samples, no covariance):
+    // with σ̂ = 0.05 µT the noise term alone, σ̂·‖P·u‖/(H√2) rad, between the correction's extreme singular
+    // values times 0.05/(H√2) (H = |(N, E)| of the rig's field; 5 % margin); with σ̂ 0 ("unknown") the
+    // heading is known and HeadingAccuracy NaN (before: exactly 0°, which passed any bridge limit).
+    double heading = NAN, smin = 0, smax = 0;
+    const double unknown = imported_accuracy(0.0, heading, smin, smax);
+    EXPECT_TRUE(std::isfinite(heading));
+    EXPECT_TRUE(std::isnan(unknown)) << unknown;
+    const double known = imported_accuracy(0.05, heading, smin, smax);
+    const Vec3 f = EmulatedRig::paper_like(1, magcal::emu::Phase::Kind::still)->emulation.field_ned_uT;
+    const double base = 0.05 / std::hypot(f.x(), f.y()) / std::sqrt(2.0) * 180.0 / std::numbers::pi;
+    std::printf("HeadingAccuracy %.4f° with σ̂ 0.05 µT (noise term bounds %.4f..%.4f°), NaN-check %f\n", known,
+                smin * base, smax * base, unknown);
+    EXPECT_TRUE(std::isfinite(heading));
+    EXPECT_GT(known, 0.95 * smin * base);
+    EXPECT_LT(known, 1.05 * smax * base);
 }

@@ -86,11 +86,13 @@ EOP
     printf '[acquisition]\nstuck_after_samples = 1000000\n' >>"$CONF/magcald.conf"
 }
 
-# Identity calibrations for every sensor of the world (it has no distortion), imported as root.
+# Identity calibrations for every sensor of the world (it has no distortion), imported as root, with
+# σ̂ = $1 µT, default 0.05 (the world's 0.01 µT noise and one count's quantisation, rounded up): a σ̂ of 0
+# is "unknown", and so is HeadingAccuracy then (NaN: the bridge withholds every heading).
 import_identity() {
-    local s
+    local s sigma=${1:-0.05}
     for s in $(sensor_names); do
-        mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 0 identity true >/dev/null ||
+        mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 "$sigma" identity true >/dev/null ||
             fail "ImportCalibration $s failed"
     done
 }

@@ -4,8 +4,11 @@
 #   - before any calibration (magcald's Heading NaN): no NMEA sentence in 2 s, and Signal K deltas carry
 #     only notifications.navigation.headingMagnetic with state "alarm", method ["visual", "sound"], no
 #     headingMagnetic; the log says "no heading sent: heading unknown" once per protocol
-#   - once calibrated (identity imported): HDG/HDT at 10 Hz again, Signal K headingMagnetic again, the
-#     alarm cleared by one "normal" notification; "heading valid again" logged
+#   - identity imported without σ̂ (0 = unknown): Heading known, HeadingAccuracy NaN, still no NMEA sentence
+#   - once calibrated (identity imported, σ̂ = 0.05 µT): HeadingAccuracy is the sample noise's
+#     σ̂/(H·√K) rad (K = 2 sensors, H = the world's horizontal field) within 5 %; HDG/HDT at 10 Hz again,
+#     Signal K headingMagnetic again, the alarm cleared by one "normal" notification; "heading valid
+#     again" logged
 #   - calibrations reset again: withheld again, logged a second time (once per withheld run)
 #   - max_accuracy_deg 0.01, below magcald's HeadingAccuracy (a second run, calibrations with σ̂ = 2 µT):
 #     a calibrated, steady heading is withheld all the same, the log and the alarm name HeadingAccuracy
@@ -61,6 +64,15 @@ EOP
 [ "$(grep -c 'signalk: no heading sent: heading unknown' "$BRIDGE_LOG")" = 1 ] || fail "signalk's withheld heading not logged exactly once"
 log "before a calibration: no NMEA sentence, Signal K alarms only, logged once per protocol"
 
+# Calibrated without σ̂: the heading is known, its accuracy is not; nothing vouches for it, nothing is sent.
+import_identity 0
+wait_heading 10
+acc=$(mprop HeadingAccuracy | awk '{print $2}')
+[ "$acc" = nan ] || [ "$acc" = -nan ] || fail "HeadingAccuracy $acc with σ̂ unknown (0): expected NaN"
+python3 "$CLIENT" nmea-tcp "$TCP" 1.5 >"$WORK/nu.json"
+[ "$(j "$WORK/nu.json" 'sum(d["count"].values())')" = 0 ] || fail "NMEA sentences sent with HeadingAccuracy unknown: $(cat "$WORK/nu.json")"
+log "imported without σ̂: Heading $(mprop Heading), HeadingAccuracy $acc: no NMEA sentence"
+
 # Calibrated: headings flow, the alarm is cleared once.
 python3 "$CLIENT" signalk-tcp "$SKT" 5 >"$WORK/k1.json" &
 C3=$!
@@ -72,6 +84,16 @@ python3 "$CLIENT" nmea-tcp "$TCP" 2 >"$WORK/n1.json"
 wait "$C3" || fail "signalk client failed"
 acc=$(mprop HeadingAccuracy | awk '{print $2}')
 log "calibrated (Heading $(mprop Heading), HeadingAccuracy $acc): nmea $(j "$WORK/n1.json" 'd["count"]')"
+# Known answer: identity calibrations, no covariance (an import), level: the noise term alone,
+# σ̂/(H√K) rad, equal weights.
+python3 - "$WORK/still.toml" "$acc" "$(sensor_names | wc -w)" <<'EOP' || fail "HeadingAccuracy $acc is not the sample noise's σ̂/(H√K)"
+import math, sys, tomllib
+n, e, _ = tomllib.load(open(sys.argv[1], "rb"))["platform"]["field_ned_uT"]
+acc, k = float(sys.argv[2]), int(sys.argv[3])
+want = math.degrees(0.05 / math.hypot(n, e) / math.sqrt(k))
+print("HeadingAccuracy %.4f deg, expected 0.05/(%.2f*sqrt(%d)) rad = %.4f deg" % (acc, math.hypot(n, e), k, want))
+sys.exit(0 if abs(acc / want - 1) < 0.05 else 1)
+EOP
 log "calibrated: signalk $(cat "$WORK/k1.json")"
 [ "$(j "$WORK/n1.json" 'd["count"].get("HDT", 0)')" -ge 15 ] || fail "no HDT at 10 Hz once calibrated: $(cat "$WORK/n1.json")"
 python3 - "$WORK/k1.json" <<'EOP' || fail "Signal K once calibrated: $(cat "$WORK/k1.json")"
