@@ -251,6 +251,9 @@ import_checks)
     printf '[{"sensor": "s00", "bias_uT": [1, 2, 3], "correction": [[1, 1e-400, 0], [1e-400, 1, 0], [0, 0, 1]], "field_norm_uT": 50}]\n' >tiny.json
     run 0 "$CTL" import --dry-run tiny.json
     grep -q '^sensor s00$' out.txt || fail "1e-400: $(cat out.txt err.txt)"
+    # It has no sigma_uT: σ̂ unknown, so the daemon's HeadingAccuracy would be NaN; import says so.
+    grep -q '^magcalctl import: tiny.json: calibration 1 (sensor s00) has no sigma (σ̂ unknown): its heading accuracy is unknown' err.txt ||
+        fail "no note of the missing sigma: $(cat err.txt)"
     printf '%% a MATLAB file\nA = [1 0 0; 0 1 0; 0 0 1];\nb = [1e300 0 0];\n' >bias.m
     # (the line of a MATLAB calibration is its first statement's)
     run 1 "$CTL" import --dry-run bias.m
