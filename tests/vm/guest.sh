@@ -17,7 +17,7 @@
 #   - magcalctl status; magcalctl calibrate --accept as root on the system bus (every sensor then "ok");
 #   - as nobody: reads allowed, every state-changing method denied; as a member of group magcal: start
 #     and cancel a sweep allowed;
-#   - Manager1.AcceptLearned and SetCourseReference: root and a member of magcal allowed (AcceptLearned with
+#   - Manager1.AcceptLearned, SetCourseReference and SetLoad: root and a member of magcal allowed (AcceptLearned with
 #     nothing learned: org.magcald.Error.NotRunning; the course recorded in CourseReference), nobody gets
 #     org.freedesktop.DBus.Error.AccessDenied (and nothing recorded);
 #   - systemctl reload applies a changed rate_hz (Sensor1.RateHz, same MainPID);
@@ -340,10 +340,29 @@ for u in root:90 navapp:-90; do
     want=$(( (${u#*:} + 360) % 360 ))
     grep -Eq "^\(dddt\) $want 10 1\.5 [1-9]" <<<"$(course_ref)" || learn_bad+="${u%%:*}: CourseReference after SetCourseReference ${u#*:}: $(course_ref); "
 done
+# SetLoad (mode interference's current) the same way: denied to nobody (Load unchanged), recorded in Load for
+# root and a member of magcal.
+load_now() { busctl get-property org.magcald.Magcald1 $OBJ org.magcald.Manager1 Load 2>&1; }
+out=$(send_as nobody SetLoad double:7)
+grep -q '^Error org.freedesktop.DBus.Error.AccessDenied:' <<<"$out" || learn_bad+="nobody: SetLoad expected AccessDenied, got: ${out:0:200}; "
+[ "$(load_now)" = "d 0" ] || learn_bad+="nobody's denied SetLoad was recorded: $(load_now); "
+for u in root:12.5 navapp:0; do
+    out=$(send_as "${u%%:*}" SetLoad "double:${u#*:}") || learn_bad+="${u%%:*}: SetLoad failed: ${out:0:200}; "
+    [ "$(load_now)" = "d ${u#*:}" ] || learn_bad+="${u%%:*}: Load after SetLoad ${u#*:}: $(load_now); "
+done
+# The new Sensor1 properties read on the installed daemon (HMC5843 in the VM: no thermometer, no load term,
+# its mounting as configured).
+sensor_obj=$OBJ/sensors/hmc
+N='-?nan'
+for prop in "Temperature:d $N" "TemperatureCoefficients:ad 3 $N $N $N" "Interference:ad 3 $N $N $N" "MountingSuspect:ad 0"; do
+    got=$(busctl get-property org.magcald.Magcald1 "$sensor_obj" org.magcald.Sensor1 "${prop%%:*}" 2>&1)
+    grep -Eiqx "${prop#*:}" <<<"$got" || learn_bad+="$sensor_obj ${prop%%:*}: expected ${prop#*:}, got $got; "
+done
 if [ -z "$learn_bad" ]; then
+    pass "SetLoad: root and group magcal recorded in Load, nobody denied; Temperature, TemperatureCoefficients, Interference, MountingSuspect read on $sensor_obj"
     pass "AcceptLearned and SetCourseReference: root and group magcal allowed (AcceptLearned -> NotRunning, nothing learned; course recorded: $(course_ref)), nobody -> org.freedesktop.DBus.Error.AccessDenied ($(send_as nobody AcceptLearned array:string: | head -c 120))"
 else
-    fail "AcceptLearned/SetCourseReference access: $learn_bad"
+    fail "AcceptLearned/SetCourseReference/SetLoad access or new properties: $learn_bad"
 fi
 
 # reload applies a changed rate_hz
