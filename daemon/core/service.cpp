@@ -955,7 +955,7 @@ private:
 public:
     // Manager1.AcceptLearned: every named sensor must have a good learned bias, then each is stored.
     Status accept_learned(std::vector<std::string> names) {
-        if (std::optional<Status> st = accept_gnss(names)) return *st;   // gnss_learning.cpp
+        if (std::optional<Status> st = accept_gnss(names)) return *st;   // the GNSS part, below
         if (names.empty()) {
             for (const Sensor& s : sensors_)
                 if (s.learned_bias.allFinite()) names.push_back(s.config.name);
@@ -978,7 +978,7 @@ public:
     }
 
 private:
-    // The GNSS course learner's part (gnss_learning.cpp).
+    // The GNSS course learner's part (defined below, after the class).
     void update_gnss(std::int64_t now);
     void judge_gnss(Sensor& s);
     std::optional<GnssGeometry> gnss_geometry(const Sensor& s) const;
