@@ -94,13 +94,15 @@ if [ -n "$deb_pid" ]; then
         vm_pid=$STAGE_PID
     fi
 fi
-# TSan and fuzzing, builds and runs, one after the other beside the ASan suite (which mostly waits on
-# emulated time): run after it they were ≈ 6 min of the critical path (BENCHMARKS.md, "CI time").
-# Each keeps its own stage line; niced, so the ASan suite's timing verdicts come first.
+# TSan and fuzzing beside the ASan suite (which mostly waits on emulated time): both builds first, then
+# their runs, so the builds take the CPU the suite leaves idle and only the short runs can be left over
+# when it ends. Run after it, TSan's tests and fuzzing were ≈ 7 min of the critical path; with the runs
+# between the two builds, the fuzz build was (BENCHMARKS.md, "CI time"). Each keeps its own stage line;
+# niced, so the ASan suite's timing verdicts come first.
 later_stages() {
     stage "TSan build (nice 10)" "${NICE[@]}" bash scripts/sanitizers.sh tsan-build
-    stage "TSan" "${NICE[@]}" bash scripts/sanitizers.sh tsan-test
     stage "fuzz build (nice 10)" env FUZZ_BUILD_ONLY=1 "${NICE[@]}" bash scripts/fuzz.sh
+    stage "TSan" "${NICE[@]}" bash scripts/sanitizers.sh tsan-test
     stage fuzzing env FUZZ_SECONDS="${FUZZ_SECONDS:-20}" "${NICE[@]}" bash scripts/fuzz.sh
 }
 stage_bg "TSan + fuzzing (background)" build/later.log later_stages
