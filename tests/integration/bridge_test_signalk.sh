@@ -5,7 +5,7 @@
 #   - "magcald-nmea": NMEA 0183 over TCP from the bridge's [nmea.tcp] (HDG + HDT; checksums validated)
 #   - "magcald-sk":   Signal K deltas over UDP from the bridge's [signalk.udp], with per-sensor updates
 # Known answer: the REST API /signalk/v1/api/vessels/self/navigation shows headingMagnetic, headingTrue
-# and magneticVariation equal to magcald's Heading, TrueHeading and Declination within 0.002 rad, for
+# and magneticVariation equal to magcald's Heading, TrueHeading and Declination within 0.006 rad (two noisy readings), for
 # each of the two providers' sources (the per-source "values" of each path: "magcald-nmea.HC" and the
 # bridge's "$source" "magcald"); the per-sensor sources magcald.s00 and magcald.s01 are there too.
 source "$(dirname "$0")/bridge_harness.sh"
@@ -89,6 +89,10 @@ nav = json.load(open(sys.argv[1]))
 want = {"headingMagnetic": math.radians(float(sys.argv[2])), "headingTrue": math.radians(float(sys.argv[3])),
         "magneticVariation": math.radians(float(sys.argv[4]))}
 ok = True
+# Signal K's value and magcald's property are two readings at different moments of a noisy heading (each
+# ~0.1° 1-σ here, NMEA's 0.1° rounding on top): 0.006 rad (0.34°) is about 3 σ of their difference
+# (0.002 rad failed once under ASan at 0.00267, a reading-to-reading difference, not a transport error).
+TOL = 0.006
 def diff(a, b):
     d = (a - b) % (2 * math.pi)
     return min(d, 2 * math.pi - d)
@@ -101,7 +105,7 @@ for path, w in want.items():
         if not hits:
             print("FAIL %s: no value from %s (sources %s)" % (path, provider, sorted(got))); ok = False; continue
         for s, v in hits.items():
-            good = diff(v, w) <= 0.002
+            good = diff(v, w) <= TOL
             ok &= good
             print("%s %s: %s = %.5f rad, magcald %.5f rad, |diff| %.5f" % ("ok  " if good else "FAIL", path, s, v, w, diff(v, w)))
     if path == "headingMagnetic":
@@ -111,8 +115,8 @@ for path, w in want.items():
             ok &= good
             print("%s headingMagnetic per sensor: %s = %s rad" % ("ok  " if good else "FAIL", s, v))
     top = diff(node["value"], w)
-    print("%s %s (top-level, $source %s): %.5f rad" % ("ok  " if top <= 0.002 else "FAIL", path, node.get("$source"), node["value"]))
-    ok &= top <= 0.002
+    print("%s %s (top-level, $source %s): %.5f rad" % ("ok  " if top <= TOL else "FAIL", path, node.get("$source"), node["value"]))
+    ok &= top <= TOL
 sys.exit(0 if ok else 1)
 EOP
 kill "$SKPID"
