@@ -43,17 +43,22 @@ bool Sweep::transition(SweepEvent event) {
 }
 
 void Sweep::add(std::size_t index, std::int64_t t_ns, const magcal::Vec3& raw_uT) {
-    if (state_ != SweepState::collecting || index >= sensors_.size() || !raw_uT.allFinite()) return;
+    if (state_ != SweepState::collecting || fitting() || index >= sensors_.size() || !raw_uT.allFinite()) return;
     collector_->add(index, t_ns, raw_uT);
 }
 
 bool Sweep::tick(std::int64_t now_ns) {
     if (state_ != SweepState::collecting) return false;
+    if (fitting()) {
+        if (fit_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
+        complete_fit(fit_.get(), fit_timed_out_);
+        return true;
+    }
     bool all_done = true;
     for (std::size_t i = 0; i < sensors_.size(); ++i) all_done = all_done && collector_->done(i);
     if (all_done) {
         end_collecting(false);
-        return true;
+        return !fitting();   // in the background the state changes at the tick that finds the fit done
     }
     if ((now_ns - start_ns_) * 1e-9 < options_.thresholds.timeout_s) return false;
     std::string why = fmt::format("timed out after {:.0f} s:", options_.thresholds.timeout_s);
@@ -62,13 +67,28 @@ bool Sweep::tick(std::int64_t now_ns) {
     why.pop_back();
     failure_ = why;
     end_collecting(true);
-    return true;
+    return !fitting();
 }
 
 void Sweep::end_collecting(bool timed_out) {
+    final_sensor_progress_ = sensor_progress();
+    final_headings_ = collector_->headings_done();
     final_progress_.clear();
     for (std::size_t i = 0; i < sensors_.size(); ++i) final_progress_.push_back(collector_->progress(i));
-    results_ = collector_->fit(start_ns_);
+    if (options_.fit_in_background) {
+        fit_timed_out_ = timed_out;
+        fit_ = std::async(std::launch::async, [collector = collector_.get(), start_ns = start_ns_] { return collector->fit(start_ns); });
+        return;
+    }
+    complete_fit(collector_->fit(start_ns_), timed_out);
+}
+
+void Sweep::wait_for_fit() {
+    if (fitting() && state_ == SweepState::collecting) complete_fit(fit_.get(), fit_timed_out_);
+}
+
+void Sweep::complete_fit(std::vector<SweepResult> results, bool timed_out) {
+    results_ = std::move(results);
     int fitted = 0;
     for (const SweepResult& s : results_) fitted += s.fitted;
     message_.clear();
@@ -94,13 +114,19 @@ void Sweep::end_collecting(bool timed_out) {
 }
 
 void Sweep::finish() {
-    if (state_ == SweepState::collecting) end_collecting(false);
+    if (state_ == SweepState::collecting && !fitting()) end_collecting(false);
+    wait_for_fit();
 }
 
 magcal::Status Sweep::end_for_accept() {
+    if (fitting()) {   // ended already: AcceptCalibration waits for the fit
+        wait_for_fit();
+        return {};
+    }
     if (state_ != SweepState::collecting || !collector_->ends_on_accept()) return {};
     if (magcal::Status st = collector_->prepare_end(); !st) return st;
     end_collecting(false);
+    wait_for_fit();   // the accept that ended it needs the results now (a heading fit is small)
     return {};
 }
 
@@ -129,11 +155,13 @@ double progress_of(SweepState state, const Collector& collector, const std::vect
 
 double Sweep::progress() const {
     double p = sensors_.empty() ? 0.0 : 1.0;
-    for (std::size_t i = 0; i < sensors_.size(); ++i) p = std::min(p, progress_of(state_, *collector_, final_progress_, i));
+    for (std::size_t i = 0; i < sensors_.size(); ++i)
+        p = std::min(p, fitting() ? final_progress_[i] : progress_of(state_, *collector_, final_progress_, i));
     return p;
 }
 
 std::vector<SweepSensorProgress> Sweep::sensor_progress() const {
+    if (fitting()) return final_sensor_progress_;
     std::vector<SweepSensorProgress> out;
     for (std::size_t i = 0; i < sensors_.size(); ++i) {
         SweepSensorProgress p;
@@ -157,9 +185,12 @@ std::optional<std::size_t> Sweep::index_of(const std::string& name) const {
 
 CalibrationMode Sweep::mode() const { return options_.mode; }
 
-void Sweep::set_gravity(const std::optional<magcal::Vec3>& g) { collector_->input(GravityInput{g}); }
+void Sweep::set_gravity(const std::optional<magcal::Vec3>& g) {
+    if (!fitting()) collector_->input(GravityInput{g});
+}
 
 magcal::Status Sweep::input(const CollectorInput& in) {
+    if (fitting()) return fail(Errc::not_running, "the sweep has ended and is being fitted");
     if (!next_state(state_, SweepEvent::record))
         return fail(Errc::not_running, "no calibration is collecting; start one in mode heading first");
     if (magcal::Status st = collector_->input(in); !st) return st;
@@ -169,6 +200,6 @@ magcal::Status Sweep::input(const CollectorInput& in) {
 
 magcal::Status Sweep::next_heading(double heading_deg) { return input(HeadingHoldInput{heading_deg}); }
 
-std::vector<double> Sweep::headings_done() const { return collector_->headings_done(); }
+std::vector<double> Sweep::headings_done() const { return fitting() ? final_headings_ : collector_->headings_done(); }
 
 }  // namespace magcald

@@ -4,8 +4,11 @@
 // collector of its mode (collector.hpp: what a sample does, when a sensor is done, the fit), the
 // timeout, the results and which of them are accepted. The sweep ends by itself once every sensor's
 // collector is done (-> fitted), or fails with a reason at timeout_s; a mode that never ends by itself
-// (heading) is ended by AcceptCalibration (end_for_accept()). Loop thread only.
+// (heading) is ended by AcceptCalibration (end_for_accept()). Loop thread only; with
+// SweepOptions::fit_in_background the collector's fit runs on a thread of its own, and the sweep stays
+// collecting (touching nothing of the collector) until a tick() finds the fit done.
 #include <cstdint>
+#include <future>
 #include <memory>
 #include <optional>
 #include <set>
@@ -31,9 +34,10 @@ public:
     // A raw sample of sensor `index` (position in the constructor's list). Ignored unless collecting.
     void add(std::size_t index, std::int64_t t_ns, const magcal::Vec3& raw_uT);
     // Advances time: ends the sweep when thresholds are met (-> fitted) or at the timeout (-> failed).
-    // Returns true when the state changed.
+    // Returns true when the state changed (in the background, at the tick that finds the fit done).
     bool tick(std::int64_t now_ns);
-    // Ends collecting now and fits what there is (-> fitted, or failed when nothing can be fitted).
+    // Ends collecting now and fits what there is (-> fitted, or failed when nothing can be fitted); waits
+    // for a fit running in the background.
     void finish();
     // AcceptCalibration's end of a mode that never ends by itself (heading): the collector prepares its
     // end (or refuses, not_allowed), then finish(). Nothing happens in other modes or states.
@@ -67,6 +71,10 @@ private:
     // The one writer of the state: false (and no change) when the table has no such transition.
     bool transition(SweepEvent event);
     void end_collecting(bool timed_out);
+    // The fit's results judged: the message, and collecting -> fitted or failed.
+    void complete_fit(std::vector<SweepResult> results, bool timed_out);
+    void wait_for_fit();                 // a background fit still owed to a collecting sweep, waited for
+    bool fitting() const { return fit_.valid(); }
 
     SweepState state_ = SweepState::idle;
     SweepOptions options_;
@@ -78,6 +86,12 @@ private:
     std::set<std::string> accepted_;       // results in force
     std::string failure_;
     std::string message_;                  // notes on a fitted sweep (state changes)
+    // The collector's state as collecting ended, shown while its fit runs (the collector is the fit's then).
+    std::vector<SweepSensorProgress> final_sensor_progress_;
+    std::vector<double> final_headings_;
+    bool fit_timed_out_ = false;
+    // Last: destroyed first, so a running fit is waited for before the collector it reads goes.
+    std::future<std::vector<SweepResult>> fit_;
 };
 
 // The sweep's earlier name, which its tests use.

@@ -202,8 +202,10 @@ public:
             set_chip_limits(list.back(), s->config);
             identities[s->config.name] = identity_of(s->config);
         }
-        calibration_.start(std::move(list), CalibrationController::options_for(req, config_.calibration, field_), std::move(identities),
-                           req.heading_deg, gravity_, options_.clock->monotonic_ns());
+        SweepOptions sweep_options = CalibrationController::options_for(req, config_.calibration, field_);
+        sweep_options.fit_in_background = options_.fit_in_background;
+        calibration_.start(std::move(list), std::move(sweep_options), std::move(identities), req.heading_deg, gravity_,
+                           options_.clock->monotonic_ns());
         calibration_.set_load(operating_.load_a, options_.clock->monotonic_ns());   // the load in force as it starts
         const std::vector<std::string> n = calibration_.swept_sensors();
         for (const std::string& name : n)

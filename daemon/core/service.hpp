@@ -60,6 +60,7 @@ struct ServiceOptions {
     std::optional<std::filesystem::path> state_dir;       // overrides config.daemon.state_dir
     std::optional<std::filesystem::path> magnetic_model_dir;  // overrides model search (tests)
     bool acquire = true;                        // false: no worker threads (command tests)
+    bool fit_in_background = false;             // a sweep's fit off the loop thread (SweepOptions): the daemon
     std::string software_version;               // empty: the project version magcald_core was built with
 };
 

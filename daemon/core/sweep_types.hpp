@@ -106,6 +106,10 @@ struct SweepOptions {
     double inclination_deg = std::numeric_limits<double>::quiet_NaN();   // of the model field (level, heading)
     double declination_deg = std::numeric_limits<double>::quiet_NaN();   // NaN: headings are magnetic
     std::optional<double> held_heading_deg;   // mode heading: the start option's heading, recorded at the end when no hold was
+    // The fit on a thread of its own while the loop goes on (the daemon): fitting a dozen sensors' samples
+    // takes seconds on a small board or under emulation, longer than the unit's WatchdogSec, and the loop
+    // must go on answering D-Bus and pinging the watchdog. false: tick() fits at once (unit tests).
+    bool fit_in_background = false;
 };
 
 }  // namespace magcald

@@ -209,6 +209,7 @@ int Loop::run() {
 
     ServiceOptions sopts;
     sopts.software_version = MAGCALD_VERSION;
+    sopts.fit_in_background = true;   // the loop keeps answering and pinging the watchdog while a sweep is fitted
     service_ = std::make_unique<Service>(config_, sopts);
     frontend_ = std::make_unique<dbus::Frontend>(*bus_, *service_, MAGCALD_VERSION);
     frontend_->sync_sensor_objects();

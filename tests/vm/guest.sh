@@ -14,7 +14,8 @@
 #     start magcald` starts (no restart loop);
 #   - every sensor reads a field of the model's size (the IIO one too: its kernel scale is 100x small);
 #   - [--exec FILE here: run as root, output and status to results/exec.out, exec.rc]
-#   - magcalctl status; magcalctl calibrate --accept as root on the system bus (every sensor then "ok");
+#   - magcalctl status; magcalctl calibrate --accept as root on the system bus (every sensor then "ok"),
+#     with no restart of magcald meanwhile (a fit holding the loop past WatchdogSec had it killed);
 #   - as nobody: reads allowed, every state-changing method denied; as a member of group magcal: start
 #     and cancel a sweep allowed;
 #   - Manager1.AcceptLearned, SetCourseReference and SetLoad: root and a member of magcal allowed (AcceptLearned with
@@ -270,11 +271,20 @@ if out=$(magcalctl status 2>&1); then pass "magcalctl status: $(head -1 <<<"$out
 
 # The sweep, as root on the system bus
 t=$SECONDS
+restarts_before=$(systemctl show -p NRestarts --value magcald)
 if out=$(timeout 200 magcalctl calibrate --accept 2>&1) && until_ok 10 all_calibrated; then
     pass "magcalctl calibrate --accept as root: every sensor calibrated ($((SECONDS - t)) s): $(grep -E '^(hmc|qmc|iio) ' <<<"$out" | awk '{print $1, $2}' | tr '\n' ' ')"
     echo "boot 1: magcalctl calibrate --accept $((SECONDS - t)) s" >>"$R/timings"
 else
     fail "magcalctl calibrate --accept as root ($((SECONDS - t)) s): $(tail -6 <<<"$out" | tr '\n' '|')"
+fi
+# A fit that held the loop past WatchdogSec would have had magcald killed and restarted mid-sweep (the
+# fit runs off the loop thread since a loaded TCG run showed exactly that: "recipient disconnected").
+restarts_after=$(systemctl show -p NRestarts --value magcald)
+if [ "$restarts_after" = "$restarts_before" ]; then
+    pass "no restart of magcald during the sweep and its fit (NRestarts $restarts_after)"
+else
+    fail "magcald restarted during the sweep (NRestarts $restarts_before -> $restarts_after): $(journalctl -u magcald -b --no-pager 2>/dev/null | grep -iE 'watchdog|dumped|killed|abort' | tail -3 | tr '\n' '|')"
 fi
 biases >"$ST/biases.json"
 
