@@ -101,10 +101,33 @@ sd_bus_message* raw(sdbus::Message& m) { return static_cast<sd_bus_message*>(m.*
 void check(int r, const char* what) {
     if (r < 0) throw sdbus::createError(-r, std::string("Samples signal: ") + what);
 }
+
+// One (st(ddd)(ddd)du) entry with sd-bus's typed appends: what sd_bus_message_append() does after
+// parsing its format string, without parsing it again for every entry (and without its variadic
+// walk); the first error stops the entry, as sd_bus_message_append() would.
+int append_vec3(sd_bus_message* m, const magcal::Vec3& v) {
+    int r = sd_bus_message_open_container(m, 'r', "ddd");
+    for (int i = 0; i < 3 && r >= 0; ++i) {
+        const double x = v[i];
+        r = sd_bus_message_append_basic(m, 'd', &x);
+    }
+    return r < 0 ? r : sd_bus_message_close_container(m);
+}
+int append_entry(sd_bus_message* m, const char* name, uint64_t t_us, const magcal::Vec3& field, const magcal::Vec3& raw,
+                 double heading_deg, uint32_t flags) {
+    int r = sd_bus_message_open_container(m, 'r', "st(ddd)(ddd)du");
+    if (r >= 0) r = sd_bus_message_append_basic(m, 's', name);
+    if (r >= 0) r = sd_bus_message_append_basic(m, 't', &t_us);
+    if (r >= 0) r = append_vec3(m, field);
+    if (r >= 0) r = append_vec3(m, raw);
+    if (r >= 0) r = sd_bus_message_append_basic(m, 'd', &heading_deg);
+    if (r >= 0) r = sd_bus_message_append_basic(m, 'u', &flags);
+    return r < 0 ? r : sd_bus_message_close_container(m);
+}
 }  // namespace
 
 // Translation only: every value comes computed with the batch. The signal is built with sd-bus directly,
-// one sd_bus_message_append() per entry: sdbus-c++'s operator<< builds the struct signatures as
+// its entries with sd-bus's typed appends (append_entry): sdbus-c++'s operator<< builds the struct signatures as
 // std::strings for every element (a third of the signal's CPU). The wire signature is the XML's,
 // t a(st(ddd)(ddd)du) d d d (tests/integration/daemon_test_stream.sh reads it back).
 void ManagerObject::emit_batch(const SampleBatch& batch) {
@@ -118,10 +141,8 @@ void ManagerObject::emit_batch(const SampleBatch& batch) {
         uint32_t flags = e.calibrated ? 0u : kFlagUncalibrated;
         if (std::isnan(e.field_platform_uT.x())) flags |= kFlagOverflow;
         if (e.disturbed) flags |= kFlagDisturbed;
-        const magcal::Vec3& f = e.field_platform_uT;
-        const magcal::Vec3& r = e.raw_sensor_uT;
-        check(sd_bus_message_append(m, "(st(ddd)(ddd)du)", ctx_.service().sensor_name(e.sensor).c_str(), t_us, f.x(), f.y(),
-                                    f.z(), r.x(), r.y(), r.z(), e.heading_deg, flags),
+        check(append_entry(m, ctx_.service().sensor_name(e.sensor).c_str(), t_us, e.field_platform_uT, e.raw_sensor_uT,
+                           e.heading_deg, flags),
               "an entry");
     }
     check(sd_bus_message_close_container(m), "samples");

@@ -183,7 +183,8 @@ int emulated_open(const char* path, int flags) {
 
 int rdwr(EmulatedRootBus& bus, const i2c_rdwr_ioctl_data* d) {
     if (!d || !d->msgs || d->nmsgs == 0 || d->nmsgs > I2C_RDWR_IOCTL_MAX_MSGS) return fail(EINVAL);
-    std::vector<I2cMessage> msgs(d->nmsgs);
+    std::array<I2cMessage, I2C_RDWR_IOCTL_MAX_MSGS> storage{};   // on the stack: no allocation per transfer
+    const std::span<I2cMessage> msgs(storage.data(), d->nmsgs);
     for (std::size_t i = 0; i < d->nmsgs; ++i) {
         const i2c_msg& m = d->msgs[i];
         if (m.len > 8192 || (m.flags & (I2C_M_TEN | I2C_M_RECV_LEN)) || m.addr > 0x7f) return fail(EINVAL);
