@@ -14,26 +14,19 @@ source "$(dirname "${BASH_SOURCE[0]}")/daemon_harness.sh"
 BRIDGE_PID=""
 BRIDGE_LOG="$WORK/bridge.log"
 BRIDGE_CONF="$WORK/bridge.conf"
-EXTRA_PIDS=()
 YAW_DEG=${YAW_DEG:-100}
 
+# On exit (daemon_harness.sh's cleanup, which then stops EXTRA_PIDS, magcald and the bus): the bridge
+# first, so it releases its claim while magcald is still there; its log's tail when the test failed.
 bridge_cleanup() {
-    local rc=$?
-    local p
-    for p in "${EXTRA_PIDS[@]}" $BRIDGE_PID; do
-        kill "$p" 2>/dev/null || true
-    done
-    for p in "${EXTRA_PIDS[@]}" $BRIDGE_PID; do
-        wait "$p" 2>/dev/null || true
-    done
-    if [ $rc -ne 0 ] && [ -f "$BRIDGE_LOG" ]; then
+    stop_pids 5 $BRIDGE_PID
+    BRIDGE_PID=""
+    if [ "$HARNESS_RC" -ne 0 ] && [ -f "$BRIDGE_LOG" ]; then
         echo "---- last lines of magcald-bridge's log ----" >&2
         tail -n 30 "$BRIDGE_LOG" >&2
     fi
-    (exit $rc)
-    harness_cleanup
 }
-trap bridge_cleanup EXIT
+on_exit bridge_cleanup
 
 # In CI the real clients must be there: a missing one fails the test. Elsewhere it skips (exit 77).
 require_program() {

@@ -39,17 +39,66 @@ fail() {
     exit 1
 }
 
+# Everything the test started stops on every way out: a failed check (fail), a command failing under
+# set -e, SIGTERM/SIGHUP/SIGINT (trapped below, they exit through the EXIT trap), the end of the script. The
+# cleanup itself runs without set -e and never calls fail (an exit inside the EXIT trap would end it
+# there, leaving magcald and the bus running: a failed test's `(exit $rc)` once did exactly that), and
+# it never waits without bound: what does not stop on SIGTERM within a few seconds gets SIGKILL.
+# (ctest's TIMEOUT SIGKILLs the test's whole process tree, which leaves nothing to clean.)
+#   on_exit 'COMMAND'  runs COMMAND first on exit (HARNESS_RC holds the exit status; e.g. a log to show)
+#   EXTRA_PIDS+=(PID)  processes to stop; every background job of the script is stopped too
+EXTRA_PIDS=()
+EXIT_HOOKS=()
+HARNESS_RC=0
+on_exit() { EXIT_HOOKS+=("$1"); }
+
+# stop_pids SECONDS PID...: SIGTERM to each still running, SIGKILL to those left after SECONDS, all reaped.
+stop_pids() {
+    local secs=$1 p alive
+    shift
+    [ $# -gt 0 ] || return 0
+    kill -TERM "$@" 2>/dev/null
+    for _ in $(seq $((secs * 10))); do
+        alive=""
+        for p in "$@"; do kill -0 "$p" 2>/dev/null && alive=1 && break; done
+        [ -n "$alive" ] || break
+        sleep 0.1
+    done
+    for p in "$@"; do
+        if kill -0 "$p" 2>/dev/null; then
+            echo "pid $p ($(tr '\0' ' ' <"/proc/$p/cmdline" 2>/dev/null | cut -c1-120)) ignored SIGTERM for ${secs}s: SIGKILL" >&2
+            kill -KILL "$p" 2>/dev/null
+        fi
+    done
+    for p in "$@"; do wait "$p" 2>/dev/null; done
+    return 0
+}
+
 harness_cleanup() {
-    local rc=$?
-    stop_magcald || true
-    if [ -n "$BUS_PID" ] && kill -0 "$BUS_PID" 2>/dev/null; then
-        kill "$BUS_PID" 2>/dev/null || true
-        wait "$BUS_PID" 2>/dev/null || true
+    HARNESS_RC=$?
+    set +e
+    trap '' TERM HUP INT    # a second signal must not cut the cleanup short
+    local hook p
+    for hook in "${EXIT_HOOKS[@]}"; do eval "$hook"; done
+    local others=()
+    for p in "${EXTRA_PIDS[@]}" $(jobs -p); do
+        [ "$p" = "$MAGCALD_PID" ] || [ "$p" = "$BUS_PID" ] || others+=("$p")
+    done
+    stop_pids 5 "${others[@]}"
+    if [ -n "$MAGCALD_PID" ]; then
+        terminate_magcald || {
+            printf 'FAIL: %s\n' "$MAGCALD_STOP_ERROR" >&2
+            [ "$HARNESS_RC" -ne 0 ] || HARNESS_RC=1
+        }
     fi
-    if [ $rc -eq 0 ] && [ -z "${KEEP_WORK:-}" ]; then rm -rf "$WORK"; else echo "test files kept in $WORK" >&2; fi
-    exit $rc
+    [ -z "$BUS_PID" ] || stop_pids 5 "$BUS_PID"
+    if [ "$HARNESS_RC" -eq 0 ] && [ -z "${KEEP_WORK:-}" ]; then rm -rf "$WORK"; else echo "test files kept in $WORK" >&2; fi
+    exit "$HARNESS_RC"
 }
 trap harness_cleanup EXIT
+trap 'exit 143' TERM
+trap 'exit 129' HUP
+trap 'exit 130' INT
 
 # A private bus that lets every uid connect, own and call anything: authorization under test is the daemon's.
 start_bus() { launch_private_bus "$WORK/bus.conf" "$BUS_SOCKET" session "$OPEN_BUS_POLICY" || fail "cannot start the test bus"; }
@@ -90,10 +139,12 @@ start_magcald() {
     fail "magcald did not own $NAME within 20 s"
 }
 
-# stop_magcald: SIGTERM, and the daemon must exit 0 within 10 s.
-stop_magcald() {
+# terminate_magcald: SIGTERM to magcald (MAGCALD_PID, then cleared), SIGKILL if it has not exited within
+# 10 s. Returns 1 with the reason in MAGCALD_STOP_ERROR unless it exited 0 in time (no fail: the EXIT
+# trap uses it too; no $(...): wait needs the shell that started magcald).
+terminate_magcald() {
     [ -n "$MAGCALD_PID" ] || return 0
-    local pid=$MAGCALD_PID
+    local pid=$MAGCALD_PID rc=0
     MAGCALD_PID=""
     kill -0 "$pid" 2>/dev/null || { wait "$pid" 2>/dev/null; return 0; }
     kill -TERM "$pid"
@@ -103,12 +154,16 @@ stop_magcald() {
     done
     if kill -0 "$pid" 2>/dev/null; then
         kill -KILL "$pid"
-        fail "magcald did not exit within 10 s of SIGTERM"
+        wait "$pid" 2>/dev/null
+        MAGCALD_STOP_ERROR="magcald did not exit within 10 s of SIGTERM"
+        return 1
     fi
-    local rc=0
     wait "$pid" || rc=$?
-    [ $rc -eq 0 ] || fail "magcald exited with $rc after SIGTERM (expected 0)"
+    [ $rc -eq 0 ] || { MAGCALD_STOP_ERROR="magcald exited with $rc after SIGTERM (expected 0)"; return 1; }
 }
+
+# stop_magcald: SIGTERM, and the daemon must exit 0 within 10 s.
+stop_magcald() { terminate_magcald || fail "$MAGCALD_STOP_ERROR"; }
 
 # Property helpers (busctl's plain output: "TYPE VALUE...").
 mprop() { "${BUSCTL[@]}" get-property "$NAME" "$MPATH" "$MIFACE" "$1"; }

@@ -47,7 +47,7 @@ for s in $(sensor_names); do
 done
 ctl watch --json --rate 1 --seconds 60 >/dev/null 2>"$WORK/watch.err" &
 WATCH=$!
-trap 'rc=$?; kill $WATCH 2>/dev/null || true; (exit $rc); harness_cleanup' EXIT
+EXTRA_PIDS+=("$WATCH")
 now() { awk -v a="$EPOCHREALTIME" -v b="$T0" 'BEGIN { printf "%.2f", a - b }'; }   # no fork of python: the polls stay fast
 all_ok() { for s in $(sensor_names); do [ "$(sprop "$s" Health)" = 's "ok"' ] || return 1; done; }
 wait_for 8 "every sensor's Health to be ok" all_ok

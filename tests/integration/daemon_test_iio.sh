@@ -59,7 +59,7 @@ put in_magn_x_raw 200; put in_magn_y_raw -100; put in_magn_z_raw 400
 for n in 1 2 3; do put "$DEVS/iio:device$n" in_magn_x_raw 300; put "$DEVS/iio:device$n" in_magn_y_raw 100; put "$DEVS/iio:device$n" in_magn_z_raw 650; done
 write_raw &
 WRITER=$!
-trap 'rc=$?; kill "$WRITER" 2>/dev/null || true; (exit $rc); harness_cleanup' EXIT
+EXTRA_PIDS+=("$WRITER")
 
 start_bus
 write_config

@@ -49,7 +49,7 @@ for s in $(sensor_names); do
 done
 ctl watch --json --rate 1 --seconds 120 >/dev/null 2>"$WORK/watch.err" &
 WATCH=$!
-trap 'rc=$?; kill $WATCH 2>/dev/null || true; (exit $rc); harness_cleanup' EXIT
+EXTRA_PIDS+=("$WATCH")
 
 expect_error() {   # expect_error TEXT DBUS-SEND-ARGS...: the call fails with TEXT in its reply
     local want=$1 out

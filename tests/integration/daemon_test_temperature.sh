@@ -89,7 +89,7 @@ start_magcald
 # need fresh samples.
 "$MAGCALCTL" --bus "$BUS_ADDR" watch --json --rate 1 --seconds 200 >/dev/null 2>"$WORK/watch.err" &
 WATCH=$!
-trap 'rc=$?; kill $WATCH 2>/dev/null || true; (exit $rc); harness_cleanup' EXIT
+EXTRA_PIDS+=("$WATCH")
 
 temp_of() { sprop "$1" Temperature | awk '{print $2}'; }
 near() { awk -v x="$1" -v y="$2" -v t="$3" 'BEGIN { exit !(x == x + 0 && (x - y < t && y - x < t)) }'; }

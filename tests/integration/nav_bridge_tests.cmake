@@ -24,3 +24,7 @@ add_test(NAME systemd.verify_bridge_unit
 set_tests_properties(systemd.verify_bridge_unit PROPERTIES LABELS "integration;systemd;bridge")
 add_test(NAME systemd.bridge_install_layout COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/bridge_test_install.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(systemd.bridge_install_layout PROPERTIES LABELS "integration;systemd;bridge")
+# The bridge harness itself: every process a bridge test starts is stopped on every way out of it.
+add_test(NAME bridge.harness_cleanup COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/harness_test_cleanup.sh)
+set_tests_properties(bridge.harness_cleanup PROPERTIES ENVIRONMENT "${_bridge_env}" TIMEOUT 180 SKIP_RETURN_CODE 77
+                     LABELS "integration;bridge")

@@ -31,7 +31,7 @@ mkdir -p "$STATE"
 TMPFS=no
 if [ "$(id -u)" = 0 ] && mount -t tmpfs -o size=2m tmpfs "$STATE" 2>/dev/null; then
     TMPFS=yes
-    trap 'rc=$?; umount -l "$STATE" 2>/dev/null; (exit $rc); harness_cleanup' EXIT
+    on_exit 'umount -l "$STATE" 2>/dev/null'
 fi
 "$STORE_TOOL" seed "$STATE" "$CONF" || fail "seeding"
 

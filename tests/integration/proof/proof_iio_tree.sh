@@ -46,7 +46,7 @@ done <<<"$CASES"
 put() { echo "$3" >"$1/.$2" && mv -f "$1/.$2" "$1/$2"; }
 ( k=0; while :; do put "$DEVS/iio:device0" in_magn_x_raw $((300 + k % 3)); k=$((k + 1)); sleep 0.05; done ) &
 WRITER=$!
-trap 'rc=$?; kill "$WRITER" 2>/dev/null || true; (exit $rc); harness_cleanup' EXIT
+EXTRA_PIDS+=("$WRITER")
 
 start_bus
 write_config

@@ -12,7 +12,7 @@ start_bus
 write_config
 mkdir -p "$STATE"
 mount -t tmpfs -o size=2m tmpfs "$STATE" || { echo "SKIP: cannot mount a tmpfs"; exit 0; }
-trap 'rc=$?; umount -l "$STATE" 2>/dev/null; (exit $rc); harness_cleanup' EXIT
+on_exit 'umount -l "$STATE" 2>/dev/null'
 "$STORE_TOOL" seed "$STATE" "$CONF" || fail "seeding"
 printf '{"format": "magcald-calibration", "version": 1, "sensor": "s04", "current": {"bias_uT": [1, 2' >"$STATE/s04.json"
 cp "$STATE/s04.json" "$WORK/s04.corrupt.orig"

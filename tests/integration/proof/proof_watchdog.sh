@@ -12,7 +12,7 @@ write_config
 NLOG="$WORK/notify.log"
 python3 "$PROOF_DIR/notify_listener.py" "$WORK/notify.sock" "$NLOG" 80 &
 LISTENER=$!
-trap 'rc=$?; kill $LISTENER 2>/dev/null; (exit $rc); harness_cleanup' EXIT
+EXTRA_PIDS+=("$LISTENER")
 for _ in $(seq 50); do [ -S "$WORK/notify.sock" ] && break; sleep 0.1; done
 export NOTIFY_SOCKET="$WORK/notify.sock" WATCHDOG_USEC=1000000
 start_magcald
