@@ -31,22 +31,7 @@ bash -s "$1" "$2" "$3" "$SECS" <<'EOS'
 source "$SOURCE_DIR/tests/integration/daemon_harness.sh"
 MODE=$1 PERF=$2 OUTF=$3 SECS=$4
 start_bus
-python3 - "$EMULATION" >"$WORK/world.toml" <<'EOP'
-import sys, tomllib
-src = tomllib.load(open(sys.argv[1], "rb"))
-p = src["platform"]
-loc = p["location"]
-print('[platform]\ntrajectory = "sweep"\nrate_dps = 60\nseed = %d' % p["seed"])
-print('location = { lat = %r, lon = %r, alt_m = %r, date = "%s" }' % (loc["lat"], loc["lon"], loc["alt_m"], loc["date"]))
-print("field_ned_uT = %r" % p["field_ned_uT"])
-bus = src["bus"][0]
-print("\n[[bus]]\nnumber = %d\nmuxes = [%s]" % (bus["number"], ", ".join("0x%02x" % m for m in bus.get("muxes", []))))
-for s in bus["sensor"]:
-    print('\n[[bus.sensor]]\nname = "%s"\nchip = "%s"\nmux = 0x%02x\nchannel = %d' % (s["name"], s["chip"], s["mux"], s["channel"]))
-    print("mounting_rpy_deg = %r\nA = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\nb_uT = %r\nnoise_uT = %r" % (s["mounting_rpy_deg"], s["b_uT"], s["noise_uT"]))
-EOP
-EMULATION="$WORK/world.toml"
-write_config
+use_world --platform 'trajectory = "sweep"' --platform 'rate_dps = 60' --A identity
 sed -i 's/^always_on = false/always_on = true/' "$CONF"/sensors.d/*.conf
 sed -i "s/^\[calibration\]\$/[calibration]\nlearn = \"$MODE\"/" "$CONF/magcald.conf"
 start_magcald

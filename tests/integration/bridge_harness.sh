@@ -49,48 +49,14 @@ s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])' "${1:-tcp}"
 # one count (0.077 µT at gain 1), so most samples repeat exactly: the stuck-chip detector is set out of reach.
 WORLD_SENSORS=${WORLD_SENSORS:-2}
 write_bridge_world() {
-    python3 - "$SOURCE_DIR/config/emulation/paper-platform.toml" "$YAW_DEG" "$WORLD_SENSORS" >"$WORK/still.toml" <<'EOP'
-import sys, tomllib
-src = tomllib.load(open(sys.argv[1], "rb"))
-yaw, n = float(sys.argv[2]), int(sys.argv[3])
-p = src["platform"]
-loc = p["location"]
-print("[platform]\ntrajectory = \"still\"\nattitude_deg = [0, 0, %g]\nseed = 7" % yaw)
-print('location = { lat = %r, lon = %r, alt_m = %r, date = "%s" }' % (loc["lat"], loc["lon"], loc["alt_m"], loc["date"]))
-print("field_ned_uT = %r" % p["field_ned_uT"])
-left = n
-for bus in src["bus"]:
-    sensors = bus["sensor"][:left]
-    left -= len(sensors)
-    if not sensors:
-        break
-    print("\n[[bus]]\nnumber = %d\nmuxes = [%s]" % (bus["number"], ", ".join("0x%02x" % m for m in bus.get("muxes", []))))
-    for s in sensors:
-        print('\n[[bus.sensor]]\nname = "%s"\nchip = "%s"\nmux = 0x%02x\nchannel = %d' % (s["name"], s["chip"], s["mux"], s["channel"]))
-        print("mounting_rpy_deg = %r\nA = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\nb_uT = [0, 0, 0]\nnoise_uT = 0.01" % s["mounting_rpy_deg"])
-EOP
-    EMULATION="$WORK/still.toml"
-    write_config
-    local keep
-    keep=$(grep -oE '^name = "[a-z0-9_]+"' "$EMULATION" | cut -d'"' -f2)
-    for f in "$CONF"/sensors.d/*.conf; do
-        grep -qx "$(basename "$f" .conf)" <<<"$keep" || rm -f "$f"
-    done
-    printf '[acquisition]\nstuck_after_samples = 1000000\n' >>"$CONF/magcald.conf"
+    use_world --platform 'trajectory = "still"' --platform "attitude_deg = [0, 0, $YAW_DEG]" --platform 'seed = 7' \
+        --sensors "$WORLD_SENSORS" --A identity --b zero --noise 0.01
+    no_stuck_detector
 }
 
-# Identity calibrations for every sensor of the world (it has no distortion), imported as root, with
-# σ̂ = $1 µT, default 0.05 (the world's 0.01 µT noise and one count's quantisation, rounded up): a σ̂ of 0
-# is "unknown", and so is HeadingAccuracy then (NaN: the bridge withholds every heading).
-import_identity() {
-    local s sigma=${1:-0.05}
-    for s in $(sensor_names); do
-        mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 "$sigma" identity true >/dev/null ||
-            fail "ImportCalibration $s failed"
-    done
-}
-
-# magcald up, every sensor calibrated. Its headings are live only while a client streams (the bridge).
+# magcald up, every sensor calibrated (import_identity: σ̂ 0.05 µT, the world's 0.01 µT noise and one
+# count's quantisation, rounded up; a σ̂ of 0 would make HeadingAccuracy NaN and the bridge withhold every
+# heading). Its headings are live only while a client streams (the bridge).
 start_world() {
     start_bus
     write_bridge_world
@@ -145,6 +111,34 @@ stop_bridge() {
     kill -0 "$pid" 2>/dev/null && { kill -KILL "$pid"; fail "magcald-bridge did not exit within 5 s of SIGTERM"; }
     wait "$pid" || rc=$?
     [ $rc -eq 0 ] || fail "magcald-bridge exited with $rc after SIGTERM"
+}
+
+# start_gpsd: a real gpsd (Debian's), in the foreground, serving 127.0.0.1:$GPSD_PORT and reading NMEA
+# from udp://127.0.0.1:$GPSD_UDP (gpsd_ports: free ones unless set), until it listens. GPSD_AS: a command
+# prefix that execs it (e.g. timeout S). stop_gpsd: SIGTERM, reaped.
+GPSD_PID=""
+GPSD_AS=()
+gpsd_ports() { : "${GPSD_PORT:=$(free_port tcp)}" "${GPSD_UDP:=$(free_port udp)}"; }
+start_gpsd() {
+    gpsd_ports
+    "${GPSD_AS[@]}" gpsd -N -n -S "$GPSD_PORT" -F "$WORK/gpsd.sock" -P "$WORK/gpsd.pid" "udp://127.0.0.1:$GPSD_UDP" \
+        >>"$WORK/gpsd.log" 2>&1 &
+    GPSD_PID=$!
+    EXTRA_PIDS+=("$GPSD_PID")
+    for _ in $(seq 50); do
+        (exec 3<>"/dev/tcp/127.0.0.1/$GPSD_PORT") 2>/dev/null && return 0
+        kill -0 "$GPSD_PID" 2>/dev/null || fail "gpsd exited: $(cat "$WORK/gpsd.log")"
+        sleep 0.1
+    done
+    fail "gpsd not listening on $GPSD_PORT within 5 s"
+}
+stop_gpsd() { kill "$GPSD_PID"; wait "$GPSD_PID" 2>/dev/null || true; }
+
+# write_gnss_bridge_conf [TOML]: $BRIDGE_CONF with [gnss] reading that gpsd (min_speed_mps 3), then TOML.
+write_gnss_bridge_conf() {
+    gpsd_ports
+    printf '[dbus]\nbus = "%s"\n[gnss]\ngpsd = "127.0.0.1:%s"\nmin_speed_mps = 3\n%s' "$BUS_ADDR" "$GPSD_PORT" "${1:+$1
+}" >"$BRIDGE_CONF"
 }
 
 # in_tolerance A B TOL [MOD]: |A - B| <= TOL, angles compared modulo MOD (default 360).

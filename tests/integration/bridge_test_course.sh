@@ -14,29 +14,7 @@ require_program gpsd gpsd
 NMEA="$SOURCE_DIR/tests/integration/nmea_course.py"
 
 start_world
-UDP=$(free_port udp)
-GPSD_PORT=$(free_port tcp)
-GPSD_PID=""
-start_gpsd() {
-    gpsd -N -n -S "$GPSD_PORT" -F "$WORK/gpsd.sock" -P "$WORK/gpsd.pid" "udp://127.0.0.1:$UDP" >>"$WORK/gpsd.log" 2>&1 &
-    GPSD_PID=$!
-    EXTRA_PIDS+=("$GPSD_PID")
-    for _ in $(seq 50); do
-        (exec 3<>"/dev/tcp/127.0.0.1/$GPSD_PORT") 2>/dev/null && return 0
-        kill -0 "$GPSD_PID" 2>/dev/null || fail "gpsd exited: $(cat "$WORK/gpsd.log")"
-        sleep 0.1
-    done
-    fail "gpsd not listening on $GPSD_PORT within 5 s"
-}
-stop_gpsd() { kill "$GPSD_PID"; wait "$GPSD_PID" 2>/dev/null || true; }
-
-cat >"$BRIDGE_CONF" <<EOT
-[dbus]
-bus = "$BUS_ADDR"
-[gnss]
-gpsd = "127.0.0.1:$GPSD_PORT"
-min_speed_mps = 3
-EOT
+write_gnss_bridge_conf
 "$BRIDGE" --config "$BRIDGE_CONF" --check-config >/dev/null || fail "a config with [gnss] and no output is refused"
 start_gpsd
 start_bridge
@@ -45,13 +23,13 @@ wait_for 10 "the bridge to watch gpsd" grep -q "gpsd at 127.0.0.1:$GPSD_PORT: co
 # course_ref: magcald's CourseReference as "track speed sigma time_us".
 course_ref() { mprop CourseReference | awk '{print $2, $3, $4, $5}'; }
 
-python3 "$NMEA" "$UDP" 5 200.0:2.0:3
+python3 "$NMEA" "$GPSD_UDP" 5 200.0:2.0:3
 sleep 0.5
 read -r track speed sigma t0 <<<"$(course_ref)"
 [ "$t0" = 0 ] && [ "$track" = nan ] || fail "a course at 2.0 m/s (below min_speed_mps 3) was passed: $track $speed $sigma $t0"
 log "2.0 m/s at 200.0°: nothing passed (CourseReference $track $speed $sigma $t0)"
 
-python3 "$NMEA" "$UDP" 5 123.4:12.0:4 &
+python3 "$NMEA" "$GPSD_UDP" 5 123.4:12.0:4 &
 SENDER=$!
 EXTRA_PIDS+=("$SENDER")
 has_course() { read -r _ _ _ t <<<"$(course_ref)"; [ "$t" != 0 ]; }
@@ -75,7 +53,7 @@ kill -0 "$BRIDGE_PID" || fail "the bridge exited when gpsd went away"
 sleep 1
 start_gpsd
 wait_for 10 "the bridge to reconnect" grep -q "gpsd at 127.0.0.1:$GPSD_PORT: connected again" "$BRIDGE_LOG"
-python3 "$NMEA" "$UDP" 5 300.0:8.0:2
+python3 "$NMEA" "$GPSD_UDP" 5 300.0:8.0:2
 sleep 0.5
 read -r track speed _ _ <<<"$(course_ref)"
 in_tolerance "$track" 300.0 0.05 || fail "after gpsd's restart: track $track != 300.0"

@@ -86,7 +86,7 @@ acc=$(mprop HeadingAccuracy | awk '{print $2}')
 log "calibrated (Heading $(mprop Heading), HeadingAccuracy $acc): nmea $(j "$WORK/n1.json" 'd["count"]')"
 # Known answer: identity calibrations, no covariance (an import), level: the noise term alone,
 # σ̂/(H√K) rad, equal weights.
-python3 - "$WORK/still.toml" "$acc" "$(sensor_names | wc -w)" <<'EOP' || fail "HeadingAccuracy $acc is not the sample noise's σ̂/(H√K)"
+python3 - "$EMULATION" "$acc" "$(sensor_names | wc -w)" <<'EOP' || fail "HeadingAccuracy $acc is not the sample noise's σ̂/(H√K)"
 import math, sys, tomllib
 n, e, _ = tomllib.load(open(sys.argv[1], "rb"))["platform"]["field_ned_uT"]
 acc, k = float(sys.argv[2]), int(sys.argv[3])

@@ -124,6 +124,43 @@ timeout_s = ${SWEEP_TIMEOUT_S:-90}
 EOF
 }
 
+# use_world ARGS...: the test's own world, derived from the paper platform by paper_world.py ARGS (its
+# motion, sensors, distortion, noise, events), made EMULATION ($WORK/world.toml), and magcald's config
+# for it: write_config with only the world's sensors in sensors.d.
+use_world() {
+    python3 "$SOURCE_DIR/tests/integration/paper_world.py" "$SOURCE_DIR/config/emulation/paper-platform.toml" "$@" \
+        >"$WORK/world.toml" || fail "paper_world.py $* failed"
+    EMULATION="$WORK/world.toml"
+    write_config
+    local keep f
+    keep=$(grep -oE '^name = "[a-z0-9_]+"' "$EMULATION" | cut -d'"' -f2)
+    for f in "$CONF"/sensors.d/*.conf; do
+        grep -qx "$(basename "$f" .conf)" <<<"$keep" || rm -f "$f"
+    done
+}
+
+# no_stuck_detector: for a still world whose noise is below a count, where most samples repeat exactly.
+no_stuck_detector() { printf '[acquisition]\nstuck_after_samples = 1000000\n' >>"$CONF/magcald.conf"; }
+
+# Identity calibrations for every sensor (of a world without distortion), imported as root, with
+# σ̂ = $1 µT, default 0.05: a σ̂ of 0 is "unknown", and so is HeadingAccuracy then.
+import_identity() {
+    local s sigma=${1:-0.05}
+    for s in $(sensor_names); do
+        mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 "$sigma" identity true >/dev/null ||
+            fail "ImportCalibration $s failed"
+    done
+}
+
+# watch_stream SECONDS: `magcalctl watch` holds a stream claim (the sensors' headings live) for SECONDS
+# in the background (WATCH; stopped on exit); its errors go to $WORK/watch.err.
+watch_stream() {
+    : "${MAGCALCTL:?}"
+    "$MAGCALCTL" --bus "$BUS_ADDR" watch --json --rate 1 --seconds "$1" >/dev/null 2>>"$WORK/watch.err" &
+    WATCH=$!
+    EXTRA_PIDS+=("$WATCH")
+}
+
 # start_magcald: runs the daemon on the emulated hardware and waits until it owns its name.
 start_magcald() {
     LD_PRELOAD="$EMU_PRELOAD" MAGCALD_EMULATION="$EMULATION" "$MAGCALD" --config "$CONF" >>"$LOG" 2>&1 &

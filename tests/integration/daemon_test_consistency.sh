@@ -18,36 +18,15 @@ AT=10
 UNTIL=22
 
 start_bus
-python3 - "$SOURCE_DIR/config/emulation/paper-platform.toml" "$AT" "$UNTIL" >"$WORK/world.toml" <<'EOP'
-import sys, tomllib
-src = tomllib.load(open(sys.argv[1], "rb"))
-p = src["platform"]
-loc = p["location"]
-print("[platform]\ntrajectory = \"still\"\nattitude_deg = [0, 0, 100]\nseed = 7")
-print('location = { lat = %r, lon = %r, alt_m = %r, date = "%s" }' % (loc["lat"], loc["lon"], loc["alt_m"], loc["date"]))
-print("field_ned_uT = %r" % p["field_ned_uT"])
-print("\n[[platform.event]]\nat_s = %s\nuntil_s = %s\nsensor = \"s03\"\nb_uT = [0, 25, 0]" % (sys.argv[2], sys.argv[3]))
-bus = src["bus"][0]
-print("\n[[bus]]\nnumber = %d\nmuxes = [%s]" % (bus["number"], ", ".join("0x%02x" % m for m in bus.get("muxes", []))))
-for s in bus["sensor"][:6]:
-    print('\n[[bus.sensor]]\nname = "%s"\nchip = "%s"\nmux = 0x%02x\nchannel = %d' % (s["name"], s["chip"], s["mux"], s["channel"]))
-    print("mounting_rpy_deg = %r\nA = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\nb_uT = [0, 0, 0]\nnoise_uT = 0.05" % s["mounting_rpy_deg"])
-EOP
-EMULATION="$WORK/world.toml"
-write_config
-for f in "$CONF"/sensors.d/*.conf; do
-    case "$(basename "$f" .conf)" in s0[0-5]) ;; *) rm -f "$f" ;; esac
-done
-printf '[acquisition]\nstuck_after_samples = 1000000\n' >>"$CONF/magcald.conf"
+use_world --platform 'trajectory = "still"' --platform 'attitude_deg = [0, 0, 100]' --platform 'seed = 7' \
+    --section "$(printf '\n[[platform.event]]\nat_s = %s\nuntil_s = %s\nsensor = "s03"\nb_uT = [0, 25, 0]' "$AT" "$UNTIL")" \
+    --sensors 6 --A identity --b zero --noise 0.05
+no_stuck_detector
 
 T0=$EPOCHREALTIME
 start_magcald
-for s in $(sensor_names); do
-    mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 0.05 identity true >/dev/null || fail "ImportCalibration $s failed"
-done
-ctl watch --json --rate 1 --seconds 60 >/dev/null 2>"$WORK/watch.err" &
-WATCH=$!
-EXTRA_PIDS+=("$WATCH")
+import_identity
+watch_stream 60
 now() { awk -v a="$EPOCHREALTIME" -v b="$T0" 'BEGIN { printf "%.2f", a - b }'; }   # no fork of python: the polls stay fast
 all_ok() { for s in $(sensor_names); do [ "$(sprop "$s" Health)" = 's "ok"' ] || return 1; done; }
 wait_for 8 "every sensor's Health to be ok" all_ok

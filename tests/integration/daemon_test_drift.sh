@@ -21,31 +21,14 @@ AT=40             # the sweep is fitted and accepted ≈ 30 s after the start, t
 DB="6, -8, 0"
 
 start_bus
-python3 - "$EMULATION" "$AT" "$DB" >"$WORK/world.toml" <<'EOP'
-import sys, tomllib
-src = tomllib.load(open(sys.argv[1], "rb"))
-p = src["platform"]
-loc = p["location"]
-print('[platform]\ntrajectory = "sweep"\nrate_dps = 120\nseed = %d' % p["seed"])
-print('location = { lat = %r, lon = %r, alt_m = %r, date = "%s" }' % (loc["lat"], loc["lon"], loc["alt_m"], loc["date"]))
-print("field_ned_uT = %r" % p["field_ned_uT"])
-bus = src["bus"][0]
-sensors = [s for s in bus["sensor"] if s["name"] in ("s01", "s02", "s03")]
-s01 = next(s for s in sensors if s["name"] == "s01")
-db = [float(x) for x in sys.argv[3].split(",")]
-print('\n[[platform.event]]\nat_s = %s\nsensor = "s01"\nb_uT = %r' % (sys.argv[2], [round(b + d, 6) for b, d in zip(s01["b_uT"], db)]))
-print("\n[[bus]]\nnumber = %d\nmuxes = [%s]" % (bus["number"], ", ".join("0x%02x" % m for m in bus.get("muxes", []))))
-for s in sensors:
-    print('\n[[bus.sensor]]\nname = "%s"\nchip = "%s"\nmux = 0x%02x\nchannel = %d' % (s["name"], s["chip"], s["mux"], s["channel"]))
-    print("mounting_rpy_deg = %r\nA = %r\nb_uT = %r\nnoise_uT = %r" % (s["mounting_rpy_deg"], s["A"], s["b_uT"], s["noise_uT"]))
-EOP
-EMULATION="$WORK/world.toml"
-# The new truth of s01 (the event's b_uT) and the old one.
-read -r -a TRUTH_NEW < <(python3 -c 'import sys, tomllib; print(*tomllib.load(open(sys.argv[1], "rb"))["platform"]["event"][0]["b_uT"])' "$EMULATION")
-write_config
-for f in "$CONF"/sensors.d/*.conf; do
-    case "$(basename "$f" .conf)" in s0[1-3]) sed -i 's/^always_on = false/always_on = true/' "$f" ;; *) rm -f "$f" ;; esac
-done
+# The new truth of s01 (the event's b_uT): the paper platform's b_uT + DB.
+read -r -a TRUTH_NEW < <(python3 -c 'import sys, tomllib
+s01 = next(s for s in tomllib.load(open(sys.argv[1], "rb"))["bus"][0]["sensor"] if s["name"] == "s01")
+print(*[round(b + float(d), 6) for b, d in zip(s01["b_uT"], sys.argv[2].split(","))])' \
+    "$SOURCE_DIR/config/emulation/paper-platform.toml" "$DB")
+use_world --platform 'trajectory = "sweep"' --platform 'rate_dps = 120' --sensors s01,s02,s03 \
+    --section "$(printf '\n[[platform.event]]\nat_s = %s\nsensor = "s01"\nb_uT = [%s]' "$AT" "$(IFS=,; echo "${TRUTH_NEW[*]}")")"
+sed -i 's/^always_on = false/always_on = true/' "$CONF"/sensors.d/*.conf
 grep -q '^always_on = true' "$CONF/sensors.d/s01.conf" || fail "no always_on line to set in s01.conf"
 sed -i 's/^\[calibration\]$/[calibration]\nlearn = "apply"/' "$CONF/magcald.conf"
 grep -q '^learn = "apply"' "$CONF/magcald.conf" || fail "learn not set in magcald.conf"

@@ -19,37 +19,14 @@ LOAD="$WORK/load"
 echo 0 >"$LOAD"
 
 start_bus
-python3 - "$SOURCE_DIR/config/emulation/paper-platform.toml" "$LOAD" >"$WORK/world.toml" <<'EOP'
-import sys, tomllib
-src = tomllib.load(open(sys.argv[1], "rb"))
-p = src["platform"]
-loc = p["location"]
-print("[platform]\ntrajectory = \"still\"\nattitude_deg = [0, 0, 100]\nseed = 7")
-print('location = { lat = %r, lon = %r, alt_m = %r, date = "%s" }' % (loc["lat"], loc["lon"], loc["alt_m"], loc["date"]))
-print("field_ned_uT = %r" % p["field_ned_uT"])
-print('\n[platform.load]\nfile = "%s"' % sys.argv[2])
-bus = src["bus"][0]
-print("\n[[bus]]\nnumber = %d\nmuxes = [%s]" % (bus["number"], ", ".join("0x%02x" % m for m in bus.get("muxes", []))))
-k = {"s00": "[0.6, 0, 0]", "s01": "[0, 0, -0.6]"}
-for s in bus["sensor"][:2]:
-    print('\n[[bus.sensor]]\nname = "%s"\nchip = "%s"\nmux = 0x%02x\nchannel = %d' % (s["name"], s["chip"], s["mux"], s["channel"]))
-    print("mounting_rpy_deg = %r\nA = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\nb_uT = [0, 0, 0]\nnoise_uT = 0.05" % s["mounting_rpy_deg"])
-    print("interference_uT_per_A = %s" % k[s["name"]])
-EOP
-EMULATION="$WORK/world.toml"
-write_config
-for f in "$CONF"/sensors.d/*.conf; do
-    case "$(basename "$f" .conf)" in s0[01]) ;; *) rm -f "$f" ;; esac
-done
-printf '[acquisition]\nstuck_after_samples = 1000000\n' >>"$CONF/magcald.conf"
+use_world --platform 'trajectory = "still"' --platform 'attitude_deg = [0, 0, 100]' --platform 'seed = 7' \
+    --section "$(printf '\n[platform.load]\nfile = "%s"' "$LOAD")" --sensors 2 --A identity --b zero --noise 0.05 \
+    --sensor-line 's00=interference_uT_per_A = [0.6, 0, 0]' --sensor-line 's01=interference_uT_per_A = [0, 0, -0.6]'
+no_stuck_detector
 
 start_magcald
-for s in $(sensor_names); do
-    mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 0.05 identity true >/dev/null || fail "ImportCalibration $s failed"
-done
-ctl watch --json --rate 1 --seconds 120 >/dev/null 2>"$WORK/watch.err" &
-WATCH=$!
-EXTRA_PIDS+=("$WATCH")
+import_identity
+watch_stream 120
 
 expect_error() {   # expect_error TEXT DBUS-SEND-ARGS...: the call fails with TEXT in its reply
     local want=$1 out
@@ -143,8 +120,7 @@ kill "$WATCH" 2>/dev/null || true
 wait "$WATCH" 2>/dev/null || true
 stop_magcald
 start_magcald
-ctl watch --json --rate 1 --seconds 60 >/dev/null 2>>"$WORK/watch.err" &
-WATCH=$!
+watch_stream 60
 check_k s00 0.6 0 0
 set_load 20
 wait_for 8 "a fresh Field of s00" fresh_field

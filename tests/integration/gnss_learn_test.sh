@@ -20,51 +20,25 @@ LEARN_S=${LEARN_S:-420}
 MEASURE_S=${MEASURE_S:-60}
 
 start_bus
-UDP=$(free_port udp)
-GPSD_PORT=$(free_port tcp)
 NMEA_OUT=$(free_port udp)
 TRUTH="$WORK/truth.csv"
+gpsd_ports
 
 # The world: the paper platform's s00 and s01 (their chips, muxes, mountings and distortions), driving.
-python3 - "$SOURCE_DIR/config/emulation/paper-platform.toml" "$UDP" "$TRUTH" >"$WORK/drive.toml" <<'EOP'
-import sys, tomllib
-src = tomllib.load(open(sys.argv[1], "rb"))
-p = src["platform"]
-loc = p["location"]
-print('[platform]\ntrajectory = "drive"\nattitude_deg = [0, 0, 30]\nseed = 3\nspeed_mps = 12\nleg_s = 15\nturn_dps = 12')
-print('location = { lat = %r, lon = %r, alt_m = %r, date = "%s" }' % (loc["lat"], loc["lon"], loc["alt_m"], loc["date"]))
-print("field_ned_uT = %r" % p["field_ned_uT"])
-print('truth_log = "%s"' % sys.argv[3])
-print('[platform.gnss]\nnmea_udp = "127.0.0.1:%s"\nrate_hz = 5\ncourse_noise_deg = 0.3' % sys.argv[2])
-bus = src["bus"][0]
-print("\n[[bus]]\nnumber = %d\nmuxes = [%s]" % (bus["number"], ", ".join("0x%02x" % m for m in bus.get("muxes", []))))
-for s in bus["sensor"][:2]:
-    print('\n[[bus.sensor]]\nname = "%s"\nchip = "%s"\nmux = 0x%02x\nchannel = %d' % (s["name"], s["chip"], s["mux"], s["channel"]))
-    print("mounting_rpy_deg = %r\nA = %r\nb_uT = %r\nnoise_uT = 0.15" % (s["mounting_rpy_deg"], s["A"], s["b_uT"]))
-EOP
-EMULATION="$WORK/drive.toml"
-write_config
-for f in "$CONF"/sensors.d/*.conf; do
-    case "$(basename "$f" .conf)" in s00 | s01) ;; *) rm -f "$f" ;; esac
-done
+use_world --platform 'trajectory = "drive"' --platform 'attitude_deg = [0, 0, 30]' --platform 'seed = 3' \
+    --platform 'speed_mps = 12' --platform 'leg_s = 15' --platform 'turn_dps = 12' --section "truth_log = \"$TRUTH\"" \
+    --section "$(printf '[platform.gnss]\nnmea_udp = "127.0.0.1:%s"\nrate_hz = 5\ncourse_noise_deg = 0.3' "$GPSD_UDP")" \
+    --sensors 2 --noise 0.15
 printf 'learn = "apply"\n' >>"$CONF/magcald.conf"   # write_config's last section is [calibration]
 
 # gpsd and the GNSS sidecar run under timeout: even a SIGKILLed test (no trap) leaves nothing behind for long.
 LIFE_S=$((LEARN_S + MEASURE_S + 240))
-timeout "$LIFE_S" gpsd -N -n -S "$GPSD_PORT" -F "$WORK/gpsd.sock" -P "$WORK/gpsd.pid" "udp://127.0.0.1:$UDP" >>"$WORK/gpsd.log" 2>&1 &
-EXTRA_PIDS+=($!)
+GPSD_AS=(timeout "$LIFE_S")
+start_gpsd
 start_magcald
 timeout "$LIFE_S" "$EMU_GNSS" --emulation "$EMULATION" >"$WORK/emu-gnss.log" 2>&1 &
 EXTRA_PIDS+=($!)
-cat >"$BRIDGE_CONF" <<EOT
-[dbus]
-bus = "$BUS_ADDR"
-[gnss]
-gpsd = "127.0.0.1:$GPSD_PORT"
-min_speed_mps = 3
-[nmea.udp]
-send_to = "127.0.0.1:$NMEA_OUT"
-EOT
+write_gnss_bridge_conf "$(printf '[nmea.udp]\nsend_to = "127.0.0.1:%s"' "$NMEA_OUT")"
 start_bridge
 T0=$SECONDS
 wait_for 15 "the bridge to watch gpsd" grep -q "gpsd at 127.0.0.1:$GPSD_PORT: connected" "$BRIDGE_LOG"

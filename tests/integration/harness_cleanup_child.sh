@@ -22,10 +22,7 @@ sentences = ["HDG"]
 listen = "127.0.0.1:$(free_port tcp)"
 EOT
 start_bridge
-GPSD_PORT=$(free_port tcp)
-gpsd -N -n -S "$GPSD_PORT" -F "$WORK/gpsd.sock" -P "$WORK/gpsd.pid" "udp://127.0.0.1:$(free_port udp)" >"$WORK/gpsd.log" 2>&1 &
-EXTRA_PIDS+=($!)
-wait_for 5 "gpsd listening on $GPSD_PORT" bash -c "exec 3<>/dev/tcp/127.0.0.1/$GPSD_PORT"
+start_gpsd
 if [ "$MODE" = fail ]; then
     : "${SIGNALK_PREFIX:=/opt/magcald-test/signalk}"
     SK_BIN="$SIGNALK_PREFIX/node_modules/signalk-server/bin/signalk-server"
