@@ -82,6 +82,39 @@ public:
 std::unique_ptr<Collector> make_collector(const std::vector<SweepSensor>& sensors, const SweepOptions& options);
 
 // Helpers more than one collector uses.
+// What every collector keeps per sensor: the sensor, and how many of its samples were offered (seen).
+struct CollectorRun {
+    SweepSensor sensor;
+    int seen = 0;
+};
+// ... and, in the modes that fit the raw samples as they came (level, interference), those kept with
+// their stamps, at most max_samples.
+struct SampleRun : CollectorRun {
+    std::vector<magcal::Vec3> raw;
+    std::vector<std::int64_t> t_ns;
+    // Counts an offered sample; false when max_samples are kept already (it is seen, not kept).
+    bool offer(int max_samples) {
+        ++seen;
+        return static_cast<int>(raw.size()) < max_samples;
+    }
+    void keep(std::int64_t t, const magcal::Vec3& x) {
+        raw.push_back(x);
+        t_ns.push_back(t);
+    }
+    // The result's samples: how many, the samples, their times in s from t0_ns.
+    void copy_samples(SweepResult& out, std::int64_t t0_ns) const {
+        out.samples = static_cast<int>(raw.size());
+        out.samples_uT = raw;
+        for (std::int64_t t : t_ns) out.sample_t_s.push_back((t - t0_ns) * 1e-9);
+    }
+};
+// One Run (a CollectorRun) per sensor, in the sweep's order.
+template <class Run>
+std::vector<Run> runs_for(const std::vector<SweepSensor>& sensors) {
+    std::vector<Run> runs(sensors.size());
+    for (std::size_t i = 0; i < sensors.size(); ++i) runs[i].sensor = sensors[i];
+    return runs;
+}
 // Gravity in the sensor frame: the platform's (SetAttitude) turned by the mounting, else the platform's z.
 magcal::Vec3 sensor_gravity(const SweepSensor& sensor, const std::optional<magcal::Vec3>& gravity_platform);
 // NextHeading in a mode that takes no holds.

@@ -32,22 +32,15 @@ struct Ring {
     }
 };
 
-struct HeadingRun {
-    SweepSensor sensor;
+struct HeadingRun : CollectorRun {
     Ring hold;
     std::vector<magcal::HeadingObservation> holds;
-    int seen = 0;
 };
 
 class HeadingCollector final : public Collector {
 public:
-    HeadingCollector(const std::vector<SweepSensor>& sensors, const SweepOptions& options) : options_(options) {
-        for (const SweepSensor& s : sensors) {
-            HeadingRun r;
-            r.sensor = s;
-            runs_.push_back(std::move(r));
-        }
-    }
+    HeadingCollector(const std::vector<SweepSensor>& sensors, const SweepOptions& options)
+        : options_(options), runs_(runs_for<HeadingRun>(sensors)) {}
 
     void add(std::size_t index, std::int64_t, const magcal::Vec3& raw) override {
         HeadingRun& r = runs_[index];

@@ -41,11 +41,7 @@ struct LoadStep {
     double load_a;
 };
 
-struct InterferenceRun {
-    SweepSensor sensor;
-    std::vector<magcal::Vec3> raw;
-    std::vector<std::int64_t> t_ns;
-    int seen = 0;
+struct InterferenceRun : SampleRun {
     magcal::InterferenceFit live;
     std::int64_t last_fit_ns = 0;
 };
@@ -55,30 +51,43 @@ double worst_precision_uT(const magcal::InterferenceFit& f) {
     return f.k_sigma.maxCoeff() * (f.load_max - f.load_min);
 }
 
+// The fit's options, live (at most kLiveMaxKnots knots: its cost) and final (the fit's own limit).
+magcal::InterferenceOptions fit_options(int max_knots = magcal::InterferenceOptions{}.max_knots) {
+    magcal::InterferenceOptions o;
+    o.baseline_knot_s = kBaselineKnotS;
+    o.max_knots = max_knots;
+    o.min_load_share = kMinLoadShare;
+    return o;
+}
+
+// The stored record of a fit, its figures copied in one place (as copy_fit_figures, sweep_result.hpp):
+// k and its σ, the load range, samples used, residual, and the result's verdict. When, who and forced
+// are the acceptance's (Service).
+Interference interference_record(const magcal::InterferenceFit& f, magcal::Verdict verdict) {
+    Interference i;
+    i.k_uT_per_A = f.k;
+    i.k_sigma = f.k_sigma;
+    i.load_min_a = f.load_min;
+    i.load_max_a = f.load_max;
+    i.samples = f.samples;
+    i.residual_rms_uT = f.residual_rms_uT;
+    i.verdict = verdict;
+    return i;
+}
+
 class InterferenceCollector final : public Collector {
 public:
-    InterferenceCollector(const std::vector<SweepSensor>& sensors, const SweepOptions& options) : options_(options) {
-        for (const SweepSensor& s : sensors) {
-            InterferenceRun r;
-            r.sensor = s;
-            runs_.push_back(std::move(r));
-        }
-    }
+    InterferenceCollector(const std::vector<SweepSensor>& sensors, const SweepOptions& options)
+        : options_(options), runs_(runs_for<InterferenceRun>(sensors)) {}
 
     void add(std::size_t index, std::int64_t t_ns, const magcal::Vec3& raw) override {
         InterferenceRun& r = runs_[index];
-        ++r.seen;
-        if (static_cast<int>(r.raw.size()) >= options_.thresholds.max_samples) return;
-        r.raw.push_back(raw);
-        r.t_ns.push_back(t_ns);
+        if (!r.offer(options_.thresholds.max_samples)) return;
+        r.keep(t_ns, raw);
         if (t_ns - r.last_fit_ns >= kLiveFitEveryNs && r.raw.size() >= kLiveFirstFitSamples) {
             r.last_fit_ns = t_ns;
-            magcal::InterferenceOptions o;
-            o.baseline_knot_s = kBaselineKnotS;
-            o.max_knots = kLiveMaxKnots;
-            o.min_load_share = kMinLoadShare;
             const std::vector<magcal::InterferenceSample> samples = samples_of(r);
-            r.live = magcal::fit_interference(samples, o);
+            r.live = magcal::fit_interference(samples, fit_options(kLiveMaxKnots));
         }
     }
 
@@ -172,17 +181,12 @@ private:
         out.name = r.sensor.name;
         out.mode = CalibrationMode::interference;
         out.method = "interference";
-        out.samples = static_cast<int>(r.raw.size());
-        out.samples_uT = r.raw;
-        for (std::int64_t t : r.t_ns) out.sample_t_s.push_back(r.t_ns.empty() ? 0.0 : (t - r.t_ns.front()) * 1e-9);
+        r.copy_samples(out, r.t_ns.empty() ? 0 : r.t_ns.front());
         out.calibration = r.sensor.current;   // unchanged: the load term is measured against it
         out.sigma_uT = r.sensor.current.sigma_uT;
         out.field_norm_source = options_.field_norm_source;
-        magcal::InterferenceOptions o;
-        o.baseline_knot_s = kBaselineKnotS;
-        o.min_load_share = kMinLoadShare;
         const std::vector<magcal::InterferenceSample> samples = samples_of(r);
-        const magcal::InterferenceFit f = magcal::fit_interference(samples, o);
+        const magcal::InterferenceFit f = magcal::fit_interference(samples, fit_options());
         out.used_samples = f.samples;
         out.residual_rms_uT = f.residual_rms_uT;
         auto reason = [&](SweepReason code, std::string sentence) {
@@ -213,15 +217,7 @@ private:
                    fmt::format("the field moved {:.2f} µT rms about the fit: keep the platform still, or turn it slower than a few "
                                "degrees a second", f.residual_rms_uT));
         }
-        Interference i;
-        i.k_uT_per_A = f.k;
-        i.k_sigma = f.k_sigma;
-        i.load_min_a = f.load_min;
-        i.load_max_a = f.load_max;
-        i.samples = f.samples;
-        i.residual_rms_uT = f.residual_rms_uT;
-        i.verdict = out.verdict;
-        out.interference = i;
+        out.interference = interference_record(f, out.verdict);
         out.reasons.insert(out.reasons.begin(), reason_name(SweepReason::interference_fitted));
         out.explanations.insert(out.explanations.begin(), f.message);
         return out;

@@ -29,12 +29,9 @@ constexpr double kLevelSpacingDeg = 1.0;          // heading step between kept s
 // the final fit's about its own; the overlap keeps the final fit's "a full turn" true when the live one was.
 constexpr double kLevelOverlapDeg = 10.0;
 
-struct LevelRun {
-    SweepSensor sensor;
-    std::vector<magcal::Vec3> raw;
-    std::vector<magcal::Vec3> gravity_sensor;
+struct LevelRun : SampleRun {
+    std::vector<magcal::Vec3> gravity_sensor;   // with each kept sample
     std::vector<char> gravity_given;
-    std::vector<std::int64_t> t_ns;
     magcal::HeadingCoverage coverage;
     magcal::Vec2 centre = magcal::Vec2::Zero();
     magcal::Mat2 map = magcal::Mat2::Identity();
@@ -42,31 +39,23 @@ struct LevelRun {
     std::int64_t last_fit_ns = 0;
     double last_angle = 0;
     bool have_last = false;
-    int seen = 0;
 };
 
 class LevelCollector final : public Collector {
 public:
-    LevelCollector(const std::vector<SweepSensor>& sensors, const SweepOptions& options) : options_(options) {
-        for (const SweepSensor& s : sensors) {
-            LevelRun r;
-            r.sensor = s;
-            runs_.push_back(std::move(r));
-        }
-    }
+    LevelCollector(const std::vector<SweepSensor>& sensors, const SweepOptions& options)
+        : options_(options), runs_(runs_for<LevelRun>(sensors)) {}
 
     void add(std::size_t index, std::int64_t t_ns, const magcal::Vec3& raw) override {
         LevelRun& r = runs_[index];
-        ++r.seen;
-        if (static_cast<int>(r.raw.size()) >= options_.thresholds.max_samples) return;
+        if (!r.offer(options_.thresholds.max_samples)) return;
         const magcal::Vec3 g = sensor_gravity(r.sensor, gravity_);
         const double a = angle_of(r, raw, g);
         // Spacing by heading: a still or slowly turning platform adds one sample per degree.
         if (r.have_last && std::abs(magcal::wrap_180(a - r.last_angle)) < kLevelSpacingDeg) return;
-        r.raw.push_back(raw);
+        r.keep(t_ns, raw);
         r.gravity_sensor.push_back(g);
         r.gravity_given.push_back(gravity_.has_value());
-        r.t_ns.push_back(t_ns);
         r.coverage.add(a);
         r.last_angle = a;
         r.have_last = true;
@@ -181,9 +170,7 @@ private:
         magcal::CalibrationReport rep = f.report;
         out.determined = f.determined;
         out.kept = f.kept;
-        out.samples = static_cast<int>(r.raw.size());
-        out.samples_uT = r.raw;
-        for (std::int64_t t : r.t_ns) out.sample_t_s.push_back((t - start_ns) * 1e-9);
+        r.copy_samples(out, start_ns);
         if (!f.kept.empty())
             rep.reasons.push_back({reason_name(SweepReason::kept_sphere_terms),
                                    "the z terms (" + fmt::format("{}", fmt::join(f.kept, ", ")) +
