@@ -8,39 +8,11 @@
 #include "io/emu_rig.hpp"
 
 using namespace magcal;
-using magcal::rig::Rig;
 
 namespace {
 
-// Bus 2: an HMC5983 (h) and bus 3: a QMC5883L (q) and bus 4: an HMC5883L (l), all directly on their bus.
-emu::EmulationConfig thermo_config() {
-    emu::EmulationConfig cfg;
-    cfg.source = "thermo";
-    emu::EmulatedSensor h;
-    h.name = "h";
-    h.chip = "hmc5983";
-    emu::EmulatedSensor q;
-    q.name = "q";
-    q.chip = "qmc5883l";
-    q.address = 0x0d;
-    emu::EmulatedSensor l;
-    l.name = "l";
-    l.chip = "hmc5883l";
-    emu::EmulatedBus b2, b3, b4;
-    b2.number = 2;
-    b2.sensors = {h};
-    b3.number = 3;
-    b3.sensors = {q};
-    b4.number = 4;
-    b4.sensors = {l};
-    cfg.buses = {b2, b3, b4};
-    return cfg;
-}
-
-struct Thermo {
-    Rig rig{thermo_config()};
-    double celsius = 25.0;
-    Thermo() { rig.hw->set_temperature_source([this] { return celsius; }); }
+// rig::ThermoRig: bus 2 an HMC5983 (h), bus 3 a QMC5883L (q), bus 4 an HMC5883L (l), all directly on their bus.
+struct Thermo : rig::ThermoRig {
     void w(int bus, std::uint8_t addr, std::initializer_list<std::uint8_t> bytes) {
         std::vector<std::uint8_t> v(bytes);
         ASSERT_FALSE(rig.raw(bus).write(addr, v));

@@ -1,7 +1,7 @@
 #pragma once
 // A test rig: emulated hardware in-process on a manual clock, with a field whose every value is
 // known. Bus 1: TCA9548A 0x70 with HMC5843s on channels 0..7 (s00..s07) and 0x71 with channels 0..3
-// (s08..s11); bus 2: one HMC5883L directly on the bus (d00).
+// (s08..s11); bus 2: one HMC5883L directly on the bus (d00). ThermoRig: the chips with thermometers.
 #include <memory>
 
 #include "emulation/hardware.hpp"
@@ -67,6 +67,37 @@ struct Rig {
         return i < 8 ? channel(0x70, i) : channel(0x71, i - 8);
     }
     emu::EmulatedRootBus& raw(int bus = 1) { return *hw->bus(bus); }
+};
+
+// The thermometer rig: bus 2 an HMC5983 "h" (0x1e), bus 3 a QMC5883L "q" (0x0d) and, with_hmc5883l,
+// bus 4 an HMC5883L "l" (no thermometer), each directly on its bus; the chips read `celsius`.
+inline emu::EmulationConfig thermo_config(bool with_hmc5883l) {
+    emu::EmulationConfig cfg;
+    cfg.source = "thermo";
+    auto bus = [&cfg](int number, const char* name, const char* chip, std::uint8_t address) {
+        emu::EmulatedSensor s;
+        s.name = name;
+        s.chip = chip;
+        s.address = address;
+        emu::EmulatedBus b;
+        b.number = number;
+        b.sensors = {s};
+        cfg.buses.push_back(b);
+    };
+    bus(2, "h", "hmc5983", 0x1e);
+    bus(3, "q", "qmc5883l", 0x0d);
+    if (with_hmc5883l) bus(4, "l", "hmc5883l", 0x1e);
+    return cfg;
+}
+
+struct ThermoRig {
+    Rig rig;
+    double celsius = 25.0;
+    explicit ThermoRig(bool with_hmc5883l = true) : rig(thermo_config(with_hmc5883l)) {
+        rig.hw->set_temperature_source([this] { return celsius; });
+    }
+    ThermoRig(const ThermoRig&) = delete;   // the temperature source captures this
+    ThermoRig& operator=(const ThermoRig&) = delete;
 };
 
 }  // namespace magcal::rig

@@ -14,30 +14,10 @@ using magcal::rig::Rig;
 
 namespace {
 
-// Bus 2: HMC5983 (0x1e), bus 3: QMC5883L (0x0d); bus 1 of the usual rig is not needed.
-emu::EmulationConfig driver_thermo_config() {
-    emu::EmulationConfig cfg;
-    cfg.source = "thermo";
-    emu::EmulatedSensor h;
-    h.name = "h";
-    h.chip = "hmc5983";
-    emu::EmulatedSensor q;
-    q.name = "q";
-    q.chip = "qmc5883l";
-    q.address = 0x0d;
-    emu::EmulatedBus b2, b3;
-    b2.number = 2;
-    b2.sensors = {h};
-    b3.number = 3;
-    b3.sensors = {q};
-    cfg.buses = {b2, b3};
-    return cfg;
-}
-
-struct DriverThermo {
-    Rig rig{driver_thermo_config()};
-    double celsius = 25.0;
-    DriverThermo() { rig.hw->set_temperature_source([this] { return celsius; }); }
+// rig::ThermoRig without its HMC5883L: bus 2 an HMC5983 (0x1e), bus 3 a QMC5883L (0x0d); bus 1 of the usual
+// rig is not needed.
+struct DriverThermo : rig::ThermoRig {
+    DriverThermo() : ThermoRig(false) {}
     std::shared_ptr<io::I2cBus> bus(int n) { return rig.buses->bus_for("/dev/i2c-" + std::to_string(n), std::nullopt).value(); }
 };
 
