@@ -52,10 +52,23 @@ EXIT_HOOKS=()
 HARNESS_RC=0
 on_exit() { EXIT_HOOKS+=("$1"); }
 
+# own_child PID: PID is a process this shell started and has not reaped (a pid that exited long ago may
+# be another's by now: never signalled).
+own_child() {
+    local s
+    read -r s 2>/dev/null <"/proc/$1/stat" || return 1
+    s=${s##*) }    # after "pid (comm) ": "state ppid ..."
+    s=${s#* }
+    [ "${s%% *}" = "$$" ]
+}
+
 # stop_pids SECONDS PID...: SIGTERM to each still running, SIGKILL to those left after SECONDS, all reaped.
+# Only this shell's own children are signalled.
 stop_pids() {
-    local secs=$1 p alive
+    local secs=$1 p alive mine=()
     shift
+    for p in "$@"; do own_child "$p" && mine+=("$p"); done
+    set -- "${mine[@]}"
     [ $# -gt 0 ] || return 0
     kill -TERM "$@" 2>/dev/null
     for _ in $(seq $((secs * 10))); do
