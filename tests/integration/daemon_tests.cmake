@@ -59,3 +59,8 @@ set_tests_properties(systemd.sysusers_dry_run PROPERTIES LABELS "integration;sys
 add_test(NAME daemon.temperature COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/daemon_test_temperature.sh)
 set_tests_properties(daemon.temperature PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 200 SKIP_RETURN_CODE 77 LABELS "integration;daemon"
                      COST 85)
+
+# daemon.consistency's verdict when no read lands in a window (a loaded machine): a named failure.
+add_test(NAME daemon.consistency_empty_window COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/consistency_verdict_test.sh)
+set_tests_properties(daemon.consistency_empty_window PROPERTIES ENVIRONMENT "SOURCE_DIR=${PROJECT_SOURCE_DIR}" TIMEOUT 30
+                     LABELS "integration;daemon")
