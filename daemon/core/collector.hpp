@@ -101,12 +101,6 @@ struct SampleRun : CollectorRun {
         raw.push_back(x);
         t_ns.push_back(t);
     }
-    // The result's samples: how many, the samples, their times in s from t0_ns.
-    void copy_samples(SweepResult& out, std::int64_t t0_ns) const {
-        out.samples = static_cast<int>(raw.size());
-        out.samples_uT = raw;
-        for (std::int64_t t : t_ns) out.sample_t_s.push_back((t - t0_ns) * 1e-9);
-    }
 };
 // One Run (a CollectorRun) per sensor, in the sweep's order.
 template <class Run>

@@ -181,7 +181,9 @@ private:
         out.name = r.sensor.name;
         out.mode = CalibrationMode::interference;
         out.method = "interference";
-        r.copy_samples(out, r.t_ns.empty() ? 0 : r.t_ns.front());
+        out.samples = static_cast<int>(r.raw.size());
+        out.samples_uT = r.raw;
+        for (std::int64_t t : r.t_ns) out.sample_t_s.push_back(r.t_ns.empty() ? 0.0 : (t - r.t_ns.front()) * 1e-9);
         out.calibration = r.sensor.current;   // unchanged: the load term is measured against it
         out.sigma_uT = r.sensor.current.sigma_uT;
         out.field_norm_source = options_.field_norm_source;
@@ -217,7 +219,8 @@ private:
                    fmt::format("the field moved {:.2f} µT rms about the fit: keep the platform still, or turn it slower than a few "
                                "degrees a second", f.residual_rms_uT));
         }
-        out.interference = interference_record(f, out.verdict);
+        const Interference i = interference_record(f, out.verdict);
+        out.interference = i;
         out.reasons.insert(out.reasons.begin(), reason_name(SweepReason::interference_fitted));
         out.explanations.insert(out.explanations.begin(), f.message);
         return out;

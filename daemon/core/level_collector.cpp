@@ -170,7 +170,9 @@ private:
         magcal::CalibrationReport rep = f.report;
         out.determined = f.determined;
         out.kept = f.kept;
-        r.copy_samples(out, start_ns);
+        out.samples = static_cast<int>(r.raw.size());
+        out.samples_uT = r.raw;
+        for (std::int64_t t : r.t_ns) out.sample_t_s.push_back((t - start_ns) * 1e-9);
         if (!f.kept.empty())
             rep.reasons.push_back({reason_name(SweepReason::kept_sphere_terms),
                                    "the z terms (" + fmt::format("{}", fmt::join(f.kept, ", ")) +
