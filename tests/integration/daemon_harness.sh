@@ -39,17 +39,79 @@ fail() {
     exit 1
 }
 
+# Everything the test started stops on every way out: a failed check (fail), a command failing under
+# set -e, SIGTERM/SIGHUP/SIGINT (trapped below, they exit through the EXIT trap), the end of the script. The
+# cleanup itself runs without set -e and never calls fail (an exit inside the EXIT trap would end it
+# there, leaving magcald and the bus running: a failed test's `(exit $rc)` once did exactly that), and
+# it never waits without bound: what does not stop on SIGTERM within a few seconds gets SIGKILL.
+# (ctest's TIMEOUT SIGKILLs the test's whole process tree, which leaves nothing to clean.)
+#   on_exit 'COMMAND'  runs COMMAND first on exit (HARNESS_RC holds the exit status; e.g. a log to show)
+#   EXTRA_PIDS+=(PID)  processes to stop; every background job of the script is stopped too
+EXTRA_PIDS=()
+EXIT_HOOKS=()
+HARNESS_RC=0
+on_exit() { EXIT_HOOKS+=("$1"); }
+
+# own_child PID: PID is a process this shell started and has not reaped (a pid that exited long ago may
+# be another's by now: never signalled).
+own_child() {
+    local s
+    read -r s 2>/dev/null <"/proc/$1/stat" || return 1
+    s=${s##*) }    # after "pid (comm) ": "state ppid ..."
+    s=${s#* }
+    [ "${s%% *}" = "$$" ]
+}
+
+# stop_pids SECONDS PID...: SIGTERM to each still running, SIGKILL to those left after SECONDS, all reaped.
+# Only this shell's own children are signalled.
+stop_pids() {
+    local secs=$1 p alive mine=()
+    shift
+    for p in "$@"; do own_child "$p" && mine+=("$p"); done
+    set -- "${mine[@]}"
+    [ $# -gt 0 ] || return 0
+    kill -TERM "$@" 2>/dev/null
+    for _ in $(seq $((secs * 10))); do
+        alive=""
+        for p in "$@"; do kill -0 "$p" 2>/dev/null && alive=1 && break; done
+        [ -n "$alive" ] || break
+        sleep 0.1
+    done
+    for p in "$@"; do
+        if kill -0 "$p" 2>/dev/null; then
+            echo "pid $p ($(tr '\0' ' ' <"/proc/$p/cmdline" 2>/dev/null | cut -c1-120)) ignored SIGTERM for ${secs}s: SIGKILL" >&2
+            kill -KILL "$p" 2>/dev/null
+        fi
+    done
+    for p in "$@"; do wait "$p" 2>/dev/null; done
+    return 0
+}
+
 harness_cleanup() {
-    local rc=$?
-    stop_magcald || true
-    if [ -n "$BUS_PID" ] && kill -0 "$BUS_PID" 2>/dev/null; then
-        kill "$BUS_PID" 2>/dev/null || true
-        wait "$BUS_PID" 2>/dev/null || true
+    HARNESS_RC=$?
+    set +e
+    trap '' TERM HUP INT    # a second signal must not cut the cleanup short
+    local hook p
+    for hook in "${EXIT_HOOKS[@]}"; do eval "$hook"; done
+    local others=()
+    for p in "${EXTRA_PIDS[@]}" $(jobs -p); do
+        [ "$p" = "$MAGCALD_PID" ] || [ "$p" = "$BUS_PID" ] || others+=("$p")
+    done
+    stop_pids 5 "${others[@]}"
+    if [ -n "$MAGCALD_PID" ]; then
+        terminate_magcald || {
+            printf 'FAIL: %s\n' "$MAGCALD_STOP_ERROR" >&2
+            [ "$HARNESS_RC" -ne 0 ] || HARNESS_RC=1
+        }
     fi
-    if [ $rc -eq 0 ] && [ -z "${KEEP_WORK:-}" ]; then rm -rf "$WORK"; else echo "test files kept in $WORK" >&2; fi
-    exit $rc
+    [ -z "$BUS_PID" ] || stop_pids 5 "$BUS_PID"
+    if [ "$HARNESS_RC" -eq 0 ] && [ -z "${KEEP_WORK:-}" ]; then rm -rf "$WORK"; else echo "test files kept in $WORK" >&2; fi
+    exit "$HARNESS_RC"
 }
 trap harness_cleanup EXIT
+trap 'exit 143' TERM
+trap 'exit 129' HUP
+trap 'exit 130' INT
 
 # A private bus that lets every uid connect, own and call anything: authorization under test is the daemon's.
 start_bus() { launch_private_bus "$WORK/bus.conf" "$BUS_SOCKET" session "$OPEN_BUS_POLICY" || fail "cannot start the test bus"; }
@@ -75,6 +137,43 @@ timeout_s = ${SWEEP_TIMEOUT_S:-90}
 EOF
 }
 
+# use_world ARGS...: the test's own world, derived from the paper platform by paper_world.py ARGS (its
+# motion, sensors, distortion, noise, events), made EMULATION ($WORK/world.toml), and magcald's config
+# for it: write_config with only the world's sensors in sensors.d.
+use_world() {
+    python3 "$SOURCE_DIR/tests/integration/paper_world.py" "$SOURCE_DIR/config/emulation/paper-platform.toml" "$@" \
+        >"$WORK/world.toml" || fail "paper_world.py $* failed"
+    EMULATION="$WORK/world.toml"
+    write_config
+    local keep f
+    keep=$(grep -oE '^name = "[a-z0-9_]+"' "$EMULATION" | cut -d'"' -f2)
+    for f in "$CONF"/sensors.d/*.conf; do
+        grep -qx "$(basename "$f" .conf)" <<<"$keep" || rm -f "$f"
+    done
+}
+
+# no_stuck_detector: for a still world whose noise is below a count, where most samples repeat exactly.
+no_stuck_detector() { printf '[acquisition]\nstuck_after_samples = 1000000\n' >>"$CONF/magcald.conf"; }
+
+# Identity calibrations for every sensor (of a world without distortion), imported as root, with
+# σ̂ = $1 µT, default 0.05: a σ̂ of 0 is "unknown", and so is HeadingAccuracy then.
+import_identity() {
+    local s sigma=${1:-0.05}
+    for s in $(sensor_names); do
+        mcall ImportCalibration sadadddsb "$s" 3 0 0 0 9 1 0 0 0 1 0 0 0 1 0 "$sigma" identity true >/dev/null ||
+            fail "ImportCalibration $s failed"
+    done
+}
+
+# watch_stream SECONDS: `magcalctl watch` holds a stream claim (the sensors' headings live) for SECONDS
+# in the background (WATCH; stopped on exit); its errors go to $WORK/watch.err.
+watch_stream() {
+    : "${MAGCALCTL:?}"
+    "$MAGCALCTL" --bus "$BUS_ADDR" watch --json --rate 1 --seconds "$1" >/dev/null 2>>"$WORK/watch.err" &
+    WATCH=$!
+    EXTRA_PIDS+=("$WATCH")
+}
+
 # start_magcald: runs the daemon on the emulated hardware and waits until it owns its name.
 start_magcald() {
     LD_PRELOAD="$EMU_PRELOAD" MAGCALD_EMULATION="$EMULATION" "$MAGCALD" --config "$CONF" >>"$LOG" 2>&1 &
@@ -90,10 +189,12 @@ start_magcald() {
     fail "magcald did not own $NAME within 20 s"
 }
 
-# stop_magcald: SIGTERM, and the daemon must exit 0 within 10 s.
-stop_magcald() {
+# terminate_magcald: SIGTERM to magcald (MAGCALD_PID, then cleared), SIGKILL if it has not exited within
+# 10 s. Returns 1 with the reason in MAGCALD_STOP_ERROR unless it exited 0 in time (no fail: the EXIT
+# trap uses it too; no $(...): wait needs the shell that started magcald).
+terminate_magcald() {
     [ -n "$MAGCALD_PID" ] || return 0
-    local pid=$MAGCALD_PID
+    local pid=$MAGCALD_PID rc=0
     MAGCALD_PID=""
     kill -0 "$pid" 2>/dev/null || { wait "$pid" 2>/dev/null; return 0; }
     kill -TERM "$pid"
@@ -103,12 +204,16 @@ stop_magcald() {
     done
     if kill -0 "$pid" 2>/dev/null; then
         kill -KILL "$pid"
-        fail "magcald did not exit within 10 s of SIGTERM"
+        wait "$pid" 2>/dev/null
+        MAGCALD_STOP_ERROR="magcald did not exit within 10 s of SIGTERM"
+        return 1
     fi
-    local rc=0
     wait "$pid" || rc=$?
-    [ $rc -eq 0 ] || fail "magcald exited with $rc after SIGTERM (expected 0)"
+    [ $rc -eq 0 ] || { MAGCALD_STOP_ERROR="magcald exited with $rc after SIGTERM (expected 0)"; return 1; }
 }
+
+# stop_magcald: SIGTERM, and the daemon must exit 0 within 10 s.
+stop_magcald() { terminate_magcald || fail "$MAGCALD_STOP_ERROR"; }
 
 # Property helpers (busctl's plain output: "TYPE VALUE...").
 mprop() { "${BUSCTL[@]}" get-property "$NAME" "$MPATH" "$MIFACE" "$1"; }
