@@ -71,10 +71,10 @@ std::atomic<std::uint32_t> Acquisition::next_bus_id_{1'000'000};   // apart from
 // it frees itself when the call returns.
 class Acquisition::Worker {
 public:
-    static std::shared_ptr<Worker> start(std::uint32_t bus_id, std::string device, std::vector<AcquiredSensor> sensors,
+    static std::shared_ptr<Worker> start(std::uint32_t bus_id, RootBusKey bus, std::vector<AcquiredSensor> sensors,
                                          AcquisitionConfig config, std::shared_ptr<BusFactory> factory, SampleQueue& queue,
                                          std::int64_t t0_ns, std::shared_ptr<const std::atomic<bool>> active) {
-        std::shared_ptr<Worker> w(new Worker(bus_id, std::move(device), std::move(sensors), config, std::move(factory), queue, t0_ns,
+        std::shared_ptr<Worker> w(new Worker(bus_id, std::move(bus), std::move(sensors), config, std::move(factory), queue, t0_ns,
                                              std::move(active)));
         w->thread_ = std::thread([w] {
             w->run();
@@ -126,7 +126,7 @@ public:
         for (const AcquiredSensor& a : requested_) names += (names.empty() ? "" : ", ") + a.config.name;
         spdlog::error("acquisition on {} ({}) did not stop in time: its thread is blocked in a system call on the device; "
                       "abandoned (it sends nothing more and ends when the call returns)",
-                      device_, names);
+                      label_, names);
         return false;
     }
     // Ends the worker's sleep now (mode change, new sensor list, stop): the flag says the timer was
@@ -139,7 +139,7 @@ public:
     }
     std::uint32_t bus_id() const { return bus_id_; }
     // An IIO worker serves one sysfs device directory (its "bus"); configure() keys it apart from buses.
-    bool iio() const { return iio_; }
+    bool iio() const { return bus_.backend == SensorBackend::iio; }
     bool realtime() const { return realtime_.load(); }
 
     // Caller's thread only (compares with what it asked for last).
@@ -162,9 +162,9 @@ public:
     }
 
 private:
-    Worker(std::uint32_t bus_id, std::string device, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
+    Worker(std::uint32_t bus_id, RootBusKey bus, std::vector<AcquiredSensor> sensors, AcquisitionConfig config,
            std::shared_ptr<BusFactory> factory, SampleQueue& queue, std::int64_t t0_ns, std::shared_ptr<const std::atomic<bool>> active)
-        : bus_id_(bus_id), device_(std::move(device)), iio_(device_.starts_with("iio ")), config_(config),
+        : bus_id_(bus_id), bus_(std::move(bus)), label_(bus_.label()), config_(config),
           factory_(std::move(factory)), queue_(queue), t0_ns_(t0_ns),
           active_(std::move(active)), requested_(sensors),
           timer_fd_(checked_fd(::timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC), "timerfd_create")) {   // blocking reads
@@ -456,9 +456,9 @@ private:
             opened_ = true;
             return true;
         }
-        auto bus = factory_->open(device_);
+        auto bus = factory_->open(bus_.device);
         if (!bus) {
-            const std::string msg = fmt::format("cannot open {}: {}", device_, bus.error().message.empty() ? bus.error().code : bus.error().message);
+            const std::string msg = fmt::format("cannot open {}: {}", label_, bus.error().message.empty() ? bus.error().code : bus.error().message);
             for (Slot& s : slots_) {
                 count_error(s, magcal::Error{bus.error().code, msg});
                 fail(s, bus.error().code, msg, now_ns);
@@ -485,11 +485,11 @@ private:
         if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p); rc != 0) {
             spdlog::warn("acquisition on {}: real-time priority {} refused ({}); deadlines now depend on the machine's load "
                          "(grant it with LimitRTPRIO= or CAP_SYS_NICE)",
-                         device_, config_.realtime_priority, std::strerror(rc));
+                         label_, config_.realtime_priority, std::strerror(rc));
             return;
         }
         realtime_.store(true);
-        spdlog::info("acquisition on {}: real-time priority {} (SCHED_FIFO)", device_, config_.realtime_priority);
+        spdlog::info("acquisition on {}: real-time priority {} (SCHED_FIFO)", label_, config_.realtime_priority);
     }
 
     // Sleeps until the absolute CLOCK_MONOTONIC time next_ns (timerfd: no drift, no lock) or a wake().
@@ -621,8 +621,8 @@ private:
     }
 
     std::uint32_t bus_id_;
-    std::string device_;
-    bool iio_;
+    RootBusKey bus_;
+    std::string label_;                        // bus_.label(), for the log
     AcquisitionConfig config_;
     std::shared_ptr<BusFactory> factory_;
     SampleQueue& queue_;
@@ -662,9 +662,9 @@ Acquisition::Acquisition(AcquisitionConfig config, std::shared_ptr<BusFactory> b
 Acquisition::~Acquisition() { stop(); }
 
 void Acquisition::configure(const std::vector<AcquiredSensor>& sensors) {
-    std::map<std::string, std::vector<AcquiredSensor>> by_device;
+    std::map<RootBusKey, std::vector<AcquiredSensor>> by_device;
     for (const AcquiredSensor& s : sensors)
-        if (s.config.enabled) by_device[(s.config.backend == SensorBackend::iio ? "iio " : "") + s.config.device].push_back(s);
+        if (s.config.enabled) by_device[RootBusKey{s.config.backend, s.config.device}].push_back(s);
     std::lock_guard lock(mu_);
     std::vector<std::shared_ptr<Worker>> removed;
     for (auto it = workers_.begin(); it != workers_.end();) {
@@ -678,9 +678,9 @@ void Acquisition::configure(const std::vector<AcquiredSensor>& sensors) {
         }
     }
     stop_workers(removed);   // before any successor starts: one bus is never driven by two workers
-    for (auto& [device, list] : by_device)
-        if (!workers_.count(device))
-            workers_[device] = Worker::start(next_bus_id_.fetch_add(1), device, list, config_, buses_, queue_, t0_ns_, active_);
+    for (auto& [bus, list] : by_device)
+        if (!workers_.count(bus))
+            workers_[bus] = Worker::start(next_bus_id_.fetch_add(1), bus, list, config_, buses_, queue_, t0_ns_, active_);
 }
 
 void Acquisition::stop_workers(std::vector<std::shared_ptr<Worker>>& workers) {
@@ -720,7 +720,7 @@ void Acquisition::bus_ids(std::vector<std::uint32_t>& out) const {
 std::vector<std::string> Acquisition::devices() const {
     std::lock_guard lock(mu_);
     std::vector<std::string> out;
-    for (const auto& [device, w] : workers_) out.push_back(device);
+    for (const auto& [bus, w] : workers_) out.push_back(bus.label());
     return out;
 }
 

@@ -10,6 +10,7 @@
 // When inactive (nobody streams, no sweep) the chips are put in idle mode unless always_on.
 #include <atomic>
 #include <chrono>
+#include <compare>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -48,6 +49,16 @@ struct SensorHealth {
     SensorCounters counters;
 };
 
+// What one worker drives: a root I2C bus (device "/dev/i2c-1"), or backend iio's sensors of one device
+// entry, whose chips the kernel's driver owns (no bus of ours to open). The backend is the config's,
+// carried as it is; the "iio " of label() is only for the log and devices().
+struct RootBusKey {
+    SensorBackend backend = SensorBackend::i2c;
+    std::string device;
+    auto operator<=>(const RootBusKey&) const = default;
+    std::string label() const { return backend == SensorBackend::iio ? "iio " + device : device; }
+};
+
 struct AcquiredSensor {
     std::uint32_t id = 0;    // chosen by the caller, unique for the process lifetime
     SensorConfig config;
@@ -75,7 +86,7 @@ public:
     static constexpr std::chrono::milliseconds kStopWait{2000};
 
     std::optional<SensorHealth> health(std::uint32_t id) const;
-    std::vector<std::string> devices() const;   // root buses with a running worker
+    std::vector<std::string> devices() const;   // root buses with a running worker (their labels)
     // The ids of the running bus workers: the sensor_id of their AcqEventKind::watermark events.
     void bus_ids(std::vector<std::uint32_t>& out) const;
 
@@ -90,7 +101,7 @@ private:
     std::int64_t t0_ns_;                       // common epoch of every deadline grid
     static std::atomic<std::uint32_t> next_bus_id_;
     mutable std::mutex mu_;
-    std::map<std::string, std::shared_ptr<Worker>> workers_;   // by device
+    std::map<RootBusKey, std::shared_ptr<Worker>> workers_;
     void stop_workers(std::vector<std::shared_ptr<Worker>>& workers);
 };
 
