@@ -46,14 +46,4 @@ constexpr std::optional<Errc> parse_errc(std::string_view name) {
 inline magcal::Error command_error(Errc code, std::string message) { return magcal::Error{errc_name(code), std::move(message)}; }
 inline magcal::Status fail(Errc code, std::string message) { return command_error(code, std::move(message)); }
 
-// The names as constants, for code that builds a magcal::Status itself (Status::fail(errc::..., ...)).
-namespace errc {
-inline constexpr const char* unknown_sensor = errc_name(Errc::unknown_sensor);
-inline constexpr const char* already_running = errc_name(Errc::already_running);
-inline constexpr const char* not_running = errc_name(Errc::not_running);
-inline constexpr const char* invalid_argument = errc_name(Errc::invalid_argument);
-inline constexpr const char* not_allowed = errc_name(Errc::not_allowed);
-inline constexpr const char* storage_failed = errc_name(Errc::storage_failed);
-}  // namespace errc
-
 }  // namespace magcald

@@ -81,7 +81,7 @@ public:
         const auto* hold = std::get_if<HeadingHoldInput>(&in);
         if (!hold) return {};   // a state input the turn does not need (the load)
         const double heading_deg = hold->heading_deg;
-        if (!std::isfinite(heading_deg)) return magcal::Status::fail(errc::invalid_argument, "the heading must be a finite number of degrees");
+        if (!std::isfinite(heading_deg)) return fail(Errc::invalid_argument, "the heading must be a finite number of degrees");
         return refuse_heading_hold(CalibrationMode::level);
     }
 

@@ -178,21 +178,21 @@ public:
         if (names.empty()) {
             for (const Sensor& s : sensors_)
                 if (s.config.enabled) chosen.push_back(&s);
-            if (chosen.empty()) return Status::fail(errc::invalid_argument, "no sensor is enabled in the configuration");
+            if (chosen.empty()) return fail(Errc::invalid_argument, "no sensor is enabled in the configuration");
         } else {
             for (const std::string& n : names) {
                 const Sensor* s = find(n);
                 if (!s) return unknown_sensor(n);
                 if (!s->config.enabled)
-                    return Status::fail(errc::not_allowed, fmt::format("sensor {} is disabled in {}; enable it to calibrate it", n, s->config.source));
+                    return fail(Errc::not_allowed, fmt::format("sensor {} is disabled in {}; enable it to calibrate it", n, s->config.source));
                 if (std::find(chosen.begin(), chosen.end(), s) == chosen.end()) chosen.push_back(s);
             }
         }
         if (req.mode == CalibrationMode::interference)
             for (const Sensor* s : chosen)
                 if (!s->record)
-                    return Status::fail(errc::not_allowed, fmt::format("sensor {} has no calibration in force; mode interference measures the "
-                                                                       "change with the load against it: calibrate it first", s->config.name));
+                    return fail(Errc::not_allowed, fmt::format("sensor {} has no calibration in force; mode interference measures the "
+                                                               "change with the load against it: calibrate it first", s->config.name));
         std::vector<SweepSensor> list;
         std::map<std::string, SensorIdentity> identities;
         for (const Sensor* s : chosen) {
@@ -259,8 +259,8 @@ public:
         const std::vector<const SweepResult*>& results = *acceptable;
         for (const SweepResult* r : results)
             if (r->interference && !find(r->name)->record)
-                return Status::fail(errc::not_allowed, fmt::format("sensor {} has no calibration in force any more; its interference "
-                                                                   "result belongs to the one it was measured against", r->name));
+                return fail(Errc::not_allowed, fmt::format("sensor {} has no calibration in force any more; its interference "
+                                                           "result belongs to the one it was measured against", r->name));
         // One store transaction: every file or none; apply in memory only what was stored.
         std::vector<std::pair<std::string, CalibrationRecord>> records;
         for (const SweepResult* r : results) {
@@ -271,8 +271,8 @@ public:
             std::vector<std::string> list;
             for (const auto& rec : records) list.push_back(rec.first);
             spdlog::error("accepting {} calibration(s) ({}) failed: {}", records.size(), fmt::join(list, ", "), st.error().message);
-            return Status::fail(errc::storage_failed, fmt::format("none of the {} calibration(s) ({}) is stored or in force: {}", records.size(),
-                                                                  fmt::join(list, ", "), st.error().message));
+            return fail(Errc::storage_failed, fmt::format("none of the {} calibration(s) ({}) is stored or in force: {}", records.size(),
+                                                          fmt::join(list, ", "), st.error().message));
         }
         for (std::size_t k = 0; k < results.size(); ++k) {
             const SweepResult* r = results[k];
@@ -317,20 +317,20 @@ public:
         if (!s) return unknown_sensor(name);
         if (Status st = calibration_.allow(CalibrationController::Command::import_calibration, name); !st) return st;
         if (source.size() > limits::kSourceBytes)
-            return Status::fail(errc::invalid_argument, fmt::format("the source of the calibration for {} is {} bytes; at most {} are accepted",
-                                                                    name, source.size(), limits::kSourceBytes));
+            return fail(Errc::invalid_argument, fmt::format("the source of the calibration for {} is {} bytes; at most {} are accepted",
+                                                            name, source.size(), limits::kSourceBytes));
         // Finite, physical ranges, a symmetric positive-definite correction: magcal::validate_import, the
         // rule magcalctl's dry run and the store apply too. Refused whatever `force` says (force overrides
         // a verdict, never a range).
         if (Status st = magcal::validate_import(cal); !st)
-            return Status::fail(errc::invalid_argument, fmt::format("the calibration for {}: {}", name, st.error().message));
+            return fail(Errc::invalid_argument, fmt::format("the calibration for {}: {}", name, st.error().message));
         const Mat3 c = cal.correction;
         cal.correction = 0.5 * (c + c.transpose());
         const bool have_hm = std::isfinite(field_.norm_uT) && field_.norm_uT > 0;
         if (!(cal.field_norm_uT > 0)) {
             if (!have_hm)
-                return Status::fail(errc::invalid_argument, fmt::format("the calibration for {} has no field norm and magcald has none "
-                                                                        "configured; give field_norm_uT", name));
+                return fail(Errc::invalid_argument, fmt::format("the calibration for {} has no field norm and magcald has none "
+                                                                "configured; give field_norm_uT", name));
             cal.field_norm_uT = field_.norm_uT;
         }
         // Judged by the fit's own rules and limits (lib/fit/calibrator.hpp): fatal -> rejected, warning -> poor.
@@ -341,11 +341,11 @@ public:
             else if (r.severity == magcal::Severity::warning) warning.push_back(r.code + " (" + r.sentence + ")");
         }
         if (judged.verdict == magcal::Verdict::rejected)
-            return Status::fail(errc::not_allowed, fmt::format("the calibration for {} is rejected: {}; it is not applied", name,
-                                                               fmt::join(fatal, "; ")));
+            return fail(Errc::not_allowed, fmt::format("the calibration for {} is rejected: {}; it is not applied", name,
+                                                       fmt::join(fatal, "; ")));
         if (judged.verdict == magcal::Verdict::poor && !force)
-            return Status::fail(errc::not_allowed, fmt::format("the calibration for {} is poor: {}; import it with force, or recalibrate",
-                                                               name, fmt::join(warning, "; ")));
+            return fail(Errc::not_allowed, fmt::format("the calibration for {} is poor: {}; import it with force, or recalibrate",
+                                                       name, fmt::join(warning, "; ")));
         CalibrationRecord rec;
         rec.calibration = cal;
         rec.provenance = provenance_for(*s);
@@ -363,8 +363,8 @@ public:
         p.import_source = escape_untrusted(source);   // stored and logged as one line of plain text
         if (s->record && s->record->alignment) rec.alignment = s->record->alignment;
         if (Status st = store_->save(name, rec); !st)
-            return Status::fail(errc::storage_failed, fmt::format("the imported calibration of {} could not be stored and is not in force: {}",
-                                                                  name, st.error().message));
+            return fail(Errc::storage_failed, fmt::format("the imported calibration of {} could not be stored and is not in force: {}",
+                                                          name, st.error().message));
         s->record = rec;
         s->storage_problem.clear();
         gnss_restart(*s);
@@ -379,7 +379,7 @@ public:
     Status reset_calibration(const std::string& name) {
         Sensor* s = find(name);
         if (!s) return unknown_sensor(name);
-        if (Status st = store_->reset(name); !st) return Status::fail(errc::storage_failed, st.error().message);
+        if (Status st = store_->reset(name); !st) return fail(Errc::storage_failed, st.error().message);
         s->record.reset();
         s->storage_problem.clear();
         gnss_restart(*s);
@@ -393,7 +393,7 @@ public:
         Sensor* s = find(name);
         if (!s) return unknown_sensor(name);
         auto r = store_->rollback(name, n);
-        if (!r) return Status::fail(parse_errc(r.error().code) == Errc::invalid_argument ? errc::invalid_argument : errc::storage_failed, r.error().message);
+        if (!r) return fail(load_errc(r.error()), r.error().message);
         if (std::string why = identity_mismatch(r->provenance.sensor, s->config); !why.empty()) {
             s->record.reset();
             s->storage_problem = why;
@@ -408,16 +408,16 @@ public:
     }
 
     Status set_attitude(const Vec3& g) {
-        if (!g.allFinite()) return Status::fail(errc::invalid_argument, "the gravity vector must be three finite numbers");
+        if (!g.allFinite()) return fail(Errc::invalid_argument, "the gravity vector must be three finite numbers");
         const bool clear = (g.array() == 0.0).all();   // exactly zero: Eigen's isZero() would take 5e-324 for it
         if (!clear) {
             // The norm in the caller's units; overflow (inf) and underflow (0 or denormal) are not readings.
             const double norm = g.norm();
             if (!std::isfinite(norm) || !(norm >= limits::kGravityNormMin && norm <= limits::kGravityNormMax))
-                return Status::fail(errc::invalid_argument,
-                                    fmt::format("the gravity vector's norm is {:g}; an accelerometer reading of gravity has a norm from {:g} "
-                                                "to {:g} (g, m/s², mg or counts); (0,0,0) clears it",
-                                                norm, limits::kGravityNormMin, limits::kGravityNormMax));
+                return fail(Errc::invalid_argument,
+                            fmt::format("the gravity vector's norm is {:g}; an accelerometer reading of gravity has a norm from {:g} "
+                                        "to {:g} (g, m/s², mg or counts); (0,0,0) clears it",
+                                        norm, limits::kGravityNormMin, limits::kGravityNormMax));
         }
         if (clear) gravity_.reset();
         else gravity_ = g;
@@ -430,12 +430,12 @@ public:
     // calibration) and, while mode interference collects, the sweep's load timeline.
     Status set_load(double load_a) {
         if (!std::isfinite(load_a))
-            return Status::fail(errc::invalid_argument, fmt::format("the load must be a finite number of amperes (got {})", load_a));
+            return fail(Errc::invalid_argument, fmt::format("the load must be a finite number of amperes (got {})", load_a));
         if (load_a < 0)
-            return Status::fail(errc::invalid_argument, fmt::format("the load must be 0 A or more (got {:g})", load_a));
+            return fail(Errc::invalid_argument, fmt::format("the load must be 0 A or more (got {:g})", load_a));
         if (load_a > limits::kLoadMaxA)
-            return Status::fail(errc::invalid_argument, fmt::format("the load is {:g} A; at most {:g} A are accepted (the current in "
-                                                                    "amperes, not milliamperes)", load_a, limits::kLoadMaxA));
+            return fail(Errc::invalid_argument, fmt::format("the load is {:g} A; at most {:g} A are accepted (the current in "
+                                                            "amperes, not milliamperes)", load_a, limits::kLoadMaxA));
         operating_.load_a = load_a;
         calibration_.set_load(load_a, options_.clock->monotonic_ns());
         return {};
@@ -443,14 +443,14 @@ public:
     double load_a() const { return operating_.load_a; }
 
     Status claim_stream(const std::string& client) {
-        if (client.empty()) return Status::fail(errc::invalid_argument, "a client id is required");
+        if (client.empty()) return fail(Errc::invalid_argument, "a client id is required");
         ++claims_[client];
         update_active();
         return {};
     }
     Status release_stream(const std::string& client) {
         auto it = claims_.find(client);
-        if (it == claims_.end()) return Status::fail(errc::not_running, fmt::format("{} holds no stream claim", client));
+        if (it == claims_.end()) return fail(Errc::not_running, fmt::format("{} holds no stream claim", client));
         if (--it->second <= 0) claims_.erase(it);
         update_active();
         return {};
@@ -928,18 +928,18 @@ private:
 
     // The learned calibration of `s` stored through the store's transaction and put in force.
     Status store_learned(Sensor& s) {
-        if (!s.monitor || !s.record) return Status::fail(errc::not_running, fmt::format("{} has no calibration in force", s.config.name));
+        if (!s.monitor || !s.record) return fail(Errc::not_running, fmt::format("{} has no calibration in force", s.config.name));
         const magcal::LearnedHardIron& l = s.monitor->learned();
         if (!s.learned_bias.allFinite())
-            return Status::fail(errc::not_running, fmt::format("nothing has been learned for {}", s.config.name));
+            return fail(Errc::not_running, fmt::format("nothing has been learned for {}", s.config.name));
         // Relative to the bias at the temperature now, and made at it (sensor_temperature.hpp).
         CalibrationRecord rec = learned_record_at(*s.record, s.temperature.coefficients(), s.temperature.now_c(), l);
         stamp_time_and_place(rec.provenance);
         rec.provenance.software_version = options_.software_version;
         rec.provenance.sensor = identity_of(s.config);
         if (Status st = store_->save_all({{s.config.name, rec}}); !st)
-            return Status::fail(errc::storage_failed, fmt::format("the learned calibration of {} could not be stored and is not in force: {}",
-                                                                  s.config.name, st.error().message));
+            return fail(Errc::storage_failed, fmt::format("the learned calibration of {} could not be stored and is not in force: {}",
+                                                          s.config.name, st.error().message));
         spdlog::info("calibration of {} learned in use: bias [{:.2f}, {:.2f}, {:.2f}] µT, moved by [{:+.2f}, {:+.2f}, {:+.2f}] µT",
                      s.config.name, rec.calibration.bias_uT.x(), rec.calibration.bias_uT.y(), rec.calibration.bias_uT.z(),
                      l.drift_uT.x(), l.drift_uT.y(), l.drift_uT.z());
@@ -959,17 +959,17 @@ public:
         if (names.empty()) {
             for (const Sensor& s : sensors_)
                 if (s.learned_bias.allFinite()) names.push_back(s.config.name);
-            if (names.empty()) return Status::fail(errc::not_running, "nothing has been learned for any sensor");
+            if (names.empty()) return fail(Errc::not_running, "nothing has been learned for any sensor");
         }
         std::vector<Sensor*> list;
         for (const std::string& n : names) {
             Sensor* s = find(n);
             if (!s) return unknown_sensor(n);
             if (config_.calibration.learn == "off" || !s->monitor || !s->drifting || !s->monitor->learned().determined)
-                return Status::fail(errc::not_running, fmt::format("nothing has been learned for {}", n));
+                return fail(Errc::not_running, fmt::format("nothing has been learned for {}", n));
             if (!s->learned_bias.allFinite())
-                return Status::fail(errc::not_allowed, fmt::format("what was learned for {} is not good enough to store (the window does "
-                                                                   "not fit one sphere, or the change is not significant)", n));
+                return fail(Errc::not_allowed, fmt::format("what was learned for {} is not good enough to store (the window does "
+                                                           "not fit one sphere, or the change is not significant)", n));
             list.push_back(s);
         }
         for (Sensor* s : list)
@@ -1300,8 +1300,8 @@ Status Service::Impl::store_gnss(const std::vector<Sensor*>& list) {
         records.emplace_back(s->config.name, std::move(rec));
     }
     if (Status st = store_->save_all(records); !st)
-        return Status::fail(errc::storage_failed, fmt::format("the calibration(s) learned from the GNSS course could not be stored and are not "
-                                                              "in force: {}", st.error().message));
+        return fail(Errc::storage_failed, fmt::format("the calibration(s) learned from the GNSS course could not be stored and are not "
+                                                      "in force: {}", st.error().message));
     for (std::size_t k = 0; k < list.size(); ++k) {
         Sensor& s = *list[k];
         const magcal::Calibration& c = records[k].second.calibration;
@@ -1362,6 +1362,7 @@ Status Service::set_course_reference(double track_deg, double speed_mps, double 
     impl_->add_course_reference(*course_.latest());
     return {};
 }
+std::optional<CourseReference> Service::course_reference() const { return course_.latest(); }
 Status Service::set_load(double load_a) { return impl_->set_load(load_a); }
 double Service::load_a() const { return impl_->load_a(); }
 Status Service::claim_stream(const std::string& c) { return impl_->claim_stream(c); }
@@ -1399,13 +1400,13 @@ std::vector<SensorView> Service::sensors() const {
 ManagerView Service::manager() const { return impl_->manager(); }
 std::vector<SweepReport> Service::sweep_report() const { return impl_->sweep_report(); }
 magcal::Result<SweepSamples> Service::sweep_samples(const std::string& name) const {
-    if (!impl_->find(name)) return Error{errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name)};
+    if (!impl_->find(name)) return command_error(Errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name));
     return impl_->calibration().samples(name);
 }
 magcal::Result<std::string> Service::calibration_file_json(const std::string& name) const {
-    if (!impl_->find(name)) return Error{errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name)};
+    if (!impl_->find(name)) return command_error(Errc::unknown_sensor, fmt::format("there is no sensor named \"{}\"", name));
     auto f = impl_->store_->load(name);
-    if (!f) return Error{errc::storage_failed, f.error().message};
+    if (!f) return command_error(Errc::storage_failed, f.error().message);
     return serialize_calibration_file(*f);
 }
 std::string Service::status_summary() const { return impl_->summary(); }

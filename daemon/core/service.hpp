@@ -171,7 +171,7 @@ public:
     class Impl;
 private:
     std::unique_ptr<Impl> impl_;
-    CourseReferenceSlot course_;   // course_reference.cpp
+    CourseReferenceSlot course_;   // course_reference.hpp
 };
 
 }  // namespace magcald

@@ -441,7 +441,7 @@ Result<SensorFile> parse_calibration_file(std::string_view text) {
 namespace {
 
 Status storage_failed(const std::filesystem::path& path, const std::string& what) {
-    return Status::fail(errc::storage_failed, fmt::format("cannot write {}: {}; the previous file is unchanged", path.string(), what));
+    return fail(Errc::storage_failed, fmt::format("cannot write {}: {}; the previous file is unchanged", path.string(), what));
 }
 
 // Writes `text` to a new temporary file beside `path` and syncs it; its name in `tmp`. Nothing else
@@ -484,7 +484,7 @@ Status sync_dir(const std::filesystem::path& dir, const std::string& what) {
     int rc = ::fsync(dfd);
     int e = errno;
     ::close(dfd);
-    if (rc != 0 && e != EINVAL) return Status::fail(errc::storage_failed, fmt::format("{} written, but syncing its directory failed: {}", what, errno_text(e)));
+    if (rc != 0 && e != EINVAL) return fail(Errc::storage_failed, fmt::format("{} written, but syncing its directory failed: {}", what, errno_text(e)));
     return {};
 }
 
@@ -534,9 +534,9 @@ std::filesystem::path Store::file_of(const std::string& sensor) const { return d
 Status Store::prepare() const {
     std::error_code ec;
     std::filesystem::create_directories(dir_, ec);
-    if (ec) return Status::fail(errc::storage_failed, fmt::format("cannot create the state directory {}: {}", dir_.string(), ec.message()));
+    if (ec) return fail(Errc::storage_failed, fmt::format("cannot create the state directory {}: {}", dir_.string(), ec.message()));
     if (!std::filesystem::is_directory(dir_, ec))
-        return Status::fail(errc::storage_failed, fmt::format("the state directory {} is not a directory", dir_.string()));
+        return fail(Errc::storage_failed, fmt::format("the state directory {} is not a directory", dir_.string()));
     if (std::filesystem::exists(dir_ / kJournal, ec)) recover_transaction(dir_);
     // Temporary files left by a crash in the middle of a write: never the data in force, so removed.
     for (auto it = std::filesystem::directory_iterator(dir_, ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
@@ -551,7 +551,7 @@ Status Store::prepare() const {
 }
 
 Result<SensorFile> Store::load(const std::string& sensor) const {
-    if (!valid_sensor_name(sensor)) return Error{errc::invalid_argument, fmt::format("\"{}\" is not a valid sensor name", sensor)};
+    if (!valid_sensor_name(sensor)) return command_error(Errc::invalid_argument, fmt::format("\"{}\" is not a valid sensor name", sensor));
     const auto path = file_of(sensor);
     int err = 0;
     std::string untrusted;
@@ -569,7 +569,7 @@ Result<SensorFile> Store::load(const std::string& sensor) const {
             return empty;
         }
         if (err != EFBIG)
-            return Error{errc::storage_failed, fmt::format("cannot read {}: {}", path.string(), errno_text(err))};
+            return command_error(Errc::storage_failed, fmt::format("cannot read {}: {}", path.string(), errno_text(err)));
     }
     Result<SensorFile> parsed = text ? parse_calibration_file(*text) : Result<SensorFile>(Error{"corrupt", "file too large"});
     if (parsed && parsed->sensor != sensor)
@@ -598,14 +598,15 @@ Result<SensorFile> Store::load(const std::string& sensor) const {
 // The text of `file` as it will be stored, refused when the reader would refuse it (too large, or not
 // parsing back to a valid file): the writer never writes what the reader moves aside.
 Result<std::string> Store::text_for(const SensorFile& file) const {
-    if (!valid_sensor_name(file.sensor)) return Error{errc::invalid_argument, fmt::format("\"{}\" is not a valid sensor name", file.sensor)};
+    if (!valid_sensor_name(file.sensor)) return command_error(Errc::invalid_argument, fmt::format("\"{}\" is not a valid sensor name", file.sensor));
     std::string text = serialize_calibration_file(file);
     if (text.size() > kMaxFileBytes)
-        return Error{errc::storage_failed, fmt::format("not writing {}: it would be {} bytes, more than the {} bytes a calibration file may have; "
-                                                   "the previous file is unchanged", file_of(file.sensor).string(), text.size(), kMaxFileBytes)};
+        return command_error(Errc::storage_failed, fmt::format("not writing {}: it would be {} bytes, more than the {} bytes a calibration "
+                                                               "file may have; the previous file is unchanged",
+                                                               file_of(file.sensor).string(), text.size(), kMaxFileBytes));
     if (auto back = parse_calibration_file(text); !back)
-        return Error{errc::storage_failed, fmt::format("not writing {}: it would not read back ({}); the previous file is unchanged",
-                                                   file_of(file.sensor).string(), back.error().message)};
+        return command_error(Errc::storage_failed, fmt::format("not writing {}: it would not read back ({}); the previous file is unchanged",
+                                                               file_of(file.sensor).string(), back.error().message));
     return text;
 }
 
@@ -629,7 +630,7 @@ Result<SensorFile> load_for_update(const Store& store, const std::string& sensor
 
 Result<SensorFile> Store::with_new_current(const std::string& sensor, const CalibrationRecord& record) const {
     auto f = load_for_update(*this, sensor);
-    if (!f) return Error{f.error().code == errc::invalid_argument ? errc::invalid_argument : errc::storage_failed, f.error().message};
+    if (!f) return command_error(load_errc(f.error()), f.error().message);
     SensorFile file = std::move(f.value());
     if (file.current) file.history.insert(file.history.begin(), *file.current);
     if (static_cast<int>(file.history.size()) > history_length_) file.history.resize(static_cast<std::size_t>(history_length_));
@@ -658,8 +659,8 @@ Status Store::save_all(const std::vector<std::pair<std::string, CalibrationRecor
     };
     auto nothing_stored = [&](const std::string& sensor, const std::string& why) {
         discard();
-        return Status::fail(errc::storage_failed, fmt::format("nothing was stored: the calibration of {} could not be written ({}); "
-                                                          "every calibration file and the calibrations in force are unchanged", sensor, why));
+        return fail(Errc::storage_failed, fmt::format("nothing was stored: the calibration of {} could not be written ({}); "
+                                                  "every calibration file and the calibrations in force are unchanged", sensor, why));
     };
     // 1. Stage: every new file complete and synced beside the old one.
     for (const auto& [sensor, record] : records) {
@@ -692,8 +693,8 @@ Status Store::save_all(const std::vector<std::pair<std::string, CalibrationRecor
         discard();
         (void)sync_dir(dir_, dir_.string());
         ::unlink((dir_ / kJournal).c_str());
-        return Status::fail(errc::storage_failed, fmt::format("nothing was stored: replacing the file of {} failed ({}); every calibration file "
-                                                          "was rolled back and the calibrations in force are unchanged", failed.sensor, why));
+        return fail(Errc::storage_failed, fmt::format("nothing was stored: replacing the file of {} failed ({}); every calibration file "
+                                                  "was rolled back and the calibrations in force are unchanged", failed.sensor, why));
     };
     for (Staged& st : staged) {
         if (st.existed && ::link(st.path.c_str(), st.backup.c_str()) != 0) return roll_back(st, fmt::format("link: {}", errno_text(errno)));
@@ -711,7 +712,7 @@ Status Store::save_all(const std::vector<std::pair<std::string, CalibrationRecor
 
 Status Store::reset(const std::string& sensor) const {
     auto f = load_for_update(*this, sensor);
-    if (!f) return Status::fail(f.error().code == errc::invalid_argument ? errc::invalid_argument : errc::storage_failed, f.error().message);
+    if (!f) return fail(load_errc(f.error()), f.error().message);
     SensorFile file = std::move(f.value());
     if (!file.current) return {};
     file.history.insert(file.history.begin(), *file.current);
@@ -722,13 +723,13 @@ Status Store::reset(const std::string& sensor) const {
 
 Result<CalibrationRecord> Store::rollback(const std::string& sensor, std::int64_t n) const {
     auto f = load_for_update(*this, sensor);
-    if (!f) return Error{f.error().code == errc::invalid_argument ? errc::invalid_argument : errc::storage_failed, f.error().message};
+    if (!f) return command_error(load_errc(f.error()), f.error().message);
     SensorFile file = std::move(f.value());
     if (file.history.empty())
-        return Error{errc::invalid_argument, fmt::format("sensor {} has no earlier calibration to roll back to (got n = {})", sensor, n)};
+        return command_error(Errc::invalid_argument, fmt::format("sensor {} has no earlier calibration to roll back to (got n = {})", sensor, n));
     if (n < 1 || n > static_cast<std::int64_t>(file.history.size()))
-        return Error{errc::invalid_argument, fmt::format("sensor {} has {} earlier calibration(s); expected n from 1 to {} (got {})", sensor,
-                                                     file.history.size(), file.history.size(), n)};
+        return command_error(Errc::invalid_argument, fmt::format("sensor {} has {} earlier calibration(s); expected n from 1 to {} (got {})",
+                                                                 sensor, file.history.size(), file.history.size(), n));
     CalibrationRecord chosen = file.history[static_cast<std::size_t>(n - 1)];
     file.history.erase(file.history.begin() + (n - 1));
     if (file.current) file.history.insert(file.history.begin(), *file.current);

@@ -18,6 +18,7 @@
 #include "common/result.hpp"
 #include "common/types.hpp"
 #include "fit/calibrator.hpp"
+#include "errc.hpp"
 #include "model/calibration.hpp"
 
 namespace magcald {
@@ -166,6 +167,12 @@ private:
 };
 
 // Writes `text` to `path` atomically (tmp in the same dir, fsync, rename, fsync dir).
+// A load's error as a command's (errc.hpp): invalid_argument stays, any other (a corrupt, untrusted or
+// unreadable file) is storage_failed.
+inline Errc load_errc(const magcal::Error& load_error) {
+    return parse_errc(load_error.code) == Errc::invalid_argument ? Errc::invalid_argument : Errc::storage_failed;
+}
+
 magcal::Status write_file_atomically(const std::filesystem::path& path, std::string_view text);
 
 }  // namespace magcald

@@ -79,7 +79,7 @@ TEST(Errc, EachCodeHasItsWireNameAndBack) {
         EXPECT_EQ(parse_errc(name), code) << name;
     }
     EXPECT_FALSE(parse_errc("corrupt"));   // the store's own code, not a command error
-    EXPECT_STREQ(errc::not_allowed, "not_allowed");
+    EXPECT_STREQ(errc_name(Errc::not_allowed), "not_allowed");
     EXPECT_EQ(fail(Errc::not_running, "why").error().code, "not_running");
 }
 
