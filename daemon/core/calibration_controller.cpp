@@ -161,10 +161,10 @@ magcal::Result<std::vector<const SweepResult*>> CalibrationController::acceptabl
         const SweepResult& r = session_->results()[*idx];
         if (!r.fitted || r.verdict == magcal::Verdict::rejected)
             return command_error(Errc::not_allowed, fmt::format("the result of {} is rejected ({}); it cannot be accepted: recalibrate", n,
-                                                        fmt::join(r.reasons, ", ")));
+                                                        fmt::join(reason_names(r.reasons), ", ")));
         if (r.verdict == magcal::Verdict::poor && !force)
             return command_error(Errc::not_allowed, fmt::format("the result of {} is poor ({}); accept it with force, or recalibrate", n,
-                                                        fmt::join(r.reasons, ", ")));
+                                                        fmt::join(reason_names(r.reasons), ", ")));
         // The result belongs to the chip, bus position and gain it was measured with.
         if (auto it = swept_identity_.find(n); it != swept_identity_.end() && !same_identity(it->second, identity_of(*config)))
             return command_error(Errc::not_allowed, fmt::format("the result of {} was measured as {}, but the configuration now says {}; "

@@ -191,7 +191,6 @@ std::optional<GnssLearned> GnssHeadingLearner::learn(const std::string& name, co
     r.name = name;
     r.mode = CalibrationMode::heading;
     r.determined = f.determined;
-    r.kept = f.kept;
     copy_report(f.report, r);
     if (!f.report.fitted) return out;
     const magcal::Calibration before = current ? *current : magcal::Calibration::identity();

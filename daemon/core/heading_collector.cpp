@@ -153,7 +153,6 @@ private:
         const auto f = magcal::fit_heading(r.holds, ho);
         const magcal::CalibrationReport& rep = f.report;
         out.determined = f.determined;
-        out.kept = f.kept;
         if (rep.fitted) {
             magcal::DeviationAccumulator acc;
             const magcal::Calibration after = rep.calibration();

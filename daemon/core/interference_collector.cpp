@@ -186,7 +186,7 @@ private:
         out.used_samples = f.samples;
         out.residual_rms_uT = f.residual_rms_uT;
         auto reason = [&](SweepReason code, std::string sentence) {
-            out.reasons.push_back(reason_name(code));
+            out.reasons.push_back(code);
             out.explanations.push_back(std::move(sentence));
         };
         if (!f.determined) {
@@ -222,7 +222,7 @@ private:
         i.residual_rms_uT = f.residual_rms_uT;
         i.verdict = out.verdict;
         out.interference = i;
-        out.reasons.insert(out.reasons.begin(), reason_name(SweepReason::interference_fitted));
+        out.reasons.insert(out.reasons.begin(), SweepReason::interference_fitted);
         out.explanations.insert(out.explanations.begin(), f.message);
         return out;
     }

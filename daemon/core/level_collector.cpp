@@ -178,21 +178,20 @@ private:
         const bool any_given = std::any_of(r.gravity_given.begin(), r.gravity_given.end(), [](char c) { return c != 0; });
         // Per-sample gravity whenever some came from SetAttitude (the rest is the mounting's level).
         const auto f = magcal::fit_level(r.raw, any_given ? r.gravity_sensor : std::vector<magcal::Vec3>{mount.transpose() * magcal::Vec3::UnitZ()}, lo);
-        magcal::CalibrationReport rep = f.report;
+        const magcal::CalibrationReport& rep = f.report;
         out.determined = f.determined;
-        out.kept = f.kept;
         out.samples = static_cast<int>(r.raw.size());
         out.samples_uT = r.raw;
         for (std::int64_t t : r.t_ns) out.sample_t_s.push_back((t - start_ns) * 1e-9);
-        if (!f.kept.empty())
-            rep.reasons.push_back({reason_name(SweepReason::kept_sphere_terms),
-                                   "the z terms (" + fmt::format("{}", fmt::join(f.kept, ", ")) +
-                                       ") were kept from the previous sphere calibration; the turn determined the rest",
-                                   magcal::Severity::info});
         // The turn is its own reference: "before" is the calibration in force checked on this turn.
         if (rep.fitted)
             out.deviation = magcal::turn_deviation(r.raw, r.gravity_sensor, rep.calibration(), r.sensor.current, rep.calibration(), mount);
         copy_report(rep, out);
+        if (!f.kept.empty()) {   // info, after the fit's own reasons: the verdict is the fit's
+            out.reasons.push_back(SweepReason::kept_sphere_terms);
+            out.explanations.push_back("the z terms (" + fmt::format("{}", fmt::join(f.kept, ", ")) +
+                                       ") were kept from the previous sphere calibration; the turn determined the rest");
+        }
         return out;
     }
 

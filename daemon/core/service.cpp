@@ -356,7 +356,7 @@ public:
         p.field_norm_uT = cal.field_norm_uT;
         p.verdict = judged.verdict;
         for (const magcal::Reason& r : judged.reasons)
-            if (r.severity != magcal::Severity::info) p.reasons.push_back(r.code);
+            if (r.severity != magcal::Severity::info) p.reasons.emplace_back(r.code);
         p.sigma_uT = cal.sigma_uT;
         p.forced = judged.verdict == magcal::Verdict::poor;
         p.origin = "import";
@@ -1163,7 +1163,7 @@ private:
             for (const SweepResult& r : session.results())
                 spdlog::info("sweep result {}: {} ({}) σ̂ = {:.3f} µT, {} samples, coverage {:.0f}%", r.name,
                              magcal::to_string(r.verdict),
-                             fmt::join(r.reasons, ", "), r.sigma_uT, r.used_samples, 100 * r.coverage);
+                             fmt::join(reason_names(r.reasons), ", "), r.sigma_uT, r.used_samples, 100 * r.coverage);
             if (config_.calibration.auto_accept) {
                 std::vector<std::string> good;
                 for (const SweepResult& r : session.results())

@@ -234,7 +234,7 @@ private:
         out.measured_noise_uT = r.measured_noise();
         if (std::isfinite(out.measured_noise_uT)) opt.expected_noise_uT = out.measured_noise_uT;
         if (r.retained.empty()) {
-            out.reasons = {"too_few_samples"};
+            out.reasons = {ReasonCode{"too_few_samples"}};   // the fit's code (lib/fit), as calibrate() names it
             out.explanations = {"no samples arrived from this sensor during the sweep; check that it is connected and not faulted"};
             return out;
         }

@@ -53,7 +53,7 @@ json record_json(const CalibrationRecord& r) {
         {"samples", p.samples},
         {"used_samples", p.used_samples},
         {"verdict", std::string(magcal::to_string(p.verdict))},
-        {"reasons", p.reasons},
+        {"reasons", reason_names(p.reasons)},
         {"sigma_uT", p.sigma_uT},
         {"residual_rms_uT", p.residual_rms_uT},
         {"coverage", p.coverage},
@@ -246,7 +246,7 @@ CalibrationRecord record_from(const json& j, const std::string& where) {
     if (!reasons.is_array()) throw Bad{pw + ".reasons is not an array"};
     for (const json& s : reasons) {
         if (!s.is_string()) throw Bad{pw + ".reasons has a non-string"};
-        p.reasons.push_back(s.get<std::string>());
+        p.reasons.emplace_back(s.get<std::string>());   // an unknown name is kept as it is
     }
     p.sigma_uT = num(pj, "sigma_uT", pw);
     p.residual_rms_uT = num(pj, "residual_rms_uT", pw);

@@ -20,6 +20,7 @@
 #include "fit/calibrator.hpp"
 #include "errc.hpp"
 #include "model/calibration.hpp"
+#include "sweep_reasons.hpp"
 
 namespace magcald {
 
@@ -51,7 +52,7 @@ struct Provenance {
     int samples = 0;                 // kept by the sweep
     int used_samples = 0;            // after outlier removal
     magcal::Verdict verdict = magcal::Verdict::good;   // "good" | "poor" | "rejected" in the file
-    std::vector<std::string> reasons;
+    std::vector<ReasonCode> reasons;   // their names in the file; a name this daemon does not know is kept
     double sigma_uT = 0.0;
     double residual_rms_uT = 0.0;
     double coverage = 0.0;           // 0..1
@@ -166,13 +167,13 @@ private:
     int history_length_;
 };
 
-// Writes `text` to `path` atomically (tmp in the same dir, fsync, rename, fsync dir).
 // A load's error as a command's (errc.hpp): invalid_argument stays, any other (a corrupt, untrusted or
 // unreadable file) is storage_failed.
 inline Errc load_errc(const magcal::Error& load_error) {
     return parse_errc(load_error.code) == Errc::invalid_argument ? Errc::invalid_argument : Errc::storage_failed;
 }
 
+// Writes `text` to `path` atomically (tmp in the same dir, fsync, rename, fsync dir).
 magcal::Status write_file_atomically(const std::filesystem::path& path, std::string_view text);
 
 }  // namespace magcald

@@ -32,7 +32,7 @@ void fill_provenance(const SweepResult& r, Provenance& p) {
 
 void show_provenance(const Provenance& p, SensorView& v) {
     v.verdict = p.verdict;
-    v.reasons = p.reasons;
+    v.reasons = reason_names(p.reasons);
     v.coverage = p.coverage;
     v.calibration_mode = p.mode;
     v.determined = p.determined;

@@ -13,13 +13,17 @@ namespace magcald {
 // (heading, deviation) of the bins with data and Smith's A–E when valid, after and before.
 DeviationCard deviation_card(const magcal::DeviationTable& table);
 
+// The reasons as the provenance keeps them (codes) and as the SweepReport shows them (names).
+inline void copy_reasons(const std::vector<ReasonCode>& from, std::vector<ReasonCode>& to) { to = from; }
+inline void copy_reasons(const std::vector<ReasonCode>& from, std::vector<std::string>& to) { to = reason_names(from); }
+
 // The fit's figures that the stored provenance and the pending SweepReport both carry, copied in one
 // place: verdict, reasons, σ̂, samples kept and used (the rest differs: the provenance stores non-finite
 // figures as 0, the report shows them as they are).
 template <class Out>
 void copy_fit_figures(const SweepResult& r, Out& out) {
     out.verdict = r.verdict;
-    out.reasons = r.reasons;
+    copy_reasons(r.reasons, out.reasons);
     out.sigma_uT = r.sigma_uT;
     out.samples = r.samples;
     out.used_samples = r.used_samples;

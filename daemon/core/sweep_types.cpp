@@ -9,7 +9,7 @@ void copy_report(const magcal::CalibrationReport& rep, SweepResult& out) {
     out.method = std::string(magcal::to_string(rep.method));
     out.verdict = rep.verdict;
     for (const magcal::Reason& reason : rep.reasons) {
-        out.reasons.push_back(reason.code);
+        out.reasons.emplace_back(reason.code);
         out.explanations.push_back(reason.sentence);
     }
     out.used_samples = static_cast<int>(rep.used_samples);

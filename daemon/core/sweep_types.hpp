@@ -16,6 +16,7 @@
 #include "fit/calibrator.hpp"   // CalibrationMode
 #include "model/calibration.hpp"
 #include "store.hpp"
+#include "sweep_reasons.hpp"
 
 namespace magcald {
 
@@ -59,10 +60,10 @@ struct SweepSensorProgress {
 struct SweepResult {
     std::string name;
     bool fitted = false;                 // false: no fit possible (the reasons say why)
-    magcal::Calibration calibration;
     std::string method;                  // "als" | "sphere"
+    magcal::Calibration calibration;
     magcal::Verdict verdict = magcal::Verdict::rejected;
-    std::vector<std::string> reasons;    // machine-readable codes
+    std::vector<ReasonCode> reasons;     // machine-readable codes (names at the boundary: sweep_reasons.hpp)
     std::vector<std::string> explanations;   // one human sentence per reason
     int samples = 0, used_samples = 0;
     double sigma_uT = 0, residual_rms_uT = 0, coverage = 0, conditioning = 0;
@@ -80,10 +81,11 @@ struct SweepResult {
     // Cramér–Rao covariance of the fit (lib/fit/uncertainty.hpp), the calibrator's own: over the samples the
     // fit used (samples_uT without the outliers it removed); none when undetermined.
     std::optional<FitCovariance> covariance;
-    // The calibration mode (sphere | level | heading), the parameters the data determined, those kept
-    // from the previous sphere calibration, and the deviation card (modes level and heading).
+    // The calibration mode (sphere | level | heading), the parameters the data determined (the others
+    // are the calibration's in force, or with kept_sphere_terms the previous sphere's) and the deviation
+    // card (modes level and heading).
     CalibrationMode mode = CalibrationMode::sphere;
-    std::vector<std::string> determined, kept;
+    std::vector<std::string> determined;
     std::optional<magcal::DeviationTable> deviation;
     // The noise the sweep measured (robust, from second differences of successive raw samples; motion
     // can only raise it), µT per axis; NaN when too few samples. The fit's expected noise.

@@ -28,7 +28,7 @@ inline CalibrationRecord chain_record(int k, const std::string& sensor, std::siz
     p.samples = 1000 + k;
     p.used_samples = 990;
     p.verdict = magcal::Verdict::good;
-    if (padding > 0) p.reasons = {std::string(padding, 'r') + "_" + std::to_string(k)};
+    if (padding > 0) p.reasons = {ReasonCode{std::string(padding, 'r') + "_" + std::to_string(k)}};
     p.software_version = "0.1.0";
     p.sensor = {sensor, "/dev/i2c-1", "hmc5843", 0x70, 0, 0x1e, 1};
     return r;

@@ -67,6 +67,7 @@ double max_heading_error(const magcal::Calibration& c, const std::vector<magcal:
 }
 
 bool has(const std::vector<std::string>& v, const char* s) { return std::find(v.begin(), v.end(), s) != v.end(); }
+bool has(const std::vector<ReasonCode>& v, const char* s) { return std::find(v.begin(), v.end(), std::string_view(s)) != v.end(); }
 
 }  // namespace
 
@@ -122,8 +123,14 @@ TEST(CalibrationModes, LevelAfterSphereKeepsTheSpheresZTerms) {
     feed(s, samples);
     ASSERT_EQ(s.state(), SweepState::fitted) << s.failure_reason();
     const SweepResult& r = s.results()[0];
-    for (const char* p : {"bz", "a_xz", "a_yz", "a_zz"}) EXPECT_TRUE(has(r.kept, p)) << p;
-    EXPECT_TRUE(has(r.reasons, "kept_sphere_terms"));
+    // The z terms are not the turn's: not determined, and named as kept in kept_sphere_terms's sentence.
+    const auto kept = std::find(r.reasons.begin(), r.reasons.end(), SweepReason::kept_sphere_terms);
+    ASSERT_NE(kept, r.reasons.end());
+    const std::string& why = r.explanations[std::size_t(kept - r.reasons.begin())];
+    for (const char* p : {"bz", "a_xz", "a_yz", "a_zz"}) {
+        EXPECT_FALSE(has(r.determined, p)) << p;
+        EXPECT_NE(why.find(p), std::string::npos) << p << ": " << why;
+    }
     const Mat3 a = r.calibration.distortion(), a0 = sphere.distortion();
     EXPECT_LT((a.row(2) - a0.row(2)).norm(), 1e-9);
     EXPECT_NEAR(r.calibration.bias_uT.z(), sphere.bias_uT.z(), 1e-9);

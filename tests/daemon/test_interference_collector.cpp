@@ -97,7 +97,7 @@ double interf_feed(Sweep& s, const InterfRun& run) {
     return k * kInterfPeriodNs * 1e-9;
 }
 
-bool interf_has(const std::vector<std::string>& v, SweepReason r) { return has_reason(v, r); }
+bool interf_has(const std::vector<ReasonCode>& v, SweepReason r) { return has_reason(v, r); }
 
 }  // namespace
 

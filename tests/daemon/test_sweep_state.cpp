@@ -85,8 +85,20 @@ TEST(Errc, EachCodeHasItsWireNameAndBack) {
 
 TEST(SweepReason, TheDaemonsReasonKeepsItsStoredName) {
     EXPECT_STREQ(reason_name(SweepReason::kept_sphere_terms), "kept_sphere_terms");
-    EXPECT_TRUE(has_reason({"tilt_unknown", "kept_sphere_terms"}, SweepReason::kept_sphere_terms));
-    EXPECT_FALSE(has_reason({"tilt_unknown"}, SweepReason::kept_sphere_terms));
+    EXPECT_TRUE(has_reason(reason_codes({"tilt_unknown", "kept_sphere_terms"}), SweepReason::kept_sphere_terms));
+    EXPECT_FALSE(has_reason(reason_codes({"tilt_unknown"}), SweepReason::kept_sphere_terms));
+}
+
+// A name the table does not hold (a fit's code, or one a stored file names) is kept as it came: it reads
+// back as `other` with its text, and is written and shown unchanged. Known answers: the names themselves.
+TEST(SweepReason, AnyOtherNameIsKeptAsItCame) {
+    const ReasonCode fit{"tilt_unknown"}, own{"platform_moving"};
+    EXPECT_EQ(fit.reason(), SweepReason::other);
+    EXPECT_EQ(fit.name(), "tilt_unknown");
+    EXPECT_EQ(own.reason(), SweepReason::platform_moving);
+    EXPECT_EQ(reason_names({fit, own, SweepReason::kept_sphere_terms}),
+              (std::vector<std::string>{"tilt_unknown", "platform_moving", "kept_sphere_terms"}));
+    EXPECT_NE(ReasonCode{"a_future_code"}, ReasonCode{"another_one"});
 }
 
 // make_collector() maps each mode to its collector. Known answers: only mode heading is ended by
