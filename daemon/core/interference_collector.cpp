@@ -171,7 +171,6 @@ private:
         SweepResult out;
         out.name = r.sensor.name;
         out.mode = CalibrationMode::interference;
-        out.method = "interference";
         out.samples = static_cast<int>(r.raw.size());
         out.samples_uT = r.raw;
         for (std::int64_t t : r.t_ns) out.sample_t_s.push_back(r.t_ns.empty() ? 0.0 : (t - r.t_ns.front()) * 1e-9);

@@ -6,7 +6,6 @@ namespace magcald {
 
 void copy_report(const magcal::CalibrationReport& rep, SweepResult& out) {
     out.fitted = rep.fitted;
-    out.method = std::string(magcal::to_string(rep.method));
     out.verdict = rep.verdict;
     for (const magcal::Reason& reason : rep.reasons) {
         out.reasons.emplace_back(reason.code);

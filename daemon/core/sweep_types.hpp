@@ -60,7 +60,6 @@ struct SweepSensorProgress {
 struct SweepResult {
     std::string name;
     bool fitted = false;                 // false: no fit possible (the reasons say why)
-    std::string method;                  // "als" | "sphere"
     magcal::Calibration calibration;
     magcal::Verdict verdict = magcal::Verdict::rejected;
     std::vector<ReasonCode> reasons;     // machine-readable codes (names at the boundary: sweep_reasons.hpp)
