@@ -180,7 +180,6 @@ private:
         SweepResult out;
         out.name = r.sensor.name;
         out.mode = CalibrationMode::interference;
-        out.method = "interference";
         out.samples = static_cast<int>(r.raw.size());
         out.samples_uT = r.raw;
         for (std::int64_t t : r.t_ns) out.sample_t_s.push_back(r.t_ns.empty() ? 0.0 : (t - r.t_ns.front()) * 1e-9);
@@ -192,7 +191,7 @@ private:
         out.used_samples = f.samples;
         out.residual_rms_uT = f.residual_rms_uT;
         auto reason = [&](SweepReason code, std::string sentence) {
-            out.reasons.push_back(reason_name(code));
+            out.reasons.push_back(code);
             out.explanations.push_back(std::move(sentence));
         };
         if (!f.determined) {
@@ -221,7 +220,7 @@ private:
         }
         const Interference i = interference_record(f, out.verdict);
         out.interference = i;
-        out.reasons.insert(out.reasons.begin(), reason_name(SweepReason::interference_fitted));
+        out.reasons.insert(out.reasons.begin(), SweepReason::interference_fitted);
         out.explanations.insert(out.explanations.begin(), f.message);
         return out;
     }

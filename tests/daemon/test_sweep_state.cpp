@@ -79,14 +79,26 @@ TEST(Errc, EachCodeHasItsWireNameAndBack) {
         EXPECT_EQ(parse_errc(name), code) << name;
     }
     EXPECT_FALSE(parse_errc("corrupt"));   // the store's own code, not a command error
-    EXPECT_STREQ(errc::not_allowed, "not_allowed");
+    EXPECT_STREQ(errc_name(Errc::not_allowed), "not_allowed");
     EXPECT_EQ(fail(Errc::not_running, "why").error().code, "not_running");
 }
 
 TEST(SweepReason, TheDaemonsReasonKeepsItsStoredName) {
     EXPECT_STREQ(reason_name(SweepReason::kept_sphere_terms), "kept_sphere_terms");
-    EXPECT_TRUE(has_reason({"tilt_unknown", "kept_sphere_terms"}, SweepReason::kept_sphere_terms));
-    EXPECT_FALSE(has_reason({"tilt_unknown"}, SweepReason::kept_sphere_terms));
+    EXPECT_TRUE(has_reason(reason_codes({"tilt_unknown", "kept_sphere_terms"}), SweepReason::kept_sphere_terms));
+    EXPECT_FALSE(has_reason(reason_codes({"tilt_unknown"}), SweepReason::kept_sphere_terms));
+}
+
+// A name the table does not hold (a fit's code, or one a stored file names) is kept as it came: it reads
+// back as `other` with its text, and is written and shown unchanged. Known answers: the names themselves.
+TEST(SweepReason, AnyOtherNameIsKeptAsItCame) {
+    const ReasonCode fit{"tilt_unknown"}, own{"platform_moving"};
+    EXPECT_EQ(fit.reason(), SweepReason::other);
+    EXPECT_EQ(fit.name(), "tilt_unknown");
+    EXPECT_EQ(own.reason(), SweepReason::platform_moving);
+    EXPECT_EQ(reason_names({fit, own, SweepReason::kept_sphere_terms}),
+              (std::vector<std::string>{"tilt_unknown", "platform_moving", "kept_sphere_terms"}));
+    EXPECT_NE(ReasonCode{"a_future_code"}, ReasonCode{"another_one"});
 }
 
 // make_collector() maps each mode to its collector. Known answers: only mode heading is ended by
