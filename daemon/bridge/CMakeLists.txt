@@ -7,7 +7,7 @@ target_include_directories(magcald_bridge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Not magcald_core: the bridge shares only the config reader (magcald_config_text) and the header-only limits
 # table (daemon/core/limits.hpp, as "core/limits.hpp") with magcald.
 target_include_directories(magcald_bridge PUBLIC ${PROJECT_SOURCE_DIR}/daemon)
-target_link_libraries(magcald_bridge PUBLIC magcald_config_text magcald_client magcal_nav magcal_model SDBusCpp::sdbus-c++ spdlog::spdlog
+target_link_libraries(magcald_bridge PUBLIC magcald_config_text magcald_log magcald_client magcal_nav magcal_model SDBusCpp::sdbus-c++ spdlog::spdlog
                                             PkgConfig::SYSTEMD magcal_sanitizers
                                      PRIVATE magcal_warnings)
 target_compile_definitions(magcald_bridge PRIVATE MAGCALD_VERSION="${PROJECT_VERSION}")

@@ -9,7 +9,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 #include <systemd/sd-daemon.h>
 
 #include "nav/nmea.hpp"
@@ -96,9 +96,9 @@ Withheld Bridge::check_heading(HeadingGate& gate, const char* proto) {
     const HeadingState& h = link_->latest();
     const Withheld w = gate.check(h.magnetic_deg, h.accuracy_deg, h.array_disturbed);
     if (gate.began_withholding(w))
-        spdlog::warn("{}: no heading sent: {} (logged once until a heading is sent again)", proto, gate.why(w, h.accuracy_deg));
+        magcald::log::warn("{}: no heading sent: {} (logged once until a heading is sent again)", proto, gate.why(w, h.accuracy_deg));
     else if (gate.ended_withholding())
-        spdlog::info("{}: heading valid again (accuracy {:.2f}°): sending", proto, h.accuracy_deg);
+        magcald::log::info("{}: heading valid again (accuracy {:.2f}°): sending", proto, h.accuracy_deg);
     return w;
 }
 
@@ -176,18 +176,18 @@ void Bridge::send_signalk(std::int64_t now_ns, bool fresh_batch) {
 
 void Bridge::log_summary() const {
     if (nmea_gate_)
-        spdlog::info("nmea: {} sends, {} withheld (no valid heading); latency cycle->socket p50 {:.1f} ms, p99 {:.1f} ms, "
+        magcald::log::info("nmea: {} sends, {} withheld (no valid heading); latency cycle->socket p50 {:.1f} ms, p99 {:.1f} ms, "
                      "max {:.1f} ms over {} fresh batches",
                      nmea_sent_, nmea_withheld_, nmea_latency_.quantile_ms(0.5), nmea_latency_.quantile_ms(0.99), nmea_latency_.max_ms(),
                      nmea_latency_.count());
     if (signalk_gate_)
-        spdlog::info("signalk: {} sends, {} withheld (alarm sent instead); latency cycle->socket p50 {:.1f} ms, "
+        magcald::log::info("signalk: {} sends, {} withheld (alarm sent instead); latency cycle->socket p50 {:.1f} ms, "
                      "p99 {:.1f} ms, max {:.1f} ms over {} fresh batches",
                      signalk_sent_, signalk_withheld_, signalk_latency_.quantile_ms(0.5), signalk_latency_.quantile_ms(0.99),
                      signalk_latency_.max_ms(), signalk_latency_.count());
     for (const TcpFanout* t : {nmea_tcp_.get(), signalk_tcp_.get()})
         if (t)
-            spdlog::info("tcp port {}: {} accepted, {} refused (max_clients), {} refused (max_clients_per_peer), {} closed at "
+            magcald::log::info("tcp port {}: {} accepted, {} refused (max_clients), {} refused (max_clients_per_peer), {} closed at "
                          "once (out of descriptors), {} dropped for not reading ({} by bytes, {} by backlog age), {} no "
                          "longer read (input), {} closed",
                          t->port(), t->counters().accepted, t->counters().refused, t->counters().refused_peer,
@@ -196,14 +196,14 @@ void Bridge::log_summary() const {
                          t->counters().closed);
     if (gpsd_) {
         const GpsdCounters& g = gpsd_->counters();
-        spdlog::info("gnss: {} TPV reports ({} no fix, {} no course, {} below min_speed_mps), {} course references: {} "
+        magcald::log::info("gnss: {} TPV reports ({} no fix, {} no course, {} below min_speed_mps), {} course references: {} "
                      "accepted by magcald, {} refused, {} not sent (magcald away or busy); {} connects, {} outages",
                      g.tpv, g.no_fix, g.no_course, g.too_slow, g.courses, link_->courses_sent(), link_->courses_failed(),
                      courses_unsent_, g.connects, g.outages);
     }
-    if (link_->rejected()) spdlog::info("d-bus: {} signals or values ignored (not magcald's, or out of range)", link_->rejected());
+    if (link_->rejected()) magcald::log::info("d-bus: {} signals or values ignored (not magcald's, or out of range)", link_->rejected());
     for (const UdpSender* u : {nmea_udp_.get(), signalk_udp_.get()})
-        if (u) spdlog::info("udp: {} datagrams sent, {} failed", u->sent(), u->failed());
+        if (u) magcald::log::info("udp: {} datagrams sent, {} failed", u->sent(), u->failed());
 }
 
 int Bridge::run() {
@@ -213,7 +213,7 @@ int Bridge::run() {
     if (signalk_tcp_) outputs += " signalk tcp " + config_.signalk->tcp->listen.text;
     if (signalk_udp_) outputs += " signalk udp " + config_.signalk->udp->text;
     if (gpsd_) outputs += " gnss from gpsd " + config_.gnss->gpsd.text;
-    spdlog::info("magcald-bridge {} ready:{}", MAGCALD_VERSION, outputs);
+    magcald::log::info("magcald-bridge {} ready:{}", MAGCALD_VERSION, outputs);
     sd_notify(0, "READY=1");
 
     for (;;) {
@@ -246,14 +246,14 @@ int Bridge::run() {
         int n = ::poll(fds_.data(), fds_.size(), timeout);
         if (n < 0) {
             if (errno == EINTR) continue;
-            spdlog::critical("poll: {}", std::strerror(errno));
+            magcald::log::critical("poll: {}", std::strerror(errno));
             return 1;
         }
         if (fds_[0].revents & POLLIN) {
             signalfd_siginfo si{};
             while (::read(signal_fd_, &si, sizeof si) == sizeof si) {
             }
-            spdlog::info("stopping");
+            magcald::log::info("stopping");
             sd_notify(0, "STOPPING=1");
             log_summary();
             return 0;

@@ -7,7 +7,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "magcald_link.hpp"   // monotonic_ns
 
@@ -36,12 +36,12 @@ void GpsdClient::problem(const std::string& what, std::int64_t now_ns) {
     state_ = State::idle;
     in_.clear();
     if (!outage_logged_) {
-        spdlog::warn("gpsd at {}: {}; no course references until it is back (retrying every {}-{} s)", config_.gpsd.text,
+        magcald::log::warn("gpsd at {}: {}; no course references until it is back (retrying every {}-{} s)", config_.gpsd.text,
                      what, kBackoffMin_s, kBackoffMax_s);
         outage_logged_ = true;
         ++counters_.outages;
     } else {
-        spdlog::debug("gpsd at {}: {}", config_.gpsd.text, what);
+        magcald::log::debug("gpsd at {}: {}", config_.gpsd.text, what);
     }
     next_try_ns_ = now_ns + seconds_ns(backoff_s_);
     backoff_s_ = std::min(backoff_s_ * 2, kBackoffMax_s);
@@ -78,8 +78,8 @@ bool GpsdClient::finish_connect() {
     state_ = State::watching;
     ++counters_.connects;
     backoff_s_ = kBackoffMin_s;
-    if (outage_logged_) spdlog::info("gpsd at {}: connected again, watching", config_.gpsd.text);
-    else spdlog::info("gpsd at {}: connected, watching (course references from {} m/s)", config_.gpsd.text,
+    if (outage_logged_) magcald::log::info("gpsd at {}: connected again, watching", config_.gpsd.text);
+    else magcald::log::info("gpsd at {}: connected, watching (course references from {} m/s)", config_.gpsd.text,
                       config_.min_speed_mps);
     outage_logged_ = false;
     return true;

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <map>
 
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "names.hpp"
 #include "open_bus.hpp"
@@ -136,7 +136,7 @@ MagcaldLink::~MagcaldLink() {
                 .onInterface(dbus::kManagerInterface)
                 .withTimeout(std::chrono::milliseconds(500));
         } catch (const sdbus::Error& e) {
-            spdlog::debug("ReleaseStream: {}", describe(e));
+            magcald::log::debug("ReleaseStream: {}", describe(e));
         }
     }
     disconnect();
@@ -160,10 +160,10 @@ void MagcaldLink::forget_heading() {
 
 void MagcaldLink::problem(const std::string& what) {
     if (!outage_logged_) {
-        spdlog::warn("{}; no headings are sent until it is back (retrying every {}-{} s)", what, kBackoffMin_s, kBackoffMax_s);
+        magcald::log::warn("{}; no headings are sent until it is back (retrying every {}-{} s)", what, kBackoffMin_s, kBackoffMax_s);
         outage_logged_ = true;
     } else {
-        spdlog::debug("{}", what);
+        magcald::log::debug("{}", what);
     }
     forget_heading();
     next_try_ns_ = monotonic_ns() + seconds_ns(backoff_s_);
@@ -219,7 +219,7 @@ void MagcaldLink::on_owner(const std::string& owner) {
     course_calls_ = 0;
     owner_.clear();
     if (owner.empty() || owner.front() != ':') return;
-    spdlog::debug("{} is owned by {}", dbus::kBusName, owner);
+    magcald::log::debug("{} is owned by {}", dbus::kBusName, owner);
     manager_ = std::make_unique<Manager>(*conn_, *this, owner);
     owner_ = owner;
 }
@@ -238,9 +238,9 @@ void MagcaldLink::rejected(const std::string& kind, const std::string& what) {
     if (std::find(rejected_kinds_.begin(), rejected_kinds_.end(), kind) == rejected_kinds_.end() &&
         rejected_kinds_.size() < 16) {
         rejected_kinds_.push_back(kind);
-        spdlog::warn("ignored {} (logged once; {} refused so far)", what, rejected_);
+        magcald::log::warn("ignored {} (logged once; {} refused so far)", what, rejected_);
     } else {
-        spdlog::debug("ignored {}", what);
+        magcald::log::debug("ignored {}", what);
     }
 }
 
@@ -273,8 +273,8 @@ void MagcaldLink::on_claim_reply(const sdbus::Error* error) {
     state_ = State::claimed;
     claimed_ns_ = monotonic_ns();
     backoff_s_ = kBackoffMin_s;
-    if (outage_logged_) spdlog::info("stream claimed on the {} bus: sending headings again", bus_);
-    else spdlog::info("stream claimed on the {} bus", bus_);
+    if (outage_logged_) magcald::log::info("stream claimed on the {} bus: sending headings again", bus_);
+    else magcald::log::info("stream claimed on the {} bus", bus_);
     outage_logged_ = false;
     manager_->proxy()
         .callMethodAsync("Get")
@@ -283,7 +283,7 @@ void MagcaldLink::on_claim_reply(const sdbus::Error* error) {
         .withArguments(std::string(dbus::kManagerInterface), std::string("Declination"))
         .uponReplyInvoke([this](const sdbus::Error* e, sdbus::Variant v) {
             if (!e && v.containsValueOfType<double>()) on_declination(v.get<double>());   // the owner's reply
-            else if (e) spdlog::debug("Declination: {}", describe(*e));
+            else if (e) magcald::log::debug("Declination: {}", describe(*e));
         });
 }
 
@@ -397,13 +397,13 @@ bool MagcaldLink::set_course_reference(double track_deg, double speed_mps, doubl
                 // AccessDenied: the bridge's user is not in magcald's control group (sysusers: magcal).
                 if (error->getName() != course_error_) {
                     course_error_ = error->getName();
-                    spdlog::warn("SetCourseReference failed: {} (logged once until it changes)", describe(*error));
+                    magcald::log::warn("SetCourseReference failed: {} (logged once until it changes)", describe(*error));
                 } else {
-                    spdlog::debug("SetCourseReference failed: {}", describe(*error));
+                    magcald::log::debug("SetCourseReference failed: {}", describe(*error));
                 }
             });
     } catch (const sdbus::Error& e) {
-        spdlog::debug("SetCourseReference: {}", describe(e));
+        magcald::log::debug("SetCourseReference: {}", describe(e));
         return false;
     }
     ++course_calls_;

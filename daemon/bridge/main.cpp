@@ -11,6 +11,8 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "log/log.hpp"
+
 #include "bridge.hpp"
 #include "bridge_config.hpp"
 
@@ -58,15 +60,15 @@ int main(int argc, char** argv) {
     magcald::bridge::block_signals();
     setup_logging(load.ok() ? load.config.log_level : "info");
     if (!load.ok()) {
-        for (const auto& m : load.errors) spdlog::critical("{}", m.to_string());
-        spdlog::critical("{} is invalid; not starting", config_file);
+        for (const auto& m : load.errors) magcald::log::critical("{}", m.to_string());
+        magcald::log::critical("{} is invalid; not starting", config_file);
         return 1;
     }
     try {
         magcald::bridge::Bridge bridge(load.config);
         return bridge.run();
     } catch (const std::exception& e) {
-        spdlog::critical("{}", e.what());
+        magcald::log::critical("{}", e.what());
         return 1;
     }
 }

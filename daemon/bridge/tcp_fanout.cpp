@@ -13,7 +13,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 namespace magcald::bridge {
 namespace {
@@ -129,7 +129,7 @@ void TcpFanout::out_of_descriptors(int err, std::int64_t now_ns) {
     rest_s_ = rest_s_ == 0 ? kRestMin_s : std::min(rest_s_ * 2, kRestMax_s);
     rest_until_ns_ = now_ns + seconds_ns(rest_s_);
     if (err != accept_errno_)
-        spdlog::warn("{}: accept: {}: new connections are closed at once until it clears (retrying every {}-{} s; "
+        magcald::log::warn("{}: accept: {}: new connections are closed at once until it clears (retrying every {}-{} s; "
                      "logged once)", what_, std::strerror(err), kRestMin_s, kRestMax_s);
     accept_errno_ = err;
 }
@@ -150,7 +150,7 @@ void TcpFanout::accept_all(std::int64_t now_ns) {
             return;
         }
         if (accept_errno_) {
-            spdlog::info("{}: accepting connections again ({} closed at once for want of descriptors so far)", what_,
+            magcald::log::info("{}: accepting connections again ({} closed at once for want of descriptors so far)", what_,
                          counters_.shed);
             accept_errno_ = 0;
             rest_s_ = 0;
@@ -159,7 +159,7 @@ void TcpFanout::accept_all(std::int64_t now_ns) {
         if (clients_.size() >= static_cast<std::size_t>(config_.max_clients)) {
             ++counters_.refused;
             if (counters_.refused == 1 || counters_.refused % 1000 == 0)
-                spdlog::warn("{}: {} client(s) connected already (max_clients); refused a connection ({} so far)",
+                magcald::log::warn("{}: {} client(s) connected already (max_clients); refused a connection ({} so far)",
                              what_, clients_.size(), counters_.refused);
             ::close(fd);
             continue;
@@ -169,7 +169,7 @@ void TcpFanout::accept_all(std::int64_t now_ns) {
         if (same >= config_.max_clients_per_peer) {
             ++counters_.refused_peer;
             if (counters_.refused_peer == 1 || counters_.refused_peer % 1000 == 0)
-                spdlog::warn("{}: {} client(s) from that address connected already (max_clients_per_peer); refused a "
+                magcald::log::warn("{}: {} client(s) from that address connected already (max_clients_per_peer); refused a "
                              "connection ({} so far)", what_, same, counters_.refused_peer);
             ::close(fd);
             continue;
@@ -183,7 +183,7 @@ void TcpFanout::accept_all(std::int64_t now_ns) {
         c.buf = std::make_unique<char[]>(static_cast<std::size_t>(config_.client_buffer_bytes));
         clients_.push_back(std::move(c));
         ++counters_.accepted;
-        spdlog::debug("{}: client connected ({} now)", what_, clients_.size());
+        magcald::log::debug("{}: client connected ({} now)", what_, clients_.size());
     }
 }
 
@@ -204,7 +204,7 @@ bool TcpFanout::drain_input(Client& c) {
     c.reading = false;
     ++counters_.input_stopped;
     if (counters_.input_stopped == 1 || counters_.input_stopped % 1000 == 0)
-        spdlog::warn("{}: a client sent more than {} bytes (the bridge needs no input); it is no longer read ({} so far)",
+        magcald::log::warn("{}: a client sent more than {} bytes (the bridge needs no input); it is no longer read ({} so far)",
                      what_, kMaxClientInputBytes, counters_.input_stopped);
     return true;
 }
@@ -260,14 +260,14 @@ void TcpFanout::send(std::string_view data, std::int64_t now_ns) {
         Client& c = clients_[k];
         if (c.size + data.size() > cap) {
             ++counters_.dropped_slow;
-            spdlog::warn("{}: dropped a client that stopped reading ({} bytes waiting)", what_, c.size);
+            magcald::log::warn("{}: dropped a client that stopped reading ({} bytes waiting)", what_, c.size);
             close_client(k);
             continue;
         }
         const double age = backlog_age_s(c, now_ns);
         if (age > config_.max_backlog_s) {
             ++counters_.dropped_stale;
-            spdlog::warn("{}: dropped a client that stopped reading (its oldest unacknowledged byte is {:.1f} s old; "
+            magcald::log::warn("{}: dropped a client that stopped reading (its oldest unacknowledged byte is {:.1f} s old; "
                          "max_backlog_s {})", what_, age, config_.max_backlog_s);
             close_client(k);
             continue;
@@ -289,7 +289,7 @@ void TcpFanout::send(std::string_view data, std::int64_t now_ns) {
 void TcpFanout::close_client(std::size_t i) {
     ::close(clients_[i].fd);
     clients_.erase(clients_.begin() + static_cast<std::ptrdiff_t>(i));
-    spdlog::debug("{}: client gone ({} now)", what_, clients_.size());
+    magcald::log::debug("{}: client gone ({} now)", what_, clients_.size());
 }
 
 }  // namespace magcald::bridge

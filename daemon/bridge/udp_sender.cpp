@@ -7,7 +7,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 namespace magcald::bridge {
 
@@ -27,14 +27,14 @@ void UdpSender::send(std::string_view datagram) {
                          reinterpret_cast<const sockaddr*>(&to_.addr), to_.addr_len);
     if (n == static_cast<ssize_t>(datagram.size())) {
         ++sent_;
-        if (last_errno_) spdlog::info("{}: sending again", what_);
+        if (last_errno_) magcald::log::info("{}: sending again", what_);
         last_errno_ = 0;
         return;
     }
     ++failed_;
     const int e = n < 0 ? errno : EMSGSIZE;
     // ECONNREFUSED: an ICMP port unreachable from an earlier datagram (nobody listens yet): not worth a warning each time.
-    if (e != last_errno_) spdlog::warn("{}: send failed: {} (logged once until it changes)", what_, std::strerror(e));
+    if (e != last_errno_) magcald::log::warn("{}: send failed: {} (logged once until it changes)", what_, std::strerror(e));
     last_errno_ = e;
 }
 

@@ -5,7 +5,7 @@ file(GLOB _core_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(magcald_core STATIC ${_core_src})
 target_include_directories(magcald_core PUBLIC ${PROJECT_SOURCE_DIR}/daemon ${PROJECT_SOURCE_DIR}/daemon/core)
 target_link_libraries(magcald_core
-  PUBLIC magcald_config_text magcal_fit magcal_heading magcal_geo magcal_io magcal_model magcal_common
+  PUBLIC magcald_config_text magcald_log magcal_fit magcal_heading magcal_geo magcal_io magcal_model magcal_common
          tomlplusplus::tomlplusplus spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
          magcal_sanitizers
   PRIVATE magcal_warnings)

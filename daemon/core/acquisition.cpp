@@ -19,7 +19,7 @@
 #include <thread>
 
 #include <fmt/format.h>
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "io/chips.hpp"
 #include "io/iio_sensor.hpp"
@@ -124,7 +124,7 @@ public:
         thread_.detach();
         std::string names;
         for (const AcquiredSensor& a : requested_) names += (names.empty() ? "" : ", ") + a.config.name;
-        spdlog::error("acquisition on {} ({}) did not stop in time: its thread is blocked in a system call on the device; "
+        magcald::log::error("acquisition on {} ({}) did not stop in time: its thread is blocked in a system call on the device; "
                       "abandoned (it sends nothing more and ends when the call returns)",
                       device_, names);
         return false;
@@ -321,7 +321,7 @@ private:
                 s.health.last_error = message;
                 ++s.health.counters.faults;
             }
-            spdlog::warn("sensor {} ({}) faulted: {}", s.config.name, s.config.location(), message);
+            magcald::log::warn("sensor {} ({}) faulted: {}", s.config.name, s.config.location(), message);
             push_state(s, AcqEventKind::faulted, now_ns, code);
             std::lock_guard lock(mu_);
             s.health.probed = true;   // after the event: whoever sees probed finds the fault in the queue
@@ -342,7 +342,7 @@ private:
                 s.health.faulted = false;
                 ++s.health.counters.recoveries;
             }
-            spdlog::info("sensor {} ({}) recovered", s.config.name, s.config.location());
+            magcald::log::info("sensor {} ({}) recovered", s.config.name, s.config.location());
             push_state(s, AcqEventKind::recovered, now_ns, "");
         }
     }
@@ -361,7 +361,7 @@ private:
             }
             s.initialised = true;
             if (std::string note = s.chip->init_note(); !note.empty() && note != s.logged_note) {
-                spdlog::info("sensor {}: {}", s.config.name, note);
+                magcald::log::info("sensor {}: {}", s.config.name, note);
                 s.logged_note = std::move(note);
             }
             s.confirmed = false;
@@ -483,13 +483,13 @@ private:
         sched_param p{};
         p.sched_priority = config_.realtime_priority;
         if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p); rc != 0) {
-            spdlog::warn("acquisition on {}: real-time priority {} refused ({}); deadlines now depend on the machine's load "
+            magcald::log::warn("acquisition on {}: real-time priority {} refused ({}); deadlines now depend on the machine's load "
                          "(grant it with LimitRTPRIO= or CAP_SYS_NICE)",
                          device_, config_.realtime_priority, std::strerror(rc));
             return;
         }
         realtime_.store(true);
-        spdlog::info("acquisition on {}: real-time priority {} (SCHED_FIFO)", device_, config_.realtime_priority);
+        magcald::log::info("acquisition on {}: real-time priority {} (SCHED_FIFO)", device_, config_.realtime_priority);
     }
 
     // Sleeps until the absolute CLOCK_MONOTONIC time next_ns (timerfd: no drift, no lock) or a wake().

@@ -8,7 +8,7 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "io/chips.hpp"
 #include "limits.hpp"
@@ -134,7 +134,7 @@ magcal::Result<bool> CalibrationController::end_for_accept() {
 Status CalibrationController::cancel() {
     if (Status st = allow(Command::cancel); !st) return st;
     session_->cancel();
-    spdlog::info("calibration sweep cancelled; the calibrations in force are unchanged");
+    magcald::log::info("calibration sweep cancelled; the calibrations in force are unchanged");
     return {};
 }
 

@@ -5,7 +5,7 @@
 #include <ctime>
 
 #include <fmt/format.h>
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "geo/decimal_year.hpp"
 #include "geo/magnetic_field.hpp"
@@ -40,7 +40,7 @@ EarthField resolve_field(const Config& config, const std::optional<std::filesyst
         auto model = magcal::geo::GeomagneticModel::load(config.magnetic_model.name, dir);
         if (!model) {
             field.warning = fmt::format("magnetic model {} could not be loaded: {}", config.magnetic_model.name, model.error().message);
-            spdlog::error("{}", field.warning);
+            magcald::log::error("{}", field.warning);
         } else {
             const LocationConfig& l = *config.location;
             auto f = model->field(l.lat_deg, l.lon_deg, l.alt_m, decimal_year_of(when));
@@ -54,7 +54,7 @@ EarthField resolve_field(const Config& config, const std::optional<std::filesyst
                 field.valid = f->valid;
                 field.warning = f->warning;
                 field.source = FieldNormSource::model;
-                if (!f->valid) spdlog::warn("geomagnetic model: {}", f->warning);
+                if (!f->valid) magcald::log::warn("geomagnetic model: {}", f->warning);
             }
         }
     }

@@ -16,7 +16,7 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "acquisition.hpp"
 #include "calibration_controller.hpp"
@@ -153,7 +153,7 @@ public:
         std::vector<std::string> problems;
         if (Status s = store_->prepare(); !s) {
             problems.push_back(s.error().message);
-            spdlog::error("{}", s.error().message);
+            magcald::log::error("{}", s.error().message);
         }
         for (Sensor& s : sensors_) load_calibration(s, problems);
         if (!field_.warning.empty()) problems.push_back(field_.warning);
@@ -208,7 +208,7 @@ public:
         const std::vector<std::string> n = calibration_.swept_sensors();
         for (const std::string& name : n)
             if (Sensor* s = find(name)) s->temperature.start_sweep();
-        spdlog::info("calibration sweep started for {} sensor(s): {}", n.size(), fmt::join(n, ", "));
+        magcald::log::info("calibration sweep started for {} sensor(s): {}", n.size(), fmt::join(n, ", "));
         manager_changed_ = true;
         update_active();
         return {};
@@ -270,7 +270,7 @@ public:
         if (Status st = store_->save_all(records); !st) {
             std::vector<std::string> list;
             for (const auto& rec : records) list.push_back(rec.first);
-            spdlog::error("accepting {} calibration(s) ({}) failed: {}", records.size(), fmt::join(list, ", "), st.error().message);
+            magcald::log::error("accepting {} calibration(s) ({}) failed: {}", records.size(), fmt::join(list, ", "), st.error().message);
             return Status::fail(errc::storage_failed, fmt::format("none of the {} calibration(s) ({}) is stored or in force: {}", records.size(),
                                                                   fmt::join(list, ", "), st.error().message));
         }
@@ -281,7 +281,7 @@ public:
             s.storage_problem.clear();
             gnss_restart(s);
             changed_.insert(s.config.name);
-            spdlog::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name,
+            magcald::log::info("calibration of {} accepted ({}, σ̂ = {:.3f} µT, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", s.config.name,
                          magcal::to_string(r->verdict),
                          r->sigma_uT, r->calibration.bias_uT.x(), r->calibration.bias_uT.y(), r->calibration.bias_uT.z());
         }
@@ -370,7 +370,7 @@ public:
         gnss_restart(*s);
         changed_.insert(name);
         rebuild_estimator();
-        spdlog::info("calibration of {} imported{} ({}, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", name,
+        magcald::log::info("calibration of {} imported{} ({}, bias = [{:.2f}, {:.2f}, {:.2f}] µT)", name,
                      source.empty() ? "" : " from \"" + p.import_source + "\"",
                      magcal::to_string(p.verdict), cal.bias_uT.x(), cal.bias_uT.y(), cal.bias_uT.z());
         return {};
@@ -385,7 +385,7 @@ public:
         gnss_restart(*s);
         changed_.insert(name);
         rebuild_estimator();
-        spdlog::info("calibration of {} reset (kept in its history)", name);
+        magcald::log::info("calibration of {} reset (kept in its history)", name);
         return {};
     }
 
@@ -464,7 +464,7 @@ public:
 
     Status reload(Config next) {
         ConfigDiff d = diff(config_, next);
-        if (d.bus_changed) spdlog::warn("dbus.bus changed from {} to {}: this needs a restart of magcald, not applied", config_.dbus.bus, next.dbus.bus);
+        if (d.bus_changed) magcald::log::warn("dbus.bus changed from {} to {}: this needs a restart of magcald, not applied", config_.dbus.bus, next.dbus.bus);
         next.dbus.bus = config_.dbus.bus;
         for (const std::string& n : calibration_.swept_sensors()) {
             const bool touched = std::find(d.changed.begin(), d.changed.end(), n) != d.changed.end() ||
@@ -508,9 +508,9 @@ public:
         if (acquisition_) acquisition_->configure(acquired_list());
         update_active();
         manager_changed_ = true;
-        spdlog::info("configuration reloaded: {} added, {} removed, {} changed{}", d.added.size(), d.removed.size(), d.changed.size(),
+        magcald::log::info("configuration reloaded: {} added, {} removed, {} changed{}", d.added.size(), d.removed.size(), d.changed.size(),
                      d.globals_changed ? ", global settings changed" : "");
-        for (const std::string& p : problems) spdlog::warn("{}", p);
+        for (const std::string& p : problems) magcald::log::warn("{}", p);
         return {};
     }
 
@@ -686,16 +686,16 @@ public:
     void log_health_change(const Sensor& s, std::size_t k, HealthState h) const {
         const magcal::SensorConsistency* c = headings_.consistency(k);
         if (h == HealthState::inconsistent && c)
-            spdlog::warn("sensor {} ({}) disagrees with the others: {:.1f}° and {:+.1f} µT from their consensus (limits {:.1f}°, "
+            magcald::log::warn("sensor {} ({}) disagrees with the others: {:.1f}° and {:+.1f} µT from their consensus (limits {:.1f}°, "
                          "{:.1f} µT); left out of the array heading until it agrees again",
                          s.config.name, s.config.location(), c->angle_deg, c->length_uT, c->angle_limit_deg, c->length_limit_uT);
         else if (h == HealthState::drifting && s.reported_health != HealthState::drifting)
-            spdlog::warn("sensor {} ({}): its calibration no longer fits its own samples: the hard iron has moved (first estimate "
+            magcald::log::warn("sensor {} ({}): its calibration no longer fits its own samples: the hard iron has moved (first estimate "
                          "[{:+.2f}, {:+.2f}, {:+.2f}] µT, from a window that still holds the old state; Sensor1.Drift follows it; "
                          "[calibration] learn = \"{}\")",
                          s.config.name, s.config.location(), s.drift.x(), s.drift.y(), s.drift.z(), config_.calibration.learn);
         else if (s.reported_health == HealthState::inconsistent && h == HealthState::ok)
-            spdlog::info("sensor {} ({}) agrees with the others again; back in the array heading", s.config.name, s.config.location());
+            magcald::log::info("sensor {} ({}) agrees with the others again; back in the array heading", s.config.name, s.config.location());
     }
 
     // Over the sensors that read (not disabled, not faulted): none flagged, some (local), or all (external).
@@ -781,7 +781,7 @@ private:
         if (std::string why = identity_mismatch(f->current->provenance.sensor, s.config); !why.empty()) {
             s.storage_problem = why;
             problems.push_back(fmt::format("{}: {}", s.config.name, why));
-            spdlog::warn("{}: {}", s.config.name, why);
+            magcald::log::warn("{}: {}", s.config.name, why);
             return;
         }
         s.record = f->current;
@@ -843,14 +843,14 @@ private:
         } else if (auto f = store_->load(s.config.name)) {
             s.temperature.refit(*f, identity_of(s.config));
         } else {
-            spdlog::warn("{}: the temperature coefficients are not fitted: {}", s.config.name, f.error().message);
+            magcald::log::warn("{}: the temperature coefficients are not fitted: {}", s.config.name, f.error().message);
             s.temperature.refit(SensorFile{}, identity_of(s.config));
         }
         const magcal::Vec3 after = s.temperature.coefficients();
         if (before.allFinite() == after.allFinite() && (!after.allFinite() || before == after)) return;
         changed_.insert(s.config.name);
-        if (after.allFinite()) spdlog::info("sensor {}: bias temperature coefficients {}", s.config.name, s.temperature.fit().message);
-        else spdlog::info("sensor {}: no bias temperature coefficients ({})", s.config.name, s.temperature.fit().message);
+        if (after.allFinite()) magcald::log::info("sensor {}: bias temperature coefficients {}", s.config.name, s.temperature.fit().message);
+        else magcald::log::info("sensor {}: no bias temperature coefficients ({})", s.config.name, s.temperature.fit().message);
     }
 
     // The hard-iron bias of the calibration in force at the sensor's temperature now: b(T) = b_cal +
@@ -909,7 +909,7 @@ private:
             changed_.insert(s.config.name);
         }
         if (config_.calibration.learn == "apply" && learned.allFinite() && !field_disturbed_)
-            if (Status st = store_learned(s); !st) spdlog::error("{}", st.error().message);
+            if (Status st = store_learned(s); !st) magcald::log::error("{}", st.error().message);
     }
 
     // A learned bias worth offering: drifting, a good window, and the window restarted when drifting began
@@ -940,7 +940,7 @@ private:
         if (Status st = store_->save_all({{s.config.name, rec}}); !st)
             return Status::fail(errc::storage_failed, fmt::format("the learned calibration of {} could not be stored and is not in force: {}",
                                                                   s.config.name, st.error().message));
-        spdlog::info("calibration of {} learned in use: bias [{:.2f}, {:.2f}, {:.2f}] µT, moved by [{:+.2f}, {:+.2f}, {:+.2f}] µT",
+        magcald::log::info("calibration of {} learned in use: bias [{:.2f}, {:.2f}, {:.2f}] µT, moved by [{:+.2f}, {:+.2f}, {:+.2f}] µT",
                      s.config.name, rec.calibration.bias_uT.x(), rec.calibration.bias_uT.y(), rec.calibration.bias_uT.z(),
                      l.drift_uT.x(), l.drift_uT.y(), l.drift_uT.z());
         s.record = rec;
@@ -1032,9 +1032,9 @@ private:
         // Calibrated norm when calibrated (iron removed), else raw: field_norm_check.hpp says why 2×.
         if (s->norm_check.add(calibrated.norm(), e.read_ns, field_.norm_uT)) {
             if (s->norm_check.warning().empty())
-                spdlog::info("sensor {} ({}): field norm back within 2× of the reference field", s->config.name, s->config.location());
+                magcald::log::info("sensor {} ({}): field norm back within 2× of the reference field", s->config.name, s->config.location());
             else
-                spdlog::warn("sensor {} ({}): {}", s->config.name, s->config.location(), s->norm_check.warning());
+                magcald::log::warn("sensor {} ({}): {}", s->config.name, s->config.location(), s->norm_check.warning());
             changed_.insert(s->config.name);
         }
         headings_.set_reading(index, calibrated, s->record.has_value());
@@ -1158,10 +1158,10 @@ private:
         manager_changed_ = true;
         for (const SweepSensor& s : session.sensors()) changed_.insert(s.name);
         if (session.state() == SweepState::failed) {
-            spdlog::warn("calibration sweep failed: {}", session.failure_reason());
+            magcald::log::warn("calibration sweep failed: {}", session.failure_reason());
         } else {
             for (const SweepResult& r : session.results())
-                spdlog::info("sweep result {}: {} ({}) σ̂ = {:.3f} µT, {} samples, coverage {:.0f}%", r.name,
+                magcald::log::info("sweep result {}: {} ({}) σ̂ = {:.3f} µT, {} samples, coverage {:.0f}%", r.name,
                              magcal::to_string(r.verdict),
                              fmt::join(r.reasons, ", "), r.sigma_uT, r.used_samples, 100 * r.coverage);
             if (config_.calibration.auto_accept) {
@@ -1169,7 +1169,7 @@ private:
                 for (const SweepResult& r : session.results())
                     if (r.fitted && r.verdict == magcal::Verdict::good) good.push_back(r.name);
                 if (!good.empty())
-                    if (Status st = accept_calibration(good, false); !st) spdlog::error("auto-accept: {}", st.error().message);
+                    if (Status st = accept_calibration(good, false); !st) magcald::log::error("auto-accept: {}", st.error().message);
             }
         }
         update_active();
@@ -1229,7 +1229,7 @@ void Service::Impl::update_gnss(std::int64_t now) {
             const std::optional<GnssGeometry> g = gnss_geometry(s);
             if (!g) {
                 if (!gnss_no_field_logged_)
-                    spdlog::warn("GNSS course references are not used: magcald has no declination and inclination (give [location] "
+                    magcald::log::warn("GNSS course references are not used: magcald has no declination and inclination (give [location] "
                                  "for the magnetic model, or [field] with them)");
                 gnss_no_field_logged_ = true;
                 break;
@@ -1250,7 +1250,7 @@ void Service::Impl::judge_gnss(Sensor& s) {
     if (!l) return;
     const GnssHeadingCheck& was = l->in_force;
     const GnssHeadingCheck& would = l->learned;
-    spdlog::debug("GNSS check of {}: in force {:.2f}° rms (mean {:+.2f}°, worst {:.2f}°) over {} headings spread {:.0f}°; learned {:.2f}° rms",
+    magcald::log::debug("GNSS check of {}: in force {:.2f}° rms (mean {:+.2f}°, worst {:.2f}°) over {} headings spread {:.0f}°; learned {:.2f}° rms",
                   s.config.name, was.rms_deg, was.mean_deg, was.max_deg, was.bins, was.spread_deg, would.rms_deg);
     const bool good = l->result.fitted && l->result.verdict != magcal::Verdict::rejected && would.rms_deg <= kGnssGoodRmsDeg;
     const bool worth = !s.record || (was.rms_deg >= kGnssWorthRmsDeg && would.rms_deg <= 0.5 * was.rms_deg);
@@ -1258,10 +1258,10 @@ void Service::Impl::judge_gnss(Sensor& s) {
     const bool off = s.record && was.rms_deg >= kGnssWorthRmsDeg;
     if (off != s.gnss_off) {
         if (off)
-            spdlog::warn("heading of {} is {:.1f}° rms off the GNSS course (mean {:+.1f}°, worst {:.1f}°) on straight legs at {} headings",
+            magcald::log::warn("heading of {} is {:.1f}° rms off the GNSS course (mean {:+.1f}°, worst {:.1f}°) on straight legs at {} headings",
                          s.config.name, was.rms_deg, was.mean_deg, was.max_deg, was.bins);
         else
-            spdlog::info("heading of {} agrees with the GNSS course again ({:.2f}° rms at {} headings)", s.config.name, was.rms_deg, was.bins);
+            magcald::log::info("heading of {} agrees with the GNSS course again ({:.2f}° rms at {} headings)", s.config.name, was.rms_deg, was.bins);
         s.gnss_off = off;
     }
     if (!good || !worth) {
@@ -1270,7 +1270,7 @@ void Service::Impl::judge_gnss(Sensor& s) {
     }
     if (config_.calibration.learn == "suggest") {
         if (!s.gnss_suggested)
-            spdlog::info("a calibration of {} learned from the GNSS course ({:.2f}° rms instead of {:.2f}° at {} headings) waits for "
+            magcald::log::info("a calibration of {} learned from the GNSS course ({:.2f}° rms instead of {:.2f}° at {} headings) waits for "
                          "AcceptLearned", s.config.name, would.rms_deg, was.rms_deg, would.bins);
         s.gnss_suggested = l->result;
         s.gnss_yaw_deg = l->yaw_deg;
@@ -1278,7 +1278,7 @@ void Service::Impl::judge_gnss(Sensor& s) {
         if (field_disturbed_) return;
         s.gnss_suggested = l->result;
         s.gnss_yaw_deg = l->yaw_deg;
-        if (Status st = store_gnss({&s}); !st) spdlog::error("{}", st.error().message);
+        if (Status st = store_gnss({&s}); !st) magcald::log::error("{}", st.error().message);
     }
 }
 
@@ -1305,7 +1305,7 @@ Status Service::Impl::store_gnss(const std::vector<Sensor*>& list) {
     for (std::size_t k = 0; k < list.size(); ++k) {
         Sensor& s = *list[k];
         const magcal::Calibration& c = records[k].second.calibration;
-        spdlog::info("calibration of {} learned from the GNSS course: bias [{:.2f}, {:.2f}, {:.2f}] µT ({}), yaw alignment {:+.2f}°",
+        magcald::log::info("calibration of {} learned from the GNSS course: bias [{:.2f}, {:.2f}, {:.2f}] µT ({}), yaw alignment {:+.2f}°",
                      s.config.name, c.bias_uT.x(), c.bias_uT.y(), c.bias_uT.z(), fmt::join(s.gnss_suggested->determined, ", "), s.gnss_yaw_deg);
         s.record = records[k].second;
         s.storage_problem.clear();

@@ -13,7 +13,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <fmt/format.h>
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "fit/calibrator.hpp"
 #include "fit/coverage.hpp"
@@ -295,7 +295,7 @@ private:
         }
         magcal::AlignmentResult a = magcal::estimate_alignment(samples, &valid);
         if (!a.ok) {
-            spdlog::warn("inter-sensor alignment not determined: {}", a.message);
+            magcald::log::warn("inter-sensor alignment not determined: {}", a.message);
             for (std::size_t i : usable) results[i].alignment_warnings.push_back(a.message);
             return;
         }
@@ -342,7 +342,7 @@ private:
         }
         magcal::MountingSuspect m = magcal::suspect_mounting(h, r, configured);
         res.alignment_warnings.push_back(res.name + ": " + m.message);
-        spdlog::warn("sensor {}: {}", res.name, m.message);
+        magcald::log::warn("sensor {}: {}", res.name, m.message);
         res.mounting_suspect = std::move(m);
     }
 

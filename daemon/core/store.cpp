@@ -15,7 +15,7 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "common/json_scan.hpp"
 #include "errc.hpp"
@@ -510,7 +510,7 @@ void recover_transaction(const std::filesystem::path& dir) {
     }
     (void)sync_dir(dir, dir.string());
     ::unlink(journal.c_str());
-    spdlog::warn("an interrupted multi-sensor store in {} was rolled back ({} file(s) restored to their previous version)", dir.string(), undone);
+    magcald::log::warn("an interrupted multi-sensor store in {} was rolled back ({} file(s) restored to their previous version)", dir.string(), undone);
 }
 
 }  // namespace
@@ -560,7 +560,7 @@ Result<SensorFile> Store::load(const std::string& sensor) const {
         if (!untrusted.empty()) {
             std::string msg = fmt::format("calibration file {} {}; it is not used and left as it is: remove it, or fix its "
                                           "owner and mode (chown to magcald's user, chmod 0644)", path.string(), untrusted);
-            spdlog::error("{}", msg);
+            magcald::log::error("{}", msg);
             return Error{"untrusted", msg};
         }
         if (err == ENOENT) {
@@ -591,7 +591,7 @@ Result<SensorFile> Store::load(const std::string& sensor) const {
     }
     std::string msg = fmt::format("calibration file {} is corrupt ({}); it is not used and was {}", path.string(),
                                   parsed.error().message, moved);
-    spdlog::error("{}", msg);
+    magcald::log::error("{}", msg);
     return Error{"corrupt", msg};
 }
 

@@ -10,7 +10,7 @@
 #include <sdbus-c++/Error.h>
 #include <sdbus-c++/IProxy.h>
 #include <sdbus-c++/Message.h>
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "names.hpp"
 
@@ -90,12 +90,12 @@ void require_control(sdbus::IProxy& bus_driver, const sdbus::Message& call, cons
     try {
         caller = credentials_of(bus_driver, call);
     } catch (const sdbus::Error& e) {
-        spdlog::warn("{}: denied to {}: credentials unavailable ({})", action, call.getSender(), e.getMessage());
+        magcald::log::warn("{}: denied to {}: credentials unavailable ({})", action, call.getSender(), e.getMessage());
         throw sdbus::Error(error::kAccessDenied,
                            std::string(action) + " needs the caller's credentials, which the bus did not report");
     }
     if (may_control(caller, control_group)) return;
-    spdlog::info("{}: denied to {} (uid {}): not root and not in group '{}'", action, call.getSender(), caller.uid,
+    magcald::log::info("{}: denied to {} (uid {}): not root and not in group '{}'", action, call.getSender(), caller.uid,
                  control_group);
     throw sdbus::Error(error::kAccessDenied,
                        std::string(action) + " is allowed only for root and members of the group '" + control_group +

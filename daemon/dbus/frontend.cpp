@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "authorization.hpp"
 #include "handler_guard.hpp"
@@ -35,11 +35,11 @@ void Frontend::on_name_owner_changed(sdbus::Message& msg) {
         msg >> name >> old_owner >> new_owner;
         if (!new_owner.empty() || !service_.holds_stream(name)) return;
         service_.release_client(name);
-        spdlog::debug("stream client {} left the bus; its claim is released", name);
+        magcald::log::debug("stream client {} left the bus; its claim is released", name);
         ++claim_activity_.departed;
         state_changed();
     } catch (const std::exception& e) {   // signal handlers must not throw either
-        spdlog::warn("NameOwnerChanged: {}", e.what());
+        magcald::log::warn("NameOwnerChanged: {}", e.what());
     }
 }
 
@@ -55,9 +55,9 @@ void Frontend::sync_sensor_objects() {
         try {
             it->second->emitInterfacesRemovedSignal({kSensorInterface});
         } catch (const sdbus::Error& e) {
-            spdlog::warn("InterfacesRemoved for {}: {}", it->first, e.getMessage());
+            magcald::log::warn("InterfacesRemoved for {}: {}", it->first, e.getMessage());
         }
-        spdlog::info("sensor {} removed from D-Bus", it->first);
+        magcald::log::info("sensor {} removed from D-Bus", it->first);
         it = sensors_.erase(it);
     }
     for (const auto& n : names) {
@@ -66,7 +66,7 @@ void Frontend::sync_sensor_objects() {
         try {
             obj->emitInterfacesAddedSignal({kSensorInterface});
         } catch (const sdbus::Error& e) {
-            spdlog::warn("InterfacesAdded for {}: {}", n, e.getMessage());
+            magcald::log::warn("InterfacesAdded for {}: {}", n, e.getMessage());
         }
         sensors_.emplace(n, std::move(obj));
     }
@@ -106,7 +106,7 @@ void Frontend::claim_stream(const sdbus::Message& call) {
     std::string client = call.getSender();
     if (service_.holds_stream(client)) return;   // one claim per connection
     throw_if_failed(service_.claim_stream(client));
-    spdlog::debug("stream claimed by {} ({} client(s))", client, service_.stream_clients());
+    magcald::log::debug("stream claimed by {} ({} client(s))", client, service_.stream_clients());
     ++claim_activity_.claims;
 }
 
@@ -115,7 +115,7 @@ void Frontend::release_stream(const sdbus::Message& call) {
     if (!service_.holds_stream(client))
         throw sdbus::Error(error::kNotRunning, "ReleaseStream: this connection (" + client + ") holds no stream claim");
     throw_if_failed(service_.release_stream(client));
-    spdlog::debug("stream released by {} ({} client(s))", client, service_.stream_clients());
+    magcald::log::debug("stream released by {} ({} client(s))", client, service_.stream_clients());
     ++claim_activity_.releases;
 }
 
@@ -124,7 +124,7 @@ void Frontend::log_stream_summary(std::int64_t now_ns) {
     if (a.since_ns == 0) a.since_ns = now_ns;
     if (now_ns - a.since_ns < kClaimSummaryPeriodNs) return;
     if (a.claims + a.releases + a.departed > 0)
-        spdlog::info("stream claims in the last {} s: {} claimed, {} released, {} client(s) left the bus; {} client(s) stream now",
+        magcald::log::info("stream claims in the last {} s: {} claimed, {} released, {} client(s) left the bus; {} client(s) stream now",
                      (now_ns - a.since_ns) / 1'000'000'000, a.claims, a.releases, a.departed, service_.stream_clients());
     a = ClaimActivity{};
     a.since_ns = now_ns;
@@ -139,7 +139,7 @@ void Frontend::emit_cycle(const SampleBatch& batch) {
     try {
         manager_->emit_batch(batch);
     } catch (const sdbus::Error& e) {   // e.g. LimitsExceeded when the write queue is full
-        if (emit_failures_++ % 1000 == 0) spdlog::warn("Samples signal not sent: {}", e.getMessage());
+        if (emit_failures_++ % 1000 == 0) magcald::log::warn("Samples signal not sent: {}", e.getMessage());
     }
 }
 
@@ -148,7 +148,7 @@ void Frontend::emit_property_changes() {
         manager_->emit_changes();
         for (auto& [name, obj] : sensors_) obj->emit_changes();
     } catch (const sdbus::Error& e) {
-        if (emit_failures_++ % 1000 == 0) spdlog::warn("PropertiesChanged not sent: {}", e.getMessage());
+        if (emit_failures_++ % 1000 == 0) magcald::log::warn("PropertiesChanged not sent: {}", e.getMessage());
     }
 }
 

@@ -5,7 +5,7 @@
 #include <string>
 
 #include <sdbus-c++/Error.h>
-#include <spdlog/spdlog.h>
+#include "log/log.hpp"
 
 #include "common/result.hpp"
 #include "names.hpp"
@@ -19,10 +19,10 @@ auto guarded(const char* what, F&& body) -> decltype(body()) {
     } catch (const sdbus::Error&) {
         throw;
     } catch (const std::exception& e) {
-        spdlog::error("{}: internal error: {}", what, e.what());
+        magcald::log::error("{}: internal error: {}", what, e.what());
         throw sdbus::Error(error::kFailed, std::string(what) + ": internal error: " + e.what());
     } catch (...) {
-        spdlog::error("{}: internal error", what);
+        magcald::log::error("{}: internal error", what);
         throw sdbus::Error(error::kFailed, std::string(what) + ": internal error");
     }
 }

@@ -21,6 +21,8 @@
 #include <sdbus-c++/sdbus-c++.h>
 #include <spdlog/spdlog.h>
 
+#include "log/log.hpp"
+
 #include "frontend.hpp"
 #include "names.hpp"
 #include "open_bus.hpp"
@@ -87,7 +89,7 @@ void Loop::settle_probes() {
     const auto start = steady_clock::now();
     while (!service_->sensors_probed()) {
         if (steady_clock::now() - start > kProbeMaxWait) {
-            spdlog::warn("not every sensor answered its first probe within {} s; ready anyway (STATUS tells the states)",
+            magcald::log::warn("not every sensor answered its first probe within {} s; ready anyway (STATUS tells the states)",
                          duration_cast<seconds>(kProbeMaxWait).count());
             break;
         }
@@ -107,7 +109,7 @@ void Loop::notify_status() {
 void Loop::on_timer() {
     uint64_t expirations = 0;
     if (::read(timer_fd_, &expirations, sizeof expirations) < 0 && errno != EAGAIN)
-        spdlog::warn("timerfd read: {}", std::strerror(errno));
+        magcald::log::warn("timerfd read: {}", std::strerror(errno));
     process_service();   // also checks sweep timeouts when no sample arrives
     timespec now{};
     clock_gettime(CLOCK_MONOTONIC, &now);
@@ -119,11 +121,11 @@ void Loop::on_timer() {
 }
 
 void Loop::reload() {
-    spdlog::info("SIGHUP: reloading {}", options_.config_dir.string());
+    magcald::log::info("SIGHUP: reloading {}", options_.config_dir.string());
     ConfigLoad load = load_config(options_.config_dir);
     if (!load.ok()) {
-        for (const auto& m : load.errors) spdlog::error("reload refused: {}", m.to_string());
-        spdlog::error("reload refused: the running configuration stays in force");
+        for (const auto& m : load.errors) magcald::log::error("reload refused: {}", m.to_string());
+        magcald::log::error("reload refused: the running configuration stays in force");
         return;
     }
     // A new state directory is locked before the Service touches it; the old lock is kept until then.
@@ -131,7 +133,7 @@ void Loop::reload() {
     if (load.config.daemon.state_dir != service_->config().daemon.state_dir) {
         auto lock = StateLock::acquire(load.config.daemon.state_dir);
         if (!lock) {
-            spdlog::error("reload refused: {} (the running configuration stays in force)", lock.error().message);
+            magcald::log::error("reload refused: {} (the running configuration stays in force)", lock.error().message);
             return;
         }
         new_lock.emplace(std::move(*lock));
@@ -140,15 +142,15 @@ void Loop::reload() {
     std::string level = load.config.daemon.log_level;
     magcal::Status st = service_->reload(std::move(load.config));
     if (!st.ok()) {
-        spdlog::error("reload refused: {} (the running configuration stays in force)", st.error().message);
+        magcald::log::error("reload refused: {} (the running configuration stays in force)", st.error().message);
         return;
     }
     if (new_lock) state_lock_ = std::move(new_lock);
     if (service_->config().dbus.bus != old_bus)
-        spdlog::warn("reload: [dbus] bus changed; that takes effect at the next restart");
+        magcald::log::warn("reload: [dbus] bus changed; that takes effect at the next restart");
     apply_log_level(level);
     frontend_->sync_sensor_objects();
-    spdlog::info("reload: configuration applied ({} sensors)", service_->sensor_names().size());
+    magcald::log::info("reload: configuration applied ({} sensors)", service_->sensor_names().size());
 }
 
 bool Loop::handle_signals() {
@@ -159,7 +161,7 @@ bool Loop::handle_signals() {
             reload();
             sd_notify(0, "READY=1");
         } else {
-            spdlog::info("{}: shutting down", si.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT");
+            magcald::log::info("{}: shutting down", si.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT");
             return false;
         }
     }
@@ -178,7 +180,7 @@ int Loop::run() {
         sigfd.fd = signalfd(-1, &set, SFD_NONBLOCK | SFD_CLOEXEC);
         timerfd.fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
         if (sigfd.fd < 0 || timerfd.fd < 0) {
-            spdlog::critical("signalfd/timerfd: {}", std::strerror(errno));
+            magcald::log::critical("signalfd/timerfd: {}", std::strerror(errno));
             return 1;
         }
         signal_fd_ = sigfd.fd;
@@ -193,9 +195,9 @@ int Loop::run() {
             state_lock_.emplace(std::move(*lock));
         } else if (lock.error().code == "unwritable") {
             // Calibrations cannot be stored either (the Service says so); nothing there can be damaged.
-            spdlog::warn("{}: running without the state directory's lock", lock.error().message);
+            magcald::log::warn("{}: running without the state directory's lock", lock.error().message);
         } else {
-            spdlog::critical("magcald: not starting: {}", lock.error().message);
+            magcald::log::critical("magcald: not starting: {}", lock.error().message);
             return 1;
         }
     }
@@ -203,7 +205,7 @@ int Loop::run() {
     try {
         bus_ = dbus::open_bus(config_.dbus.bus);
     } catch (const sdbus::Error& e) {
-        spdlog::critical("cannot connect to the D-Bus {} bus: {}", config_.dbus.bus, e.getMessage());
+        magcald::log::critical("cannot connect to the D-Bus {} bus: {}", config_.dbus.bus, e.getMessage());
         return 1;
     }
 
@@ -212,13 +214,13 @@ int Loop::run() {
     service_ = std::make_unique<Service>(config_, sopts);
     frontend_ = std::make_unique<dbus::Frontend>(*bus_, *service_, MAGCALD_VERSION);
     frontend_->sync_sensor_objects();
-    for (const auto& problem : service_->start()) spdlog::warn("{}", problem);
+    for (const auto& problem : service_->start()) magcald::log::warn("{}", problem);
     settle_probes();
 
     try {
         bus_->requestName(dbus::kBusName);   // objects exist before anyone can call us
     } catch (const sdbus::Error& e) {
-        spdlog::critical("cannot own {} on the {} bus: {} (another magcald running? bus policy installed?)",
+        magcald::log::critical("cannot own {} on the {} bus: {} (another magcald running? bus policy installed?)",
                          dbus::kBusName, config_.dbus.bus, e.getMessage());
         service_->stop();
         return 1;
@@ -236,7 +238,7 @@ int Loop::run() {
 
     last_status_ = service_->status_summary();
     sd_notifyf(0, "READY=1\nSTATUS=%s", last_status_.c_str());
-    spdlog::info("magcald {} ready on the {} bus as {}: {}", MAGCALD_VERSION, config_.dbus.bus, dbus::kBusName,
+    magcald::log::info("magcald {} ready on the {} bus as {}: {}", MAGCALD_VERSION, config_.dbus.bus, dbus::kBusName,
                  last_status_);
 
     int exit_code = 0;
@@ -251,7 +253,7 @@ int Loop::run() {
             if (bus_due)
                 for (int i = 0; i < 64 && (more = bus_->processPendingRequest()); ++i) frontend_->begin_iteration();
         } catch (const sdbus::Error& e) {
-            spdlog::critical("D-Bus connection failed: {}", e.getMessage());
+            magcald::log::critical("D-Bus connection failed: {}", e.getMessage());
             exit_code = 1;
             break;
         }
@@ -265,7 +267,7 @@ int Loop::run() {
         bus_due = more || n <= 0 || timeout_ms == 0 || fds[0].revents != 0;
         if (n < 0) {
             if (errno == EINTR) continue;
-            spdlog::critical("poll: {}", std::strerror(errno));
+            magcald::log::critical("poll: {}", std::strerror(errno));
             exit_code = 1;
             break;
         }
@@ -274,9 +276,9 @@ int Loop::run() {
             if (fds[2].revents & POLLIN) on_timer();
             if (fds[3].revents & POLLIN) running = handle_signals();
         } catch (const sdbus::Error& e) {
-            spdlog::error("D-Bus emission failed: {}", e.getMessage());
+            magcald::log::error("D-Bus emission failed: {}", e.getMessage());
         } catch (const std::exception& e) {
-            spdlog::error("main loop: {}", e.what());
+            magcald::log::error("main loop: {}", e.what());
         }
     }
 
@@ -288,7 +290,7 @@ int Loop::run() {
     }
     frontend_.reset();
     service_.reset();
-    spdlog::info("magcald stopped");
+    magcald::log::info("magcald stopped");
     return exit_code;
 }
 

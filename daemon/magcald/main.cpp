@@ -12,6 +12,8 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "log/log.hpp"
+
 #include "config.hpp"
 #include "event_loop.hpp"
 #include "text_escape.hpp"
@@ -86,13 +88,13 @@ int main(int argc, char** argv) {
     setup_logging();
     magcald::ConfigLoad load = magcald::load_config(config_dir);
     if (!load.ok()) {
-        for (const auto& m : load.errors) spdlog::critical("{}", m.to_string());
-        spdlog::critical("magcald: configuration in {} is invalid; not starting (exit status {}: the unit does not restart)",
+        for (const auto& m : load.errors) magcald::log::critical("{}", m.to_string());
+        magcald::log::critical("magcald: configuration in {} is invalid; not starting (exit status {}: the unit does not restart)",
                          config_dir, kExitConfig);
         return kExitConfig;
     }
     if (load.global_missing)
-        spdlog::warn("no {}/magcald.conf: running on the built-in defaults (config/README.md lists them)", config_dir);
+        magcald::log::warn("no {}/magcald.conf: running on the built-in defaults (config/README.md lists them)", config_dir);
     magcald::LoopOptions options;
     options.config_dir = config_dir;
     return magcald::run_daemon(std::move(load.config), options);
