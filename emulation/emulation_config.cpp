@@ -15,6 +15,7 @@
 #include <tuple>
 
 #include <Eigen/SVD>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 
 #include "io/chips.hpp"
 

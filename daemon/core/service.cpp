@@ -13,6 +13,7 @@
 #include <span>
 
 #include <Eigen/Eigenvalues>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

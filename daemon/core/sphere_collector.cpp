@@ -11,6 +11,7 @@
 #include <map>
 
 #include <Eigen/Eigenvalues>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 
 #include <fmt/format.h>
 #include "log/log.hpp"

@@ -1,6 +1,7 @@
 #include "fit/calibrator.hpp"
 
 #include <Eigen/Eigenvalues>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

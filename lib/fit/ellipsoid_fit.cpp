@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 #include <cmath>
 #include <string>
 

@@ -1,6 +1,7 @@
 #include "fit/inuse_monitor.hpp"
 
 #include <Eigen/Eigenvalues>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 #include <cmath>
 #include <limits>
 

@@ -1,6 +1,7 @@
 #include "fit/level_fit.hpp"
 
 #include <Eigen/Eigenvalues>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,7 @@
 #include "fit/robust_start.hpp"
 
 #include <Eigen/Eigenvalues>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>

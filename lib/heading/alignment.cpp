@@ -1,6 +1,7 @@
 #include "heading/alignment.hpp"
 
 #include <Eigen/SVD>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 
 #include <algorithm>
 #include <cmath>

@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include "common/eigen_solvers.hpp"  // their solvers compiled once
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
