@@ -9,7 +9,6 @@
 #include <set>
 #include <thread>
 
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "cmd_online_client.hpp"
@@ -217,43 +216,17 @@ int run_calibrate(const std::vector<std::string>& requested, bool accept, bool n
 
 }  // namespace
 
-void register_online_calibrate(CLI::App& app) {
-    auto* cmd = app.add_subcommand("calibrate", "run a calibration sweep with live progress, then show the results");
-    auto sensors = std::make_shared<std::vector<std::string>>();
-    auto accept = std::make_shared<bool>(false);
-    auto no_accept = std::make_shared<bool>(false);
-    auto timeout = std::make_shared<double>(0.0);
-    auto as_json = std::make_shared<bool>(false);
-    auto level = std::make_shared<bool>(false);
-    auto headings = std::make_shared<std::vector<double>>();
-    cmd->add_option("sensors", *sensors, "sensors to calibrate (default: every enabled sensor)");
-    auto* a = cmd->add_flag("--accept", *accept, "accept the results when the sweep is done (good ones)");
-    auto* na = cmd->add_flag("--no-accept", *no_accept, "leave the results pending (`magcalctl accept` later)");
-    a->excludes(na);
-    cmd->add_option("--timeout", *timeout, "give up (and cancel) after this many seconds; 0 = the daemon's timeout")
-        ->check(CLI::NonNegativeNumber);
-    cmd->add_flag("--json", *as_json, "print one JSON object with the results at the end");
-    auto* lv = cmd->add_flag("--level", *level, "mode level: full turns about the vertical (a vehicle that cannot tumble)");
-    auto* hd = cmd->add_option("--heading", *headings,
-                               "mode heading: hold at this heading (degrees; repeat for several), pressing Enter at each")
-                   ->check(CLI::Range(-360.0, 360.0));
-    lv->excludes(hd);
-    auto interference = std::make_shared<bool>(false);
-    auto* in = cmd->add_flag("--interference", *interference,
-                             "mode interference: the field's change with the load current (SetLoad), platform still");
-    in->excludes(lv);
-    in->excludes(hd);
-    cmd->callback([=] {
-        if (*interference)
-            return exit_with(run_online("calibrate", [&] {
-                return run_calibrate_interference(*sensors, *accept, *no_accept, *timeout, *as_json);
-            }));
-        if (*level || !headings->empty())
-            return exit_with(run_online("calibrate", [&] {
-                return run_calibrate_mode(*sensors, *level, *headings, *accept, *no_accept, *timeout, *as_json);
-            }));
-        exit_with(run_online("calibrate", [&] { return run_calibrate(*sensors, *accept, *no_accept, *timeout, *as_json); }));
-    });
+void calibrate_command(const std::vector<std::string>& sensors, bool accept, bool no_accept, double timeout, bool as_json,
+                       bool level, const std::vector<double>& headings, bool interference) {
+    if (interference)
+        return exit_with(run_online("calibrate", [&] {
+            return run_calibrate_interference(sensors, accept, no_accept, timeout, as_json);
+        }));
+    if (level || !headings.empty())
+        return exit_with(run_online("calibrate", [&] {
+            return run_calibrate_mode(sensors, level, headings, accept, no_accept, timeout, as_json);
+        }));
+    exit_with(run_online("calibrate", [&] { return run_calibrate(sensors, accept, no_accept, timeout, as_json); }));
 }
 
 }  // namespace magcald::ctl

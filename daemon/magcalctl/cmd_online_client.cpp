@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include <CLI/CLI.hpp>
+#include <CLI/Error.hpp>  // CLI::Error, CLI::RuntimeError only: the whole of CLI11 costs ~5 s a file
 
 #include "commands.hpp"
 #include "open_bus.hpp"

@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <iostream>
 
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "cmd_online_client.hpp"
@@ -174,11 +173,6 @@ int run_status(bool json) {
 
 }  // namespace
 
-void register_online_status(CLI::App& app) {
-    auto* cmd = app.add_subcommand("status", "show the daemon, the field, the heading and every sensor's state");
-    auto json = std::make_shared<bool>(false);
-    cmd->add_flag("--json", *json, "print one JSON object");
-    cmd->callback([json] { exit_with(run_online("status", [&] { return run_status(*json); })); });
-}
+void status_command(bool json) { exit_with(run_online("status", [&] { return run_status(json); })); }
 
 }  // namespace magcald::ctl

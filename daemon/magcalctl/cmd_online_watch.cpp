@@ -10,7 +10,6 @@
 #include <mutex>
 #include <thread>
 
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "cmd_online_client.hpp"
@@ -184,31 +183,12 @@ int run_record(const std::vector<std::string>& sensors, double seconds, const st
 
 }  // namespace
 
-void register_online_watch(CLI::App& app) {
-    {
-        auto* cmd = app.add_subcommand("watch", "live table of calibrated vectors and headings (claims the stream)");
-        auto rate = std::make_shared<double>(2.0);
-        auto seconds = std::make_shared<double>(0.0);
-        auto as_json = std::make_shared<bool>(false);
-        cmd->add_option("--rate", *rate, "table refreshes per second")->capture_default_str()->check(CLI::Range(0.1, 50.0));
-        cmd->add_option("--seconds", *seconds, "stop after this long (default: until Ctrl-C)");
-        cmd->add_flag("--json", *as_json, "one JSON object per refresh, one per line");
-        cmd->callback([=] { exit_with(run_online("watch", [&] { return run_watch(*rate, *seconds, *as_json); })); });
-    }
-    {
-        auto* cmd = app.add_subcommand("record", "record raw samples (uT, sensor frame) to CSV for `magcalctl fit`");
-        auto sensors = std::make_shared<std::vector<std::string>>();
-        auto seconds = std::make_shared<double>(0.0);
-        auto out = std::make_shared<std::string>();
-        auto as_json = std::make_shared<bool>(false);
-        cmd->add_option("sensors", *sensors, "sensors to record")->required();
-        cmd->add_option("--seconds", *seconds, "how long to record")->required();
-        cmd->add_option("--out", *out, "CSV file (several sensors: FILE-<sensor>.csv)")->required();
-        cmd->add_flag("--json", *as_json, "print one JSON object");
-        cmd->callback([=] {
-            exit_with(run_online("record", [&] { return run_record(*sensors, *seconds, *out, *as_json); }));
-        });
-    }
+void watch_command(double rate_hz, double seconds, bool as_json) {
+    exit_with(run_online("watch", [&] { return run_watch(rate_hz, seconds, as_json); }));
+}
+
+void record_command(const std::vector<std::string>& sensors, double seconds, const std::string& out, bool as_json) {
+    exit_with(run_online("record", [&] { return run_record(sensors, seconds, out, as_json); }));
 }
 
 }  // namespace magcald::ctl
