@@ -237,11 +237,14 @@ qemu-img create -q -f qcow2 -b "$IMG/root.ext4" -F raw "$RUN/overlay.qcow2"
 boot_times=()
 QEMU_PID=""
 trap '[ -z "$QEMU_PID" ] || kill "$QEMU_PID" 2>/dev/null || true' EXIT   # a stopped script stops its VM
+# no_timer_check: a loaded host once made the guest's early check of the 8254 timer through the IO-APIC
+# fail under TCG ("Kernel panic - not syncing: IO-APIC + timer doesn't work!" at 0.036 s, boot 2 of a
+# warm CI run beside TSan's tests); the check proves nothing about an emulated board.
 boot() {   # boot N: one boot of the overlay, until the VM powers off (or the timeout)
     local n=$1 t0=$SECONDS started="" pid rc=0
     qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp 2 -m "$MEMORY" -nodefaults -display none \
         -serial "file:$RUN/console-$n.log" -no-reboot \
-        -kernel "$IMG/vmlinuz" -initrd "$IMG/initrd.img" -append "root=/dev/vda rw console=ttyS0 panic=-1 quiet" \
+        -kernel "$IMG/vmlinuz" -initrd "$IMG/initrd.img" -append "root=/dev/vda rw console=ttyS0 panic=-1 quiet no_timer_check" \
         -drive "file=$RUN/overlay.qcow2,if=virtio,format=qcow2,cache=unsafe" \
         -virtfs "local,path=$RUN/share,mount_tag=share,security_model=none" \
         -device virtio-rng-pci -nic none &
